@@ -1,0 +1,74 @@
+"""synth: robustness of static vs dynamic state feedback, for uncertain and delay systems.
+
+The pipeline is problem -> synthesis -> verification -> report:
+
+* :mod:`synth.systems`, :mod:`synth.controllers` -- frozen plants, controllers, closed loops;
+* :mod:`synth.spectrum` -- characteristic roots of delay systems;
+* :mod:`synth.verify` -- Lemma 2.1, delay margins, simulation (independent of design);
+* :mod:`synth.design` -- synthesis methods (LMI, CasADi, pole placement, BFGS);
+* :mod:`synth.problems`, :mod:`synth.report`, :mod:`synth.cli` -- problem files, results, the command line.
+
+Public names are re-exported here by name; heavy subpackages load on first use.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+from .controllers import ArtificialDelayController as ArtificialDelayController
+from .controllers import DynamicController as DynamicController
+from .controllers import StaticGain as StaticGain
+from .controllers import delay_closed_loop as delay_closed_loop
+from .controllers import delay_closed_loop_jacobian as delay_closed_loop_jacobian
+from .controllers import uncertain_closed_loop as uncertain_closed_loop
+from .errors import DimensionError as DimensionError
+from .errors import InvalidValueError as InvalidValueError
+from .errors import NotHurwitzError as NotHurwitzError
+from .errors import ProblemFileError as ProblemFileError
+from .errors import SynthError as SynthError
+from .systems import DelayedFeedbackPlant as DelayedFeedbackPlant
+from .systems import DelaySystem as DelaySystem
+from .systems import UncertainPlant as UncertainPlant
+
+__version__ = "0.1.0"
+
+# name -> module that defines it (loaded lazily: keeps `import synth` fast)
+_LAZY = {
+    "rightmost_roots": "synth.spectrum",
+    "spectral_abscissa": "synth.spectrum",
+    "RootsResult": "synth.spectrum",
+    "root_sensitivity": "synth.spectrum",
+    "abscissa_gradient": "synth.spectrum",
+    "tolerable_bound": "synth.verify",
+    "delay_margin": "synth.verify",
+    "DelayMarginResult": "synth.verify",
+    "simulate": "synth.verify",
+    "SimulationResult": "synth.verify",
+    "load_problem": "synth.problems",
+    "Problem": "synth.problems",
+    "solve": "synth.api",
+}
+
+__all__ = sorted(
+    [
+        "ArtificialDelayController", "DynamicController", "StaticGain", "delay_closed_loop",
+        "delay_closed_loop_jacobian", "uncertain_closed_loop", "DimensionError", "InvalidValueError",
+        "NotHurwitzError", "ProblemFileError", "SynthError", "DelayedFeedbackPlant", "DelaySystem",
+        "UncertainPlant", "__version__",
+    ]
+    + list(_LAZY)
+)
+
+
+def __getattr__(name: str):
+    try:
+        module = _LAZY[name]
+    except KeyError:
+        raise AttributeError(f"module 'synth' has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return __all__

@@ -1,0 +1,351 @@
+"""Controllers and the closed-loop builders.
+
+Controllers
+-----------
+* :class:`StaticGain` -- ``u = K x`` (with sensing delay: ``u = K x(t - tau_s)``).
+* :class:`DynamicController` -- ``z' = Ac z + Bc x, u = Cc z + Dc x`` of any order.
+* :class:`ArtificialDelayController` -- thesis eq. (3.11):
+  ``xc' = Ac xc(t - tau_c) + Bc x(t - tau_s), u = Cc xc(t - tau_a)``.
+
+Closed loops
+------------
+* :func:`uncertain_closed_loop` -- ``(M0, M1)`` with ``x_cl' = (M0 + r M1) x_cl``
+  (thesis eqs. 2.26, 2.30 and the Example 2.3 loop).
+* :func:`delay_closed_loop` -- a :class:`~synth.systems.DelaySystem`
+  (thesis eqs. 3.4, 3.8, 3.10, 3.13, 3.24, 3.31).
+* :func:`delay_closed_loop_jacobian` -- the closed loop is affine in the
+  controller parameters; this returns the derivative system for each one.
+
+Nobody assembles a closed-loop matrix by hand.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Union
+
+import numpy as np
+
+from ._validate import as_delay, as_matrix, as_vector
+from .errors import DimensionError
+from .systems import DelayedFeedbackPlant, DelaySystem, UncertainPlant
+
+__all__ = [
+    "StaticGain",
+    "DynamicController",
+    "ArtificialDelayController",
+    "Controller",
+    "uncertain_closed_loop",
+    "delay_closed_loop",
+    "delay_closed_loop_jacobian",
+]
+
+
+@dataclass(frozen=True)
+class StaticGain:
+    """Static state feedback ``u = K x``.
+
+    Examples
+    --------
+    >>> StaticGain([[1.0, 2.0]]).parameters.tolist()
+    [1.0, 2.0]
+    """
+
+    K: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "K", as_matrix("K", self.K))
+
+    @property
+    def order(self) -> int:
+        return 0
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        m, n = self.K.shape
+        return tuple(f"K[{i},{j}]" for i in range(m) for j in range(n))
+
+    @property
+    def parameters(self) -> np.ndarray:
+        """Flat parameter vector (``K`` row-major)."""
+        return self.K.ravel().copy()
+
+    def with_parameters(self, p) -> "StaticGain":
+        p = as_vector("parameters", p, size=self.K.size)
+        return StaticGain(p.reshape(self.K.shape))
+
+
+@dataclass(frozen=True)
+class DynamicController:
+    """Dynamic state feedback ``z' = Ac z + Bc x, u = Cc z + Dc x``.
+
+    Parameters
+    ----------
+    Ac : (nc, nc) array_like
+    Bc : (nc, n) array_like
+    Cc : (m, nc) array_like
+    Dc : (m, n) array_like
+
+    Examples
+    --------
+    The controller (2.25) of Example 2.1:
+
+    >>> c = DynamicController(Ac=[[-2.3592]], Bc=[[-122.5501, 12.0676]],
+    ...                       Cc=[[0.8173]], Dc=[[-40.8416, 51.1517]])
+    >>> c.order, c.n, c.m
+    (1, 2, 1)
+    """
+
+    Ac: np.ndarray
+    Bc: np.ndarray
+    Cc: np.ndarray
+    Dc: np.ndarray
+
+    def __post_init__(self) -> None:
+        Ac = as_matrix("Ac", self.Ac, square=True)
+        nc = Ac.shape[0]
+        Bc = as_matrix("Bc", self.Bc, rows=nc)
+        n = Bc.shape[1]
+        Cc = as_matrix("Cc", self.Cc, cols=nc)
+        m = Cc.shape[0]
+        Dc = as_matrix("Dc", self.Dc, rows=m, cols=n)
+        for key, val in (("Ac", Ac), ("Bc", Bc), ("Cc", Cc), ("Dc", Dc)):
+            object.__setattr__(self, key, val)
+
+    @property
+    def order(self) -> int:
+        return self.Ac.shape[0]
+
+    @property
+    def n(self) -> int:
+        return self.Bc.shape[1]
+
+    @property
+    def m(self) -> int:
+        return self.Cc.shape[0]
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        names = []
+        for key in ("Ac", "Bc", "Cc", "Dc"):
+            M = getattr(self, key)
+            names += [f"{key}[{i},{j}]" for i in range(M.shape[0]) for j in range(M.shape[1])]
+        return tuple(names)
+
+    @property
+    def parameters(self) -> np.ndarray:
+        return np.concatenate([getattr(self, k).ravel() for k in ("Ac", "Bc", "Cc", "Dc")])
+
+    def with_parameters(self, p) -> "DynamicController":
+        p = as_vector("parameters", p, size=self.parameters.size)
+        out, i = {}, 0
+        for key in ("Ac", "Bc", "Cc", "Dc"):
+            shape = getattr(self, key).shape
+            size = shape[0] * shape[1]
+            out[key] = p[i:i + size].reshape(shape)
+            i += size
+        return DynamicController(**out)
+
+
+@dataclass(frozen=True)
+class ArtificialDelayController:
+    """The thesis's controller with an artificial delay, eq. (3.11).
+
+    ``xc' = Ac xc(t - tau_c) + Bc x(t - tau_s)``, ``u = Cc xc(t - tau_a)``.
+    The thesis's scalar case is ``Ac = [[a_c]], Bc = [[b_c]], Cc = [[1]]``.
+    The design parameters are ``Ac`` and ``Bc``; ``Cc`` is fixed
+    (default identity) and ``tau_c`` is part of the controller.
+
+    Examples
+    --------
+    Example 3.4 (Appendix C.1 convention ``K = [k1, k2] = [b_c, a_c]``):
+
+    >>> c = ArtificialDelayController.scalar(a_c=-13.9439, b_c=-6.9719, tau_c=0.3565)
+    >>> c.parameters.tolist()
+    [-13.9439, -6.9719]
+    """
+
+    Ac: np.ndarray
+    Bc: np.ndarray
+    tau_c: float = 0.0
+    Cc: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        Ac = as_matrix("Ac", self.Ac, square=True)
+        nc = Ac.shape[0]
+        Bc = as_matrix("Bc", self.Bc, rows=nc)
+        Cc = np.eye(nc) if self.Cc is None else self.Cc
+        Cc = as_matrix("Cc", Cc, cols=nc)
+        object.__setattr__(self, "Ac", Ac)
+        object.__setattr__(self, "Bc", Bc)
+        object.__setattr__(self, "Cc", Cc)
+        object.__setattr__(self, "tau_c", as_delay("tau_c", self.tau_c))
+
+    @classmethod
+    def scalar(cls, a_c: float, b_c: float, tau_c: float = 0.0) -> "ArtificialDelayController":
+        """Scalar controller ``xc' = a_c xc(t - tau_c) + b_c x(t - tau_s), u = xc(t - tau_a)``."""
+        return cls(Ac=[[a_c]], Bc=[[b_c]], tau_c=tau_c)
+
+    @property
+    def order(self) -> int:
+        return self.Ac.shape[0]
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        names = []
+        for key in ("Ac", "Bc"):
+            M = getattr(self, key)
+            names += [f"{key}[{i},{j}]" for i in range(M.shape[0]) for j in range(M.shape[1])]
+        return tuple(names)
+
+    @property
+    def parameters(self) -> np.ndarray:
+        """Flat parameters ``(Ac, Bc)``; for the scalar case ``[a_c, b_c]``."""
+        return np.concatenate([self.Ac.ravel(), self.Bc.ravel()])
+
+    def with_parameters(self, p) -> "ArtificialDelayController":
+        p = as_vector("parameters", p, size=self.Ac.size + self.Bc.size)
+        nA = self.Ac.size
+        return replace(self, Ac=p[:nA].reshape(self.Ac.shape), Bc=p[nA:].reshape(self.Bc.shape))
+
+    def with_tau_c(self, tau_c: float) -> "ArtificialDelayController":
+        return replace(self, tau_c=tau_c)
+
+
+Controller = Union[StaticGain, DynamicController, ArtificialDelayController]
+
+
+def _check_dims(n: int, m: int, controller: Controller) -> None:
+    if isinstance(controller, StaticGain):
+        if controller.K.shape != (m, n):
+            raise DimensionError(f"static gain K has shape {controller.K.shape}; expected ({m}, {n}) for this plant")
+    elif isinstance(controller, DynamicController):
+        if controller.n != n or controller.m != m:
+            raise DimensionError(
+                f"dynamic controller maps {controller.n} states to {controller.m} inputs; "
+                f"the plant has n={n}, m={m}"
+            )
+    elif isinstance(controller, ArtificialDelayController):
+        if controller.Bc.shape[1] != n or controller.Cc.shape[0] != m:
+            raise DimensionError(
+                f"artificial-delay controller has Bc {controller.Bc.shape} and Cc {controller.Cc.shape}; "
+                f"expected Bc with {n} columns and Cc with {m} rows"
+            )
+    else:
+        raise TypeError(f"unknown controller type {type(controller).__name__}")
+
+
+def uncertain_closed_loop(plant: UncertainPlant, controller: Controller) -> tuple[np.ndarray, np.ndarray]:
+    """Closed loop ``x_cl' = (M0 + r M1) x_cl`` of an uncertain plant.
+
+    Static ``u = K x``: ``M0 = A + B K``, ``M1 = dA + dB K``.
+    Dynamic, state ``(x, z)``::
+
+        M0 = [[A + B Dc, B Cc], [Bc, Ac]],   M1 = [[dA + dB Dc, dB Cc], [0, 0]]
+
+    Examples
+    --------
+    Example 2.1 with the thesis's controller (2.25) reproduces eq. (2.26):
+
+    >>> p = UncertainPlant(A=[[1, -1], [1, 2]], B=[[-1], [-2]], dB=[[1], [0]])
+    >>> c = DynamicController(Ac=[[-2.3592]], Bc=[[-122.5501, 12.0676]],
+    ...                       Cc=[[0.8173]], Dc=[[-40.8416, 51.1517]])
+    >>> M0, M1 = uncertain_closed_loop(p, c)
+    >>> M0[0].round(4).tolist(), M1[0].round(4).tolist()
+    ([41.8416, -52.1517, -0.8173], [-40.8416, 51.1517, 0.8173])
+    """
+    _check_dims(plant.n, plant.m, controller)
+    A, B, dA, dB = plant.A, plant.B, plant.dA, plant.dB
+    if isinstance(controller, StaticGain):
+        K = controller.K
+        return A + B @ K, dA + dB @ K
+    if isinstance(controller, DynamicController):
+        c = controller
+        nc = c.order
+        M0 = np.block([[A + B @ c.Dc, B @ c.Cc], [c.Bc, c.Ac]])
+        M1 = np.block([[dA + dB @ c.Dc, dB @ c.Cc], [np.zeros((nc, plant.n)), np.zeros((nc, nc))]])
+        return M0, M1
+    raise TypeError("uncertain_closed_loop takes a StaticGain or a DynamicController")
+
+
+def delay_closed_loop(plant: DelayedFeedbackPlant, controller: Controller) -> DelaySystem:
+    """Closed loop of a delayed-feedback plant as a :class:`DelaySystem`.
+
+    * static (eq. 3.4): ``x' = A x + B K x(t - tau_a - tau_s)``;
+    * dynamic (eqs. 3.8, 3.10), state ``(x, z)``::
+
+        x' = A x + B Cc z(t - tau_a) + B Dc x(t - tau_a - tau_s)
+        z' = Ac z + Bc x(t - tau_s)
+
+    * artificial delay (eqs. 3.13, 3.24, 3.31), state ``(x, xc)``::
+
+        x'  = A x + B Cc xc(t - tau_a)
+        xc' = Ac xc(t - tau_c) + Bc x(t - tau_s)
+
+    Examples
+    --------
+    Example 3.4 (all delays 0.3565) gives eq. (3.14):
+
+    >>> p = DelayedFeedbackPlant.scalar(a=2, b=1, tau_a=0.3565, tau_s=0.3565)
+    >>> c = ArtificialDelayController.scalar(a_c=-13.9439, b_c=-6.9719, tau_c=0.3565)
+    >>> s = delay_closed_loop(p, c)
+    >>> s.delays, s.A0.tolist(), s.matrices[0].tolist()
+    ((0.3565,), [[2.0, 0.0], [0.0, 0.0]], [[0.0, 1.0], [-6.9719, -13.9439]])
+    """
+    n, m = plant.n, plant.m
+    _check_dims(n, m, controller)
+    A, B, ta, ts = plant.A, plant.B, plant.tau_a, plant.tau_s
+    if isinstance(controller, StaticGain):
+        return DelaySystem(A, [(B @ controller.K, ta + ts)])
+    if isinstance(controller, DynamicController):
+        c = controller
+        nc = c.order
+        N = n + nc
+        A0 = np.zeros((N, N))
+        A0[:n, :n] = A
+        A0[n:, n:] = c.Ac
+        Ta = np.zeros((N, N))
+        Ta[:n, n:] = B @ c.Cc
+        Tas = np.zeros((N, N))
+        Tas[:n, :n] = B @ c.Dc
+        Ts = np.zeros((N, N))
+        Ts[n:, :n] = c.Bc
+        return DelaySystem(A0, [(Ta, ta), (Tas, ta + ts), (Ts, ts)])
+    if isinstance(controller, ArtificialDelayController):
+        c = controller
+        nc = c.order
+        N = n + nc
+        A0 = np.zeros((N, N))
+        A0[:n, :n] = A
+        Ta = np.zeros((N, N))
+        Ta[:n, n:] = B @ c.Cc
+        Tc = np.zeros((N, N))
+        Tc[n:, n:] = c.Ac
+        Ts = np.zeros((N, N))
+        Ts[n:, :n] = c.Bc
+        return DelaySystem(A0, [(Ta, ta), (Tc, c.tau_c), (Ts, ts)])
+    raise TypeError(f"unknown controller type {type(controller).__name__}")
+
+
+def delay_closed_loop_jacobian(plant: DelayedFeedbackPlant, controller: Controller) -> tuple[DelaySystem, ...]:
+    """Derivative of the closed loop with respect to each controller parameter.
+
+    The closed loop is affine in ``controller.parameters``; the ``j``-th
+    returned system holds ``d A0 / d p_j`` and ``d A_k / d p_j`` on the same
+    delays, so that ``d Delta(lam) / d p_j = D_j.char_matrix(lam) - lam I``.
+
+    Examples
+    --------
+    >>> p = DelayedFeedbackPlant.scalar(a=2, b=1, tau_a=0.3, tau_s=0.3)
+    >>> J = delay_closed_loop_jacobian(p, StaticGain([[-2.0]]))
+    >>> J[0].matrices[0].tolist()
+    [[1.0]]
+    """
+    zero_plant = DelayedFeedbackPlant(np.zeros_like(plant.A), plant.B, plant.tau_a, plant.tau_s)
+    p0 = controller.parameters
+    out = []
+    for j in range(p0.size):
+        e = np.zeros(p0.size)
+        e[j] = 1.0
+        out.append(delay_closed_loop(zero_plant, controller.with_parameters(e)))
+    return tuple(out)

@@ -1,0 +1,40 @@
+"""Exception classes of synth.
+
+Every class subclasses a built-in so that ``except ValueError`` keeps working
+for callers that do not know synth's own names.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "SynthError",
+    "DimensionError",
+    "InvalidValueError",
+    "NotHurwitzError",
+    "ProblemFileError",
+    "SolverError",
+]
+
+
+class SynthError(Exception):
+    """Base class of every error raised on purpose by synth."""
+
+
+class DimensionError(SynthError, ValueError):
+    """A matrix has the wrong shape or dimensions do not match."""
+
+
+class InvalidValueError(SynthError, ValueError):
+    """A value is NaN/inf, negative where it must not be, or out of range."""
+
+
+class NotHurwitzError(SynthError, ValueError):
+    """A matrix (or delay system) that must be stable is not."""
+
+
+class ProblemFileError(SynthError, ValueError):
+    """A problem file is missing, malformed, or has unknown/missing fields."""
+
+
+class SolverError(SynthError, RuntimeError):
+    """A numerical back-end failed in a way that cannot be expressed as a result."""

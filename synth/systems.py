@@ -1,0 +1,289 @@
+"""Frozen plant and system descriptions.
+
+* :class:`UncertainPlant` -- ``x' = (A + r dA) x + (B + r dB) u`` (chapter 2).
+* :class:`DelaySystem` -- ``x' = A0 x(t) + sum_k A_k x(t - tau_k)`` (chapter 3).
+* :class:`DelayedFeedbackPlant` -- ``x' = A x + B u(t - tau_a)`` measured as
+  ``x(t - tau_s)`` (chapter 3 loops; closed by :mod:`synth.controllers`).
+
+All are validated once in ``__post_init__`` and are immutable afterwards.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Iterable
+
+import numpy as np
+
+from ._validate import as_delay, as_matrix
+from .errors import DimensionError, InvalidValueError
+
+__all__ = ["UncertainPlant", "DelaySystem", "DelayedFeedbackPlant", "as_state_space"]
+
+#: Delays closer than this (relative to the largest delay) are merged.
+DELAY_MERGE_RTOL = 1e-12
+
+
+def as_state_space(plant: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``(A, B)`` from a python-control ``StateSpace`` or an ``(A, B)`` pair.
+
+    Examples
+    --------
+    >>> A, B = as_state_space(([[0.0]], [[1.0]]))
+    >>> A.shape, B.shape
+    ((1, 1), (1, 1))
+    """
+    if hasattr(plant, "A") and hasattr(plant, "B"):
+        if getattr(plant, "dt", 0) not in (0, None):
+            raise InvalidValueError("plant must be a continuous-time state-space system (dt=0)")
+        A, B = plant.A, plant.B
+    else:
+        try:
+            A, B = plant
+        except (TypeError, ValueError):
+            raise DimensionError("plant must be a StateSpace object or a pair (A, B)") from None
+    A = as_matrix("A", A, square=True)
+    B = as_matrix("B", B, rows=A.shape[0], cols=None if np.ndim(B) != 1 else 1)
+    return A, B
+
+
+@dataclass(frozen=True)
+class UncertainPlant:
+    """Plant with one time-invariant uncertain scalar ``r``.
+
+    ``x' = (A + r dA) x + (B + r dB) u``.
+
+    Parameters
+    ----------
+    A : (n, n) array_like
+    B : (n, m) array_like
+    dA : (n, n) array_like, optional
+        Direction of the uncertainty in ``A`` (default zero).
+    dB : (n, m) array_like, optional
+        Direction of the uncertainty in ``B`` (default zero).
+
+    Examples
+    --------
+    Example 2.1 of the thesis, ``b1 = -1 + r``:
+
+    >>> p = UncertainPlant(A=[[1, -1], [1, 2]], B=[[-1], [-2]], dB=[[1], [0]])
+    >>> p.n, p.m
+    (2, 1)
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    dA: np.ndarray | None = None
+    dB: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        A = as_matrix("A", self.A, square=True)
+        n = A.shape[0]
+        B = as_matrix("B", self.B, rows=n, cols=1 if np.ndim(self.B) == 1 else None)
+        m = B.shape[1]
+        dA = np.zeros((n, n)) if self.dA is None else self.dA
+        dB = np.zeros((n, m)) if self.dB is None else self.dB
+        dA = as_matrix("dA", dA, rows=n, cols=n)
+        dB = as_matrix("dB", dB, rows=n, cols=m)
+        if not (np.any(dA) or np.any(dB)):
+            raise InvalidValueError("uncertain plant needs a non-zero dA or dB (the direction of r)")
+        for key, val in (("A", A), ("B", B), ("dA", dA), ("dB", dB)):
+            object.__setattr__(self, key, val)
+
+    @property
+    def n(self) -> int:
+        """State dimension."""
+        return self.A.shape[0]
+
+    @property
+    def m(self) -> int:
+        """Input dimension."""
+        return self.B.shape[1]
+
+    def at(self, r: float) -> tuple[np.ndarray, np.ndarray]:
+        """Return ``(A + r dA, B + r dB)``."""
+        return self.A + r * self.dA, self.B + r * self.dB
+
+
+def _normalize_delay_terms(n: int, A0: np.ndarray, terms: Iterable) -> tuple[np.ndarray, tuple[float, ...], tuple[np.ndarray, ...]]:
+    """Fold zero delays into ``A0``, merge equal delays, sort by delay."""
+    try:
+        terms = list(terms)
+    except TypeError:
+        raise DimensionError("delay terms must be a sequence of (matrix, tau) pairs") from None
+    A0 = np.array(A0, dtype=float)
+    merged: dict[float, np.ndarray] = {}
+    for k, term in enumerate(terms, start=1):
+        try:
+            Ak, tau = term
+        except (TypeError, ValueError):
+            raise DimensionError(f"delay term {k} must be a pair (A{k}, tau{k})") from None
+        Ak = as_matrix(f"A{k}", Ak, rows=n, cols=n)
+        tau = as_delay(f"tau{k}", tau)
+        if tau == 0.0:
+            A0 = A0 + Ak
+            continue
+        for t in merged:
+            if abs(t - tau) <= DELAY_MERGE_RTOL * max(t, tau):
+                merged[t] = merged[t] + Ak
+                break
+        else:
+            merged[tau] = np.array(Ak)
+    taus = tuple(sorted(merged))
+    mats = []
+    for t in taus:
+        M = merged[t]
+        M.setflags(write=False)
+        mats.append(M)
+    A0.setflags(write=False)
+    return A0, taus, tuple(mats)
+
+
+@dataclass(frozen=True, init=False)
+class DelaySystem:
+    """Linear retarded delay system ``x' = A0 x(t) + sum_k A_k x(t - tau_k)``.
+
+    Zero delays are folded into ``A0``; equal delays are merged; the terms are
+    sorted by increasing delay.  Terms whose matrix is exactly zero are kept
+    (they carry no dynamics but keep the structure of a parametric family).
+
+    Parameters
+    ----------
+    A0 : (n, n) array_like
+    terms : sequence of (A_k, tau_k)
+        Delayed terms, ``tau_k >= 0`` finite.
+
+    Raises
+    ------
+    DimensionError
+        Non-square ``A0`` or a term of another size.
+    InvalidValueError
+        NaN/inf entries, or a negative / non-finite delay.
+
+    Examples
+    --------
+    >>> s = DelaySystem([[2.0]], [([[-2.1]], 0.4)])
+    >>> s.n, s.delays
+    (1, (0.4,))
+    >>> DelaySystem([[0.0]], [([[1.0]], 0.0)]).A0.tolist()  # zero delay folds in
+    [[1.0]]
+    """
+
+    A0: np.ndarray
+    delays: tuple[float, ...]
+    matrices: tuple[np.ndarray, ...]
+
+    def __init__(self, A0: Any, terms: Iterable = ()) -> None:
+        A0 = as_matrix("A0", A0, square=True)
+        A0, taus, mats = _normalize_delay_terms(A0.shape[0], A0, terms)
+        object.__setattr__(self, "A0", A0)
+        object.__setattr__(self, "delays", taus)
+        object.__setattr__(self, "matrices", mats)
+
+    @property
+    def n(self) -> int:
+        """State dimension."""
+        return self.A0.shape[0]
+
+    @property
+    def tau_max(self) -> float:
+        """Largest delay (0.0 for an ODE)."""
+        return self.delays[-1] if self.delays else 0.0
+
+    @property
+    def terms(self) -> tuple[tuple[np.ndarray, float], ...]:
+        """The delayed terms as ``((A1, tau1), ...)``."""
+        return tuple(zip(self.matrices, self.delays))
+
+    def char_matrix(self, lam: complex) -> np.ndarray:
+        """Characteristic matrix ``Delta(lam) = lam I - A0 - sum_k A_k exp(-lam tau_k)``."""
+        D = lam * np.eye(self.n, dtype=complex) - self.A0
+        for Ak, tk in zip(self.matrices, self.delays):
+            D = D - Ak * np.exp(-lam * tk)
+        return D
+
+    def char_matrix_derivative(self, lam: complex) -> np.ndarray:
+        """``Delta'(lam) = I + sum_k tau_k A_k exp(-lam tau_k)``."""
+        D = np.eye(self.n, dtype=complex)
+        for Ak, tk in zip(self.matrices, self.delays):
+            D = D + tk * Ak * np.exp(-lam * tk)
+        return D
+
+    def with_delays_scaled(self, factor: float) -> "DelaySystem":
+        """The same matrices with every delay multiplied by ``factor >= 0``."""
+        factor = as_delay("factor", factor)
+        return DelaySystem(self.A0, [(M, t * factor) for M, t in zip(self.matrices, self.delays)])
+
+    def at_zero_delay(self) -> np.ndarray:
+        """``A0 + sum_k A_k``: the system matrix when every delay is zero."""
+        return self.A0 + sum(self.matrices, np.zeros_like(self.A0))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, DelaySystem):
+            return NotImplemented
+        return (
+            self.delays == other.delays
+            and np.array_equal(self.A0, other.A0)
+            and all(np.array_equal(a, b) for a, b in zip(self.matrices, other.matrices))
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"DelaySystem(n={self.n}, delays={self.delays})"
+
+
+@dataclass(frozen=True)
+class DelayedFeedbackPlant:
+    """Plant with actuation and sensing delays.
+
+    ``x' = A x(t) + B u(t - tau_a)``, state measured as ``x(t - tau_s)``.
+    The thesis's chapter-3 plant is the scalar case ``A = [[a]], B = [[b]]``.
+
+    Parameters
+    ----------
+    A : (n, n) array_like
+    B : (n, m) array_like
+    tau_a, tau_s : float
+        Actuation and sensing delays, finite and non-negative.
+
+    Examples
+    --------
+    >>> p = DelayedFeedbackPlant.scalar(a=2.0, b=1.0, tau_a=0.3, tau_s=0.25)
+    >>> p.n, p.tau_a + p.tau_s
+    (1, 0.55)
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    tau_a: float = 0.0
+    tau_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        A = as_matrix("A", self.A, square=True)
+        B = as_matrix("B", self.B, rows=A.shape[0], cols=1 if np.ndim(self.B) == 1 else None)
+        object.__setattr__(self, "A", A)
+        object.__setattr__(self, "B", B)
+        object.__setattr__(self, "tau_a", as_delay("tau_a", self.tau_a))
+        object.__setattr__(self, "tau_s", as_delay("tau_s", self.tau_s))
+
+    @classmethod
+    def scalar(cls, a: float, b: float, tau_a: float = 0.0, tau_s: float = 0.0) -> "DelayedFeedbackPlant":
+        """The thesis's scalar plant ``x' = a x + b u(t - tau_a)``."""
+        return cls(A=[[a]], B=[[b]], tau_a=tau_a, tau_s=tau_s)
+
+    @property
+    def n(self) -> int:
+        return self.A.shape[0]
+
+    @property
+    def m(self) -> int:
+        return self.B.shape[1]
+
+    def with_delays(self, tau_a: float | None = None, tau_s: float | None = None) -> "DelayedFeedbackPlant":
+        """A copy with other delays."""
+        return DelayedFeedbackPlant(
+            self.A, self.B,
+            self.tau_a if tau_a is None else tau_a,
+            self.tau_s if tau_s is None else tau_s,
+        )
