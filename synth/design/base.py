@@ -1,9 +1,11 @@
 """What every example runner returns (the contract between design and report).
 
-A runner ``run(problem, *, executor, progress) -> ExampleResult`` lives in
-``synth/design/uncertain/runner.py`` (chapter 2) and
+A runner ``run(problem, *, executor=None, progress=False) -> ExampleResult``
+lives in ``synth/design/uncertain/runner.py`` (chapter 2) and
 ``synth/design/delay/runner.py`` (chapter 3); :func:`synth.api.solve`
-dispatches to it by ``problem.kind``.
+dispatches to it by ``problem.kind``.  The report section of an example is
+made by ``synth/report/ch2.py`` / ``ch3.py``:
+``render(result, outdir) -> (markdown: str, figures: list[str])``.
 """
 
 from __future__ import annotations
@@ -31,10 +33,9 @@ class ExampleResult:
         Rows ``{"item", "thesis", "synth", "status", "evidence"}`` for the
         report's thesis-vs-synth table; ``status`` is one of
         ``"reproduced"``, ``"differs"``, ``"beaten"``.
-    figures : list of str
-        Paths of the PNG files written (relative to the report folder).
-    markdown : str
-        The example's section of ``reports/README.md``.
+    artifacts : dict
+        Extra data a report section needs (histories, tracked roots, ...),
+        not written to results.json.
     timings : dict
         Wall-clock seconds of named stages.
     problem : Any
@@ -45,7 +46,6 @@ class ExampleResult:
     designs: list[dict[str, Any]]
     sweeps: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
     comparisons: list[dict[str, Any]] = field(default_factory=list)
-    figures: list[str] = field(default_factory=list)
-    markdown: str = ""
+    artifacts: dict[str, Any] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     problem: Any = None
