@@ -343,9 +343,12 @@ def delay_closed_loop_jacobian(plant: DelayedFeedbackPlant, controller: Controll
     """
     zero_plant = DelayedFeedbackPlant(np.zeros_like(plant.A), plant.B, plant.tau_a, plant.tau_s)
     p0 = controller.parameters
+    # constant part (e.g. B Cc of the artificial-delay loop, where Cc is fixed)
+    base = delay_closed_loop(zero_plant, controller.with_parameters(np.zeros(p0.size)))
     out = []
     for j in range(p0.size):
         e = np.zeros(p0.size)
         e[j] = 1.0
-        out.append(delay_closed_loop(zero_plant, controller.with_parameters(e)))
+        s = delay_closed_loop(zero_plant, controller.with_parameters(e))
+        out.append(DelaySystem(s.A0 - base.A0, [(M - M0, t) for M, M0, t in zip(s.matrices, base.matrices, s.delays)]))
     return tuple(out)
