@@ -1,5 +1,25 @@
-"""Independent verifiers: Lemma 2.1, delay margins, simulation."""
+"""Independent verifiers: Lemma 2.1, delay margins, simulation.
 
+Nothing here imports :mod:`synth.design`; :mod:`synth.spectrum` is used by the
+ray margin only.
+"""
+
+from .lemma21 import ToleranceInterval as ToleranceInterval
 from .lemma21 import tolerable_bound as tolerable_bound
+from .lemma21 import tolerable_interval as tolerable_interval
+from .margin import DelayMarginResult as DelayMarginResult
+from .margin import delay_margin as delay_margin
+from .ray import ray_delay_margin as ray_delay_margin
+from .simulate import SimulationResult as SimulationResult
+from .simulate import simulate as simulate
 
-__all__ = ["tolerable_bound"]
+__all__ = [
+    "DelayMarginResult",
+    "SimulationResult",
+    "ToleranceInterval",
+    "delay_margin",
+    "ray_delay_margin",
+    "simulate",
+    "tolerable_bound",
+    "tolerable_interval",
+]

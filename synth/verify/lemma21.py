@@ -1,38 +1,256 @@
 """Lemma 2.1 of the thesis (Fu & Barmish 1988): tolerable uncertainty interval.
 
 For Hurwitz ``M0``, ``M0 + r M1`` is Hurwitz for every ``r`` in
-``(r_min, r_max)`` with::
+``(r_min, r_max)``.  An eigenvalue of ``M(r) = M0 + r M1`` reaches the
+imaginary axis exactly when two eigenvalues satisfy ``mu_i + mu_j = 0``
+(a pair ``+-j w`` or an eigenvalue at 0).  Two equivalent tests:
 
-    H     = -(M0 (+) M0)^{-1} (M1 (+) M1)          ((+) the Kronecker sum)
-    r_max = 1 / lambda_max^+(H),   r_min = 1 / lambda_min^-(H)
+``method="kronecker"`` (the thesis's form)::
 
-where ``lambda_max^+`` is the largest positive real eigenvalue of ``H``
-(``0+`` if none: ``r_max = +inf``) and ``lambda_min^-`` the most negative
-real eigenvalue (``0-`` if none: ``r_min = -inf``).  An eigenvalue of ``M0 +
-r M1`` crossing the imaginary axis makes ``M(r) (+) M(r)`` singular, which
-is what the real eigenvalues of ``H`` detect.
+    H = -(M0 (+) M0)^{-1} (M1 (+) M1),      (+) the Kronecker sum, size n^2
+
+``method="bialternate"`` (guardian map, Saydy, Tits & Abed 1990)::
+
+    H_c = -(M0 (.) M0)^{-1} (M1 (.) M1),    (.) the bialternate sum, size n(n-1)/2
+    H_0 = -M0^{-1} M1                        (real crossings, det M(r) = 0)
+
+``M (.) M`` is ``M (+) M`` restricted to antisymmetric tensors; its eigenvalues
+are ``mu_i + mu_j`` for ``i < j``.  In both cases the crossing values are
+``r = 1 / lambda`` over the real eigenvalues ``lambda`` of the test matrices:
+``r_max = 1 / lambda_max^+`` and ``r_min = 1 / lambda_min^-`` (``+-inf`` where
+no eigenvalue of that sign exists).
+
+Numerics.  Test matrices are singular whenever ``M1`` is (a rank-one
+uncertainty makes most of their eigenvalues exactly zero); rounding turns
+those zeros into ``~1e-11`` and would report spurious crossings at
+``|r| ~ 1e10``.  Eigenvalues with ``|lambda| <= zero_tol * rho`` (``rho`` the
+largest eigenvalue modulus) are therefore "no crossing", and every remaining
+candidate is *validated*: a candidate ``r`` at which ``M(r)`` is still clearly
+Hurwitz (spectral abscissa ``< -check_tol (1 + ||M(r)||)``) is not a crossing
+and is dropped.  The first genuine crossing on each side has spectral
+abscissa exactly 0, so validation never drops it.  ``bialternate`` is the
+default: the Kronecker form lists every complex-pair crossing twice (a double
+eigenvalue of ``H``), carries ``n`` more rounding zeros per zero of ``M1``
+(Example 2.3: spurious candidates at ``r ~ -5e10`` and ``-2e12`` that only
+the zero filter removes; the bialternate form has none), and is slower:
+measured single-threaded, 0.43 / 0.36 ms at ``n = 3``, 10 / 1.7 ms at
+``n = 12``, 90 / 19 ms at ``n = 20`` (Kronecker / bialternate,
+``python -m synth.bench.verify``).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import scipy.linalg as sla
 
-from .._validate import as_matrix
-from ..errors import DimensionError, NotHurwitzError
+from .._validate import as_matrix, as_scalar
+from ..errors import DimensionError, InvalidValueError, NotHurwitzError
 
-__all__ = ["tolerable_bound", "kronecker_sum"]
+__all__ = [
+    "ToleranceInterval",
+    "tolerable_bound",
+    "tolerable_interval",
+    "kronecker_sum",
+    "bialternate_sum",
+    "crossing_candidates",
+]
+
+METHODS = ("bialternate", "kronecker")
 
 
 def kronecker_sum(M: np.ndarray) -> np.ndarray:
-    """``M (+) M = M (x) I + I (x) M``."""
+    """``M (+) M = M (x) I + I (x) M`` (eigenvalues ``mu_i + mu_j``, all ``i, j``).
+
+    Examples
+    --------
+    >>> kronecker_sum(np.diag([1.0, 2.0])).diagonal().tolist()
+    [2.0, 3.0, 3.0, 4.0]
+    """
     n = M.shape[0]
     eye = np.eye(n)
     return np.kron(M, eye) + np.kron(eye, M)
 
 
-def tolerable_bound(M0, M1, *, imag_tol: float = 1e-9, zero_tol: float = 1e-12) -> tuple[float, float]:
+def bialternate_sum(M: np.ndarray) -> np.ndarray:
+    """Bialternate sum ``M (.) M`` of size ``n(n-1)/2`` (eigenvalues ``mu_i + mu_j``, ``i < j``).
+
+    It is ``M (+) M`` acting on the basis ``e_p ^ e_q`` (``p < q``) of
+    antisymmetric tensors: ``(M (+) M)(e_i ^ e_j) = M e_i ^ e_j + e_i ^ M e_j``.
+
+    Examples
+    --------
+    >>> np.sort(np.linalg.eigvals(bialternate_sum(np.diag([1.0, 2.0, 4.0]))).real).tolist()
+    [3.0, 5.0, 6.0]
+    """
+    M = np.asarray(M, dtype=float)
+    n = M.shape[0]
+    p, q = np.triu_indices(n, k=1)
+    m = p.size
+    L = np.zeros((m, m))
+    if m == 0:
+        return L
+    index = -np.ones((n, n), dtype=int)
+    index[p, q] = np.arange(m)
+    index[q, p] = np.arange(m)
+    sign = np.zeros((n, n))
+    sign[p, q] = 1.0
+    sign[q, p] = -1.0
+    # column c = (i, j): M e_i ^ e_j = sum_k M[k, i] e_k ^ e_j ; e_i ^ M e_j = sum_k M[k, j] e_i ^ e_k
+    cols = np.repeat(np.arange(m), n)
+    I, J, K = np.repeat(p, n), np.repeat(q, n), np.tile(np.arange(n), m)
+    first = K != J
+    np.add.at(L, (index[K[first], J[first]], cols[first]), sign[K[first], J[first]] * M[K[first], I[first]])
+    second = K != I
+    np.add.at(L, (index[I[second], K[second]], cols[second]), sign[I[second], K[second]] * M[K[second], J[second]])
+    return L
+
+
+def _real_inverse_eigs(K0: np.ndarray, K1: np.ndarray, imag_tol: float, zero_tol: float) -> np.ndarray:
+    """Real eigenvalues of ``-K0^{-1} K1`` that are not rounding zeros, as ``r = 1 / lambda``."""
+    if K0.size == 0:
+        return np.zeros(0)
+    H = -sla.solve(K0, K1, check_finite=False)
+    ev = np.linalg.eigvals(H)
+    rho = float(np.max(np.abs(ev)))
+    if rho == 0.0:
+        return np.zeros(0)
+    real = ev[np.abs(ev.imag) <= imag_tol * np.abs(ev)].real
+    real = real[np.abs(real) > zero_tol * rho]
+    return 1.0 / real
+
+
+def crossing_candidates(
+    M0, M1, *, method: str = "bialternate", imag_tol: float = 1e-6, zero_tol: float = 1e-9
+) -> np.ndarray:
+    """Sorted candidate values ``r`` at which ``M0 + r M1`` may have an imaginary-axis eigenvalue.
+
+    Candidates are ``1 / lambda`` over the real eigenvalues of the test
+    matrices of :func:`tolerable_bound` (not yet validated).
+
+    Examples
+    --------
+    ``diag(r - 1, -2)``: ``det M(r) = 0`` at ``r = 1``, ``mu_1 + mu_2 = 0`` at ``r = 3``
+    (a candidate only: ``M(3)`` is already unstable):
+
+    >>> crossing_candidates(np.diag([-1.0, -2.0]), np.diag([1.0, 0.0])).tolist()
+    [1.0, 3.0]
+    """
+    M0 = np.asarray(M0, dtype=float)
+    M1 = np.asarray(M1, dtype=float)
+    if method == "kronecker":
+        r = _real_inverse_eigs(kronecker_sum(M0), kronecker_sum(M1), imag_tol, zero_tol)
+    elif method == "bialternate":
+        r = np.concatenate([
+            _real_inverse_eigs(bialternate_sum(M0), bialternate_sum(M1), imag_tol, zero_tol),
+            _real_inverse_eigs(M0, M1, imag_tol, zero_tol),
+        ])
+    else:
+        raise InvalidValueError(f"method must be one of {METHODS}; got {method!r}")
+    return np.sort(r)
+
+
+def _abscissa(M: np.ndarray) -> float:
+    return float(np.max(np.linalg.eigvals(M).real))
+
+
+def _first_crossing(M0, M1, cands: np.ndarray, check_tol: float, sign: float) -> tuple[float, complex]:
+    """Smallest ``|r|`` candidate (one sign) at which ``M0 + r M1`` is not clearly Hurwitz.
+
+    Returns ``(r, mu)`` with ``mu`` the eigenvalue of ``M(r)`` nearest the
+    imaginary axis (``Im mu >= 0``), or ``(sign * inf, nan)``.
+    """
+    for r in cands[np.argsort(np.abs(cands))]:
+        M = M0 + r * M1
+        ev = np.linalg.eigvals(M)
+        if np.max(ev.real) >= -check_tol * (1.0 + np.linalg.norm(M, 2)):
+            mu = ev[np.argmin(np.abs(ev.real))]
+            return float(r), complex(mu.real, abs(mu.imag))
+    return float(np.copysign(np.inf, sign)), complex(np.nan, np.nan)
+
+
+@dataclass(frozen=True)
+class ToleranceInterval:
+    """Lemma 2.1 interval with the crossing at each end.
+
+    Attributes
+    ----------
+    r_min, r_max : float
+        ``M0 + r M1`` is Hurwitz exactly on ``(r_min, r_max)``; ``-inf``/``+inf``
+        where no crossing exists.
+    mu_min, mu_max : complex
+        Eigenvalue of ``M(r_min)`` / ``M(r_max)`` on the imaginary axis
+        (``0`` for a real crossing, ``j w`` for a pair); ``nan`` at an infinite end.
+    method : str
+    candidates : tuple of float
+        Every real crossing candidate ``1 / lambda`` (before validation).
+    """
+
+    r_min: float
+    r_max: float
+    mu_min: complex
+    mu_max: complex
+    method: str
+    candidates: tuple[float, ...]
+
+    def __iter__(self):
+        return iter((self.r_min, self.r_max))
+
+
+def tolerable_interval(
+    M0,
+    M1,
+    *,
+    method: str = "bialternate",
+    imag_tol: float = 1e-6,
+    zero_tol: float = 1e-9,
+    check_tol: float = 1e-7,
+) -> ToleranceInterval:
+    """:func:`tolerable_bound` with the crossing eigenvalues and the candidates.
+
+    Same parameters, equation and errors as :func:`tolerable_bound`.
+
+    Examples
+    --------
+    ``[[-1, 1], [-1, -1]] + r I``: the pair ``r - 1 +- j`` crosses at ``r = 1``, ``mu = j``:
+
+    >>> iv = tolerable_interval([[-1, 1], [-1, -1]], np.eye(2))
+    >>> round(iv.r_max, 12), complex(round(iv.mu_max.real, 12), round(iv.mu_max.imag, 12)), iv.r_min
+    (1.0, 1j, -inf)
+    >>> r_min, r_max = iv
+    """
+    M0 = as_matrix("M0", M0, square=True)
+    M1 = as_matrix("M1", M1, square=True)
+    if M0.shape != M1.shape:
+        raise DimensionError(f"M0 and M1 must have the same shape; got {M0.shape} and {M1.shape}")
+    if method not in METHODS:
+        raise InvalidValueError(f"method must be one of {METHODS}; got {method!r}")
+    for name, val in (("imag_tol", imag_tol), ("zero_tol", zero_tol), ("check_tol", check_tol)):
+        as_scalar(name, val, positive=True)
+    alpha = _abscissa(M0)
+    if alpha >= 0:
+        raise NotHurwitzError(f"M0 must be Hurwitz; its spectral abscissa is {alpha:.6g} >= 0")
+    cands = crossing_candidates(M0, M1, method=method, imag_tol=imag_tol, zero_tol=zero_tol)
+    r_max, mu_max = _first_crossing(M0, M1, cands[cands > 0], check_tol, +1.0)
+    r_min, mu_min = _first_crossing(M0, M1, cands[cands < 0], check_tol, -1.0)
+    return ToleranceInterval(r_min, r_max, mu_min, mu_max, method, tuple(float(c) for c in cands))
+
+
+def tolerable_bound(
+    M0,
+    M1,
+    *,
+    method: str = "bialternate",
+    imag_tol: float = 1e-6,
+    zero_tol: float = 1e-9,
+    check_tol: float = 1e-7,
+) -> tuple[float, float]:
     """Largest interval ``(r_min, r_max)`` around 0 on which ``M0 + r M1`` is Hurwitz.
+
+    Solves ``det(M(r) (+) M(r)) = 0`` (Kronecker form) or
+    ``det(M(r) (.) M(r)) det M(r) = 0`` (bialternate form) for the real ``r``
+    of smallest modulus on each side of 0, ``M(r) = M0 + r M1`` (Lemma 2.1).
 
     Parameters
     ----------
@@ -40,10 +258,18 @@ def tolerable_bound(M0, M1, *, imag_tol: float = 1e-9, zero_tol: float = 1e-12) 
         Hurwitz matrix (nominal closed loop).
     M1 : (n, n) array_like
         Direction of the uncertainty.
+    method : {"bialternate", "kronecker"}
+        Test matrices (see the module docstring); both give the same interval.
     imag_tol : float
-        Eigenvalues of ``H`` with ``|Im| <= imag_tol * max(1, |lam|)`` are real.
+        Eigenvalues ``lambda`` of the test matrix with ``|Im| <= imag_tol |lambda|``
+        are real (defective eigenvalues split by ``~sqrt(eps)``).
     zero_tol : float
-        Eigenvalues with ``|lam| <= zero_tol * ||H||`` are "no crossing".
+        Eigenvalues with ``|lambda| <= zero_tol * max|lambda|`` are rounding
+        zeros: no crossing.  Crossings with ``|r| > 1 / (zero_tol max|lambda|)``
+        are therefore reported as infinite.
+    check_tol : float
+        A candidate ``r`` is dropped when ``M(r)`` is clearly Hurwitz: spectral
+        abscissa ``< -check_tol (1 + ||M(r)||_2)``.
 
     Returns
     -------
@@ -54,6 +280,8 @@ def tolerable_bound(M0, M1, *, imag_tol: float = 1e-9, zero_tol: float = 1e-12) 
     ------
     DimensionError
         ``M0`` and ``M1`` are not square matrices of the same size.
+    InvalidValueError
+        NaN/inf entries, an unknown ``method`` or a non-positive tolerance.
     NotHurwitzError
         ``M0`` is not Hurwitz.
 
@@ -63,23 +291,12 @@ def tolerable_bound(M0, M1, *, imag_tol: float = 1e-9, zero_tol: float = 1e-12) 
 
     >>> tolerable_bound([[-1, 0], [0, -2]], [[1, 0], [0, 0]])
     (-inf, 1.0)
+
+    A pair crossing: ``[[-1, 1], [-1, -1]] + r I`` has eigenvalues ``r - 1 +- j``:
+
+    >>> r_min, r_max = tolerable_bound([[-1, 1], [-1, -1]], np.eye(2), method="kronecker")
+    >>> float(round(r_max, 12)), r_min
+    (1.0, -inf)
     """
-    M0 = as_matrix("M0", M0, square=True)
-    M1 = as_matrix("M1", M1, square=True)
-    if M0.shape != M1.shape:
-        raise DimensionError(f"M0 and M1 must have the same shape; got {M0.shape} and {M1.shape}")
-    alpha = float(np.max(np.linalg.eigvals(M0).real))
-    if alpha >= 0:
-        raise NotHurwitzError(f"M0 must be Hurwitz; its spectral abscissa is {alpha:.6g} >= 0")
-    K0 = kronecker_sum(M0)
-    K1 = kronecker_sum(M1)
-    H = -sla.solve(K0, K1)
-    ev = np.linalg.eigvals(H)
-    scale = max(1.0, float(np.max(np.abs(ev)))) if ev.size else 1.0
-    real = ev[np.abs(ev.imag) <= imag_tol * np.maximum(1.0, np.abs(ev))].real
-    real = real[np.abs(real) > zero_tol * scale]
-    pos = real[real > 0]
-    neg = real[real < 0]
-    r_max = 1.0 / pos.max() if pos.size else np.inf
-    r_min = 1.0 / neg.min() if neg.size else -np.inf
-    return float(r_min), float(r_max)
+    iv = tolerable_interval(M0, M1, method=method, imag_tol=imag_tol, zero_tol=zero_tol, check_tol=check_tol)
+    return iv.r_min, iv.r_max
