@@ -1,28 +1,70 @@
 """Executors for embarrassingly parallel work (sweeps, multi-start).
 
-Every executor has ``map(fn, items) -> list`` returning results in input
-order, so results are identical whichever executor ran them (the work items
-carry their own seeds).  ``fn`` must be a picklable top-level function.
+Every executor has ``map(fn, items, *, progress=False, desc=None) -> list``
+returning results **in input order**, so results are identical whichever
+executor ran them (the work items carry their own seeds).  ``fn`` must be a
+picklable top-level function for :class:`ProcessExecutor` and
+:class:`DaskExecutor`.
+
+* :class:`SerialExecutor` -- this process, one item after another;
+* :class:`ProcessExecutor` -- local processes (``synth ... --workers N``);
+* :class:`DaskExecutor` -- a ``dask.distributed`` cluster
+  (``--scheduler tcp://host:port``) or a ``LocalCluster`` made on request
+  (``--scheduler local``).  Dask is an optional extra (``pip install
+  ".[dask]"``), imported only when a :class:`DaskExecutor` is made.
+
+Every executor is a context manager; ``close()`` releases its workers.
 """
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, Callable, Iterable
 
-__all__ = ["SerialExecutor", "ProcessExecutor", "get_executor"]
+from .errors import InvalidValueError, SynthError
+
+__all__ = ["SerialExecutor", "ProcessExecutor", "DaskExecutor", "MissingDependencyError", "get_executor"]
+
+
+class MissingDependencyError(SynthError, ImportError):
+    """An optional dependency (e.g. ``dask.distributed``) is not installed."""
+
+
+def _bar(total: int, progress: bool, desc: str | None):
+    if not progress:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, leave=False)
 
 
 class SerialExecutor:
-    """Run items one after another in this process."""
+    """Run items one after another in this process.
+
+    Examples
+    --------
+    >>> SerialExecutor().map(abs, [-1, 2, -3])
+    [1, 2, 3]
+    """
 
     workers = 1
 
-    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> list:
-        return [fn(x) for x in items]
+    def map(self, fn: Callable[[Any], Any], items: Iterable[Any], *, progress: bool = False,
+            desc: str | None = None) -> list:
+        """``[fn(x) for x in items]``, with an optional tqdm progress bar."""
+        items = list(items)
+        bar = _bar(len(items), progress, desc)
+        out = []
+        for x in items:
+            out.append(fn(x))
+            if bar is not None:
+                bar.update()
+        if bar is not None:
+            bar.close()
+        return out
 
     def close(self) -> None:
-        pass
+        """Release resources (nothing to do here)."""
 
     def __enter__(self):
         return self
@@ -30,31 +72,143 @@ class SerialExecutor:
     def __exit__(self, *exc) -> None:
         self.close()
 
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(workers={self.workers})"
+
 
 class ProcessExecutor(SerialExecutor):
-    """Local processes (``concurrent.futures.ProcessPoolExecutor``)."""
+    """Local processes (``concurrent.futures.ProcessPoolExecutor``).
+
+    Parameters
+    ----------
+    workers : int
+        Number of worker processes, ``>= 1``.
+
+    Raises
+    ------
+    InvalidValueError
+        ``workers < 1``.
+    """
 
     def __init__(self, workers: int) -> None:
-        self.workers = int(workers)
+        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+            raise InvalidValueError(f"workers must be a positive integer; got {workers!r}")
+        self.workers = workers
         self._pool = ProcessPoolExecutor(max_workers=self.workers)
 
-    def map(self, fn, items):
-        return list(self._pool.map(fn, list(items)))
+    def map(self, fn, items, *, progress: bool = False, desc: str | None = None) -> list:
+        """``fn`` over ``items`` in the pool; results in input order."""
+        items = list(items)
+        futures = [self._pool.submit(fn, x) for x in items]
+        bar = _bar(len(items), progress, desc)
+        if bar is not None:
+            for _ in as_completed(futures):
+                bar.update()
+            bar.close()
+        return [f.result() for f in futures]
 
     def close(self) -> None:
+        """Shut the pool down (waits for running items)."""
         self._pool.shutdown()
 
 
+class DaskExecutor(SerialExecutor):
+    """A ``dask.distributed`` client.
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        Address ``tcp://host:port`` of a running scheduler.  ``None`` or
+        ``"local"`` starts a ``LocalCluster`` owned by this executor.
+    workers : int, optional
+        Workers of the local cluster (default 2); ignored for a remote scheduler.
+    processes : bool
+        Local cluster with worker processes (``True``) or threads in this
+        process (``False``, fast to start; fine for tests).
+
+    Raises
+    ------
+    MissingDependencyError
+        ``dask.distributed`` is not installed.
+    """
+
+    def __init__(self, scheduler: str | None = None, *, workers: int | None = None,
+                 processes: bool = True) -> None:
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ImportError:
+            raise MissingDependencyError(
+                "the Dask executor needs dask.distributed: pip install 'synth[dask]' "
+                "(or pip install 'dask[distributed]')"
+            ) from None
+        if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+            raise InvalidValueError(f"workers must be a positive integer; got {workers!r}")
+        self._cluster = None
+        if scheduler in (None, "local"):
+            self.workers = workers or 2
+            self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
+                                         processes=processes, dashboard_address=None)
+            self._client = Client(self._cluster)
+        else:
+            if not isinstance(scheduler, str) or "://" not in scheduler:
+                raise InvalidValueError(
+                    f"scheduler must be an address like tcp://host:8786 or 'local'; got {scheduler!r}"
+                )
+            self._client = Client(scheduler)
+            self.workers = max(1, len(self._client.scheduler_info().get("workers", {})))
+
+    @property
+    def client(self):
+        """The ``dask.distributed.Client``."""
+        return self._client
+
+    def map(self, fn, items, *, progress: bool = False, desc: str | None = None) -> list:
+        """``fn`` over ``items`` on the cluster; results in input order."""
+        from dask.distributed import as_completed as dask_completed
+
+        items = list(items)
+        if not items:
+            return []
+        futures = self._client.map(fn, items, pure=False)
+        bar = _bar(len(items), progress, desc)
+        if bar is not None:
+            for _ in dask_completed(futures):
+                bar.update()
+            bar.close()
+        return self._client.gather(futures)
+
+    def close(self) -> None:
+        """Close the client and the local cluster, if this executor made one."""
+        self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
 def get_executor(workers: int | None = None, scheduler: str | None = None):
-    """Return an executor: serial for ``workers`` in (None, 1), else processes.
+    """The executor the command-line options ask for.
+
+    ``scheduler`` given: :class:`DaskExecutor` (``"local"`` = a new local
+    cluster with ``workers`` workers); else serial for ``workers`` in
+    ``(None, 1)`` and :class:`ProcessExecutor` otherwise.
+
+    Raises
+    ------
+    InvalidValueError
+        ``workers < 1``.
 
     Examples
     --------
     >>> get_executor().map(abs, [-1, 2])
     [1, 2]
+    >>> get_executor(0)
+    Traceback (most recent call last):
+    ...
+    synth.errors.InvalidValueError: workers must be a positive integer; got 0
     """
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise InvalidValueError(f"workers must be a positive integer; got {workers!r}")
     if scheduler is not None:
-        raise NotImplementedError("Dask scheduler support is not wired yet")
-    if workers is None or workers <= 1:
+        return DaskExecutor(scheduler, workers=workers)
+    if workers is None or workers == 1:
         return SerialExecutor()
     return ProcessExecutor(workers)

@@ -3,33 +3,79 @@
 A problem file holds one thesis example (or a user's copy of one): the
 plant, the delays, the synthesis options and -- under ``[thesis]``, used only
 for comparison -- the thesis's printed controllers and published figures.
-See ``docs/architecture.md`` for the format.
+See ``docs/architecture.md`` for the format.  The schema checked on load:
+
+===============  ======  ====================================================
+key              type    notes
+===============  ======  ====================================================
+``name``         str     required; equals the file stem
+``title``        str     optional (default: ``name``)
+``kind``         str     required; ``"uncertain"`` or ``"delay"``
+``[plant]``      table   uncertain: ``A``, ``B``, optional ``dA``, ``dB``;
+                         delay: ``a``, ``b`` (numbers) or ``A``, ``B``
+``[delays]``     table   delay only: ``tau_a``, ``tau_s``, ``tau_c`` >= 0
+``[synthesis]``  table   keys declared by the runner's ``OPTIONS``
+``[thesis]``     table   free-form; ``[[thesis.designs]]`` need a ``family``
+===============  ======  ====================================================
+
+Matrices are lists of rows (``A = [[1, -1], [1, 2]]``).  Any unknown key
+outside ``[thesis]`` is an error, never a silent default.
 """
 
 from __future__ import annotations
 
 import importlib
+import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Mapping
 
-from .errors import ProblemFileError
+import numpy as np
+
+from ._validate import as_delay, as_matrix
+from .errors import ProblemFileError, SynthError
 from .systems import DelayedFeedbackPlant, UncertainPlant
 
-__all__ = ["Problem", "load_problem", "runner_for"]
+__all__ = ["RunnerUnavailableError", "Problem", "load_problem", "load_problems", "problem_from_dict", "runner_for", "with_options"]
 
 _RUNNERS = {"uncertain": "synth.design.uncertain.runner", "delay": "synth.design.delay.runner"}
 _TOP = {"name", "title", "kind", "plant", "synthesis", "delays", "thesis"}
+_TABLES = ("plant", "synthesis", "delays", "thesis")
+_FAMILIES = {
+    "uncertain": {"static", "quadratic", "dynamic"},
+    "delay": {"static", "dynamic", "artificial-delay"},
+}
+
+
+class RunnerUnavailableError(SynthError, ImportError):
+    """The runner module of a problem kind cannot be found."""
 
 
 def runner_for(kind: str):
-    """The runner module of a problem kind (``"uncertain"`` or ``"delay"``)."""
+    """The runner module of a problem kind (``"uncertain"`` or ``"delay"``).
+
+    The module defines ``OPTIONS`` (``name -> (type, default, help)``) and
+    ``run(problem, *, executor=None, progress=False) -> ExampleResult``.
+
+    Raises
+    ------
+    ProblemFileError
+        Unknown kind.
+    RunnerUnavailableError
+        The runner module does not exist (an import error *inside* it propagates).
+    """
     try:
-        return importlib.import_module(_RUNNERS[kind])
+        module = _RUNNERS[kind]
     except KeyError:
         raise ProblemFileError(f"kind must be one of {sorted(_RUNNERS)}; got {kind!r}") from None
+    try:
+        return importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if exc.name != module:
+            raise
+        raise RunnerUnavailableError(f"no runner for kind {kind!r}: module {module} is not installed") from None
 
 
 @dataclass(frozen=True)
@@ -75,11 +121,49 @@ def _check_keys(path, table: str, data: Mapping, allowed: set, required: set = f
         raise ProblemFileError(f"{path}: missing field(s) {sorted(missing)} in [{table}]")
 
 
-def _options(path, kind: str, given: Mapping) -> dict:
+def _is_number(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _number(where, key: str, value: Any) -> float:
+    if not _is_number(value) or not math.isfinite(value):
+        raise ProblemFileError(f"{_where(where, key)} must be a finite number; got {value!r}")
+    return float(value)
+
+
+def _matrix(where, key: str, value: Any, *, rows: int | None = None, cols: int | None = None,
+            square: bool = False) -> np.ndarray:
+    """A matrix given as a list of rows; ragged rows and non-numbers are named."""
+    example = "e.g. [[1.0, 0.0], [0.0, 1.0]]"
+    if not isinstance(value, list) or not value or not all(isinstance(r, list) for r in value):
+        raise ProblemFileError(f"{_where(where, key)} must be a matrix given as a list of rows ({example}); "
+                               f"got {value!r}")
+    width = len(value[0])
+    for i, row in enumerate(value, start=1):
+        if len(row) != width:
+            raise ProblemFileError(
+                f"{where}: {key} row {i} has {len(row)} entr{'y' if len(row) == 1 else 'ies'}; expected {width}"
+            )
+        for j, x in enumerate(row, start=1):
+            if not _is_number(x):
+                raise ProblemFileError(f"{where}: {key}[{i},{j}] must be a number; got {x!r}")
+    try:
+        return as_matrix(key, value, rows=rows, cols=cols, square=square)
+    except ValueError as exc:
+        raise ProblemFileError(f"{where}: {exc}") from None
+
+
+def _options(path, kind: str, given: Mapping, table: str = "synthesis") -> dict:
+    """Check ``given`` against the runner's ``OPTIONS``; fill in defaults.
+
+    ``OPTIONS`` maps ``name -> (type, default, help)`` or ``(type, default,
+    help, choices)``; allowed values may also come from the runner's
+    ``CHOICES = {name: collection}``.
+    """
     spec = runner_for(kind).OPTIONS
-    _check_keys(path, "synthesis", given, set(spec))
+    _check_keys(path, table, given, set(spec))
     out = {}
-    for key, (typ, default, _help) in spec.items():
+    for key, (typ, default, _help, *rest) in spec.items():
         val = given.get(key, default)
         if key in given:
             ok = isinstance(val, typ) and not (typ in (int, float) and isinstance(val, bool))
@@ -88,59 +172,125 @@ def _options(path, kind: str, given: Mapping) -> dict:
             if not ok:
                 tname = getattr(typ, "__name__", str(typ))
                 raise ProblemFileError(
-                    f"{_where(path, 'synthesis.' + key)} must be of type {tname}; got {val!r}"
+                    f"{_where(path, table + '.' + key)} must be of type {tname}; got {val!r}"
+                )
+            choices = rest[0] if rest else getattr(runner_for(kind), "CHOICES", {}).get(key)
+            if choices is not None and val not in choices:
+                raise ProblemFileError(
+                    f"{_where(path, table + '.' + key)} must be one of {sorted(choices)}; got {val!r}"
                 )
         out[key] = val
     return out
 
 
+def _plant(where, kind: str, data: Mapping):
+    plant_t = data["plant"]
+    if kind == "uncertain":
+        _check_keys(where, "plant", plant_t, {"A", "B", "dA", "dB"}, {"A", "B"})
+        if "delays" in data:
+            raise ProblemFileError(f"{where}: [delays] is only allowed for kind = 'delay'")
+        A = _matrix(where, "plant.A", plant_t["A"], square=True)
+        n = A.shape[0]
+        B = _matrix(where, "plant.B", plant_t["B"], rows=n)
+        kw = {"A": A, "B": B}
+        if "dA" in plant_t:
+            kw["dA"] = _matrix(where, "plant.dA", plant_t["dA"], rows=n, cols=n)
+        if "dB" in plant_t:
+            kw["dB"] = _matrix(where, "plant.dB", plant_t["dB"], rows=n, cols=B.shape[1])
+        return UncertainPlant(**kw), 0.0
+    if "a" in plant_t or "b" in plant_t:
+        _check_keys(where, "plant", plant_t, {"a", "b"}, {"a", "b"})
+        A = [[_number(where, "plant.a", plant_t["a"])]]
+        B = [[_number(where, "plant.b", plant_t["b"])]]
+    else:
+        _check_keys(where, "plant", plant_t, {"A", "B"}, {"A", "B"})
+        A = _matrix(where, "plant.A", plant_t["A"], square=True)
+        B = _matrix(where, "plant.B", plant_t["B"], rows=A.shape[0])
+    delays = data.get("delays", {})
+    _check_keys(where, "delays", delays, {"tau_a", "tau_s", "tau_c"})
+    taus = {}
+    for key in ("tau_a", "tau_s", "tau_c"):
+        val = delays.get(key, 0.0)
+        if not _is_number(val) or not math.isfinite(val) or val < 0:
+            raise ProblemFileError(
+                f"{_where(where, 'delays.' + key)} must be a finite non-negative number; got {val!r}"
+            )
+        taus[key] = as_delay(key, val)
+    return DelayedFeedbackPlant(A, B, taus["tau_a"], taus["tau_s"]), taus["tau_c"]
+
+
+def _thesis(where, kind: str, thesis: Mapping) -> dict:
+    designs = thesis.get("designs", [])
+    if not isinstance(designs, list) or not all(isinstance(d, Mapping) for d in designs):
+        raise ProblemFileError(f"{_where(where, 'thesis.designs')} must be an array of tables [[thesis.designs]]")
+    for i, d in enumerate(designs, start=1):
+        fam = d.get("family")
+        if fam not in _FAMILIES[kind]:
+            raise ProblemFileError(
+                f"{where}: thesis.designs[{i}].family must be one of {sorted(_FAMILIES[kind])}; got {fam!r}"
+            )
+    return dict(thesis)
+
+
 def problem_from_dict(data: Mapping, path: Path | None = None) -> Problem:
-    """Validate a parsed problem table and build a :class:`Problem`."""
+    """Validate a parsed problem table and build a :class:`Problem`.
+
+    Parameters
+    ----------
+    data : Mapping
+        The parsed TOML document.
+    path : Path, optional
+        The file it came from; its stem must equal ``data["name"]``.
+
+    Raises
+    ------
+    ProblemFileError
+        Unknown or missing field, wrong type, ragged matrix, negative delay;
+        the message names the file and the field.
+
+    Examples
+    --------
+    >>> problem_from_dict({"name": "x", "kind": "delay", "plant": {"a": 2.0, "b": "one"}})
+    Traceback (most recent call last):
+    ...
+    synth.errors.ProblemFileError: <problem>: field 'plant.b' must be a finite number; got 'one'
+    """
     where = path or "<problem>"
+    if not isinstance(data, Mapping):
+        raise ProblemFileError(f"{where}: a problem must be a table of fields")
     _check_keys(where, "top level", data, _TOP, {"name", "kind", "plant"})
-    kind = data["kind"]
+    for key in ("name", "title", "kind"):
+        if key in data and not isinstance(data[key], str):
+            raise ProblemFileError(f"{_where(where, key)} must be a string; got {data[key]!r}")
+    for key in _TABLES:
+        if key in data and not isinstance(data[key], Mapping):
+            raise ProblemFileError(f"{_where(where, key)} must be a table ([{key}]); got {data[key]!r}")
+    name, kind = data["name"], data["kind"]
+    if not name:
+        raise ProblemFileError(f"{_where(where, 'name')} must be a non-empty string")
+    if path is not None and Path(path).stem != name:
+        raise ProblemFileError(
+            f"{_where(where, 'name')} must equal the file name stem {Path(path).stem!r}; got {name!r}"
+        )
     if kind not in _RUNNERS:
         raise ProblemFileError(f"{_where(where, 'kind')} must be one of {sorted(_RUNNERS)}; got {kind!r}")
-    plant_t = data["plant"]
-    if not isinstance(plant_t, Mapping):
-        raise ProblemFileError(f"{_where(where, 'plant')} must be a table")
     try:
-        if kind == "uncertain":
-            _check_keys(where, "plant", plant_t, {"A", "B", "dA", "dB"}, {"A", "B"})
-            if "delays" in data:
-                raise ProblemFileError(f"{where}: [delays] is only allowed for kind = 'delay'")
-            plant = UncertainPlant(**{k: plant_t[k] for k in plant_t})
-            tau_c = 0.0
-        else:
-            if "a" in plant_t or "b" in plant_t:
-                _check_keys(where, "plant", plant_t, {"a", "b"}, {"a", "b"})
-                A, B = [[plant_t["a"]]], [[plant_t["b"]]]
-            else:
-                _check_keys(where, "plant", plant_t, {"A", "B"}, {"A", "B"})
-                A, B = plant_t["A"], plant_t["B"]
-            delays = data.get("delays", {})
-            _check_keys(where, "delays", delays, {"tau_a", "tau_s", "tau_c"})
-            plant = DelayedFeedbackPlant(A, B, delays.get("tau_a", 0.0), delays.get("tau_s", 0.0))
-            from ._validate import as_delay
-
-            tau_c = as_delay("tau_c", delays.get("tau_c", 0.0))
+        plant, tau_c = _plant(where, kind, data)
     except ProblemFileError:
         raise
     except ValueError as exc:
         raise ProblemFileError(f"{where}: {exc}") from None
+    thesis = _thesis(where, kind, data.get("thesis", {}))
     synthesis = _options(where, kind, data.get("synthesis", {}))
-    thesis = data.get("thesis", {})
-    if not isinstance(thesis, Mapping):
-        raise ProblemFileError(f"{_where(where, 'thesis')} must be a table")
     return Problem(
-        name=str(data["name"]),
-        title=str(data.get("title", data["name"])),
+        name=name,
+        title=data.get("title", name),
         kind=kind,
         plant=plant,
         tau_c=tau_c,
         synthesis=MappingProxyType(synthesis),
-        thesis=MappingProxyType(dict(thesis)),
-        path=path,
+        thesis=MappingProxyType(thesis),
+        path=Path(path) if path is not None else None,
     )
 
 
@@ -152,12 +302,21 @@ def load_problem(path: str | Path) -> Problem:
     ProblemFileError
         Missing file, malformed TOML, unknown or missing field, bad value;
         the message names the file and the field.
+
+    Examples
+    --------
+    >>> load_problem("no/such/file.toml")
+    Traceback (most recent call last):
+    ...
+    synth.errors.ProblemFileError: no/such/file.toml: no such problem file
     """
     path = Path(path)
     try:
         text = path.read_text()
     except FileNotFoundError:
         raise ProblemFileError(f"{path}: no such problem file") from None
+    except IsADirectoryError:
+        raise ProblemFileError(f"{path}: is a directory, not a problem file") from None
     except OSError as exc:
         raise ProblemFileError(f"{path}: cannot read ({exc.strerror})") from None
     try:
@@ -165,3 +324,53 @@ def load_problem(path: str | Path) -> Problem:
     except tomllib.TOMLDecodeError as exc:
         raise ProblemFileError(f"{path}: malformed TOML ({exc})") from None
     return problem_from_dict(data, path)
+
+
+def load_problems(directory: str | Path, *, only: list[str] | None = None) -> list[Problem]:
+    """Load every ``*.toml`` in ``directory`` (sorted by name), or just ``only``.
+
+    Raises
+    ------
+    ProblemFileError
+        Missing or empty directory, a name in ``only`` without a file, or any
+        invalid file (all files are validated before anything runs).
+    """
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise ProblemFileError(
+            f"{directory}: no such problems directory (run from the repository root or pass --problems DIR)"
+        )
+    files = sorted(directory.glob("*.toml"))
+    if only:
+        stems = {f.stem: f for f in files}
+        missing = [n for n in only if n not in stems]
+        if missing:
+            raise ProblemFileError(
+                f"--only: no problem file for {missing} in {directory}; available: {sorted(stems)}"
+            )
+        files = [stems[n] for n in dict.fromkeys(only)]
+    if not files:
+        raise ProblemFileError(f"{directory}: no *.toml problem files")
+    return [load_problem(f) for f in files]
+
+
+def with_options(problem: Problem, **options: Any) -> Problem:
+    """A copy of ``problem`` with synthesis options overridden (re-validated).
+
+    Raises
+    ------
+    ProblemFileError
+        The runner of ``problem.kind`` declares no such option, or the value
+        has the wrong type.
+    """
+    spec = runner_for(problem.kind).OPTIONS
+    for key in options:
+        if key not in spec:
+            raise ProblemFileError(
+                f"option {key!r} is not declared by the {problem.kind!r} runner "
+                f"(declared: {sorted(spec) or 'none'})"
+            )
+    merged = {**problem.synthesis, **options}
+    where = problem.path or problem.name
+    synthesis = _options(where, problem.kind, merged)
+    return replace(problem, synthesis=MappingProxyType(synthesis))

@@ -4,24 +4,29 @@ Breda, Maset & Vermiglio, SIAM J. Sci. Comput. 27 (2005): the generator of
 ``x' = A0 x + sum_k A_k x(t - tau_k)`` acting on ``C([-tau_max, 0], R^n)`` is
 discretised on the ``N + 1`` Chebyshev extremal points of ``[-tau_max, 0]``.
 Its eigenvalues approximate the characteristic roots; they are accurate for
-roots of moderate modulus and are refined by Newton (:mod:`.newton`).
+roots of moderate modulus (see :mod:`.degree`) and are refined by Newton
+(:mod:`.newton`).
+
+Node sets, differentiation matrices and interpolation rows depend only on
+``N`` and on the ratios ``tau_k / tau_max``; they are cached, so building the
+generator of a small system costs a few Kronecker products.
 """
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
+import scipy.sparse as sp
 
 from ..systems import DelaySystem
 
-__all__ = ["chebyshev_nodes", "generator_matrix"]
+__all__ = ["chebyshev_nodes", "generator_matrix", "generator_sparse", "generator_size"]
 
 
-def chebyshev_nodes(N: int, tau: float) -> tuple[np.ndarray, np.ndarray]:
-    """Chebyshev extremal nodes on ``[-tau, 0]`` and the differentiation matrix.
-
-    Returns ``theta`` (``theta[0] = 0``, ``theta[N] = -tau``) and ``D`` with
-    ``(D f)(theta_i) ~ f'(theta_i)``.
-    """
+@lru_cache(maxsize=256)
+def _unit_nodes(N: int) -> tuple[np.ndarray, np.ndarray]:
+    """Chebyshev extremal nodes of ``[-1, 0]`` (``theta[0] = 0``) and ``D``."""
     j = np.arange(N + 1)
     x = np.cos(np.pi * j / N)  # 1 .. -1
     c = np.ones(N + 1)
@@ -30,39 +35,104 @@ def chebyshev_nodes(N: int, tau: float) -> tuple[np.ndarray, np.ndarray]:
     X = x[:, None] - x[None, :]
     D = np.outer(c, 1.0 / c) / (X + np.eye(N + 1))
     D = D - np.diag(D.sum(axis=1))
-    theta = tau / 2.0 * (x - 1.0)
-    return theta, D * (2.0 / tau)
+    theta = 0.5 * (x - 1.0)
+    D = 2.0 * D
+    theta.setflags(write=False)
+    D.setflags(write=False)
+    return theta, D
 
 
-def _barycentric_row(theta: np.ndarray, t: float) -> np.ndarray:
-    """Lagrange basis on the nodes ``theta`` evaluated at ``t`` (barycentric)."""
-    N = theta.size - 1
-    hit = np.isclose(theta, t, rtol=0.0, atol=1e-14 * max(1.0, abs(theta[-1])))
+def chebyshev_nodes(N: int, tau: float) -> tuple[np.ndarray, np.ndarray]:
+    """Chebyshev extremal nodes on ``[-tau, 0]`` and the differentiation matrix.
+
+    Returns ``theta`` (``theta[0] = 0``, ``theta[N] = -tau``) and ``D`` with
+    ``(D f)(theta_i) ~ f'(theta_i)``, exact for polynomials of degree ``N``.
+
+    Examples
+    --------
+    >>> theta, D = chebyshev_nodes(4, 2.0)
+    >>> bool(np.allclose(D @ theta**3, 3 * theta**2))
+    True
+    """
+    theta, D = _unit_nodes(int(N))
+    return tau * theta, D / tau
+
+
+@lru_cache(maxsize=1024)
+def _interp_row(N: int, ratio: float) -> np.ndarray:
+    """Lagrange basis on the unit nodes evaluated at ``-ratio`` (barycentric)."""
+    theta, _ = _unit_nodes(N)
+    t = -ratio
+    hit = np.abs(theta - t) <= 1e-14
     if hit.any():
         row = np.zeros(N + 1)
         row[np.argmax(hit)] = 1.0
-        return row
-    w = (-1.0) ** np.arange(N + 1)
-    w[0] *= 0.5
-    w[-1] *= 0.5
-    q = w / (t - theta)
-    return q / q.sum()
+    else:
+        w = (-1.0) ** np.arange(N + 1)
+        w[0] *= 0.5
+        w[-1] *= 0.5
+        q = w / (t - theta)
+        row = q / q.sum()
+    row.setflags(write=False)
+    return row
+
+
+def generator_size(system: DelaySystem, N: int) -> int:
+    """Dimension ``n (N + 1)`` of the collocation matrix (``n`` for an ODE)."""
+    return system.n if not system.delays else system.n * (N + 1)
+
+
+def _boundary_row(system: DelaySystem, N: int) -> np.ndarray:
+    """Block row 0: ``u'(0) = A0 u(0) + sum_k A_k u(-tau_k)`` as an ``n x n(N+1)`` matrix."""
+    n = system.n
+    T = system.tau_max
+    # coefficient (N+1) x n x n tensor: C[j] multiplies u(theta_j)
+    rows = np.array([_interp_row(N, tk / T) for tk in system.delays])  # (K, N+1)
+    mats = np.array(system.matrices)  # (K, n, n)
+    C = np.einsum("kj,kab->jab", rows, mats)
+    C[0] += system.A0
+    return C.transpose(1, 0, 2).reshape(n, n * (N + 1))
 
 
 def generator_matrix(system: DelaySystem, N: int) -> np.ndarray:
     """Dense collocation matrix of size ``n (N + 1)`` for ``system``.
 
     Block row 0 is the boundary condition ``u'(0) = A0 u(0) + sum A_k u(-tau_k)``;
-    block rows ``1..N`` are ``u'(theta_i) = sum_j D_ij u(theta_j)``.
+    block rows ``1..N`` are ``u'(theta_i) = sum_j D_ij u(theta_j)``.  An ODE
+    (no delays) gives ``A0`` itself.
+
+    Examples
+    --------
+    >>> s = DelaySystem([[0.0]], [([[-1.0]], 1.0)])
+    >>> generator_matrix(s, 8).shape
+    (9, 9)
     """
     n = system.n
     if not system.delays:
         return np.array(system.A0, dtype=float)
-    theta, D = chebyshev_nodes(N, system.tau_max)
-    M = np.kron(D, np.eye(n))
-    M[:n, :] = 0.0
-    M[:n, :n] = system.A0
-    for Ak, tk in zip(system.matrices, system.delays):
-        row = _barycentric_row(theta, -tk)
-        M[:n, :] += np.kron(row[None, :], Ak)
+    _, D = _unit_nodes(N)
+    D = D / system.tau_max
+    if n == 1:
+        M = np.array(D)
+    else:
+        M = (D[:, None, :, None] * np.eye(n)[None, :, None, :]).reshape(n * (N + 1), n * (N + 1))
+    M[:n, :] = _boundary_row(system, N)
     return M
+
+
+def generator_sparse(system: DelaySystem, N: int) -> sp.csc_matrix:
+    """The collocation matrix of :func:`generator_matrix` in sparse (CSC) form.
+
+    Examples
+    --------
+    >>> s = DelaySystem([[0.0, 1.0], [-1.0, 0.0]], [([[0.0, 0.0], [0.5, 0.0]], 1.0)])
+    >>> bool(np.allclose(generator_sparse(s, 6).toarray(), generator_matrix(s, 6)))
+    True
+    """
+    n = system.n
+    if not system.delays:
+        return sp.csc_matrix(system.A0)
+    _, D = _unit_nodes(N)
+    lower = sp.kron(sp.csr_matrix(D[1:] / system.tau_max), sp.identity(n, format="csr"), format="csr")
+    top = sp.csr_matrix(_boundary_row(system, N))
+    return sp.vstack([top, lower], format="csc")

@@ -1,4 +1,11 @@
-"""Newton refinement of characteristic roots on ``[Delta(lam) v; c^H v - 1] = 0``."""
+"""Newton refinement of characteristic roots on ``[Delta(lam) v; c^H v - 1] = 0``.
+
+``Delta(lam) = lam I - A0 - sum_k A_k exp(-lam tau_k)`` and
+``Delta'(lam) = I + sum_k tau_k A_k exp(-lam tau_k)``.  The bordered Jacobian
+``[[Delta(lam), Delta'(lam) v], [c^H, 0]]`` is nonsingular at a simple root,
+so the iteration converges quadratically there.  All starting points are
+refined at once on stacked ``(m, n+1, n+1)`` arrays.
+"""
 
 from __future__ import annotations
 
@@ -7,47 +14,198 @@ import scipy.linalg as sla
 
 from ..systems import DelaySystem
 
-__all__ = ["refine_root", "null_vectors"]
+__all__ = ["char_matrices", "refine_roots", "refine_root", "null_vectors", "relative_residuals", "spectral_norm_bounds"]
+
+
+def _stack(system: DelaySystem) -> tuple[np.ndarray, np.ndarray]:
+    """Delayed matrices as a ``(K, n, n)`` array and the delays as ``(K,)``."""
+    n = system.n
+    if not system.delays:
+        return np.zeros((0, n, n)), np.zeros(0)
+    return np.asarray(system.matrices), np.asarray(system.delays)
+
+
+def char_matrices(system: DelaySystem, lam: np.ndarray, *, stack=None) -> tuple[np.ndarray, np.ndarray]:
+    """Stacked ``Delta(lam_i)`` and ``Delta'(lam_i)``, each of shape ``(m, n, n)``.
+
+    Examples
+    --------
+    >>> s = DelaySystem([[1.0]], [([[2.0]], 0.5)])
+    >>> D, dD = char_matrices(s, np.array([0.0, 1.0]))
+    >>> D[:, 0, 0].real.round(6).tolist(), float(dD[0, 0, 0].real)
+    ([-3.0, -1.213061], 2.0)
+    """
+    lam = np.asarray(lam, dtype=complex).reshape(-1)
+    mats, taus = _stack(system) if stack is None else stack
+    eye = np.eye(system.n)
+    E = np.exp(-lam[:, None] * taus[None, :])  # (m, K)
+    S = np.einsum("mk,kab->mab", E, mats)
+    Sd = np.einsum("mk,kab->mab", E * taus, mats)
+    return lam[:, None, None] * eye - system.A0 - S, eye + Sd
+
+
+def spectral_norm_bounds(system: DelaySystem) -> tuple[float, np.ndarray]:
+    """Upper bounds ``min(||A||_F, sqrt(||A||_1 ||A||_inf)) >= ||A||_2`` of ``A0`` and each ``A_k``.
+
+    Examples
+    --------
+    >>> a0, ak = spectral_norm_bounds(DelaySystem([[3.0, 4.0], [0.0, 0.0]], [([[0.0, 2.0], [0.0, 0.0]], 1.0)]))
+    >>> float(a0), ak.tolist()
+    (5.0, [2.0])
+    """
+    mats, _ = _stack(system)
+    allm = np.concatenate([system.A0[None], mats])
+    fro = np.sqrt(np.einsum("kab,kab->k", allm, allm))
+    ab = np.abs(allm)
+    mixed = np.sqrt(ab.sum(axis=1).max(axis=1) * ab.sum(axis=2).max(axis=1))
+    b = np.minimum(fro, mixed)
+    return float(b[0]), b[1:]
+
+
+def _scale(system: DelaySystem, lam: np.ndarray, norms=None) -> np.ndarray:
+    """``|lam| + ||A0|| + sum_k ||A_k|| |exp(-lam tau_k)|``: the size of the terms of ``Delta``."""
+    a0, ak = spectral_norm_bounds(system) if norms is None else norms
+    taus = np.asarray(system.delays, dtype=float)
+    s = np.abs(lam) + a0 + np.exp(-lam.real[:, None] * taus[None, :]) @ ak
+    return np.maximum(s, 1e-300)
+
+
+def relative_residuals(system: DelaySystem, lam: np.ndarray, *, norms=None, stack=None) -> np.ndarray:
+    """``sigma_min(Delta(lam)) / (|lam| + ||A0|| + sum ||A_k|| |e^{-lam tau_k}|)`` per root.
+
+    The norms are the cheap upper bounds of :func:`spectral_norm_bounds`.
+    """
+    lam = np.asarray(lam, dtype=complex).reshape(-1)
+    if lam.size == 0:
+        return np.zeros(0)
+    D, _ = char_matrices(system, lam, stack=stack)
+    with np.errstate(all="ignore"):
+        sv = np.linalg.svd(D, compute_uv=False)[:, -1]
+    return sv / _scale(system, lam, norms)
 
 
 def null_vectors(system: DelaySystem, lam: complex) -> tuple[np.ndarray, np.ndarray]:
-    """Right and left null vectors ``v, w`` of ``Delta(lam)`` (smallest singular pair)."""
+    """Right and left null vectors ``v, w`` of ``Delta(lam)`` (smallest singular pair).
+
+    ``Delta(lam) v ~ 0`` and ``w^H Delta(lam) ~ 0``, both of unit 2-norm.
+    """
     U, s, Vh = np.linalg.svd(system.char_matrix(lam))
     return Vh[-1].conj(), U[:, -1]
+
+
+def refine_roots(
+    system: DelaySystem,
+    lam0: np.ndarray,
+    *,
+    tol: float = 1e-13,
+    maxiter: int = 30,
+    real_mask: np.ndarray | None = None,
+    norms=None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Refine each starting point of ``lam0`` to a root of ``det Delta``.
+
+    Parameters
+    ----------
+    system : DelaySystem
+    lam0 : array_like of complex
+        Starting points (e.g. collocation eigenvalues).
+    tol : float
+        Stop a root once its Newton step is below ``tol * max(1, |lam|)``.
+    maxiter : int
+        Newton steps at most.
+    real_mask : array of bool, optional
+        Roots kept on the real axis (their iterates are projected onto it);
+        correct for real starting points of a real system.
+
+    Returns
+    -------
+    lam : ndarray of complex
+        Refined roots; where Newton failed, the starting point.
+    v : ndarray, shape (m, n)
+        Unit right null vectors.
+    residual : ndarray of float
+        :func:`relative_residuals` at ``lam``.
+    converged : ndarray of bool
+        Newton step fell below ``tol`` with a finite iterate.
+
+    Examples
+    --------
+    >>> s = DelaySystem([[0.0]], [([[-1.0]], 1.0)])
+    >>> lam, v, res, ok = refine_roots(s, [-0.3 + 1.3j])
+    >>> np.round(lam, 6), bool(ok[0]), bool(res[0] < 1e-14)
+    (array([-0.318132+1.337236j]), True, True)
+    """
+    lam0 = np.asarray(lam0, dtype=complex).reshape(-1)
+    m, n = lam0.size, system.n
+    if m == 0:
+        return lam0, np.zeros((0, n), complex), np.zeros(0), np.zeros(0, bool)
+    real_mask = np.zeros(m, bool) if real_mask is None else np.asarray(real_mask, bool)
+    stack = _stack(system)
+    norms = spectral_norm_bounds(system) if norms is None else norms
+    lam = lam0.copy()
+    D, _ = char_matrices(system, lam, stack=stack)
+    with np.errstate(all="ignore"):
+        _, _, Vh = np.linalg.svd(D)
+    v = Vh[:, -1, :].conj()
+    c = v.copy()
+    mats, taus = stack
+    mflat = mats.reshape(mats.shape[0], n * n)
+    eye = np.eye(n)
+    active = np.ones(m, bool)
+    converged = np.zeros(m, bool)
+    failed = np.zeros(m, bool)
+    J = np.zeros((m, n + 1, n + 1), complex)
+    J[:, n, :n] = c.conj()
+    for _ in range(maxiter):
+        with np.errstate(all="ignore"):
+            E = np.exp(-lam[:, None] * taus)
+            D = lam[:, None, None] * eye - system.A0 - (E @ mflat).reshape(m, n, n)
+            dD = eye + ((E * taus) @ mflat).reshape(m, n, n)
+            J[:, :n, :n] = D
+            J[:, :n, n] = (dD @ v[:, :, None])[:, :, 0]
+            F = np.empty((m, n + 1, 1), complex)
+            F[:, :n, 0] = -(D @ v[:, :, None])[:, :, 0]
+            F[:, n, 0] = 1.0 - np.sum(c.conj() * v, axis=1)
+            try:
+                step = np.linalg.solve(J, F)[:, :, 0]
+            except np.linalg.LinAlgError:
+                step = np.full((m, n + 1), np.nan, complex)
+                for r in np.flatnonzero(active):
+                    try:
+                        step[r] = sla.solve(J[r], F[r, :, 0], check_finite=False)
+                    except (sla.LinAlgError, ValueError):
+                        pass
+            new_lam = lam + step[:, n]
+        new_lam = np.where(real_mask, new_lam.real + 0j, new_lam)
+        bad = active & ~(np.all(np.isfinite(step), axis=1) & np.isfinite(new_lam))
+        failed |= bad
+        active &= ~bad
+        lam = np.where(active, new_lam, lam)
+        v = np.where(active[:, None], v + step[:, :n], v)
+        done = active & (np.abs(step[:, n]) <= tol * np.maximum(1.0, np.abs(new_lam)))
+        converged |= done
+        active &= ~done
+        if not active.any():
+            break
+    ok = converged & ~failed
+    res = relative_residuals(system, np.where(failed, lam0, lam), norms=norms, stack=stack)
+    if not ok.all():  # report the better of the start and the last iterate
+        res0 = relative_residuals(system, lam0, norms=norms, stack=stack)
+        back = ~ok & (failed | ~(res < res0))
+        lam = np.where(back, lam0, lam)
+        res = np.where(back, res0, res)
+    norms = np.linalg.norm(v, axis=1)
+    with np.errstate(all="ignore"):
+        v = v / np.where(norms > 0, norms, 1.0)[:, None]
+    return lam, v, res, ok
 
 
 def refine_root(
     system: DelaySystem, lam0: complex, *, tol: float = 1e-13, maxiter: int = 30
 ) -> tuple[complex, np.ndarray, float, bool]:
-    """Refine ``lam0`` to a root of ``det Delta``.
+    """Refine one starting point; returns ``(lam, v, residual, converged)``.
 
-    Returns ``(lam, v, residual, converged)`` where ``residual`` is the smallest
-    singular value of ``Delta(lam)`` relative to ``1 + |lam| + sum ||A_k||``.
+    See :func:`refine_roots`.
     """
-    n = system.n
-    lam = complex(lam0)
-    v, _ = null_vectors(system, lam)
-    c = v.copy()
-    scale = 1.0 + np.linalg.norm(system.A0, 2) + sum(np.linalg.norm(A, 2) for A in system.matrices)
-    converged = False
-    for _ in range(maxiter):
-        F = np.concatenate([system.char_matrix(lam) @ v, [c.conj() @ v - 1.0]])
-        J = np.zeros((n + 1, n + 1), dtype=complex)
-        J[:n, :n] = system.char_matrix(lam)
-        J[:n, n] = system.char_matrix_derivative(lam) @ v
-        J[n, :n] = c.conj()
-        try:
-            step = sla.solve(J, -F, check_finite=False)
-        except (sla.LinAlgError, ValueError):
-            break
-        v = v + step[:n]
-        lam = lam + step[n]
-        if not np.isfinite(lam):
-            break
-        if abs(step[n]) <= tol * max(1.0, abs(lam)):
-            converged = True
-            break
-    if not np.isfinite(lam):
-        return complex(lam0), v, np.inf, False
-    sv = np.linalg.svd(system.char_matrix(lam), compute_uv=False)[-1]
-    return lam, v / np.linalg.norm(v), float(sv / (scale + abs(lam))), converged
+    lam, v, res, ok = refine_roots(system, [lam0], tol=tol, maxiter=maxiter)
+    return complex(lam[0]), v[0], float(res[0]), bool(ok[0])
