@@ -242,14 +242,12 @@ def rightmost_roots(
         N = degree
     else:
         N = min(max_degree, degree_for_modulus(rho_of(-0.1 if sigma is None else sigma), T))
-    sig_guess = -0.1 if sigma is None else sigma
+    need = rho_of(-0.1 if sigma is None else sigma)
     capped = False
-    tried: set[float] = set()
     notes: list[str] = []
     for _ in range(12):
         use_sparse = method == "sparse" or (method == "auto" and n * (N + 1) >= SPARSE_MIN_SIZE)
-        ev, covered, how = collocation_eigenvalues(system, N, sparse=use_sparse, sigma=sig_guess)
-        tried.add(sig_guess)
+        ev, covered, how = collocation_eigenvalues(system, N, sparse=use_sparse, radius=need)
         ev = ev[_sort(ev)]
         if sigma is not None:
             sig = sigma
@@ -265,14 +263,13 @@ def rightmost_roots(
             n_req = degree_for_modulus(rho, T)
             if n_req > N and N < max_degree:
                 N = min(n_req, max_degree)
-                sig_guess = sig if how == "sparse" else sig_guess
+                need = rho
                 continue
             capped = n_req > max_degree
-        if how == "sparse" and (sig < sig_guess or not covered) and sig not in tried:
-            sig_guess = sig
+        if how == "sparse" and covered < rho and need < rho:
+            need = rho
             continue
         break
-    covered = covered and (how != "sparse" or sig >= sig_guess)
     # --- refine every estimate in the region plus the `count` rightmost -----------
     in_reg = (ev.real >= sig - 0.05 * (1.0 + abs(sig))) & (np.abs(ev) <= 1.1 * rho + 1.0)
     if sigma is None:
@@ -303,8 +300,8 @@ def rightmost_roots(
     found = int(np.sum(ok & (lam.real > sig)))
     if capped:
         notes.append(f"degree capped at max_degree={max_degree} (region needs N={degree_for_modulus(rho, T)})")
-    if not covered:
-        notes.append(f"Arnoldi did not reach Re < {sig:.6g}: roots right of it may be missing")
+    if how == "sparse" and covered < rho:
+        notes.append(f"Arnoldi covered |lam| < {covered:.3g} of the disk |lam| <= {rho:.3g}")
     zc = None
     certified = False
     if certify:
@@ -316,7 +313,8 @@ def rightmost_roots(
         elif zc != found:
             notes.append(f"argument principle counts {zc} roots in Re > {sig:.6g}, found {found}")
         else:
-            certified = not notes and bool(np.all(ok[lam.real > sig]))
+            # the count is the proof of completeness: notes above are then informational
+            certified = bool(np.all(ok[lam.real > sig]))
     else:
         notes.append("not certified (certify=False)")
     out = lam[:count]
@@ -340,8 +338,11 @@ def spectral_abscissa(system: DelaySystem, *, certify: bool = False, **options) 
     """Largest real part of the characteristic roots of ``system``.
 
     The fast path of :func:`rightmost_roots` (``count=1``, no argument-principle
-    certificate unless ``certify=True``); options are passed on.  Use
-    :func:`rightmost_roots` to see what was checked.
+    certificate unless ``certify=True``); options are passed on.  The degree
+    is still chosen from the bound ``rho(sigma)`` and the root Newton-refined;
+    if Newton failed, the value is the collocation estimate.  Use
+    :func:`rightmost_roots` to see what was checked (``converged``,
+    ``certified``, ``message``).
 
     Examples
     --------

@@ -1,0 +1,162 @@
+"""Argument-principle count of characteristic roots in a rectangle.
+
+The number of zeros (with multiplicity) of the entire function
+``f(lam) = det Delta(lam)`` inside a positively oriented closed contour
+``C`` that meets no zero is the winding number
+
+    Z = (1 / 2 pi) [arg f]_C .
+
+We sample ``f`` on the boundary of the rectangle ``[sigma, sigma_hi] x
+[-rho, rho]``, unwrap its phase, and bisect every boundary segment over which
+the phase moves by more than ``max_phase_step`` -- as sampled, or as allowed
+by the local rate ``|d arg f / ds| <= |f'/f| = |tr(Delta^{-1} Delta')|`` times
+the segment length -- until none does.  (Sampling the phase alone aliased on
+an ``n = 20`` system: 3 zeros counted instead of 1.)  The count is
+returned only if this resolution was reached within ``max_points`` samples
+and no sample hit a zero; otherwise the result says why it is unknown.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InvalidValueError
+from ..systems import DelaySystem
+
+__all__ = ["ZeroCount", "count_zeros"]
+
+
+@dataclass(frozen=True)
+class ZeroCount:
+    """Result of :func:`count_zeros`.
+
+    Attributes
+    ----------
+    count : int or None
+        Zeros of ``det Delta`` inside the rectangle; None when not resolved.
+    rectangle : tuple of float
+        ``(sigma, sigma_hi, rho)``: the rectangle ``[sigma, sigma_hi] x [-rho, rho]``.
+    points : int
+        Boundary samples used.
+    message : str
+    """
+
+    count: int | None
+    rectangle: tuple[float, float, float]
+    points: int
+    message: str
+
+    @property
+    def success(self) -> bool:
+        return self.count is not None
+
+
+def _phase(system: DelaySystem, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Unit ``det Delta / |det Delta|``, ``|d log det Delta / d lam| = |tr(Delta^{-1} Delta')|``, all nonzero?"""
+    n = system.n
+    D = lam[:, None, None] * np.eye(n) - system.A0
+    dD = np.broadcast_to(np.eye(n), D.shape).astype(complex)
+    for Ak, tk in zip(system.matrices, system.delays):
+        e = np.exp(-lam * tk)[:, None, None]
+        D = D - e * Ak
+        dD = dD + (tk * e) * Ak
+    with np.errstate(all="ignore"):
+        sign, logabs = np.linalg.slogdet(D)
+        ok = bool(np.all(np.isfinite(logabs)) and np.all(np.abs(sign) > 0.5))
+        rate = np.abs(np.trace(np.linalg.solve(D, dD), axis1=1, axis2=2)) if ok else np.zeros(lam.size)
+    ok = ok and bool(np.all(np.isfinite(rate)))
+    return sign, rate, ok
+
+
+def count_zeros(
+    system: DelaySystem,
+    sigma: float,
+    sigma_hi: float,
+    rho: float,
+    *,
+    max_phase_step: float = math.pi / 4,
+    max_points: int = 20000,
+) -> ZeroCount:
+    """Count the roots of ``det Delta`` in ``(sigma, sigma_hi) x (-rho, rho)``.
+
+    Parameters
+    ----------
+    system : DelaySystem
+    sigma, sigma_hi : float
+        Left and right edges, ``sigma < sigma_hi``.
+    rho : float
+        Half-height, ``rho > 0``.
+    max_phase_step : float
+        Largest accepted change of ``arg det Delta`` between neighbouring
+        samples (radians, default ``pi/4``).
+    max_points : int
+        Sample budget; beyond it the count is reported as unknown.
+
+    Raises
+    ------
+    InvalidValueError
+        Empty or non-finite rectangle.
+
+    Examples
+    --------
+    ``x' = -x(t - 1)`` has exactly one pair of roots right of ``-1``
+    (``-0.318 +- 1.337j``; the next pair is at ``-2.06 +- 7.59j``):
+
+    >>> s = DelaySystem([[0.0]], [([[-1.0]], 1.0)])
+    >>> count_zeros(s, -1.0, 3.0, 5.0).count
+    2
+    """
+    sigma, sigma_hi, rho = float(sigma), float(sigma_hi), float(rho)
+    if not all(map(math.isfinite, (sigma, sigma_hi, rho))):
+        raise InvalidValueError(f"rectangle must be finite; got sigma={sigma}, sigma_hi={sigma_hi}, rho={rho}")
+    if not sigma < sigma_hi:
+        raise InvalidValueError(f"sigma_hi must exceed sigma; got sigma={sigma}, sigma_hi={sigma_hi}")
+    if not rho > 0:
+        raise InvalidValueError(f"rho must be positive; got {rho}")
+    rect = (sigma, sigma_hi, rho)
+    W, H = sigma_hi - sigma, 2.0 * rho
+    corners = np.array([sigma - 1j * rho, sigma_hi - 1j * rho, sigma_hi + 1j * rho, sigma + 1j * rho, sigma - 1j * rho])
+    lengths = np.array([W, H, W, H])
+    cum = np.concatenate([[0.0], np.cumsum(lengths)])
+    P = cum[-1]
+
+    def at(s: np.ndarray) -> np.ndarray:
+        k = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, 3)
+        frac = (s - cum[k]) / lengths[k]
+        return corners[k] + frac * (corners[k + 1] - corners[k])
+
+    tau = system.tau_max if system.delays else 1.0
+    h = min(P / 64.0, 0.5 / max(tau, 1e-12), 0.25 * (1.0 + min(W, H)))
+    base = [np.linspace(cum[k], cum[k + 1], max(4, int(math.ceil(lengths[k] / h))) + 1)[:-1] for k in range(4)]
+    s = np.concatenate(base + [[P]])
+    if s.size > max_points:
+        return ZeroCount(None, rect, 0, f"initial sampling needs {s.size} points > max_points={max_points}")
+    ph, rate, ok = _phase(system, at(s))
+    if not ok:
+        return ZeroCount(None, rect, s.size, "det Delta vanished or overflowed on the contour")
+    ph[-1] = ph[0]  # closed contour: same point
+    min_ds = 1e-13 * (P + abs(sigma) + abs(sigma_hi))
+    while True:
+        # bisect where the sampled phase jumps, or where |d arg f / ds| <= |f'/f| allows a jump
+        d = np.angle(ph[1:] * ph[:-1].conj())
+        ds = np.diff(s)
+        big = np.flatnonzero((np.abs(d) > max_phase_step) | (ds * np.maximum(rate[1:], rate[:-1]) > max_phase_step))
+        if big.size == 0:
+            break
+        if s.size + big.size > max_points:
+            return ZeroCount(None, rect, s.size, f"phase not resolved within max_points={max_points}")
+        if np.any(ds[big] < min_ds):
+            return ZeroCount(None, rect, s.size, "a root lies on (or extremely near) the contour")
+        mid = 0.5 * (s[big] + s[big + 1])
+        pm, rm, ok = _phase(system, at(mid))
+        if not ok:
+            return ZeroCount(None, rect, s.size, "det Delta vanished or overflowed on the contour")
+        s = np.insert(s, big + 1, mid)
+        ph = np.insert(ph, big + 1, pm)
+        rate = np.insert(rate, big + 1, rm)
+    total = float(np.sum(np.angle(ph[1:] * ph[:-1].conj())))
+    count = int(round(total / (2.0 * math.pi)))
+    return ZeroCount(count, rect, s.size, f"argument principle: {count} roots, {s.size} boundary samples")

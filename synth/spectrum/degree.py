@@ -1,0 +1,86 @@
+"""A priori bounds on characteristic roots and the collocation degree they need.
+
+Every root of ``det Delta(lam) = 0``, ``Delta(lam) = lam I - A0 - sum_k A_k
+exp(-lam tau_k)``, satisfies ``lam v = A0 v + sum_k A_k exp(-lam tau_k) v`` for
+some unit ``v``, hence
+
+    |lam| <= ||A0|| + sum_k ||A_k|| exp(-Re(lam) tau_k).
+
+On the half-plane ``Re(lam) >= sigma`` the right side is at most
+``rho(sigma) = ||A0|| + sum_k ||A_k|| exp(-sigma tau_k)`` (for any real
+``sigma``, negative included), so the roots there lie in the disk
+``|lam| <= rho(sigma)`` and in particular have ``Re(lam) <= rho(sigma)``.
+
+The Chebyshev collocation (:mod:`.collocation`) resolves a root of modulus
+``r`` once the degree ``N`` is a little above ``r tau_max / 2`` (the
+eigenfunction ``exp(lam theta)`` has ``r tau_max / (2 pi)`` oscillations on
+``[-tau_max, 0]``).  The constants of :func:`degree_for_modulus` were
+calibrated against Lambert-W roots of scalar equations ``x' = a x + b x(t-1)``
+(``(a, b)`` in ``(0,-1), (2,-2.1), (-1,-5), (1,3), (-10,-5), (-5,20), (3,-30)``,
+the 25 branches ``W_0 .. W_24``, up to ``|lam| tau = 150``): the smallest ``N``
+from which the collocation eigenvalue stays within ``1e-3`` relative error
+(well inside Newton's basin of attraction) satisfies ``N <= 0.52 r tau + 8`` in
+all 175 cases; we use ``N = ceil(0.55 r tau + 8)``.  (Wu & Michiels, J. Comput.
+Appl. Math. 236, 2012, likewise choose ``N`` a priori for a right half-plane.)
+Any upper bounds of the norms may be used in ``rho``; the bound stays valid.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..systems import DelaySystem
+
+__all__ = ["modulus_bound", "degree_for_modulus", "DEGREE_SLOPE", "DEGREE_OFFSET", "MIN_DEGREE"]
+
+#: ``N = ceil(DEGREE_SLOPE * |lam| tau_max + DEGREE_OFFSET)`` resolves roots to 1e-3 relative.
+DEGREE_SLOPE = 0.55
+DEGREE_OFFSET = 8.0
+#: Never collocate with fewer points than this.
+MIN_DEGREE = 8
+
+
+def _norms(system: DelaySystem) -> tuple[float, np.ndarray]:
+    a0 = float(np.linalg.norm(system.A0, 2)) if system.n else 0.0
+    ak = np.array([np.linalg.norm(A, 2) for A in system.matrices], dtype=float)
+    return a0, ak
+
+
+def modulus_bound(system: DelaySystem, sigma: float) -> float:
+    """``rho(sigma) = ||A0|| + sum_k ||A_k|| exp(-sigma tau_k)`` (spectral norms).
+
+    Every characteristic root with ``Re(lam) >= sigma`` has ``|lam| <= rho(sigma)``.
+
+    Examples
+    --------
+    ``x' = -x(t - 1)``: at ``sigma = 0`` the bound is 1, and the rightmost
+    roots ``-0.318 +- 1.337j`` (modulus 1.374) lie left of 0, as they must.
+
+    >>> s = DelaySystem([[0.0]], [([[-1.0]], 1.0)])
+    >>> modulus_bound(s, 0.0), round(modulus_bound(s, -0.5), 4)
+    (1.0, 1.6487)
+    """
+    a0, ak = _norms(system)
+    taus = np.array(system.delays, dtype=float)
+    with np.errstate(over="ignore"):
+        val = a0 + float(np.sum(ak * np.exp(-float(sigma) * taus)))
+    return val if math.isfinite(val) else math.inf
+
+
+def degree_for_modulus(radius: float, tau_max: float) -> int:
+    """Collocation degree that resolves roots of modulus up to ``radius``.
+
+    ``N = max(MIN_DEGREE, ceil(DEGREE_SLOPE * radius * tau_max + DEGREE_OFFSET))``
+    (calibration in the module docstring); ``sys.maxsize`` for an infinite radius.
+
+    Examples
+    --------
+    >>> degree_for_modulus(1.0, 1.0), degree_for_modulus(100.0, 1.0)
+    (9, 64)
+    """
+    x = DEGREE_SLOPE * float(radius) * float(tau_max) + DEGREE_OFFSET
+    if not math.isfinite(x) or x > 1e9:
+        return 10**9
+    return max(MIN_DEGREE, int(math.ceil(x)))
