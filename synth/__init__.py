@@ -50,6 +50,8 @@ _LAZY = {
     "load_problem": "synth.problems",
     "Problem": "synth.problems",
     "solve": "synth.api",
+    "uncertain_plant": "synth.api",
+    "delayed_plant": "synth.api",
 }
 
 __all__ = sorted(

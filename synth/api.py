@@ -1,0 +1,193 @@
+"""Programmatic entry points: solve a problem, build plants from arrays or StateSpace.
+
+* :func:`solve` -- problem (object or TOML path) -> certified
+  :class:`~synth.design.base.ExampleResult`, dispatched by ``problem.kind``
+  to ``synth/design/<chapter>/runner.py``.
+* :func:`uncertain_plant` -- ``x' = (A + r dA) x + (B + r dB) u`` from NumPy
+  arrays or a python-control ``StateSpace``.
+* :func:`delayed_plant` -- ``x' = A x + B u(t - tau_a)`` measured as
+  ``x(t - tau_s)``, likewise.
+
+Examples
+--------
+A plant, a static gain placing the poles at -1, -2, and the Lemma 2.1
+interval of ``b1 = -1 + r`` (thesis Example 2.1), checked by eigenvalues
+just inside and just outside it:
+
+>>> import numpy as np, synth
+>>> from synth.api import uncertain_plant
+>>> p = uncertain_plant([[1, -1], [1, 2]], [[-1], [-2]], dB=[[1], [0]])
+>>> M0, M1 = synth.uncertain_closed_loop(p, synth.StaticGain([[-4 / 7, 23 / 7]]))
+>>> r_min, r_max = synth.tolerable_bound(M0, M1)
+>>> round(r_min, 4), round(r_max, 4)
+(-5.25, 0.4516)
+>>> abscissa = lambda r: np.linalg.eigvals(M0 + r * M1).real.max()
+>>> bool(abscissa(0.999 * r_max) < 0 < abscissa(1.001 * r_max))
+True
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import problems as _problems
+from .errors import InvalidValueError
+from .systems import DelayedFeedbackPlant, UncertainPlant, as_state_space
+
+__all__ = ["solve", "uncertain_plant", "delayed_plant", "result_failed", "uncertified_points"]
+
+
+def _as_problem(problem_or_path: Any):
+    if isinstance(problem_or_path, _problems.Problem):
+        return problem_or_path
+    if isinstance(problem_or_path, (str, Path)):
+        return _problems.load_problem(problem_or_path)
+    raise InvalidValueError(
+        f"problem must be a synth.Problem or the path of a TOML problem file; got {type(problem_or_path).__name__}"
+    )
+
+
+def solve(problem_or_path: Any, *, method: str | None = None, executor: Any = None, progress: bool = False):
+    """Synthesize and verify the controllers of one problem.
+
+    Runs ``runner.run(problem, executor=executor, progress=progress)`` of the
+    problem's chapter; every design of the result has passed the
+    independent verifier.
+
+    Parameters
+    ----------
+    problem_or_path : Problem or str or Path
+        A :class:`~synth.problems.Problem` or a TOML problem file.
+    method : str, optional
+        Overrides ``synthesis.method``; only where the runner declares that option.
+    executor : optional
+        An executor from :mod:`synth.executors` (default: serial).
+    progress : bool
+        Show progress bars.
+
+    Returns
+    -------
+    ExampleResult
+
+    Raises
+    ------
+    ProblemFileError
+        Invalid file, or ``method`` given but not declared (or not allowed) by the runner.
+    InvalidValueError
+        ``problem_or_path`` is neither a problem nor a path.
+
+    Examples
+    --------
+    >>> solve(42)
+    Traceback (most recent call last):
+    ...
+    synth.errors.InvalidValueError: problem must be a synth.Problem or the path of a TOML problem file; got int
+    """
+    problem = _as_problem(problem_or_path)
+    if method is not None:
+        problem = _problems.with_options(problem, method=method)
+    runner = _problems.runner_for(problem.kind)
+    return runner.run(problem, executor=executor, progress=progress)
+
+
+def result_failed(result: Any) -> bool:
+    """Whether an ExampleResult reports a failure.
+
+    A result failed when it holds no design from synth, or when a synth
+    design carries ``"success": False`` or ``"verified": False``.  Sweep
+    points that could not be certified are findings of the sweep, counted by
+    :func:`uncertified_points`, not failures of the example.
+
+    Examples
+    --------
+    >>> from synth.design.base import ExampleResult
+    >>> result_failed(ExampleResult("x", designs=[{"family": "static", "source": "thesis"}]))
+    True
+    """
+    synth_designs = [d for d in result.designs if d.get("source") == "synth"]
+    if not synth_designs:
+        return True
+    return any(d.get("success") is False or d.get("verified") is False for d in synth_designs)
+
+
+def uncertified_points(result: Any) -> dict[str, int]:
+    """``{sweep: number of points with "verified" or "success" False}`` (only sweeps that have some)."""
+    out = {}
+    for name, pts in result.sweeps.items():
+        k = sum(1 for p in pts if p.get("verified") is False or p.get("success") is False)
+        if k:
+            out[name] = k
+    return out
+
+
+def uncertain_plant(sys_or_A: Any, B: Any = None, dA: Any = None, dB: Any = None) -> UncertainPlant:
+    """``x' = (A + r dA) x + (B + r dB) u`` from arrays or a ``StateSpace``.
+
+    Parameters
+    ----------
+    sys_or_A : StateSpace or (n, n) array_like
+        A python-control ``StateSpace`` (its ``A``, ``B``; ``C``, ``D`` are
+        ignored: state feedback) or the matrix ``A``.
+    B : (n, m) array_like
+        Required with an array ``A``; must be omitted with a ``StateSpace``.
+    dA, dB : array_like, optional
+        Directions of the uncertainty (at least one non-zero).
+
+    Raises
+    ------
+    DimensionError, InvalidValueError
+        Shapes or values that do not fit.
+
+    Examples
+    --------
+    >>> p = uncertain_plant([[0, 1], [0, 0]], [[0], [1]], dA=[[0, 0], [1, 0]])
+    >>> p.n, p.m
+    (2, 1)
+    """
+    A, B = _pair(sys_or_A, B)
+    return UncertainPlant(A=A, B=B, dA=dA, dB=dB)
+
+
+def delayed_plant(sys_or_A: Any, B: Any = None, *, tau_a: float = 0.0, tau_s: float = 0.0) -> DelayedFeedbackPlant:
+    """``x' = A x + B u(t - tau_a)``, measured as ``x(t - tau_s)``.
+
+    Parameters
+    ----------
+    sys_or_A : StateSpace or (n, n) array_like or float
+        A python-control ``StateSpace``, the matrix ``A`` or the scalar ``a``.
+    B : array_like or float
+        Required with an array/scalar ``A``; omitted with a ``StateSpace``.
+    tau_a, tau_s : float
+        Actuation and sensing delays, finite and ``>= 0``.
+
+    Examples
+    --------
+    The thesis's scalar plant ``a = 2, b = 1`` with a static gain ``k = -2.1``
+    and ``tau = tau_a + tau_s = 0.4``; the rightmost root equals the Lambert W
+    value ``a + W0(b k tau e^{-a tau}) / tau``:
+
+    >>> import numpy as np, synth
+    >>> from scipy.special import lambertw
+    >>> p = delayed_plant(2.0, 1.0, tau_a=0.2, tau_s=0.2)
+    >>> loop = synth.delay_closed_loop(p, synth.StaticGain([[-2.1]]))
+    >>> lam = 2.0 + lambertw(-2.1 * 0.4 * np.exp(-0.8)) / 0.4
+    >>> bool(abs(synth.spectral_abscissa(loop) - lam.real) < 1e-8), bool(lam.real < 0)
+    (True, True)
+    """
+    if not hasattr(sys_or_A, "A") and B is not None and np.ndim(sys_or_A) == 0 and np.ndim(B) == 0:
+        sys_or_A, B = [[sys_or_A]], [[B]]  # the thesis's scalar plant a, b
+    A, B = _pair(sys_or_A, B)
+    return DelayedFeedbackPlant(A, B, tau_a, tau_s)
+
+
+def _pair(sys_or_A: Any, B: Any):
+    if hasattr(sys_or_A, "A") and hasattr(sys_or_A, "B"):
+        if B is not None:
+            raise InvalidValueError("B must be omitted when the plant is given as a StateSpace object")
+        return as_state_space(sys_or_A)
+    if B is None:
+        raise InvalidValueError("B is required when the plant is given as a matrix A")
+    return as_state_space((sys_or_A, B))

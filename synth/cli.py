@@ -1,0 +1,409 @@
+"""The ``synth`` command line.
+
+::
+
+    synth solve PROBLEM.toml [--method M] [--json] [--workers N] [--scheduler ADDR]
+    synth reproduce [--only NAME ...] [--workers N] [--scheduler ADDR] [--problems DIR] [--out DIR]
+    synth sweep fig3_10|fig3_11|fig3_14 [--grid KEY=START:STOP:NUM | KEY=V1,V2,...] [--workers N] [--json]
+    synth bench [--quick] [--repeats N] [--only PIECE ...] [--out DIR]
+
+Exit codes: 0 success; 1 bad input (one line on stderr naming the file and
+field); 2 a synthesis or verification failed (the failed result is printed);
+64 bad command-line usage; 70 internal error (``--debug`` shows the
+traceback); 130 interrupted.  ``reproduce`` keeps going past an example that
+raises: it is listed under ``crashed`` in results.json and the report, and
+the exit code is 70.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import inspect
+import json
+import shlex
+import sys
+import time
+import traceback
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from .errors import InvalidValueError, SynthError
+
+__all__ = ["main", "parse_grid", "EXIT_OK", "EXIT_INPUT", "EXIT_FAILED", "EXIT_USAGE", "EXIT_INTERNAL"]
+
+EXIT_OK, EXIT_INPUT, EXIT_FAILED, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 64, 70, 130
+
+SWEEPS = ("fig3_10", "fig3_11", "fig3_14")
+GRID_KEYS = ("a", "tau_a", "tau_s", "tau_c")
+
+
+class UsageError(SynthError, ValueError):
+    """Bad command-line usage."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, exit 64, no usage dump
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
+def _err(msg: Any) -> None:
+    print("synth: error: " + " ".join(str(msg).split("\n")), file=sys.stderr)
+
+
+def parse_grid(specs: Sequence[str] | None) -> dict[str, list[float]] | None:
+    """Parse ``--grid`` options: ``KEY=START:STOP:NUM`` (inclusive linspace) or ``KEY=V1,V2,...``.
+
+    Raises
+    ------
+    UsageError
+        Unknown key, malformed value, ``NUM < 1``, a non-finite value or a negative delay.
+
+    Examples
+    --------
+    >>> parse_grid(["a=1:2:3", "tau_s=0.1,0.2"])
+    {'a': [1.0, 1.5, 2.0], 'tau_s': [0.1, 0.2]}
+    >>> parse_grid(["tau_x=1,2"])
+    Traceback (most recent call last):
+    ...
+    synth.cli.UsageError: --grid tau_x=1,2: unknown key 'tau_x'; expected one of ('a', 'tau_a', 'tau_s', 'tau_c')
+    """
+    if not specs:
+        return None
+    grid: dict[str, list[float]] = {}
+    for spec in specs:
+        key, sep, val = spec.partition("=")
+        key = key.strip()
+        if not sep:
+            raise UsageError(f"--grid {spec}: expected KEY=START:STOP:NUM or KEY=V1,V2,...")
+        if key not in GRID_KEYS:
+            raise UsageError(f"--grid {spec}: unknown key {key!r}; expected one of {GRID_KEYS}")
+        try:
+            if ":" in val:
+                start, stop, num = val.split(":")
+                if int(num) < 1 or str(int(num)) != num.strip():
+                    raise ValueError
+                values = np.linspace(float(start), float(stop), int(num)).tolist()
+            else:
+                values = [float(v) for v in val.split(",")]
+        except ValueError:
+            raise UsageError(
+                f"--grid {spec}: expected KEY=START:STOP:NUM (NUM a positive integer) or KEY=V1,V2,..."
+            ) from None
+        if not all(np.isfinite(values)):
+            raise UsageError(f"--grid {spec}: values must be finite")
+        if key.startswith("tau") and min(values) < 0:
+            raise UsageError(f"--grid {spec}: delays must be non-negative")
+        grid[key] = values
+    return grid
+
+
+# ----------------------------------------------------------------------------- output helpers
+
+
+def _fmt(x: Any) -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, float):
+        return f"{x:.6g}"
+    if isinstance(x, list):
+        return "[" + ", ".join(_fmt(v) for v in x) + "]"
+    return str(x)
+
+
+def _summary(result, entry: dict, failed: bool) -> str:
+    lines = [f"{result.name}: {entry.get('title')} (kind {entry.get('kind')})"]
+    cols = ["family", "source", "method", "order", "r_min", "r_max", "k", "a_c", "b_c", "tau_a", "tau_s",
+            "tau_c", "spectral_abscissa", "delay_margin", "verified"]
+    designs = entry["designs"]
+    cols = [c for c in cols if any(c in d for d in designs)]
+    if designs:
+        rows = [[_fmt(d.get(c)) for c in cols] for d in designs]
+        widths = [max(len(c), *(len(r[i]) for r in rows)) for i, c in enumerate(cols)]
+        lines.append("designs:")
+        lines.append("  " + "  ".join(c.ljust(w) for c, w in zip(cols, widths)))
+        lines += ["  " + "  ".join(v.ljust(w) for v, w in zip(r, widths)) for r in rows]
+    else:
+        lines.append("designs: none")
+    for name, pts in entry.get("sweeps", {}).items():
+        bad = sum(1 for p in pts if p.get("verified") is False or p.get("success") is False)
+        lines.append(f"sweep {name}: {len(pts)} points" + (f", {bad} not certified" if bad else ""))
+    if entry["comparisons"]:
+        lines.append("thesis vs synth:")
+        for c in entry["comparisons"]:
+            lines.append(f"  {c['item']}: thesis {_fmt(c.get('thesis'))}, synth {_fmt(c.get('synth'))} "
+                         f"-> {c['status']} ({c.get('evidence', '')})")
+    if entry["timings"]:
+        lines.append("timings: " + ", ".join(f"{k} {_fmt(v)} s" for k, v in entry["timings"].items()))
+    lines.append("status: FAILED (no certified synth design, or a design failed verification)" if failed
+                 else "status: ok (every synth design certified by the independent verifier)")
+    return "\n".join(lines)
+
+
+def _progress(args) -> bool:
+    return not getattr(args, "no_progress", False) and not getattr(args, "json", False) and sys.stderr.isatty()
+
+
+# ----------------------------------------------------------------------------- commands
+
+
+def _cmd_solve(args) -> int:
+    from .api import result_failed, solve
+    from .executors import get_executor
+    from .problems import load_problem
+    from .report.results import example_entry, validate_example
+
+    problem = load_problem(args.problem)
+    with get_executor(args.workers, args.scheduler) as ex:
+        result = solve(problem, method=args.method, executor=ex, progress=_progress(args))
+    entry = example_entry(result, problem)
+    validate_example(result.name, entry)
+    failed = result_failed(result)
+    if args.json:
+        print(json.dumps({"name": result.name, "failed": failed, **entry}, indent=2, allow_nan=False))
+    else:
+        print(_summary(result, entry, failed))
+    return EXIT_FAILED if failed else EXIT_OK
+
+
+def _cmd_reproduce(args, command: str) -> int:
+    from .api import result_failed, solve, uncertified_points
+    from .executors import get_executor
+    from .problems import load_problems
+    from .report.markdown import write_report
+    from .report.results import build_results, example_entry, git_commit, merge_results, read_results, \
+        validate_example, write_results
+
+    out = Path(args.out)
+    problems = load_problems(args.problems, only=args.only)  # every file validated before anything runs
+    old = read_results(out / "results.json") if args.only else None
+    entries, results, failed, crashed = {}, [], [], {}
+    with get_executor(args.workers, args.scheduler) as ex:
+        for i, problem in enumerate(problems, start=1):
+            tag = f"[{i}/{len(problems)}] {problem.name}"
+            print(f"{tag}: {problem.title} ...", file=sys.stderr, flush=True)
+            t0 = time.perf_counter()
+            try:
+                result = solve(problem, executor=ex, progress=_progress(args))
+                entry = example_entry(result, problem)
+                validate_example(problem.name, entry)  # a schema violation is a bug of this example
+            except Exception as exc:  # one broken example must not discard the others' hours of work
+                if args.debug:
+                    traceback.print_exc()
+                crashed[problem.name] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+                print(f"{tag}: CRASHED after {time.perf_counter() - t0:.1f} s ({crashed[problem.name]})",
+                      file=sys.stderr, flush=True)
+                continue
+            entries[problem.name] = entry
+            results.append(result)
+            if result_failed(result):
+                failed.append(problem.name)
+            notes = "".join(f"; sweep {k}: {v} point(s) not certified" for k, v in uncertified_points(result).items())
+            print(f"{tag}: {'FAILED' if result_failed(result) else 'ok'} in {time.perf_counter() - t0:.1f} s{notes}",
+                  file=sys.stderr, flush=True)
+    commit = git_commit(Path(args.problems).resolve())
+    new = build_results(entries, command=command, commit=commit)
+    if crashed:
+        new["crashed"] = crashed
+    doc = merge_results(old, new)  # an example that crashed now keeps no stale entry from an earlier run
+    written = write_results(doc, out)
+    report = write_report(doc, results, out)
+    print(f"wrote {written.results}, {written.schema}, {report} and figures under {out / 'figures'}")
+    if crashed:
+        names = ", ".join(f"{k} ({v})" for k, v in crashed.items())
+        print(f"synth: internal error: {len(crashed)} example(s) crashed: {names}"
+              + ("" if args.debug else " (run with --debug for the traceback)"), file=sys.stderr)
+        return EXIT_INTERNAL
+    if failed:
+        _err(f"synthesis or verification failed for {failed}; see {report}")
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+def _cmd_sweep(args) -> int:
+    from .executors import get_executor
+    from .report.results import to_jsonable, validate_example
+
+    grid = parse_grid(args.grid)
+    try:
+        sweeps = importlib.import_module("synth.design.delay.sweeps")
+    except ModuleNotFoundError as exc:
+        if exc.name not in ("synth.design.delay.sweeps", "synth.design.delay"):
+            raise
+        raise InvalidValueError("sweeps are not available: module synth.design.delay.sweeps is missing") from None
+    if not hasattr(sweeps, "run_sweep"):
+        raise InvalidValueError("sweeps are not available: synth.design.delay.sweeps defines no run_sweep()")
+    with get_executor(args.workers, args.scheduler) as ex:
+        params = inspect.signature(sweeps.run_sweep).parameters
+        if "grid" in params:  # the contract: run_sweep(name, *, grid=None, executor, progress)
+            out = sweeps.run_sweep(args.name, grid=grid, executor=ex, progress=_progress(args))
+        else:  # fallback: run_sweep(items, executor) with <name>_items(values, ...) builders
+            out = _sweep_from_items(sweeps, args.name, grid, ex, _progress(args))
+    points = getattr(out, "points", out)
+    points = to_jsonable(list(points))
+    validate_example(args.name, {"title": args.name, "kind": "delay", "designs": [], "sweeps": {args.name: points},
+                                 "comparisons": [], "timings": {}})
+    failed = getattr(out, "success", True) is False
+    if args.out:
+        path = Path(args.out)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps({"sweep": args.name, "grid": grid, "points": points}, indent=2) + "\n")
+    if args.json:
+        print(json.dumps({"sweep": args.name, "grid": grid, "points": points}, indent=2, allow_nan=False))
+    else:
+        cols: list[str] = []
+        for p in points:
+            cols += [k for k in p if k not in cols and not isinstance(p[k], (dict, list))]
+        print(f"sweep {args.name}: {len(points)} points")
+        print("  ".join(cols))
+        for p in points:
+            print("  ".join(_fmt(p.get(c)) for c in cols))
+    if failed:
+        _err(f"sweep {args.name} failed: {getattr(out, 'message', 'see the points above')}")
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+#: grids used when ``--grid`` is not given (fallback path only): the swept key and its values
+DEFAULT_GRIDS = {
+    "fig3_10": ("a", np.linspace(1.0, 3.5, 11).tolist()),   # thesis Fig. 3.10: a from 1 to 3.5
+    "fig3_11": ("tau_a", np.linspace(0.0, 0.5, 11).tolist()),
+    "fig3_14": ("tau_c", np.linspace(0.0, 0.5, 11).tolist()),
+}
+
+
+def _sweep_from_items(sweeps, name: str, grid: dict | None, executor, progress: bool) -> list:
+    key, values = DEFAULT_GRIDS[name]
+    grid = dict(grid or {})
+    values = grid.pop(key, values)
+    fixed = {}
+    for k, v in grid.items():
+        if len(v) != 1:
+            raise UsageError(f"--grid {k}: sweep {name} varies {key} only; give one value for {k}")
+        fixed[k] = v[0]
+    builder = getattr(sweeps, f"{name}_items")
+    accepted = inspect.signature(builder).parameters
+    unknown = sorted(set(fixed) - set(accepted))
+    if unknown:
+        raise UsageError(f"--grid {unknown[0]}: sweep {name} sweeps {key}; it takes no fixed {unknown[0]}")
+    items = builder(values, **fixed)
+    return executor.map(sweeps.run_point, items, progress=progress, desc=name)
+
+
+def _cmd_bench(args, command: str) -> int:
+    from .bench.runner import run_benchmarks, write_bench
+
+    repeats = args.repeats if args.repeats is not None else (1 if args.quick else 5)
+    report = run_benchmarks(repeats=repeats, quick=args.quick, only=args.only,
+                            echo=lambda s: print(s, file=sys.stderr, flush=True))
+    md, js = write_bench(report, args.out, command=command)
+    print(f"wrote {md} and {js} ({len(report.pieces)} piece(s) ok, {len(report.errors)} failed)")
+    if report.errors:
+        for name, msg in report.errors.items():
+            _err(f"benchmark {name} failed: {msg}")
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+# ----------------------------------------------------------------------------- parser and main
+
+
+def _positive_int(text: str) -> int:
+    try:
+        val = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer; got {text!r}") from None
+    if val < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer; got {text!r}")
+    return val
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``synth``."""
+    from . import __version__
+
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                        help="show the traceback of internal errors")
+    par = argparse.ArgumentParser(add_help=False)
+    par.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                     help="local worker processes (default: serial)")
+    par.add_argument("--scheduler", default=None, metavar="ADDR",
+                     help="Dask scheduler tcp://host:port, or 'local' for a new LocalCluster")
+    par.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+    p = _Parser(prog="synth", description="Robust controller synthesis: static vs dynamic state feedback "
+                "under uncertainty and feedback delay (problem -> synthesis -> verification -> report).",
+                parents=[common])
+    p.set_defaults(debug=False)
+    p.add_argument("--version", action="version", version=f"synth {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    s = sub.add_parser("solve", parents=[common, par], help="synthesize and verify one problem file")
+    s.add_argument("problem", metavar="PROBLEM.toml")
+    s.add_argument("--method", default=None, help="override synthesis.method (where the runner declares it)")
+    s.add_argument("--json", action="store_true", help="print the result as JSON")
+
+    r = sub.add_parser("reproduce", parents=[common, par], help="run every problem; write reports/")
+    r.add_argument("--only", nargs="+", metavar="NAME", help="run only these examples (merged into results.json)")
+    r.add_argument("--problems", default="problems", metavar="DIR", help="problem files (default: problems)")
+    r.add_argument("--out", default="reports", metavar="DIR", help="output directory (default: reports)")
+
+    w = sub.add_parser("sweep", parents=[common, par], help="a parameter sweep of chapter 3")
+    w.add_argument("name", choices=SWEEPS)
+    w.add_argument("--grid", action="append", metavar="KEY=START:STOP:NUM",
+                   help=f"grid of one of {', '.join(GRID_KEYS)}; or KEY=V1,V2,...; repeatable")
+    w.add_argument("--json", action="store_true", help="print the points as JSON")
+    w.add_argument("--out", default=None, metavar="FILE.json", help="also write the points to this file")
+
+    b = sub.add_parser("bench", parents=[common], help="run the benchmark suite; write reports/bench.md")
+    b.add_argument("--quick", action="store_true", help="small cases, 1 repeat unless --repeats")
+    b.add_argument("--repeats", type=_positive_int, default=None, metavar="N", help="repeats (default 5)")
+    b.add_argument("--only", nargs="+", metavar="PIECE", help="run only these pieces")
+    b.add_argument("--out", default="reports", metavar="DIR", help="output directory (default: reports)")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``synth`` command; return the exit code (never raises)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    command = "synth " + " ".join(shlex.quote(a) for a in argv)
+    debug = "--debug" in argv
+    try:
+        args = build_parser().parse_args(argv)
+        debug = args.debug
+        if args.command is None:
+            build_parser().print_help()
+            return EXIT_USAGE
+        if args.command == "solve":
+            return _cmd_solve(args)
+        if args.command == "reproduce":
+            return _cmd_reproduce(args, command)
+        if args.command == "sweep":
+            return _cmd_sweep(args)
+        return _cmd_bench(args, command)
+    except UsageError as exc:
+        _err(exc)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        _err("interrupted")
+        return EXIT_INTERRUPTED
+    except Exception as exc:
+        from .report.results import ResultsSchemaError
+
+        if isinstance(exc, (SynthError, ValueError, OSError)) and not isinstance(exc, ResultsSchemaError):
+            if debug:
+                traceback.print_exc()
+            _err(exc)
+            return EXIT_INPUT
+        if debug:
+            traceback.print_exc()
+        print(f"synth: internal error: {type(exc).__name__}: {' '.join(str(exc).split())}"
+              + ("" if debug else " (run with --debug for the traceback)"), file=sys.stderr)
+        return EXIT_INTERNAL
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,181 @@
+"""Shared fixtures: a fake chapter runner and problem-file writers.
+
+The front-door tests (CLI, API, report, problems) use :func:`fake_runner`
+so that they neither wait for nor depend on the real chapter runners.  The
+fake runner's numbers still come from the real verifiers: the Lemma 2.1
+bound (``synth.verify.tolerable_bound``) and the scalar Lambert W roots.
+Nothing here is autouse.
+"""
+
+from __future__ import annotations
+
+import textwrap
+import types
+
+import numpy as np
+import pytest
+from scipy.signal import place_poles
+from scipy.special import lambertw
+
+from synth.design.base import ExampleResult
+
+UNCERTAIN_TOML = """\
+name = "{name}"
+title = "Fake uncertain example"
+kind = "uncertain"
+
+[plant]
+A = [[1.0, -1.0], [1.0, 2.0]]
+B = [[-1.0], [-2.0]]
+dB = [[1.0], [0.0]]
+
+[synthesis]
+method = "fake"
+
+[thesis]
+r_max = 1.0
+"""
+
+DELAY_TOML = """\
+name = "{name}"
+title = "Fake delay example"
+kind = "delay"
+
+[plant]
+a = 2.0
+b = 1.0
+
+[delays]
+tau_a = 0.2
+tau_s = 0.2
+"""
+
+
+def seeded_work(seed: int) -> float:
+    """A small seeded computation: Lemma 2.1 bound of a random stable pair."""
+    from synth.verify import tolerable_bound
+
+    rng = np.random.default_rng(seed)
+    M0 = rng.normal(size=(3, 3))
+    M0 = M0 - (np.max(np.linalg.eigvals(M0).real) + 1.0) * np.eye(3)
+    M1 = rng.normal(size=(3, 3))
+    return tolerable_bound(M0, M1)[1]
+
+
+def _fake_run(problem, *, executor=None, progress=False):
+    """Fake runner: static pole placement, certified by the real verifiers."""
+    from synth.controllers import StaticGain, uncertain_closed_loop
+    from synth.executors import SerialExecutor
+    from synth.verify import tolerable_bound
+
+    executor = executor or SerialExecutor()
+    method = problem.synthesis.get("method", "fake")
+    if method == "explode":
+        raise RuntimeError("boom in the fake runner")
+    starts = executor.map(seeded_work, range(problem.synthesis.get("starts", 2)))
+    verified = method != "fail"
+    if problem.kind == "uncertain":
+        p = problem.plant
+        K = -place_poles(p.A, p.B, [-1.0, -2.0]).gain_matrix
+        M0, M1 = uncertain_closed_loop(p, StaticGain(K))
+        r_min, r_max = tolerable_bound(M0, M1)
+        design = {"family": "static", "source": "synth", "Dc": K, "r_min": r_min, "r_max": r_max,
+                  "verified": verified, "method": method}
+        if method == "badschema":
+            design["family"] = "bogus"
+        thesis = problem.thesis.get("r_max")
+        comps = [{"item": "r_max (static)", "thesis": thesis, "synth": r_max,
+                  "status": "differs" if thesis is not None and abs(r_max - thesis) > 1e-3 else "reproduced",
+                  "evidence": "Lemma 2.1 on the pole-placement gain"}]
+    else:
+        a, b = float(problem.plant.A[0, 0]), float(problem.plant.B[0, 0])
+        tau = problem.plant.tau_a + problem.plant.tau_s
+        k = -(a + 0.1) / b
+        lam = a + lambertw(b * k * tau * np.exp(-a * tau)) / tau
+        design = {"family": "static", "source": "synth", "a": a, "b": b, "k": k, "tau_a": problem.plant.tau_a,
+                  "tau_s": problem.plant.tau_s, "tau_c": 0.0, "spectral_abscissa": float(lam.real),
+                  "delay_margin": None, "verified": verified}
+        comps = [{"item": "static tau < 1/a", "thesis": 0.5, "synth": tau, "status": "reproduced",
+                  "evidence": "Lambert W"}]
+    return ExampleResult(name=problem.name, designs=[design], comparisons=comps,
+                         artifacts={"starts": starts}, timings={"total": 0.01}, problem=problem)
+
+
+FAKE_RUNNER = types.SimpleNamespace(
+    OPTIONS={
+        "method": (str, "fake", "fake method"),
+        "starts": (int, 2, "number of seeded starts"),
+        "tol": (float, 1e-8, "tolerance"),
+    },
+    CHOICES={"method": {"fake", "fail", "explode", "badschema"}},
+    run=_fake_run,
+)
+
+FAKE_RUNNER_NO_METHOD = types.SimpleNamespace(OPTIONS={"tol": (float, 1e-8, "tolerance")}, run=_fake_run)
+
+
+@pytest.fixture
+def texts():
+    """Valid problem-file texts (``{name}`` is replaced by the problem name)."""
+    return types.SimpleNamespace(uncertain=UNCERTAIN_TOML, delay=DELAY_TOML)
+
+
+@pytest.fixture
+def fake_runner_no_method(monkeypatch):
+    """Route every problem kind to a fake runner that declares no ``method`` option."""
+    import synth.problems
+
+    monkeypatch.setattr(synth.problems, "runner_for", lambda kind: FAKE_RUNNER_NO_METHOD)
+    return FAKE_RUNNER_NO_METHOD
+
+
+@pytest.fixture
+def seeded():
+    """The module-level seeded work function (picklable for process pools)."""
+    return seeded_work
+
+
+@pytest.fixture
+def fake_runner(monkeypatch):
+    """Route every problem kind to :data:`FAKE_RUNNER`."""
+    import synth.problems
+
+    monkeypatch.setattr(synth.problems, "runner_for", lambda kind: FAKE_RUNNER)
+    return FAKE_RUNNER
+
+
+def _fake_render(result, outdir):
+    """Fake chapter renderer: one tiny PNG, linked by its bare name (relative to outdir)."""
+    name = f"{result.name}_fake.png"
+    (outdir / name).write_bytes(b"\x89PNG fake")
+    return f"### {result.name}: fake section\n\n![{name}]({name})\n", [name]
+
+
+@pytest.fixture
+def fake_renderers(monkeypatch):
+    """Route the report sections of both chapters to :func:`_fake_render`."""
+    import sys
+
+    from synth.report import markdown
+
+    mod = types.ModuleType("synth_test_fake_renderer")
+    mod.render = _fake_render
+    monkeypatch.setitem(sys.modules, "synth_test_fake_renderer", mod)
+    monkeypatch.setitem(markdown.RENDERERS, "uncertain", "synth_test_fake_renderer")
+    monkeypatch.setitem(markdown.RENDERERS, "delay", "synth_test_fake_renderer")
+    return mod
+
+
+@pytest.fixture
+def write_problem(tmp_path):
+    """``write_problem(name, kind="uncertain", text=None, directory=None) -> Path``."""
+
+    def _write(name: str, kind: str = "uncertain", text: str | None = None, directory=None):
+        d = directory or tmp_path / "problems"
+        d.mkdir(parents=True, exist_ok=True)
+        body = text if text is not None else (UNCERTAIN_TOML if kind == "uncertain" else DELAY_TOML)
+        path = d / f"{name}.toml"
+        path.write_text(textwrap.dedent(body).replace("{name}", name))
+        return path
+
+    return _write

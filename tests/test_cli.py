@@ -1,0 +1,268 @@
+"""The synth command line: exit codes, one-line errors, reproduce/sweep/bench outputs."""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+import types
+
+import pytest
+
+from synth import cli
+from synth.report.results import read_results
+
+
+def run(argv, capsys):
+    code = cli.main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def one_line_error(err: str) -> str:
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+# ----------------------------------------------------------------------------- solve
+
+
+def test_solve_summary_and_json(fake_runner, write_problem, capsys):
+    path = write_problem("ex_cli")
+    code, out, err = run(["solve", path], capsys)
+    assert code == 0, err
+    assert "ex_cli: Fake uncertain example (kind uncertain)" in out
+    assert "status: ok" in out and "r_max (static): thesis 1" in out
+    code, out, _ = run(["solve", path, "--json"], capsys)
+    doc = json.loads(out)
+    assert code == 0 and doc["name"] == "ex_cli" and doc["failed"] is False
+    assert doc["designs"][0]["r_min"] < 0 < doc["designs"][0]["r_max"]
+
+
+def test_solve_failed_result_exit_2(fake_runner, write_problem, capsys):
+    code, out, err = run(["solve", write_problem("ex_cli"), "--method", "fail"], capsys)
+    assert code == cli.EXIT_FAILED == 2
+    assert "status: FAILED" in out and "Traceback" not in err
+
+
+def test_solve_with_workers(fake_runner, write_problem, capsys):
+    code, out, _ = run(["solve", write_problem("ex_cli", kind="delay"), "--workers", "2"], capsys)
+    assert code == 0 and "spectral_abscissa" in out
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        (None, r"no such problem file"),
+        ("name = 'bad'\nkind = \n", r"bad\.toml: malformed TOML"),
+        ("name = 'bad'\nkind = 'uncertain'\n[plant]\nA = [[1.0, 0.0], [1.0]]\nB = [[1.0], [0.0]]\n",
+         r"bad\.toml: plant\.A row 2 has 1 entry; expected 2"),
+        ("name = 'bad'\nkind = 'delay'\n[plant]\na = 2.0\nb = 1.0\n[delays]\ntau_s = -0.5\n",
+         r"bad\.toml: field 'delays\.tau_s' must be a finite non-negative number; got -0\.5"),
+        ("name = 'bad'\nkind = 'delay'\n[plant]\na = 2.0\nb = 1.0\n[synthesis]\nmethd = 'x'\n",
+         r"bad\.toml: unknown field\(s\) \['methd'\] in \[synthesis\]"),
+    ],
+)
+def test_solve_input_errors_one_line(fake_runner, write_problem, tmp_path, capsys, text, match):
+    path = tmp_path / "bad.toml" if text is None else write_problem("bad", text=text)
+    code, out, err = run(["solve", path], capsys)
+    assert code == cli.EXIT_INPUT == 1
+
+    assert re.search(match, one_line_error(err)), err
+    assert one_line_error(err).startswith("synth: error: ")
+
+
+def test_solve_unknown_method(fake_runner, write_problem, capsys):
+    code, _, err = run(["solve", write_problem("ex_cli"), "--method", "simplex"], capsys)
+    assert code == 1 and "field 'synthesis.method' must be one of" in one_line_error(err)
+
+
+def test_solve_method_not_declared(fake_runner_no_method, write_problem, capsys):
+    path = write_problem("ex_cli", text="name = 'ex_cli'\nkind = 'delay'\n[plant]\na = 2.0\nb = 1.0\n")
+    code, _, err = run(["solve", path, "--method", "casadi"], capsys)
+    assert code == 1 and "option 'method' is not declared by the 'delay' runner" in one_line_error(err)
+
+
+def test_internal_error_exit_70_and_debug(fake_runner, write_problem, capsys):
+    path = write_problem("ex_cli")
+    code, _, err = run(["solve", path, "--method", "explode"], capsys)
+    assert code == cli.EXIT_INTERNAL == 70
+    assert one_line_error(err) == ("synth: internal error: RuntimeError: boom in the fake runner "
+                                   "(run with --debug for the traceback)")
+    code, _, err = run(["solve", path, "--method", "explode", "--debug"], capsys)
+    assert code == 70 and "Traceback" in err and "boom in the fake runner" in err
+
+
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        ([], None),
+        (["frobnicate"], r"invalid choice: 'frobnicate'"),
+        (["solve"], r"required: PROBLEM\.toml"),
+        (["solve", "x.toml", "--workers", "0"], r"expected a positive integer; got '0'"),
+        (["sweep", "fig9_9"], r"invalid choice: 'fig9_9'"),
+        (["sweep", "fig3_10", "--grid", "a=1:2"], r"--grid a=1:2: expected KEY=START:STOP:NUM"),
+        (["sweep", "fig3_10", "--grid", "tau_s=-1,0"], r"delays must be non-negative"),
+        (["bench", "--repeats", "x"], r"expected a positive integer"),
+    ],
+)
+def test_usage_errors(argv, match, capsys):
+    code, out, err = run(argv, capsys)
+    assert code == cli.EXIT_USAGE == 64
+    if match:
+
+        assert re.search(match, one_line_error(err)), err
+
+
+def test_console_entry_point_subprocess(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "synth.cli", "solve", str(tmp_path / "none.toml")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1
+    assert proc.stderr.strip() == f"synth: error: {tmp_path / 'none.toml'}: no such problem file"
+
+
+# ----------------------------------------------------------------------------- reproduce
+
+
+def test_reproduce_writes_results_report_and_merges(fake_runner, fake_renderers, write_problem, tmp_path, capsys):
+    write_problem("ex_a")
+    pdir = write_problem("ex_b", kind="delay").parent
+    out = tmp_path / "reports"
+    code, stdout, err = run(["reproduce", "--problems", pdir, "--out", out], capsys)
+    assert code == 0, err
+    doc = read_results(out / "results.json")  # validates against the schema
+    assert set(doc["examples"]) == {"ex_a", "ex_b"}
+    assert (out / "results.schema.json").exists()
+    report = (out / "README.md").read_text()
+    assert "## Summary" in report and "| ex_a | r_max (static) |" in report
+    assert "## Chapter 2" in report and "## Chapter 3" in report
+    assert "![ex_a_fake.png](figures/ex_a_fake.png)" in report and (out / "figures" / "ex_a_fake.png").exists()
+    assert doc["command"].startswith("synth reproduce")
+    # --only reruns one example and keeps the other
+    old_b = doc["examples"]["ex_b"]
+    (pdir / "ex_b.toml").unlink()
+    code, _, err = run(["reproduce", "--problems", pdir, "--out", out, "--only", "ex_a"], capsys)
+    assert code == 0, err
+    doc2 = read_results(out / "results.json")
+    assert set(doc2["examples"]) == {"ex_a", "ex_b"} and doc2["examples"]["ex_b"] == old_b
+    assert "--only ex_a" in doc2["command"]
+    assert "ex_b" in (out / "README.md").read_text()
+
+
+def test_reproduce_unknown_only_and_missing_dir(fake_runner, fake_renderers, write_problem, tmp_path, capsys):
+    pdir = write_problem("ex_a").parent
+    code, _, err = run(["reproduce", "--problems", pdir, "--out", tmp_path / "r", "--only", "ex_z"], capsys)
+    assert code == 1 and "--only: no problem file for ['ex_z']" in one_line_error(err)
+    code, _, err = run(["reproduce", "--problems", tmp_path / "nodir"], capsys)
+    assert code == 1 and "no such problems directory" in one_line_error(err)
+
+
+def test_reproduce_failed_exit_2_and_crashes_exit_70(fake_runner, fake_renderers, write_problem, texts, tmp_path,
+                                                        capsys):
+    pdir = write_problem("ex_f", text=texts.uncertain.replace('method = "fake"', 'method = "fail"')).parent
+    out = tmp_path / "r"
+    code, _, err = run(["reproduce", "--problems", pdir, "--out", out], capsys)
+    assert code == 2 and "failed for ['ex_f']" in err
+    assert (out / "results.json").exists()
+    write_problem("ex_f", text=texts.uncertain.replace('method = "fake"', 'method = "badschema"'))
+    write_problem("ex_g", text=texts.uncertain.replace('method = "fake"', 'method = "explode"'))
+    write_problem("ex_h")
+    code, _, err = run(["reproduce", "--problems", pdir, "--out", out], capsys)
+    assert code == 70
+    assert err.strip().splitlines()[-1] == (
+        "synth: internal error: 2 example(s) crashed: ex_f (ResultsSchemaError: results of ex_f violates its "
+        "schema at examples/ex_f/designs/0/family: 'bogus' is not one of ['static', 'quadratic', 'dynamic'] "
+        "(1 violation(s) in all)), ex_g (RuntimeError: boom in the fake runner) "
+        "(run with --debug for the traceback)")
+    doc = read_results(out / "results.json")  # the example that worked is kept; the crashed ones are named
+    assert list(doc["examples"]) == ["ex_h"] and set(doc["crashed"]) == {"ex_f", "ex_g"}
+    report = (out / "README.md").read_text()
+    assert "## Crashed examples" in report and "- `ex_g`: RuntimeError: boom in the fake runner" in report
+
+
+# ----------------------------------------------------------------------------- sweep
+
+
+def test_sweep_calls_run_sweep(monkeypatch, capsys):
+    calls = {}
+
+    def run_sweep(name, *, grid=None, executor, progress):
+        calls.update(name=name, grid=grid, executor=executor, progress=progress)
+        return [{"family": "artificial-delay", "source": "synth", "a": a, "delay_margin": 1.0 / a}
+                for a in (grid or {"a": [1.0]})["a"]]
+
+    mod = types.ModuleType("synth.design.delay.sweeps")
+    mod.run_sweep = run_sweep
+    monkeypatch.setitem(sys.modules, "synth.design.delay.sweeps", mod)
+    code, out, err = run(["sweep", "fig3_10", "--grid", "a=1:2:3", "--json"], capsys)
+    assert code == 0, err
+    doc = json.loads(out)
+    assert calls["name"] == "fig3_10" and calls["grid"] == {"a": [1.0, 1.5, 2.0]}
+    assert calls["progress"] is False and hasattr(calls["executor"], "map")
+    assert [p["a"] for p in doc["points"]] == [1.0, 1.5, 2.0]
+    code, out, _ = run(["sweep", "fig3_10"], capsys)
+    assert code == 0 and "sweep fig3_10: 1 points" in out
+
+
+def test_sweep_missing_module_is_input_error(monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "synth.design.delay.sweeps", None)
+    code, _, err = run(["sweep", "fig3_11"], capsys)
+    assert code == 1 and "synth.design.delay.sweeps" in one_line_error(err)
+
+
+# ----------------------------------------------------------------------------- bench
+
+
+def test_bench_runs_pieces_side_by_side(monkeypatch, tmp_path, capsys):
+    import synth.bench.runner as runner
+
+    good = types.ModuleType("synth.bench.fake_good")
+    good.run = lambda repeats=5, quick=False: [{"case": "c1", "times": [3.0, 1.0, 2.0][:repeats], "quick": quick}]
+    bad = types.ModuleType("synth.bench.fake_bad")
+
+    def bad_run(repeats=5):
+        raise RuntimeError("no solver")
+
+    bad.run = bad_run
+    monkeypatch.setitem(sys.modules, "synth.bench.fake_good", good)
+    monkeypatch.setitem(sys.modules, "synth.bench.fake_bad", bad)
+    monkeypatch.setattr(runner, "discover_pieces", lambda: ["fake_bad", "fake_good"])
+    code, out, err = run(["bench", "--repeats", "3", "--out", tmp_path], capsys)
+    assert code == 2 and "benchmark fake_bad failed: RuntimeError: no solver" in err
+    doc = json.loads((tmp_path / "bench.json").read_text())
+    row = doc["pieces"]["fake_good"][0]
+    assert row["median_s"] == 2.0 and row["min_s"] == 1.0 and row["repeats"] == 3
+    md = (tmp_path / "bench.md").read_text()
+    assert "## fake_good" in md and "cores" in md and "numpy" in md and "BLAS" in md
+    code, _, err = run(["bench", "--quick", "--only", "fake_good", "--out", tmp_path], capsys)
+    assert code == 0, err
+    row = json.loads((tmp_path / "bench.json").read_text())["pieces"]["fake_good"][0]
+    assert row["quick"] is True and row["repeats"] == 1
+    code, _, err = run(["bench", "--only", "nope", "--out", tmp_path], capsys)
+    assert code == 1 and "unknown benchmark piece(s) ['nope']" in one_line_error(err)
+
+
+def test_sweep_fallback_items_interface(monkeypatch, capsys):
+    """A sweeps module exposing run_sweep(items, executor) and <name>_items builders."""
+    mod = types.ModuleType("synth.design.delay.sweeps")
+    mod.run_sweep = lambda items, executor=None: None  # signature without grid -> fallback path
+    mod.fig3_14_items = lambda values, *, tau_s=0.25: [(v, tau_s) for v in values]
+    mod.run_point = lambda item: {"family": "artificial-delay", "source": "synth", "tau_c": item[0],
+                                  "tau_s": item[1], "tau_a": 0.1, "delay_margin": None}
+    monkeypatch.setitem(sys.modules, "synth.design.delay.sweeps", mod)
+    code, out, err = run(["sweep", "fig3_14", "--grid", "tau_c=0,0.2", "--grid", "tau_s=0.3", "--json"], capsys)
+    assert code == 0, err
+    pts = json.loads(out)["points"]
+    assert [(p["tau_c"], p["tau_s"]) for p in pts] == [(0.0, 0.3), (0.2, 0.3)]
+    code, out, _ = run(["sweep", "fig3_14"], capsys)  # default grid: 11 values of tau_c
+    assert code == 0 and "sweep fig3_14: 11 points" in out
+    code, _, err = run(["sweep", "fig3_14", "--grid", "tau_s=0.1,0.2"], capsys)
+    assert code == 64 and "give one value for tau_s" in one_line_error(err)
+    code, _, err = run(["sweep", "fig3_14", "--grid", "a=2"], capsys)
+    assert code == 64 and "it takes no fixed a" in one_line_error(err)
+    mod.run_point = lambda item: {"family": "pid", "source": "synth"}
+    code, _, err = run(["sweep", "fig3_14"], capsys)
+    assert code == 70 and "violates its schema at examples/fig3_14/sweeps/fig3_14/0/family" in err

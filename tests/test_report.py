@@ -1,0 +1,206 @@
+"""results.json conversion, schema and merge; report assembly."""
+
+from __future__ import annotations
+
+import copy
+import json
+import sys
+import types
+
+import jsonschema
+import numpy as np
+import pytest
+
+from synth.design.base import ExampleResult
+from synth.report import markdown
+from synth.report.results import (
+    SCHEMA_PATH, ResultsSchemaError, build_results, example_entry, machine_info, merge_results, read_results,
+    to_jsonable, validate_results, write_results,
+)
+
+CH2 = {"family": "dynamic", "source": "thesis", "order": 1, "Ac": [[-2.3592]], "Bc": [[-122.5501, 12.0676]],
+       "Cc": [[0.8173]], "Dc": [[-40.8416, 51.1517]], "r_min": None, "r_max": 1.2}
+CH3 = {"family": "artificial-delay", "source": "synth", "a": 2.0, "b": 1.0, "a_c": -13.9, "b_c": -6.97,
+       "tau_a": 0.3565, "tau_s": 0.3565, "tau_c": 0.3565, "spectral_abscissa": -0.01, "delay_margin": None}
+COMP = {"item": "r_max", "thesis": 1.2, "synth": 1.5, "status": "beaten", "evidence": "Lemma 2.1"}
+
+
+def _doc():
+    ex2 = {"title": "Ex 2.1", "kind": "uncertain", "designs": [dict(CH2)], "sweeps": {}, "comparisons": [dict(COMP)],
+           "timings": {"total": 1.0}}
+    ex3 = {"title": "Ex 3.4", "kind": "delay", "designs": [dict(CH3)], "sweeps": {"fig3_10": [dict(CH3)]},
+           "comparisons": [], "timings": {}}
+    return build_results({"ex3_4": ex3, "ex2_1": ex2}, command="synth reproduce", commit="abc")
+
+
+def test_schema_is_valid_draft_2020_12():
+    schema = json.loads(SCHEMA_PATH.read_text())
+    assert schema["$schema"].endswith("2020-12/schema")
+    jsonschema.Draft202012Validator.check_schema(schema)
+
+
+def test_to_jsonable_numpy_inf_nan_complex():
+    out = to_jsonable({"a": np.array([1.5, np.inf]), "b": (np.int32(2), np.bool_(True)), "c": np.nan,
+                       "z": 1 + 2j, "s": -np.inf})
+    assert out == {"a": [1.5, None], "b": [2, True], "c": None, "z": {"re": 1.0, "im": 2.0}, "s": None}
+    json.dumps(out, allow_nan=False)
+    with pytest.raises(TypeError, match=r"cannot convert an object of type object"):
+        to_jsonable(object())
+
+
+def test_valid_document_passes_and_examples_sorted():
+    doc = _doc()
+    validate_results(doc)
+    assert list(doc["examples"]) == ["ex2_1", "ex3_4"]
+    assert doc["machine"]["cores"] >= 1
+
+
+@pytest.mark.parametrize(
+    "path, value, match",
+    [
+        (("examples", "ex2_1", "designs", 0, "family"), "pid", r"examples/ex2_1/designs/0/family"),
+        (("examples", "ex2_1", "designs", 0, "source"), "paper", r"designs/0/source"),
+        (("examples", "ex2_1", "designs", 0, "r_max"), "inf", r"designs/0/r_max"),
+        (("examples", "ex2_1", "designs", 0, "Ac"), [[1, "x"]], r"designs/0/Ac"),
+        (("examples", "ex2_1", "comparisons", 0, "status"), "better", r"comparisons/0/status"),
+        (("examples", "ex3_4", "designs", 0, "family"), "quadratic", r"examples/ex3_4/designs/0"),
+        (("examples", "ex3_4", "designs", 0, "tau_a"), -0.1, r"examples/ex3_4/designs/0"),
+        (("examples", "ex3_4", "sweeps", "fig3_10", 0, "delay_margin"), "big", r"sweeps/fig3_10/0/delay_margin"),
+        (("examples", "ex3_4", "kind"), "chapter3", r"examples/ex3_4/kind"),
+    ],
+)
+def test_schema_violations_are_named(path, value, match):
+    doc = copy.deepcopy(_doc())
+    target = doc
+    for p in path[:-1]:
+        target = target[p]
+    target[path[-1]] = value
+    with pytest.raises(ResultsSchemaError, match=match):
+        validate_results(doc)
+
+
+def test_schema_requires_fields_per_family():
+    doc = copy.deepcopy(_doc())
+    del doc["examples"]["ex2_1"]["designs"][0]["r_max"]
+    with pytest.raises(ResultsSchemaError, match=r"'r_max' is a required property"):
+        validate_results(doc)
+    doc = copy.deepcopy(_doc())
+    static = {"family": "static", "source": "synth", "Dc": [[1.0, 2.0]], "Ac": [[1.0]], "r_min": None, "r_max": 1.0}
+    doc["examples"]["ex2_1"]["designs"] = [static]
+    with pytest.raises(ResultsSchemaError, match=r"designs/0"):  # static: only Dc
+        validate_results(doc)
+    doc = copy.deepcopy(_doc())
+    doc["examples"]["ex3_4"]["designs"][0] = {**CH3, "family": "static"}  # static needs k
+    with pytest.raises(ResultsSchemaError, match=r"'k' is a required property"):
+        validate_results(doc)
+    doc = copy.deepcopy(_doc())
+    del doc["machine"]
+    with pytest.raises(ResultsSchemaError, match=r"'machine' is a required property"):
+        validate_results(doc)
+
+
+def test_write_read_merge(tmp_path):
+    doc = _doc()
+    written = write_results(doc, tmp_path)
+    assert written.schema.read_text() == SCHEMA_PATH.read_text()
+    back = read_results(written.results)
+    assert back["examples"]["ex2_1"]["designs"][0]["r_min"] is None
+    new = build_results({"ex2_1": {**back["examples"]["ex2_1"], "title": "new"}}, command="synth reproduce --only")
+    merged = merge_results(back, new)
+    assert set(merged["examples"]) == {"ex2_1", "ex3_4"} and merged["examples"]["ex2_1"]["title"] == "new"
+    assert merged["command"] == "synth reproduce --only"
+    assert merge_results(None, new) == new
+    assert read_results(tmp_path / "nope.json") is None
+    (tmp_path / "bad.json").write_text("{")
+    with pytest.raises(ResultsSchemaError, match=r"not valid JSON"):
+        read_results(tmp_path / "bad.json")
+
+
+def test_write_refuses_invalid_document(tmp_path):
+    doc = _doc()
+    doc["examples"]["ex2_1"]["designs"][0]["family"] = "pid"
+    with pytest.raises(ResultsSchemaError, match=r"violates its schema"):
+        write_results(doc, tmp_path)
+    assert not (tmp_path / "results.json").exists()
+
+
+def test_example_entry_converts_numpy():
+    prob = types.SimpleNamespace(title="T", kind="uncertain")
+    res = ExampleResult("x", designs=[{**CH2, "r_min": -np.inf, "Dc": np.array([[1.0, 2.0]])}], problem=prob)
+    e = example_entry(res)
+    assert e["designs"][0]["r_min"] is None and e["designs"][0]["Dc"] == [[1.0, 2.0]]
+    assert (e["title"], e["kind"], e["sweeps"]) == ("T", "uncertain", {})
+
+
+def test_machine_info_fields():
+    m = machine_info()
+    assert {"cpu", "cores", "python", "platform", "packages", "blas"} <= set(m)
+    assert m["packages"]["numpy"] == np.__version__
+
+
+def test_summary_and_assembly():
+    doc = _doc()
+    table = markdown.summary_table(doc)
+    assert "0 reproduced, 0 differs, 1 beaten." in table
+    assert "| ex2_1 | r_max | 1.2 | 1.5 | **beaten** | Lemma 2.1 |" in table
+    assert "| ex3_4 | (no comparison rows) |" in table
+    text = markdown.assemble(doc, {"ex2_1": "### ex2_1\n\nbody2\n"})
+    assert text.index("## Summary") < text.index("## Chapter 2") < text.index("body2") < text.index("## Chapter 3")
+    assert "git commit `abc`" in text and "command: `synth reproduce`" in text
+    assert "### ex3_4\n\n(section not rendered)" in text
+
+
+def test_render_section_with_renderer_and_relinks(tmp_path, monkeypatch):
+    def render(result, outdir):
+        f = outdir / f"{result.name}.png"
+        f.write_bytes(b"png")
+        return f"## {result.name}\n\n![fig]({f.name})\n", [f]
+
+    mod = types.ModuleType("fake_ch2")
+    mod.render = render
+    monkeypatch.setitem(sys.modules, "fake_ch2", mod)
+    monkeypatch.setitem(markdown.RENDERERS, "uncertain", "fake_ch2")
+    res = ExampleResult("ex2_1", designs=[CH2], problem=types.SimpleNamespace(kind="uncertain", title="T"))
+    body, figs = markdown.render_section(res, tmp_path)
+    assert figs == ["figures/ex2_1.png"] and "![fig](figures/ex2_1.png)" in body
+    assert (tmp_path / "figures" / "ex2_1.png").exists()
+
+
+def test_render_section_bare_figure_names(tmp_path, monkeypatch):
+    def render(result, outdir):  # figures relative to outdir, links by bare name
+        (outdir / "roots.png").write_bytes(b"png")
+        return "### ex\n\n![roots.png](roots.png)\n", ["roots.png"]
+
+    mod = types.ModuleType("fake_ch3")
+    mod.render = render
+    monkeypatch.setitem(sys.modules, "fake_ch3", mod)
+    monkeypatch.setitem(markdown.RENDERERS, "delay", "fake_ch3")
+    monkeypatch.chdir(tmp_path)
+    res = ExampleResult("ex", designs=[CH3], problem=types.SimpleNamespace(kind="delay", title="T"))
+    body, figs = markdown.render_section(res, tmp_path / "reports")
+    assert figs == ["figures/roots.png"] and "![roots.png](figures/roots.png)" in body
+
+
+def test_render_section_fallback_and_cache(tmp_path, monkeypatch):
+    monkeypatch.setitem(markdown.RENDERERS, "delay", "synth.report.no_such_renderer")
+    res = ExampleResult("ex3_4", designs=[CH3], sweeps={"fig3_10": [CH3]},
+                        problem=types.SimpleNamespace(kind="delay", title="Ex 3.4"))
+    body, figs = markdown.render_section(res, tmp_path)
+    assert body.startswith("### ex3_4 — Ex 3.4") and "artificial-delay" in body and figs == []
+    doc = _doc()
+    path = markdown.write_report(doc, [res], tmp_path)
+    assert (tmp_path / "sections" / "ex3_4.md").exists()
+    text = path.read_text()
+    assert "Sweep `fig3_10`: 1 points." in text
+
+
+def test_validate_example_names_the_example():
+    from synth.report.results import validate_example
+
+    entry = copy.deepcopy(_doc()["examples"]["ex2_1"])
+    validate_example("ex2_1", entry)
+    entry["designs"][0]["r_min"] = "minus infinity"
+    with pytest.raises(ResultsSchemaError, match=r"results of ex2_1 violates its schema at examples/ex2_1/designs/0/r_min"):
+        validate_example("ex2_1", entry)
+    with pytest.raises(ResultsSchemaError, match=r"'timings' is a required property"):
+        validate_example("x", {k: v for k, v in _doc()["examples"]["ex2_1"].items() if k != "timings"})
