@@ -1,0 +1,212 @@
+"""The thesis's chapter-3 sweeps as certified maximal-tolerable-delay points.
+
+* Fig. 3.10 -- ``tau_max`` (equal delays) vs ``a``: static gain on the ray
+  ``tau_a = tau_s = t`` and the artificial-delay controller on
+  ``tau_a = tau_s = tau_c = t``;
+* Fig. 3.11 -- largest ``tau_s`` (``tau_c = tau_s``) for each ``tau_a``;
+* Fig. 3.14 -- largest ``tau_a`` for each ``tau_c`` at fixed ``tau_s``.
+
+Each point is one :class:`SweepItem` processed by the top-level function
+:func:`run_point` (picklable, carries its own seed), so
+``executor.map(run_point, items)`` gives identical results whichever
+executor runs it.  Each returned point is a JSON-ready dict following the
+results.json chapter-3 design schema, plus ``sweep``, ``sweep_value``,
+``tau_max`` (ray parameter), ``t_fail`` and ``certified``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...controllers import ArtificialDelayController, DynamicController, StaticGain
+from ...errors import InvalidValueError
+from ...systems import DelayedFeedbackPlant
+from .margins import design_margins
+from .maxdelay import METHODS, DelayRay, max_tolerable_delay
+
+__all__ = ["SweepItem", "run_point", "design_record", "fig3_10_items", "fig3_11_items",
+           "fig3_14_items", "run_sweep", "FAMILIES"]
+
+FAMILIES = ("static", "dynamic", "artificial-delay")
+
+
+def initial_controller(family: str, gains=None):
+    """The starting controller of a family (thesis Appendix C starts from ``K = [-1, -1]``)."""
+    if family == "static":
+        return StaticGain([[(gains or [-1.0])[0]]])
+    a_c, b_c = gains or (-1.0, -1.0)
+    if family == "dynamic":
+        return DynamicController([[a_c]], [[b_c]], [[1.0]], [[0.0]])
+    if family == "artificial-delay":
+        return ArtificialDelayController.scalar(a_c, b_c)
+    raise InvalidValueError(f"family must be one of {FAMILIES}; got {family!r}")
+
+
+@dataclass(frozen=True)
+class SweepItem:
+    """One sweep point: search the largest ``t`` on a ray for one plant and family.
+
+    Attributes
+    ----------
+    sweep : str
+        ``"fig3_10"``, ``"fig3_11"`` or ``"fig3_14"`` (or any label).
+    sweep_value : float
+        The swept quantity (``a``, ``tau_a`` or ``tau_c``).
+    family : str
+    a, b : float
+    base, direction : tuple
+        The :class:`DelayRay`.
+    t_start : float
+    tol : float
+    method : str
+    seed : int
+    s_max : float
+        Largest delay-scale factor for the margins.
+    t_upper : float
+        Largest ray parameter searched.
+    grow : float
+        Growth factor of the search's first phase.
+    windows_scan : bool
+        Look for further stabilizable windows above the first failure.
+    scan_step : float or None
+        Linear step of the upward scans (None: geometric).
+    gains : tuple or None
+        Starting gains (default ``K = [-1, -1]`` or ``k = -1``).
+    """
+
+    sweep: str
+    sweep_value: float
+    family: str
+    a: float
+    b: float
+    base: tuple
+    direction: tuple
+    t_start: float = 0.1
+    tol: float = 1e-3
+    method: str = "nelder-mead"
+    seed: int = 0
+    s_max: float = 4.0
+    gains: tuple | None = None
+    t_upper: float = 2.0
+    grow: float = 1.5
+    windows_scan: bool = False
+    scan_step: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.family not in FAMILIES:
+            raise InvalidValueError(f"SweepItem.family must be one of {FAMILIES}; got {self.family!r}")
+        if self.method not in METHODS:
+            raise InvalidValueError(f"SweepItem.method must be one of {METHODS}; got {self.method!r}")
+        if not (np.isfinite(self.tol) and self.tol > 0):
+            raise InvalidValueError(f"SweepItem.tol must be a positive number; got {self.tol!r}")
+        DelayRay(self.base, self.direction)  # validates
+
+
+def design_record(plant: DelayedFeedbackPlant, controller, *, family: str, source: str,
+                  abscissa: float, s_max: float = 4.0, **extra) -> dict:
+    """JSON-ready chapter-3 design dict with verified abscissa and both delay margins.
+
+    ``delay_margin`` holds the artificial delay at its design value,
+    ``delay_margin_scaled`` scales it with the loop delays; both are total
+    loop delays (``None`` = no loss of stability found up to ``s_max``).
+    """
+    tc = controller.tau_c if isinstance(controller, ArtificialDelayController) else 0.0
+    rec = {"family": family, "source": source, "a": float(plant.A[0, 0]), "b": float(plant.B[0, 0])}
+    if isinstance(controller, StaticGain):
+        rec["k"] = float(controller.K[0, 0])
+    else:
+        rec["a_c"], rec["b_c"] = float(controller.Ac[0, 0]), float(controller.Bc[0, 0])
+    rec.update({"tau_a": plant.tau_a, "tau_s": plant.tau_s, "tau_c": tc,
+                "tau_total": plant.tau_a + plant.tau_s, "spectral_abscissa": float(abscissa)})
+    if plant.tau_a + plant.tau_s > 0:
+        m = design_margins(plant, controller, s_max=s_max)
+        rec["delay_margin"] = m.delay_margin
+        rec["delay_margin_scaled"] = m.delay_margin_scaled
+        rec["margin_method"] = m.held.method
+    else:
+        rec["delay_margin"] = rec["delay_margin_scaled"] = None
+    rec["fundamental_limit"] = 2.0 / rec["a"] if rec["a"] > 0 else None
+    rec.update(extra)
+    return rec
+
+
+def run_point(item: SweepItem) -> dict:
+    """Maximal tolerable delay of one sweep item, as a JSON-ready record.
+
+    Examples
+    --------
+    >>> it = SweepItem("demo", 2.0, "static", 2.0, 1.0, (0, 0, 0), (1, 1, 0), t_start=0.2, tol=1e-2)
+    >>> pt = run_point(it)
+    >>> pt["certified"], bool(0.24 <= pt["tau_max"] < 0.25), bool(pt["spectral_abscissa"] < 0)
+    (True, True, True)
+    """
+    plant = DelayedFeedbackPlant.scalar(item.a, item.b)
+    ray = DelayRay(item.base, item.direction)
+    r = max_tolerable_delay(plant, initial_controller(item.family, item.gains), ray, t_start=item.t_start,
+                            t_upper=item.t_upper, grow=item.grow, tol=item.tol,
+                            windows_scan=item.windows_scan, scan_step=item.scan_step, method=item.method, seed=item.seed)
+    head = {"sweep": item.sweep, "sweep_value": item.sweep_value, "certified": bool(r.success),
+            "tau_max": r.t, "t_fail": r.t_fail, "abscissa_fail": r.abscissa_fail, "tol": item.tol,
+            "method": r.method, "iterations": r.iterations, "seconds": r.seconds,
+            "status": r.status.name, "windows": [list(w) for w in r.windows]}
+    if r.controller is None or not np.isfinite(r.t):
+        ta, ts, tc = ray.at(0.0)
+        rec = {"family": item.family, "source": "synth", "a": item.a, "b": item.b, "tau_a": ta,
+               "tau_s": ts, "tau_c": tc, "spectral_abscissa": None, "delay_margin": None,
+               "verified": False}
+        rec.update(head)
+        return rec
+    ta, ts, _ = r.delays
+    return design_record(plant.with_delays(ta, ts), r.controller, family=item.family, source="synth",
+                         abscissa=r.abscissa, s_max=item.s_max, verified=True, **head)
+
+
+def fig3_10_items(a_values, *, b: float = 1.0, tol: float = 1e-3, method: str = "nelder-mead",
+                  seed: int = 0, families=("static", "artificial-delay")) -> list[SweepItem]:
+    """Fig. 3.10: equal delays, ``tau_max`` vs ``a``, for each family.
+
+    Examples
+    --------
+    >>> [it.family for it in fig3_10_items([1.0])]
+    ['static', 'artificial-delay']
+    """
+    items = []
+    for i, a in enumerate(a_values):
+        for j, fam in enumerate(families):
+            direction = (1.0, 1.0, 0.0) if fam != "artificial-delay" else (1.0, 1.0, 1.0)
+            items.append(SweepItem("fig3_10", float(a), fam, float(a), b, (0.0, 0.0, 0.0), direction,
+                                   t_start=0.1 / a, tol=tol, method=method, seed=seed + 100 * i + j))
+    return items
+
+
+def fig3_11_items(tau_a_values, *, a: float = 2.0, b: float = 1.0, tol: float = 1e-3,
+                  method: str = "nelder-mead", seed: int = 0) -> list[SweepItem]:
+    """Fig. 3.11: for each ``tau_a``, the largest ``tau_s`` with ``tau_c = tau_s``."""
+    return [SweepItem("fig3_11", float(ta), "artificial-delay", a, b, (float(ta), 0.0, 0.0), (0.0, 1.0, 1.0),
+                      t_start=0.05, tol=tol, method=method, seed=seed + i)
+            for i, ta in enumerate(tau_a_values)]
+
+
+def fig3_14_items(tau_c_values, *, tau_s: float = 0.25, a: float = 2.0, b: float = 1.0, tol: float = 1e-3,
+                  method: str = "nelder-mead", seed: int = 0, windows_scan: bool = True) -> list[SweepItem]:
+    """Fig. 3.14: for each ``tau_c``, the largest ``tau_a`` at fixed ``tau_s``.
+
+    With ``windows_scan`` (default) the search continues above the first
+    failure in steps of 0.05 up to ``tau_a = 1``: for large ``tau_c`` the
+    stabilizable set in ``tau_a`` is not an interval (a window of width about
+    0.1 near ``tau_a = tau_c + 0.05`` was found by exploration).
+    """
+    return [SweepItem("fig3_14", float(tc), "artificial-delay", a, b, (0.0, float(tau_s), float(tc)),
+                      (1.0, 0.0, 0.0), t_start=0.05, tol=tol, method=method, seed=seed + i, t_upper=1.0,
+                      windows_scan=windows_scan, scan_step=0.05)
+            for i, tc in enumerate(tau_c_values)]
+
+
+def run_sweep(items, executor=None) -> list[dict]:
+    """``executor.map(run_point, items)`` (serial if ``executor`` is None)."""
+    items = list(items)
+    if executor is None:
+        return [run_point(it) for it in items]
+    return list(executor.map(run_point, items))
