@@ -197,6 +197,11 @@ def render(result, outdir: Path) -> tuple[str, list[str]]:
     if dyn:
         md += ["Best verified symmetric bound by controller order: "
                + ", ".join(f"n_c={d['order']}: {_fmt(d['symmetric_bound'])}" for d in dyn) + ".", ""]
+        if any(d.get("order_upper_bound") is not None for d in dyn):
+            md += ["Upper bound for *any* controller of that order (no controller can keep every "
+                   "closed-loop characteristic coefficient positive on [-R, R] beyond it; an LP over "
+                   "the coefficients of C(s) = N(s)/a(s), `synth.design.uncertain.limits.order_limit`): "
+                   + ", ".join(f"n_c={d['order']}: {_fmt(d.get('order_upper_bound'))}" for d in dyn) + ".", ""]
     for d in result.designs:
         if d.get("rounding"):
             rnd = d["rounding"]

@@ -23,6 +23,7 @@ from .algorithm21 import algorithm21, static_limit_lp, static_supremum_lp
 from .checks import rounding_sensitivity, simulation_check
 from .common import jsonable_end, symmetric, verified_bound
 from .dynamic import design_dynamic
+from .limits import order_limit
 from .lmi import SOLVERS, quadratic_bound
 from .static import best_static_bound
 
@@ -301,17 +302,26 @@ def run(problem, *, executor=None, progress: bool = False) -> ExampleResult:
         if not res.success:
             continue
         lower = res.controller
+        limit = order_limit(plant, order).bound if plant.m == 1 else None
+        art["dynamic"][order]["upper_bound_lp"] = limit
         rec = design_record(plant, res.controller, family="dynamic", source="synth", sim_delta=o["sim_delta"],
                             method="CasADi/IPOPT, Lienard-Chipart at sampled r + Lemma 2.1 cutting points",
-                            seconds=timings[f"dynamic_order_{order}"], p_max=o["p_max"])
+                            seconds=timings[f"dynamic_order_{order}"], p_max=o["p_max"],
+                            order_upper_bound=limit)
         if rec is None:
             continue
+        if limit is not None and rec["symmetric_bound"] > limit * (1 + 1e-9):
+            raise AssertionError(  # two independent computations contradict each other: a bug, fail loudly
+                f"{problem.name}: verified order-{order} bound {rec['symmetric_bound']} exceeds the LP limit {limit}")
         designs.append(rec)
         rows.append(_row(f"dynamic order {order} symmetric bound", thesis_sym or None, rec["symmetric_bound"],
                          _status(thesis_sym, rec["symmetric_bound"]) if thesis_sym else "differs",
                          f"Lemma 2.1 ({_end(rec['r_min'], -1)}, {_end(rec['r_max'], 1)}); "
                          f"max |entry| {rec['max_abs_entry']:.4g}; "
-                         f"simulation check passed: {rec['sim_check']['passed']}"))
+                         f"simulation check passed: {rec['sim_check']['passed']}; "
+                         f"no order-{order} controller can exceed "
+                         f"{'n/a' if limit is None else format(limit, '.6g')} "
+                         f"(LP on closed-loop coefficient positivity at r = +-R)"))
     timings["total"] = time.perf_counter() - t_all
     return ExampleResult(name=problem.name, designs=designs, comparisons=jsonable(rows), artifacts=art,
                          timings=timings, problem=problem)
