@@ -158,7 +158,10 @@ class ArtificialDelayController:
 
     Examples
     --------
-    Example 3.4 (Appendix C.1 convention ``K = [k1, k2] = [b_c, a_c]``):
+    Example 3.4 as the thesis prints it (eq. 3.14 and the Appendix C.1
+    convention ``K = [k1, k2] = [b_c, a_c]``) -- a loop that is *unstable*
+    (a real root near +2.27 at every delay); only the swapped reading
+    ``a_c = -6.9719, b_c = -13.9439`` stabilizes (see the report):
 
     >>> c = ArtificialDelayController.scalar(a_c=-13.9439, b_c=-6.9719, tau_c=0.3565)
     >>> c.parameters.tolist()
@@ -284,7 +287,8 @@ def delay_closed_loop(plant: DelayedFeedbackPlant, controller: Controller) -> De
 
     Examples
     --------
-    Example 3.4 (all delays 0.3565) gives eq. (3.14):
+    Example 3.4 (all delays 0.3565) with the printed gains gives eq. (3.14)
+    literally (that reading is unstable; see :class:`ArtificialDelayController`):
 
     >>> p = DelayedFeedbackPlant.scalar(a=2, b=1, tau_a=0.3565, tau_s=0.3565)
     >>> c = ArtificialDelayController.scalar(a_c=-13.9439, b_c=-6.9719, tau_c=0.3565)

@@ -214,7 +214,8 @@ def _problem(**synthesis):
     ({"robust_decay": -0.1}, "synthesis.robust_decay"),
 ])
 def test_runner_rejects_bad_options(opts, match):
-    with pytest.raises(InvalidValueError, match=match):
+    # rejected when the problem is built (choices declared in CHOICES) or when it runs
+    with pytest.raises((InvalidValueError, ProblemFileError), match=match):
         run(_problem(**opts))
 
 

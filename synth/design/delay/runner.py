@@ -55,6 +55,9 @@ OPTIONS: dict[str, tuple[type, Any, str]] = {
     "seed": (int, 0, "seed of every random restart"),
 }
 
+#: allowed values, checked by synth.problems when a file is loaded (so the error names the file)
+CHOICES = {"family": FAMILIES, "method": METHODS, "sweep": SWEEPS}
+
 _NOTION_I = "maximal tolerable delay: stabilizable at a known delay, structure fixed, gains re-tuned (notion i)"
 _NOTION_II = "delay margin: gains fixed, stable for every loop delay in [0, margin] (notion ii)"
 

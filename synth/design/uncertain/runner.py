@@ -51,6 +51,10 @@ OPTIONS: dict[str, tuple[type, Any, str]] = {
 }
 
 
+#: allowed values, checked by synth.problems when a file is loaded (so the error names the file)
+CHOICES = {"lmi_solver": SOLVERS}
+
+
 def _check_options(opts) -> dict:
     o = {k: (opts[k] if k in opts else v[1]) for k, v in OPTIONS.items()}
     orders = o["orders"]
