@@ -170,6 +170,18 @@ def _simulation_figure(result, outdir: Path, t_final: float = 15.0) -> tuple[str
     plt.close(fig)
     text = (f"Simulation of the synth design at the file's delays: fitted growth rate "
             f"{sim.growth_rate:.3e} (spectral abscissa {d['spectral_abscissa']:.3e}).")
+    try:
+        from ..spectrum import rightmost_roots
+
+        lam = complex(rightmost_roots(_loop(d), count=1).roots[0])
+    except Exception:  # the explanation is optional; the numbers above stand
+        lam = None
+    if lam is not None and lam.real < 0 and abs(lam.real) * t_final < 1.0:
+        period = f"period 2π/ω = {2 * np.pi / abs(lam.imag):.4g}, " if abs(lam.imag) * t_final >= 1.0 else ""
+        text += (f" The rightmost root is {lam.real:.3e}{lam.imag:+.3e}j ({period}decay time "
+                 f"1/|Re| = {1 / abs(lam.real):.4g} against a horizon of {t_final:g}): a finite-horizon "
+                 f"fit cannot see a decay that slow, so the simulation is no evidence either way here; "
+                 f"the certificate is the spectral abscissa.")
     return name, text
 
 
