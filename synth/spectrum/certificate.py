@@ -130,10 +130,12 @@ def count_zeros(
 
     tau = system.tau_max if system.delays else 1.0
     h = min(P / 64.0, 0.5 / max(tau, 1e-12), 0.25 * (1.0 + min(W, H)))
-    base = [np.linspace(cum[k], cum[k + 1], max(4, int(math.ceil(lengths[k] / h))) + 1)[:-1] for k in range(4)]
+    counts = [max(4, math.ceil(lengths[k] / h)) if np.isfinite(lengths[k] / h) else math.inf for k in range(4)]
+    needed = sum(counts) + 1
+    if needed > max_points:  # decided before allocating: huge gains can ask for ~1e15 samples
+        return ZeroCount(None, rect, 0, f"initial sampling needs {needed} points > max_points={max_points}")
+    base = [np.linspace(cum[k], cum[k + 1], int(counts[k]) + 1)[:-1] for k in range(4)]
     s = np.concatenate(base + [[P]])
-    if s.size > max_points:
-        return ZeroCount(None, rect, 0, f"initial sampling needs {s.size} points > max_points={max_points}")
     ph, rate, ok = _phase(system, at(s))
     if not ok:
         return ZeroCount(None, rect, s.size, "det Delta vanished or overflowed on the contour")
