@@ -18,6 +18,7 @@ import numpy as np
 
 from ...controllers import DynamicController, StaticGain
 from ...errors import InvalidValueError, ProblemFileError
+from ..._json import to_jsonable
 from ..base import ExampleResult
 from .algorithm21 import algorithm21, static_limit_lp, static_supremum_lp
 from .checks import rounding_sensitivity, simulation_check
@@ -72,26 +73,14 @@ def _check_options(opts) -> dict:
 
 
 def jsonable(x):
-    """Recursively: numpy scalars -> Python, non-finite floats -> None (JSON null), tuples -> lists.
+    """Plain JSON types: numpy -> Python, non-finite floats -> None (JSON null), tuples -> lists.
 
     Examples
     --------
     >>> jsonable({"a": (np.float64(1.5), float("inf"))})
     {'a': [1.5, None]}
     """
-    if isinstance(x, dict):
-        return {str(k): jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return jsonable(x.tolist())
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(x) else None
-    return x
+    return to_jsonable(x)
 
 
 def _lists(M) -> list:
