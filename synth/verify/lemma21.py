@@ -155,18 +155,43 @@ def _abscissa(M: np.ndarray) -> float:
     return float(np.max(np.linalg.eigvals(M).real))
 
 
-def _first_crossing(M0, M1, cands: np.ndarray, check_tol: float, sign: float) -> tuple[float, complex]:
-    """Smallest ``|r|`` candidate (one sign) at which ``M0 + r M1`` is not clearly Hurwitz.
+def first_crossing(M0, M1, cands: np.ndarray, check_tol: float, sign: float,
+                   rel_step: float = 1e-3) -> tuple[float, complex]:
+    """Smallest ``|r|`` crossing (one sign) among the candidates, refined.
+
+    Before the first true crossing every eigenvalue is stable, so a singular
+    ``M (+) M`` there can only be numerical debris: a candidate is kept when
+    ``M0 + r M1`` is not clearly Hurwitz slightly beyond it (``r (1 +
+    rel_step)``), which also keeps a true crossing whose candidate is a little
+    inaccurate (the Kronecker form loses digits on ill-conditioned loops);
+    the crossing is then refined by bisection on the sign of the abscissa.
 
     Returns ``(r, mu)`` with ``mu`` the eigenvalue of ``M(r)`` nearest the
     imaginary axis (``Im mu >= 0``), or ``(sign * inf, nan)``.
     """
+    ok = 0.0  # a point known to be strictly Hurwitz (M0 is)
     for r in cands[np.argsort(np.abs(cands))]:
-        M = M0 + r * M1
-        ev = np.linalg.eigvals(M)
-        if np.max(ev.real) >= -check_tol * (1.0 + np.linalg.norm(M, 2)):
-            mu = ev[np.argmin(np.abs(ev.real))]
-            return float(r), complex(mu.real, abs(mu.imag))
+        hi = r * (1.0 + rel_step)
+        M = M0 + hi * M1
+        if _abscissa(M) < -check_tol * (1.0 + np.linalg.norm(M, 2)):
+            ok = hi
+            continue
+        lo = r * (1.0 - rel_step)
+        if abs(lo) <= abs(ok) or _abscissa(M0 + lo * M1) >= 0:
+            lo = ok
+        if _abscissa(M0 + hi * M1) >= 0:  # a sign change in (lo, hi]: bisect to the crossing
+            for _ in range(200):
+                mid = 0.5 * (lo + hi)
+                if abs(hi - lo) <= 4 * np.finfo(float).eps * abs(hi) or mid in (lo, hi):
+                    break
+                if _abscissa(M0 + mid * M1) < 0:
+                    lo = mid
+                else:
+                    hi = mid
+            r = hi
+        ev = np.linalg.eigvals(M0 + r * M1)
+        mu = ev[np.argmin(np.abs(ev.real))]
+        return float(r), complex(mu.real, abs(mu.imag))
     return float(np.copysign(np.inf, sign)), complex(np.nan, np.nan)
 
 
@@ -232,8 +257,8 @@ def tolerable_interval(
     if alpha >= 0:
         raise NotHurwitzError(f"M0 must be Hurwitz; its spectral abscissa is {alpha:.6g} >= 0")
     cands = crossing_candidates(M0, M1, method=method, imag_tol=imag_tol, zero_tol=zero_tol)
-    r_max, mu_max = _first_crossing(M0, M1, cands[cands > 0], check_tol, +1.0)
-    r_min, mu_min = _first_crossing(M0, M1, cands[cands < 0], check_tol, -1.0)
+    r_max, mu_max = first_crossing(M0, M1, cands[cands > 0], check_tol, +1.0)
+    r_min, mu_min = first_crossing(M0, M1, cands[cands < 0], check_tol, -1.0)
     return ToleranceInterval(r_min, r_max, mu_min, mu_max, method, tuple(float(c) for c in cands))
 
 

@@ -15,6 +15,7 @@ import numpy as np
 from ...controllers import uncertain_closed_loop
 from ...errors import NotHurwitzError
 from ...verify import tolerable_bound
+from ...verify.lemma21 import first_crossing
 
 __all__ = ["verified_bound", "quick_bound", "symmetric", "jsonable_end", "spectral_abscissa_matrix"]
 
@@ -68,8 +69,9 @@ def quick_bound(plant, controller, *, zero_tol: float = 1e-9, check_tol: float =
 
     Crossing candidates ``r = 1/lambda`` from the real eigenvalues of
     ``-(M0 (+) M0)^{-1} (M1 (+) M1)`` and of ``-M0^{-1} M1``; on each side the
-    candidate of smallest ``|r|`` at which ``M0 + r M1`` is not clearly Hurwitz
-    (abscissa ``>= -check_tol (1 + ||M||)``) is the end.  ``None`` if ``M0``
+    candidate of smallest ``|r|`` beyond which ``M0 + r M1`` is not clearly Hurwitz
+    (abscissa ``>= -check_tol (1 + ||M||)``), refined by bisection, is the end
+    (:func:`synth.verify.lemma21.first_crossing`).  ``None`` if ``M0``
     is not Hurwitz.
 
     Examples
@@ -98,12 +100,7 @@ def quick_bound(plant, controller, *, zero_tol: float = 1e-9, check_tol: float =
             real = ev[np.abs(ev.imag) <= 1e-6 * np.abs(ev)].real
             real = real[np.abs(real) > zero_tol * rho]
             cands.extend((1.0 / real).tolist())
-    cands = np.array(sorted(cands, key=abs))
-    ends = [-np.inf, np.inf]
-    for side, sign in ((0, -1.0), (1, 1.0)):
-        for r in cands[np.sign(cands) == sign]:
-            M = M0 + r * M1
-            if spectral_abscissa_matrix(M) >= -check_tol * (1.0 + np.linalg.norm(M, 2)):
-                ends[side] = float(r)
-                break
-    return ends[0], ends[1]
+    cands = np.array(cands)
+    r_min, _ = first_crossing(M0, M1, cands[cands < 0], check_tol, -1.0)
+    r_max, _ = first_crossing(M0, M1, cands[cands > 0], check_tol, +1.0)
+    return r_min, r_max
