@@ -39,6 +39,7 @@ _LAZY = {
     "RootsResult": "synth.spectrum",
     "root_sensitivity": "synth.spectrum",
     "abscissa_gradient": "synth.spectrum",
+    "unstable_root_count": "synth.spectrum",
     "tolerable_bound": "synth.verify",
     "tolerable_interval": "synth.verify",
     "ToleranceInterval": "synth.verify",

@@ -5,6 +5,8 @@
 :mod:`synth.design` (it is part of the verification side).
 """
 
+from .certificate import ZeroCount as ZeroCount
+from .certificate import unstable_root_count as unstable_root_count
 from .roots import RootsResult as RootsResult
 from .roots import rightmost_roots as rightmost_roots
 from .roots import spectral_abscissa as spectral_abscissa
@@ -21,4 +23,6 @@ __all__ = [
     "abscissa_gradient",
     "delay_sensitivity",
     "root_sensitivity",
+    "ZeroCount",
+    "unstable_root_count",
 ]

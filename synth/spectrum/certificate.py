@@ -26,7 +26,7 @@ import numpy as np
 from ..errors import InvalidValueError
 from ..systems import DelaySystem
 
-__all__ = ["ZeroCount", "count_zeros"]
+__all__ = ["ZeroCount", "count_zeros", "unstable_root_count"]
 
 
 @dataclass(frozen=True)
@@ -162,3 +162,32 @@ def count_zeros(
     total = float(np.sum(np.angle(ph[1:] * ph[:-1].conj())))
     count = int(round(total / (2.0 * math.pi)))
     return ZeroCount(count, rect, s.size, f"argument principle: {count} roots, {s.size} boundary samples")
+
+
+def unstable_root_count(system: DelaySystem, *, sigma: float = 0.0, max_points: int = 20000) -> ZeroCount:
+    """Number of characteristic roots with ``Re(lam) > sigma`` (argument principle).
+
+    A stability certificate that needs no root to be located: every root with
+    ``Re(lam) >= sigma`` satisfies ``|lam| <= rho = ||A0|| + sum_k ||A_k||
+    exp(-sigma tau_k)`` (take norms in ``lam v = A0 v + sum A_k e^{-lam tau_k} v``),
+    so the rectangle ``[sigma, max(sigma, rho) + 1] x [-(1.05 rho + 1), 1.05 rho + 1]``
+    holds all of them and :func:`count_zeros` counts them.  ``count == 0``
+    with ``sigma = 0`` certifies that the system is exponentially stable
+    (``count is None``: a sample hit a root or the phase was not resolved).
+
+    Examples
+    --------
+    ``x' = 2 x - 2.1 x(t - tau)`` is stable for ``tau < 0.4839`` (Example 3.1):
+
+    >>> unstable_root_count(DelaySystem([[2.0]], [([[-2.1]], 0.45)])).count
+    0
+    >>> unstable_root_count(DelaySystem([[2.0]], [([[-2.1]], 0.55)])).count
+    2
+    """
+    sigma = float(sigma)
+    if not math.isfinite(sigma):
+        raise InvalidValueError(f"sigma must be finite; got {sigma}")
+    rho = float(np.linalg.norm(system.A0, 2)) + sum(
+        float(np.linalg.norm(Ak, 2)) * math.exp(-sigma * tk) for Ak, tk in zip(system.matrices, system.delays))
+    return count_zeros(system, sigma, max(sigma, rho) + 1.0, 1.05 * rho + 1.0, max_points=max_points)
+

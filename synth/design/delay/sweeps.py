@@ -20,8 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...controllers import ArtificialDelayController, DynamicController, StaticGain
+from ...controllers import ArtificialDelayController, DynamicController, StaticGain, delay_closed_loop
 from ...errors import InvalidValueError
+from ...spectrum import unstable_root_count
 from ...systems import DelayedFeedbackPlant
 from .margins import design_margins
 from .maxdelay import METHODS, DelayRay, max_tolerable_delay
@@ -128,6 +129,8 @@ def design_record(plant: DelayedFeedbackPlant, controller, *, family: str, sourc
     else:
         rec["delay_margin"] = rec["delay_margin_scaled"] = None
     rec["fundamental_limit"] = 2.0 / rec["a"] if rec["a"] > 0 else None
+    # second, root-free certificate: argument-principle count of roots in Re >= 0 (None: not resolved)
+    rec["rhp_roots"] = unstable_root_count(delay_closed_loop(plant, controller)).count
     rec.update(extra)
     return rec
 
