@@ -173,13 +173,14 @@ def first_crossing(M0, M1, cands: np.ndarray, check_tol: float, sign: float,
     for r in cands[np.argsort(np.abs(cands))]:
         hi = r * (1.0 + rel_step)
         M = M0 + hi * M1
-        if _abscissa(M) < -check_tol * (1.0 + np.linalg.norm(M, 2)):
+        alpha_hi = _abscissa(M)
+        if alpha_hi < -check_tol * (1.0 + np.linalg.norm(M, 2)):
             ok = hi
             continue
         lo = r * (1.0 - rel_step)
         if abs(lo) <= abs(ok) or _abscissa(M0 + lo * M1) >= 0:
             lo = ok
-        if _abscissa(M0 + hi * M1) >= 0:  # a sign change in (lo, hi]: bisect to the crossing
+        if alpha_hi >= 0:  # a sign change in (lo, hi]: bisect to the crossing
             for _ in range(200):
                 mid = 0.5 * (lo + hi)
                 if abs(hi - lo) <= 4 * np.finfo(float).eps * abs(hi) or mid in (lo, hi):
@@ -293,8 +294,9 @@ def tolerable_bound(
         zeros: no crossing.  Crossings with ``|r| > 1 / (zero_tol max|lambda|)``
         are therefore reported as infinite.
     check_tol : float
-        A candidate ``r`` is dropped when ``M(r)`` is clearly Hurwitz: spectral
-        abscissa ``< -check_tol (1 + ||M(r)||_2)``.
+        A candidate ``r`` is dropped when ``M`` is still clearly Hurwitz just
+        beyond it, at ``r (1 + 1e-3)``: spectral abscissa ``< -check_tol (1 +
+        ||M||_2)``; a kept candidate is refined by bisection (:func:`first_crossing`).
 
     Returns
     -------
