@@ -1,11 +1,15 @@
-"""What every example runner returns (the contract between design and report).
+"""What every example runner returns: the contract between design and report.
 
 A runner ``run(problem, *, executor=None, progress=False) -> ExampleResult``
 lives in ``synth/design/uncertain/runner.py`` (chapter 2) and
 ``synth/design/delay/runner.py`` (chapter 3); :func:`synth.api.solve`
-dispatches to it by ``problem.kind``.  The report section of an example is
-made by ``synth/report/ch2.py`` / ``ch3.py``:
-``render(result, outdir) -> (markdown: str, figures: list[str])``.
+dispatches to it by ``problem.kind``.
+
+The design stage hands over *data only*: certified design records, sweep
+points, and named facts (analysis results that are not designs, such as
+"Algorithm 2.1 applies" or an LP order limit).  It writes no comparison with
+the thesis, no status word and no prose: :mod:`synth.report` compares the
+records with the problem's ``[thesis]`` table under its one status policy.
 """
 
 from __future__ import annotations
@@ -13,29 +17,34 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..records import DesignRecord
+
 __all__ = ["ExampleResult"]
 
 
 @dataclass(frozen=True)
 class ExampleResult:
-    """Certified results of one problem file.
+    """Results of one problem file.
 
     Attributes
     ----------
     name : str
         Problem name (``"ex2_1"``).
-    designs : list of dict
-        JSON-ready designs following ``synth/report/results.schema.json``;
-        every one has passed the independent verifier.
-    sweeps : dict
-        ``{"fig3_10": [point, ...]}`` (chapter 3 only), each point JSON-ready.
-    comparisons : list of dict
-        Rows ``{"item", "thesis", "synth", "status", "evidence"}`` for the
-        report's thesis-vs-synth table; ``status`` is one of
-        ``"reproduced"``, ``"differs"``, ``"beaten"``.
+    designs : list of DesignRecord
+        Every design with its certificate; ``record.verified`` is derived from
+        it.  ``record.info["role"]`` says what the design is (vocabulary in
+        ``docs/architecture.md``: ``"thesis-printed"``, ``"best-static"``,
+        ``"quadratic"``, ``"dynamic"``, ``"min-abscissa"``,
+        ``"max-known-delay"``, ...).
+    sweeps : dict of str to list of DesignRecord
+        ``{"fig3_10": [point, ...]}``; each point's ``info`` has ``sweep``,
+        ``sweep_value`` (and ``role``).
+    facts : dict
+        Named JSON-ready analysis results that are not designs
+        (``{"algorithm21": {...}, "static_limit": {...}, "order_limits": {...}}``),
+        each with its certificate (``Certificate.to_json()``) where one applies.
     artifacts : dict
-        Extra data a report section needs (histories, tracked roots, ...),
-        not written to results.json.
+        Data for figures only (histories, traces); not written to results.json.
     timings : dict
         Wall-clock seconds of named stages.
     problem : Any
@@ -43,9 +52,9 @@ class ExampleResult:
     """
 
     name: str
-    designs: list[dict[str, Any]]
-    sweeps: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
-    comparisons: list[dict[str, Any]] = field(default_factory=list)
+    designs: list[DesignRecord]
+    sweeps: dict[str, list[DesignRecord]] = field(default_factory=dict)
+    facts: dict[str, Any] = field(default_factory=dict)
     artifacts: dict[str, Any] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     problem: Any = None
