@@ -25,10 +25,12 @@ uncertainty makes most of their eigenvalues exactly zero); rounding turns
 those zeros into ``~1e-11`` and would report spurious crossings at
 ``|r| ~ 1e10``.  Eigenvalues with ``|lambda| <= zero_tol * rho`` (``rho`` the
 largest eigenvalue modulus) are therefore "no crossing", and every remaining
-candidate is *validated*: a candidate ``r`` at which ``M(r)`` is still clearly
-Hurwitz (spectral abscissa ``< -check_tol (1 + ||M(r)||)``) is not a crossing
-and is dropped.  The first genuine crossing on each side has spectral
-abscissa exactly 0, so validation never drops it.  ``bialternate`` is the
+candidate is *validated*: a candidate ``r``, polished by Newton on the guardian
+polynomial ``det M(r)`` or ``det(M(r) (.) M(r))``, is a crossing only if
+``M(r)`` has an eigenvalue on the imaginary axis (``|Re mu| <= check_tol (1 +
+||M(r)||)``); the first candidate of each sign that passes is the end of the
+interval (:func:`first_crossing`: the candidates decide, there is no
+bisection on the abscissa).  ``bialternate`` is the
 default: the Kronecker form lists every complex-pair crossing twice (a double
 eigenvalue of ``H``), carries ``n`` more rounding zeros per zero of ``M1``
 (Example 2.3: spurious candidates at ``r ~ -5e10`` and ``-2e12`` that only
@@ -155,44 +157,77 @@ def _abscissa(M: np.ndarray) -> float:
     return float(np.max(np.linalg.eigvals(M).real))
 
 
+def _newton_det(K0: np.ndarray, K1: np.ndarray, r: float, *, maxiter: int = 60) -> tuple[float, bool]:
+    """Newton on the polynomial ``det(K0 + r K1) = 0`` from ``r``: ``d log det / dr = tr(K^{-1} K1)``.
+
+    Converged when the last step is below ``1e-9 max(1, |r|)`` (ill-conditioned
+    roots jitter at rounding level above ``eps``).
+    """
+    step = np.inf
+    for _ in range(maxiter):
+        try:
+            t = float(np.trace(np.linalg.solve(K0 + r * K1, K1)).real)
+        except np.linalg.LinAlgError:  # exactly singular: r is a root
+            return r, True
+        if t == 0.0 or not np.isfinite(t):
+            return r, False
+        step = -1.0 / t
+        r += step
+        if abs(step) <= 1e-14 * max(1.0, abs(r)):
+            break
+    return r, bool(np.isfinite(r) and abs(step) <= 1e-9 * max(1.0, abs(r)))
+
+
+def _guardian_pairs(M0: np.ndarray, M1: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The guardian polynomials' pencils: ``det M(r)`` (real crossings), ``det(M(r) (.) M(r))`` (pairs)."""
+    pairs = [(M0, M1)]
+    if M0.shape[0] > 1:
+        pairs.append((bialternate_sum(M0), bialternate_sum(M1)))
+    return pairs
+
+
 def first_crossing(M0, M1, cands: np.ndarray, check_tol: float, sign: float,
                    rel_step: float = 1e-3) -> tuple[float, complex]:
-    """Smallest ``|r|`` crossing (one sign) among the candidates, refined.
+    """The crossing of smallest ``|r|`` among the candidates (one sign of ``r``).
 
-    Before the first true crossing every eigenvalue is stable, so a singular
-    ``M (+) M`` there can only be numerical debris: a candidate is kept when
-    ``M0 + r M1`` is not clearly Hurwitz slightly beyond it (``r (1 +
-    rel_step)``), which also keeps a true crossing whose candidate is a little
-    inaccurate (the Kronecker form loses digits on ill-conditioned loops);
-    the crossing is then refined by bisection on the sign of the abscissa.
+    The candidates decide: by Lemma 2.1 every ``r`` at which ``M(r) = M0 + r
+    M1`` has an eigenvalue on the imaginary axis is a root of ``det M(r)`` or
+    of ``det(M(r) (.) M(r))``, hence a candidate, so ``M(r)`` stays Hurwitz up
+    to the first candidate at which it *has* an axis eigenvalue.  Candidates
+    are visited by increasing ``|r|``.  Each is polished by Newton on
+    ``det M(r) = 0``, else on ``det(M(r) (.) M(r)) = 0`` (polynomials in
+    ``r``: robust where eigenvalues collide; the Kronecker form loses digits
+    there, e.g. a candidate 7 % late on a near-double real crossing), keeping
+    a polished value of the candidate's sign with ``|r| <= (1 + rel_step)
+    |candidate|``; the smallest validated ``|r|`` of the candidate wins.  The candidate is a crossing when ``M(r)`` has
+    an eigenvalue with ``|Re mu| <= check_tol (1 + ||M(r)||_2)`` there -- a
+    test on the spectrum at one point, no bisection and no sign test of the
+    abscissa.  Other candidates are debris (rounding zeros, ``mu_i = -mu_j``
+    off the axis) and are skipped.
 
-    Returns ``(r, mu)`` with ``mu`` the eigenvalue of ``M(r)`` nearest the
-    imaginary axis (``Im mu >= 0``), or ``(sign * inf, nan)``.
+    Returns ``(r, mu)`` with ``mu`` the axis eigenvalue (``Im mu >= 0``), or
+    ``(sign * inf, nan)`` when no candidate is a crossing.
     """
-    ok = 0.0  # a point known to be strictly Hurwitz (M0 is)
-    for r in cands[np.argsort(np.abs(cands))]:
-        hi = r * (1.0 + rel_step)
-        M = M0 + hi * M1
-        alpha_hi = _abscissa(M)
-        if alpha_hi < -check_tol * (1.0 + np.linalg.norm(M, 2)):
-            ok = hi
-            continue
-        lo = r * (1.0 - rel_step)
-        if abs(lo) <= abs(ok) or _abscissa(M0 + lo * M1) >= 0:
-            lo = ok
-        if alpha_hi >= 0:  # a sign change in (lo, hi]: bisect to the crossing
-            for _ in range(200):
-                mid = 0.5 * (lo + hi)
-                if abs(hi - lo) <= 4 * np.finfo(float).eps * abs(hi) or mid in (lo, hi):
-                    break
-                if _abscissa(M0 + mid * M1) < 0:
-                    lo = mid
-                else:
-                    hi = mid
-            r = hi
-        ev = np.linalg.eigvals(M0 + r * M1)
-        mu = ev[np.argmin(np.abs(ev.real))]
-        return float(r), complex(mu.real, abs(mu.imag))
+    M0 = np.asarray(M0, dtype=float)
+    M1 = np.asarray(M1, dtype=float)
+    cands = np.asarray(cands, dtype=float)
+    pencils = _guardian_pairs(M0, M1)
+    for rc in cands[np.argsort(np.abs(cands))]:
+        tries = [float(rc)]
+        for K0, K1 in pencils:
+            r, conv = _newton_det(K0, K1, float(rc))
+            if conv and np.sign(r) == np.sign(rc) and abs(r) <= (1.0 + rel_step) * abs(rc):
+                tries.append(r)
+        hits = []
+        for r in tries:
+            M = M0 + r * M1
+            ev = np.linalg.eigvals(M)
+            mu = ev[np.argmin(np.abs(ev.real))]
+            if abs(mu.real) <= check_tol * (1.0 + np.linalg.norm(M, 2)):
+                hits.append((abs(r), abs(mu.real), r, mu))
+        if hits:
+            _, _, r, mu = min(hits)
+            return float(r), complex(mu.real, abs(mu.imag))
     return float(np.copysign(np.inf, sign)), complex(np.nan, np.nan)
 
 
@@ -250,6 +285,8 @@ def tolerable_interval(
     M1 = as_matrix("M1", M1, square=True)
     if M0.shape != M1.shape:
         raise DimensionError(f"M0 and M1 must have the same shape; got {M0.shape} and {M1.shape}")
+    if M0.shape[0] == 0:
+        raise DimensionError("M0 and M1 must be at least 1x1; got 0x0 matrices")
     if method not in METHODS:
         raise InvalidValueError(f"method must be one of {METHODS}; got {method!r}")
     for name, val in (("imag_tol", imag_tol), ("zero_tol", zero_tol), ("check_tol", check_tol)):
@@ -294,9 +331,9 @@ def tolerable_bound(
         zeros: no crossing.  Crossings with ``|r| > 1 / (zero_tol max|lambda|)``
         are therefore reported as infinite.
     check_tol : float
-        A candidate ``r`` is dropped when ``M`` is still clearly Hurwitz just
-        beyond it, at ``r (1 + 1e-3)``: spectral abscissa ``< -check_tol (1 +
-        ||M||_2)``; a kept candidate is refined by bisection (:func:`first_crossing`).
+        A candidate ``r`` (polished by Newton on the guardian polynomials) is a
+        crossing when ``M(r)`` has an eigenvalue with ``|Re mu| <= check_tol
+        (1 + ||M(r)||_2)``; other candidates are dropped (:func:`first_crossing`).
 
     Returns
     -------
@@ -306,7 +343,7 @@ def tolerable_bound(
     Raises
     ------
     DimensionError
-        ``M0`` and ``M1`` are not square matrices of the same size.
+        ``M0`` and ``M1`` are not square matrices of the same size, or are 0x0.
     InvalidValueError
         NaN/inf entries, an unknown ``method`` or a non-positive tolerance.
     NotHurwitzError
