@@ -4,6 +4,10 @@ Nothing here imports :mod:`synth.design`; :mod:`synth.spectrum` is used by the
 ray margin only.
 """
 
+from .certificate import Certificate as Certificate
+from .certificate import Status as Status
+from .certify import certify_delay_loop as certify_delay_loop
+from .certify import certify_interval as certify_interval
 from .lemma21 import ToleranceInterval as ToleranceInterval
 from .lemma21 import tolerable_bound as tolerable_bound
 from .lemma21 import tolerable_interval as tolerable_interval
@@ -14,6 +18,10 @@ from .simulate import SimulationResult as SimulationResult
 from .simulate import simulate as simulate
 
 __all__ = [
+    "Certificate",
+    "Status",
+    "certify_delay_loop",
+    "certify_interval",
     "DelayMarginResult",
     "SimulationResult",
     "ToleranceInterval",

@@ -3,7 +3,7 @@
 * :func:`certify_delay_loop` -- spectral abscissa and stability (with a
   required decay rate) of a delay system ``x' = A0 x + sum_k A_k x(t - tau_k)``;
 * :func:`certify_interval` -- a tolerable interval ``(r_min, r_max)`` of
-  ``M0 + r M1`` (chapter 2).
+  ``M0 + r M1`` (chapter 2; :mod:`.interval_cert`).
 
 The proofs use root counts and eigenvalues only (:mod:`synth.spectrum`,
 NumPy); nothing here calls an optimizer or trusts one's numbers.
@@ -15,11 +15,12 @@ import math
 
 import numpy as np
 
-from .._validate import as_matrix, as_scalar
+from .._validate import as_scalar
 from ..errors import DimensionError, InvalidValueError
 from ..spectrum import rightmost_roots, unstable_root_count
 from ..systems import DelaySystem
 from .certificate import Certificate, Status
+from .interval_cert import certify_interval
 
 __all__ = ["certify_delay_loop", "certify_interval", "abscissa_tolerance"]
 
@@ -59,15 +60,23 @@ def certify_delay_loop(
         ``abscissa``, ``eps``, ``count_above`` (roots in ``Re >= alpha + eps``,
         must be 0), ``count_below`` (in ``Re >= alpha - eps``, must be >= 1),
         ``decay``, ``stable`` (True/False, None when within ``eps`` of
-        ``-decay``), ``degree``, ``roots_certified``.  ``CERTIFIED`` when both
-        counts came out as required and the verdict is decided;
-        ``INACCURATE`` when a count was not resolved, disagrees, or the
-        verdict is marginal.
+        ``-decay``), ``degree``, ``roots_converged``, ``roots`` (``[re, im]`` of the located
+        rightmost roots, from ``rightmost_roots(certify=False)``: the counts
+        are the proof).  ``CERTIFIED`` when both counts came out as required
+        and the verdict is decided; ``INACCURATE`` when a count was not
+        resolved (e.g. the rectangle needs more than ``max_points`` samples),
+        disagrees, or the verdict is marginal -- a third count in ``Re >=
+        -decay`` (``count_at_decay``) then still settles ``stable=True`` when
+        it finds no root; ``FAILED`` when no root could be located or the
+        norms overflow a count.
 
     Raises
     ------
     InvalidValueError
-        ``system`` is not a DelaySystem, or ``decay`` is negative or not finite.
+        ``system`` is not a DelaySystem; ``decay`` negative or not finite; bad
+        ``count`` / ``max_points``.
+    DimensionError
+        A 0x0 system.
 
     Examples
     --------
@@ -81,18 +90,31 @@ def certify_delay_loop(
     """
     if not isinstance(system, DelaySystem):
         raise InvalidValueError(f"system must be a synth.DelaySystem; got {type(system).__name__}")
+    if system.n == 0:
+        raise DimensionError("system.A0 must be at least 1x1; got a 0x0 system")
     decay = as_scalar("decay", decay, nonnegative=True)
-    try:
-        rr = rightmost_roots(system, count=count, certify=True)
+    if isinstance(count, bool) or int(count) != count or count < 1:
+        raise InvalidValueError(f"count must be a positive integer; got {count!r}")
+    if isinstance(max_points, bool) or int(max_points) != max_points or max_points < 100:
+        raise InvalidValueError(f"max_points must be an integer >= 100; got {max_points!r}")
+    with np.errstate(over="ignore", invalid="ignore"):
+        bound = float(np.linalg.norm(system.A0, 2)) + sum(float(np.linalg.norm(M, 2)) for M in system.matrices)
+    if not math.isfinite(bound) or bound > 1e150:
+        return Certificate("delay-loop", Status.FAILED, None,
+                           f"the matrix norms ({bound:.3g}) are too large for a root count in floating point",
+                           {"decay": decay, "norm_bound": bound})
+    try:  # the counts below are the proof: no need for rightmost_roots' own (third) count
+        rr = rightmost_roots(system, count=int(count), certify=False)
     except (np.linalg.LinAlgError, ArithmeticError) as exc:
         return Certificate("delay-loop", Status.FAILED, None, f"rightmost roots failed: {exc}", {"decay": decay})
     alpha = rr.abscissa
-    figures = {"abscissa": alpha, "decay": decay, "degree": rr.degree, "roots_certified": rr.certified}
+    figures = {"abscissa": alpha, "decay": decay, "degree": rr.degree, "roots_converged": rr.converged,
+               "roots": [[float(z.real), float(z.imag)] for z in rr.roots]}
     if not math.isfinite(alpha):
         return Certificate("delay-loop", Status.FAILED, None, f"no root located: {rr.message}", figures)
     eps = abscissa_tolerance(alpha)
-    above = unstable_root_count(system, sigma=alpha + eps, max_points=max_points)
-    below = unstable_root_count(system, sigma=alpha - eps, max_points=max_points)
+    above = unstable_root_count(system, sigma=alpha + eps, max_points=int(max_points))
+    below = unstable_root_count(system, sigma=alpha - eps, max_points=int(max_points))
     stable = True if alpha + eps < -decay else (False if alpha - eps > -decay else None)
     figures.update(eps=eps, count_above=above.count, count_below=below.count, stable=stable)
     problems = []
@@ -106,74 +128,15 @@ def certify_delay_loop(
         problems.append(f"no root in Re >= {alpha - eps:.6g}: the located root is spurious")
     if stable is None:
         problems.append(f"marginal: abscissa {alpha:.3g} is within {eps:.1e} of -decay = {-decay:.3g}")
+    if problems:  # alpha is unproven: only a count at -decay may still settle the verdict
+        at = unstable_root_count(system, sigma=-decay, max_points=int(max_points))
+        figures["count_at_decay"] = at.count
+        figures["stable"] = None if at.count is None else at.count == 0
+        if at.count is not None:
+            problems.append(f"a count finds {at.count} root(s) in Re >= {-decay:.6g}: "
+                            f"{'' if at.count == 0 else 'not '}stable with decay {decay:g}")
     if problems:
         return Certificate("delay-loop", Status.INACCURATE, alpha, "; ".join(problems), figures)
     verdict = f"stable with decay {decay:g}" if stable else f"not stable with decay {decay:g}"
     msg = f"abscissa in [{alpha - eps:.10g}, {alpha + eps:.10g}] by root counts (0 above, {below.count} below); {verdict}"
     return Certificate("delay-loop", Status.CERTIFIED, alpha, msg, figures)
-
-
-def _abscissa(M: np.ndarray) -> float:
-    return float(np.max(np.linalg.eigvals(M).real))
-
-
-def certify_interval(M0, M1, r_min: float, r_max: float, *, samples: int = 201, rel_step: float = 1e-6) -> Certificate:
-    """Certify that ``M0 + r M1`` is Hurwitz on ``(r_min, r_max)`` and loses it at each finite end.
-
-    Independent of Lemma 2.1's eigen-solve: (i) every eigenvalue of
-    ``M(r) = M0 + r M1`` has negative real part on a grid of ``samples``
-    points strictly inside (Chebyshev-spaced towards the ends); (ii) the
-    Hurwitz determinant test on the grid sees no sign change of
-    ``det(-M(r))`` (a real crossing between samples would flip it); (iii) at
-    ``r (1 + rel_step)`` beyond each finite end ``M`` has an eigenvalue with
-    ``Re >= -rel_step``-scale, i.e. the end is a genuine crossing.
-
-    The grid check is a necessary condition, not a proof of the open interval
-    (a pair could dip and return between samples); its resolution is in
-    ``figures["grid_spacing"]``.  ``CERTIFIED`` means all three held.
-
-    Examples
-    --------
-    >>> c = certify_interval([[-1, 0], [0, -2]], [[1, 0], [0, 0]], -math.inf, 1.0)
-    >>> c.status.value, c.figures["ends_cross"]
-    ('certified', [None, True])
-    """
-    M0 = as_matrix("M0", M0, square=True)
-    M1 = as_matrix("M1", M1, square=True)
-    if M0.shape != M1.shape:
-        raise DimensionError(f"M0 and M1 must have the same shape; got {M0.shape} and {M1.shape}")
-    lo, hi = float(r_min), float(r_max)
-    if not (lo < 0.0 < hi):
-        raise InvalidValueError(f"need r_min < 0 < r_max; got ({lo}, {hi})")
-    value = min(-lo, hi)
-    # a finite stand-in for infinite ends: scan far enough that every crossing of modulus < 1e6 would show
-    far = 1e6
-    a, b = (max(lo, -far), min(hi, far))
-    t = 0.5 * (1.0 - np.cos(np.linspace(0.0, np.pi, samples)))[1:-1]
-    left = a * t[::-1]
-    grid = np.concatenate([left, [0.0], b * t])
-    alph = np.array([_abscissa(M0 + r * M1) for r in grid])
-    inside_ok = bool(np.all(alph < 0))
-    dets = np.array([np.linalg.det(-(M0 + r * M1)) for r in grid])
-    det_ok = bool(np.all(dets > 0))
-    ends = []
-    for end in (lo, hi):
-        if not math.isfinite(end):
-            ends.append(None)
-            continue
-        beyond = end * (1.0 + rel_step)
-        ends.append(bool(_abscissa(M0 + beyond * M1) >= -rel_step * (1.0 + np.linalg.norm(M1, 2) * abs(end))))
-    figures = {"r_min": lo, "r_max": hi, "samples": int(grid.size), "max_inside_abscissa": float(alph.max()),
-               "det_positive": det_ok, "ends_cross": ends,
-               "grid_spacing": float(np.max(np.diff(grid)))}
-    problems = []
-    if not inside_ok:
-        problems.append(f"M(r) not Hurwitz at a grid point inside (max abscissa {alph.max():.3g})")
-    if not det_ok:
-        problems.append("det(-M(r)) changes sign inside: a real eigenvalue crosses")
-    if any(e is False for e in ends):
-        problems.append("M(r) still clearly Hurwitz just beyond a finite end: the end is not a crossing")
-    if problems:
-        return Certificate("uncertain-interval", Status.INACCURATE, value, "; ".join(problems), figures)
-    return Certificate("uncertain-interval", Status.CERTIFIED, value,
-                       f"Hurwitz on {grid.size} points of ({lo:.6g}, {hi:.6g}); every finite end crosses", figures)

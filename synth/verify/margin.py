@@ -64,8 +64,10 @@ class DelayMarginResult:
     Attributes
     ----------
     tau : float
-        Margin: the first delay (or ray parameter ``s``) at which a root reaches
-        the imaginary axis; ``inf`` when none exists (up to ``s_max`` for rays).
+        Margin: the first delay (``method`` ``"exact"``/``"fst"``) -- or, for
+        ``method="ray"``, the first *ray scale* ``s`` (same value as
+        :attr:`scale`) -- at which a root reaches the imaginary axis; ``inf``
+        when none exists (up to ``s_max`` for rays).
     omega : float
         Crossing frequency at ``tau`` (``nan`` when ``tau`` is infinite).
     method : str
@@ -77,6 +79,12 @@ class DelayMarginResult:
     success : bool
         ``False`` when a numerical step failed; ``tau`` is then not certified.
     message : str
+    scale : float or None
+        Ray results: the margin as a ray scale ``s`` (``tau`` repeats it for
+        backward compatibility); ``None`` for single-delay results.
+    delays : tuple of float
+        Ray results: the delays of ``family(scale)``; single-delay results:
+        ``(tau,)`` when finite.
     """
 
     tau: float
@@ -85,6 +93,8 @@ class DelayMarginResult:
     crossings: tuple[tuple[float, float], ...]
     success: bool = True
     message: str = ""
+    scale: float | None = None
+    delays: tuple[float, ...] = ()
 
     def __float__(self) -> float:
         return float(self.tau)
@@ -280,4 +290,4 @@ def delay_margin(
     msg = f"first crossing at tau = {tau:.10g}, omega = {w:.10g}"
     if not ok:
         msg += "; a crossing failed Newton polishing (result not certified)"
-    return DelayMarginResult(tau, w, method, tuple(crossings), ok, msg)
+    return DelayMarginResult(tau, w, method, tuple(crossings), ok, msg, delays=(float(tau),))

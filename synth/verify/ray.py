@@ -43,9 +43,55 @@ def _system(family, s: float) -> DelaySystem:
     return sys_
 
 
-def _rightmost(family, s: float, count: int) -> complex:
+def _rightmost(family, s: float, count: int) -> tuple[complex, bool]:
+    """Rightmost root of ``family(s)`` and whether it (the first listed root) Newton-converged."""
     r = rightmost_roots(_system(family, s), count=count, certify=False)
-    return complex(r.roots[0]) if r.roots.size else complex(-np.inf)
+    if not r.roots.size:
+        return complex(-np.inf), False
+    return complex(r.roots[0]), bool(r.root_converged[0])
+
+
+def _delta_of(family, fd_step: float):
+    """``(Delta, dDelta/dlam, dDelta/ds)`` of ``family`` (``d/ds`` by central differences)."""
+    def delta(l, s):
+        sys_ = _system(family, s)
+        d = fd_step * max(1.0, abs(s))
+        lo = max(s - d, 0.0)
+        dDs = (_system(family, s + d).char_matrix(l) - _system(family, lo).char_matrix(l)) / (s + d - lo)
+        return sys_.char_matrix(l), sys_.char_matrix_derivative(l), dDs
+
+    return delta
+
+
+def _scale(sys_: DelaySystem) -> float:
+    return 1.0 + float(np.linalg.norm(sys_.A0, 2)) + sum(float(np.linalg.norm(M, 2)) for M in sys_.matrices)
+
+
+def _bisect(family, lo: float, hi: float, lam_hi: complex, count: int, s_tol: float, res_tol: float):
+    """Bisection on the sign of the rightmost real part; ``(s, omega, ok, note)`` with ``ok`` checked.
+
+    ``ok`` requires: every evaluation converged, the bracket reached ``s_tol``,
+    and the rightmost root at the end is a root on the axis to ``res_tol``
+    (``sigma_min(Delta(j omega; s)) / scale``).
+    """
+    conv_all = True
+    for _ in range(200):
+        if hi - lo <= s_tol * max(1.0, hi):
+            break
+        mid = 0.5 * (lo + hi)
+        lm, conv = _rightmost(family, mid, count)
+        conv_all &= conv
+        if lm.real >= 0:
+            hi, lam_hi = mid, lm
+        else:
+            lo = mid
+    sys_ = _system(family, hi)
+    omega = abs(lam_hi.imag)
+    res = float(np.linalg.svd(sys_.char_matrix(1j * omega), compute_uv=False)[-1]) / (_scale(sys_) + omega)
+    checks = {"converged": conv_all, "bracket": hi - lo <= s_tol * max(1.0, hi), "axis_residual": res <= res_tol}
+    failed = [k for k, v in checks.items() if not v]
+    note = "" if not failed else f"; bisection check failed: {', '.join(failed)} (axis residual {res:.2e})"
+    return hi, omega, not failed, note
 
 
 def ray_delay_margin(
@@ -87,8 +133,13 @@ def ray_delay_margin(
     Returns
     -------
     DelayMarginResult
-        ``method="ray"``, ``tau`` is the margin in ``s``; ``tau = inf`` with
-        message "stable up to s_max" when no crossing was found.
+        ``method="ray"``; ``tau`` and ``scale`` hold the margin in the ray
+        parameter ``s`` (not a delay: the delays at the margin are
+        ``delays``); ``tau = inf`` with message "stable up to s_max" when no
+        crossing was found.  ``success`` is derived from what ran: the
+        rightmost root Newton-converged at every grid point, and the crossing was
+        either Newton-refined (converged, residual ``<= res_tol``) or bisected
+        to ``s_tol`` with an axis residual ``<= res_tol`` at the end.
 
     Raises
     ------
@@ -118,9 +169,10 @@ def ray_delay_margin(
     if not callable(family):
         raise InvalidValueError("family must be a callable s -> DelaySystem")
 
-    lam0 = _rightmost(family, 0.0, count)
+    lam0, conv0 = _rightmost(family, 0.0, count)
     if lam0.real >= 0:
         raise NotHurwitzError(f"family(0) must be stable; its spectral abscissa is {lam0.real:.6g} >= 0")
+    unconverged = [] if conv0 else [0.0]
 
     h_max = s_max / min_steps
     h_min = h_max * 1e-4
@@ -133,54 +185,48 @@ def ray_delay_margin(
             if slope > 0:
                 h = max(h_min, min(h, step_safety * abs(a_prev) / slope))
         s = min(s_max, s_prev + h)
-        lam = _rightmost(family, s, count)
+        lam, conv = _rightmost(family, s, count)
+        if not conv:
+            unconverged.append(s)
         if lam.real >= 0:
             bracket = (s_prev, s)
             break
         slope = (lam.real - a_prev) / (s - s_prev)
         s_prev, a_prev = s, lam.real
+    grid_note = "" if not unconverged else (
+        f"; rightmost roots did not converge at {len(unconverged)} grid point(s) (first s = {unconverged[0]:.6g})")
     if bracket is None:
-        return DelayMarginResult(np.inf, np.nan, "ray", (), True, f"stable up to s_max = {s_max:.6g}")
+        return DelayMarginResult(np.inf, np.nan, "ray", (), not unconverged,
+                                 f"stable up to s_max = {s_max:.6g}" + grid_note, scale=np.inf)
 
     lo, hi = bracket
-    lam_hi = _rightmost(family, hi, count)
+    lam_hi, conv_hi = _rightmost(family, hi, count)
+    conv_all = conv_hi
     for _ in range(8):  # narrow the bracket before Newton
         mid = 0.5 * (lo + hi)
-        lm = _rightmost(family, mid, count)
+        lm, conv = _rightmost(family, mid, count)
+        conv_all &= conv
         if lm.real >= 0:
             hi, lam_hi = mid, lm
         else:
             lo = mid
-    n = _system(family, hi).n
-    eye = np.eye(n)
-
-    def delta(l, s):
-        sys_ = _system(family, s)
-        d = fd_step * max(1.0, abs(s))
-        dDs = (_system(family, s + d).char_matrix(l) - _system(family, max(s - d, 0.0)).char_matrix(l)) / (
-            s + d - max(s - d, 0.0)
-        )
-        return sys_.char_matrix(l), sys_.char_matrix_derivative(l), dDs + 0.0 * eye
-
-    sys_hi = _system(family, hi)
-    scale = 1.0 + np.linalg.norm(sys_hi.A0, 2) + sum(np.linalg.norm(M, 2) for M in sys_hi.matrices)
     omega = abs(lam_hi.imag)
-    ok, s_star = False, None
+    newton = False
     if omega > 0:
-        cp = refine_crossing(delta, omega, 0.5 * (lo + hi), scale=scale, tol=s_tol)
+        cp = refine_crossing(_delta_of(family, fd_step), omega, 0.5 * (lo + hi),
+                             scale=_scale(_system(family, hi)), tol=s_tol)
         width = hi - lo
         if cp.converged and cp.residual <= res_tol and lo - width <= cp.p <= hi + width and cp.omega > 0:
-            ok, s_star, omega = True, cp.p, cp.omega
-    if not ok:  # bisection to s_tol (a real root crossing, or Newton failed)
-        while hi - lo > s_tol * max(1.0, hi):
-            mid = 0.5 * (lo + hi)
-            lm = _rightmost(family, mid, count)
-            if lm.real >= 0:
-                hi, lam_hi = mid, lm
-            else:
-                lo = mid
-        s_star, omega, ok = hi, abs(lam_hi.imag), True
-        msg = f"first crossing at s = {s_star:.10g} (bisection), omega = {omega:.10g}"
-    else:
+            newton, s_star, omega = True, cp.p, cp.omega
+    if newton:
+        ok = conv_all and not unconverged
         msg = f"first crossing at s = {s_star:.10g} (Newton), omega = {omega:.10g}"
-    return DelayMarginResult(float(s_star), float(omega), "ray", ((float(s_star), float(omega)),), ok, msg)
+        if not conv_all:
+            msg += "; rightmost roots did not converge while narrowing the bracket"
+    else:  # a real root crossing, or Newton failed: bisection, whose result is checked
+        s_star, omega, ok_b, note = _bisect(family, lo, hi, lam_hi, count, s_tol, res_tol)
+        ok = ok_b and conv_all and not unconverged
+        msg = f"first crossing at s = {s_star:.10g} (bisection), omega = {omega:.10g}" + note
+    msg += grid_note
+    return DelayMarginResult(float(s_star), float(omega), "ray", ((float(s_star), float(omega)),), bool(ok), msg,
+                             scale=float(s_star), delays=tuple(_system(family, float(s_star)).delays))

@@ -1,0 +1,79 @@
+"""certify_delay_loop against Lambert W; honest INACCURATE/FAILED; a broken root locator is caught."""
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from scipy.special import lambertw
+
+import synth.verify.certify as certify_mod
+from synth import DelaySystem, rightmost_roots
+from synth.errors import DimensionError, InvalidValueError
+from synth.verify import Certificate, Status, certify_delay_loop, ray_delay_margin
+
+
+def lambert_abscissa(a, b, tau, branches=range(-3, 4)):
+    """x' = a x + b x(t - tau): roots a + W_k(b tau e^{-a tau}) / tau; the abscissa is branch 0."""
+    return max((a + lambertw(b * tau * np.exp(-a * tau), k) / tau).real for k in branches)
+
+
+@pytest.mark.parametrize("a, b, tau", [(0.0, -1.0, 1.0), (2.0, -2.1, 0.3), (2.0, -2.1, 0.6), (-1.0, 0.5, 2.0)])
+def test_scalar_against_lambert_w(a, b, tau):
+    c = certify_delay_loop(DelaySystem([[a]], [([[b]], tau)]))
+    assert c.status is Status.CERTIFIED, c.message
+    assert_allclose(c.value, lambert_abscissa(a, b, tau), atol=1e-9)
+    assert c.figures["stable"] is (c.value < 0)
+    assert Certificate.from_json(c.to_json()) == c
+
+
+def test_decay_verdict_and_ode():
+    s = DelaySystem([[0.0]], [([[-1.0]], 1.0)])           # abscissa -0.3181
+    assert certify_delay_loop(s, decay=0.3).figures["stable"] is True
+    assert certify_delay_loop(s, decay=0.35).figures["stable"] is False
+    ode = certify_delay_loop(DelaySystem([[-1.0, 5.0], [0.0, -2.0]]))
+    assert ode.certified and ode.value == pytest.approx(-1.0, abs=1e-12)
+
+
+def test_marginal_is_not_certified():
+    c = certify_delay_loop(DelaySystem([[0.0]]))           # root at 0: abscissa 0 is within eps of -decay
+    assert c.status is Status.INACCURATE and "marginal" in c.message
+
+
+def test_count_budget_gives_honest_inaccurate():
+    c = certify_delay_loop(DelaySystem([[0.0]], [([[-1.0]], 1.0)]), max_points=100)
+    assert c.status is Status.INACCURATE and "max_points" in c.message
+    # the smaller rectangle of Re >= 0 still fits the budget: the verdict comes from that third count
+    assert c.figures["count_at_decay"] == 0 and c.figures["stable"] is True
+    tiny = certify_delay_loop(DelaySystem([[0.0]], [([[-1.0]], 1.0)]), max_points=100, decay=0.3)
+    assert tiny.status is Status.INACCURATE
+
+
+def test_broken_root_locator_is_caught(monkeypatch):
+    """Mutation: a one-degree-too-low collocation (fixed N = 2) misplaces the abscissa; the counts notice."""
+    s = DelaySystem([[2.0]], [([[-2.1]], 0.6)])
+    good = certify_delay_loop(s)
+    monkeypatch.setattr(certify_mod, "rightmost_roots",
+                        lambda system, count, certify: rightmost_roots(system, count, degree=2, certify=False))
+    bad = certify_delay_loop(s)
+    assert good.certified and not bad.certified
+    assert abs(bad.value - good.value) > 1e-3
+
+
+def test_bad_inputs():
+    with pytest.raises(DimensionError, match="0x0"):
+        certify_delay_loop(DelaySystem(np.zeros((0, 0))))
+    with pytest.raises(InvalidValueError, match="decay"):
+        certify_delay_loop(DelaySystem([[-1.0]]), decay=-1.0)
+    with pytest.raises(InvalidValueError, match="system must be"):
+        certify_delay_loop(np.eye(2))
+    huge = certify_delay_loop(DelaySystem([[1e200]], [([[1e200]], 1.0)]))
+    assert huge.status is Status.FAILED and "too large" in huge.message
+
+
+def test_ray_success_needs_a_check():
+    """A family that jumps at s = 1 (no root on the axis there): bisection converges, the check refuses."""
+    jump = lambda s: DelaySystem([[-1.0 if s < 1.0 else 1.0]])
+    r = ray_delay_margin(jump, s_max=2.0)
+    assert_allclose(r.tau, 1.0, rtol=1e-9)
+    assert not r.success and "axis_residual" in r.message
+    smooth = ray_delay_margin(lambda s: DelaySystem([[s - 1.0]]), s_max=2.0)
+    assert smooth.success and smooth.scale == pytest.approx(1.0, rel=1e-9)
