@@ -1,9 +1,12 @@
-"""Independent verifiers: Lemma 2.1, delay margins, simulation.
+"""Independent verifiers and the certification stage: Lemma 2.1, delay margins, windows, simulation.
 
 Nothing here imports :mod:`synth.design`; :mod:`synth.spectrum` is used by the
 ray margin only.
 """
 
+from .analyze import DelayAnalysis as DelayAnalysis
+from .analyze import analyze_delay_system as analyze_delay_system
+from .analyze import certify_delay_margin as certify_delay_margin
 from .certificate import Certificate as Certificate
 from .certificate import Status as Status
 from .certify import certify_delay_loop as certify_delay_loop
@@ -16,8 +19,17 @@ from .margin import delay_margin as delay_margin
 from .ray import ray_delay_margin as ray_delay_margin
 from .simulate import SimulationResult as SimulationResult
 from .simulate import simulate as simulate
+from .windows import Crossing as Crossing
+from .windows import StabilityWindows as StabilityWindows
+from .windows import stability_windows as stability_windows
 
 __all__ = [
+    "Crossing",
+    "DelayAnalysis",
+    "StabilityWindows",
+    "analyze_delay_system",
+    "certify_delay_margin",
+    "stability_windows",
     "Certificate",
     "Status",
     "certify_delay_loop",
