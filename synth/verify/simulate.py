@@ -58,6 +58,8 @@ class SimulationResult:
         ``"expm"`` or ``"jitcdde"``.
     success : bool
     message : str
+        ``"ok"``, or what went wrong; warnings of the integrator are appended
+        (``"integrator warnings: ..."``), never dropped.
     """
 
     t: np.ndarray
@@ -104,7 +106,7 @@ def growth_rate(t, x, *, n_windows: int = 10) -> float:
     return float(np.polyfit(T, np.log(N), 1)[0])
 
 
-def _jitcdde_trajectory(system: DelaySystem, phi, t, rtol, atol):
+def _jitcdde_trajectory(system: DelaySystem, phi, t, rtol, atol) -> tuple[np.ndarray, list[str]]:
     try:
         from jitcdde import jitcdde, t as tsym, y
     except ImportError as exc:  # pragma: no cover - depends on the environment
@@ -123,15 +125,18 @@ def _jitcdde_trajectory(system: DelaySystem, phi, t, rtol, atol):
     dde = jitcdde(f, max_delay=system.tau_max, verbose=False)
     dde.constant_past(np.asarray(phi, dtype=float), time=0.0)
     dde.set_integration_parameters(rtol=rtol, atol=atol)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
+    with warnings.catch_warnings(record=True) as caught:  # recorded and reported, not swallowed
+        warnings.simplefilter("always")
         dde.generate_lambdas()
         dde.step_on_discontinuities()
         x = np.empty((t.size, n))
         x[0] = phi
         for k, tk in enumerate(t[1:], start=1):
             x[k] = dde.integrate(tk)
-    return x
+    # jitcdde warns when a sample time lies before its last step (dense sampling after
+    # step_on_discontinuities) and says so itself: "no need to worry"; everything else is reported
+    benign = "The target time is smaller than the current time"
+    return x, sorted({str(w.message) for w in caught if not str(w.message).startswith(benign)})
 
 
 def simulate(
@@ -205,7 +210,7 @@ def simulate(
             raise DimensionError(f"history has the wrong length; expected {n} instead of {phi.size}")
     t = np.linspace(0.0, t_final, int(n_points))
     if isinstance(system, DelaySystem) and system.delays:
-        x = _jitcdde_trajectory(system, phi, t, rtol, atol)
+        x, notes = _jitcdde_trajectory(system, phi, t, rtol, atol)
         backend = "jitcdde"
     else:
         M = system.A0 if isinstance(system, DelaySystem) else system
@@ -214,8 +219,10 @@ def simulate(
         x[0] = phi
         for k in range(1, t.size):
             x[k] = E @ x[k - 1]
-        backend = "expm"
+        backend, notes = "expm", []
     ok = bool(np.all(np.isfinite(x)))
     g = growth_rate(t, x, n_windows=n_windows) if ok else np.nan
     msg = "ok" if ok else "trajectory overflowed (non-finite states)"
+    if notes:
+        msg += "; integrator warnings: " + " | ".join(notes)
     return SimulationResult(t, x, system, g, bool(ok and g < -growth_tol), backend, ok, msg)
