@@ -9,7 +9,40 @@ from numpy.testing import assert_allclose
 import synth
 from synth.errors import ProblemFileError
 from synth.problems import load_problem, load_problems, problem_from_dict, with_options
+from synth.problems.options import OPTIONS, Option
 
+FAKE_OPTIONS = {
+    "method": Option("method", str, "fake", "fake method", choices=("fake", "fail", "explode", "badschema")),
+    "starts": Option("starts", int, 2, "number of seeded starts", minimum=0),
+    "tol": Option("tol", float, 1e-8, "tolerance", minimum=0.0, exclusive=True),
+}
+
+
+@pytest.fixture
+def fake_runner(monkeypatch):
+    """Declare the fake options for both kinds (the loader reads only synth.problems.options)."""
+    for kind in ("uncertain", "delay"):
+        monkeypatch.setitem(OPTIONS, kind, dict(FAKE_OPTIONS))
+
+
+@pytest.fixture
+def write_problem(tmp_path):
+    """``write_problem(name, kind="uncertain", text=None) -> Path`` with this module's texts."""
+
+    def _write(name, kind="uncertain", text=None):
+        d = tmp_path / "problems"
+        d.mkdir(parents=True, exist_ok=True)
+        path = d / f"{name}.toml"
+        path.write_text((text or {"uncertain": UNCERTAIN_TOML, "delay": DELAY_TOML}[kind]).replace("{name}", name))
+        return path
+
+    return _write
+
+
+@pytest.fixture
+def fake_runner_no_method(monkeypatch):
+    for kind in ("uncertain", "delay"):
+        monkeypatch.setitem(OPTIONS, kind, {"tol": FAKE_OPTIONS["tol"]})
 
 
 def _uncertain(**over):
@@ -24,7 +57,7 @@ def test_load_valid_uncertain(fake_runner, write_problem):
     assert (p.name, p.kind, p.title) == ("ex_ok", "uncertain", "Fake uncertain example")
     assert_allclose(p.plant.dB, [[1.0], [0.0]], rtol=0, atol=0)
     assert dict(p.synthesis) == {"method": "fake", "starts": 2, "tol": 1e-8}  # defaults filled in
-    assert p.thesis["r_max"] == 1.0
+    assert p.thesis["static_limit"] == 1.0
 
 
 def test_load_valid_delay(fake_runner, write_problem):
@@ -52,12 +85,27 @@ dB = [[1.0], [0.0]]
 method = "fake"
 
 [thesis]
-r_max = 1.0
+static_limit = 1.0
+"""
+
+
+DELAY_TOML = """\
+name = "{name}"
+title = "Fake delay example"
+kind = "delay"
+
+[plant]
+a = 2.0
+b = 1.0
+
+[delays]
+tau_a = 0.2
+tau_s = 0.2
 """
 
 
 def test_local_text_matches_fixture(texts):
-    assert texts.uncertain == UNCERTAIN_TOML
+    assert texts.uncertain == UNCERTAIN_TOML and texts.delay == DELAY_TOML
 
 
 _BAD_FILES = [
@@ -66,6 +114,11 @@ _BAD_FILES = [
     (UNCERTAIN_TOML.replace("title =", "titel ="), r"unknown field\(s\) \['titel'\] in \[top level\]"),
     (UNCERTAIN_TOML.replace('method = "fake"', 'methd = "fake"'), r"unknown field\(s\) \['methd'\] in \[synthesis\]"),
     (UNCERTAIN_TOML.replace('method = "fake"', "method = 3"), r"field 'synthesis\.method' must be of type str"),
+    (UNCERTAIN_TOML.replace('method = "fake"', "starts = -1"), r"field 'synthesis\.starts' must be >= 0; got -1"),
+    (UNCERTAIN_TOML.replace('method = "fake"', "tol = inf"), r"field 'synthesis\.tol' must be a finite number; got inf"),
+    (UNCERTAIN_TOML.replace('method = "fake"', "tol = 0"), r"field 'synthesis\.tol' must be > 0; got 0"),
+    (UNCERTAIN_TOML.replace('method = "fake"', "starts = 1.5"), r"field 'synthesis\.starts' must be of type int; got 1\.5"),
+    (UNCERTAIN_TOML.replace("static_limit = 1.0", "r_max = 1.0"), r"unknown field\(s\) \['r_max'\] in \[thesis\]"),
     (UNCERTAIN_TOML.replace('method = "fake"', 'method = "nope"'), r"synthesis\.method' must be one of"),
     (UNCERTAIN_TOML.replace("[[1.0, -1.0], [1.0, 2.0]]", "[[1.0, -1.0], [1.0, 2.0, 3.0]]"),
      r"plant\.A row 2 has 3 entries; expected 2"),
@@ -77,7 +130,8 @@ _BAD_FILES = [
     (UNCERTAIN_TOML.replace('name = "{name}"', 'name = "other"'), r"field 'name' must equal the file name stem 'bad'"),
     (UNCERTAIN_TOML.replace('kind = "uncertain"', 'kind = "chapter2"'), r"field 'kind' must be one of"),
     (UNCERTAIN_TOML.replace('title = "Fake uncertain example"', "title = 3"), r"field 'title' must be a string"),
-    ('thesis = "x"\n' + UNCERTAIN_TOML.replace("[thesis]\nr_max = 1.0", ""), r"field 'thesis' must be a table"),
+    ('thesis = "x"\n' + UNCERTAIN_TOML.replace("[thesis]\nstatic_limit = 1.0", ""), r"field 'thesis' must be a table"),
+    (UNCERTAIN_TOML.replace("static_limit = 1.0", "static_limit = \"one\""), r"field 'thesis\.static_limit' must be of type float; got 'one'"),
     (UNCERTAIN_TOML.replace("dB = [[1.0], [0.0]]", ""), r"needs a non-zero dA or dB"),
     (UNCERTAIN_TOML + "\n[delays]\ntau_a = 1.0\n", r"\[delays\] is only allowed for kind = 'delay'"),
     (UNCERTAIN_TOML + "\n[[thesis.designs]]\nfamily = \"pid\"\n", r"thesis\.designs\[1\]\.family must be one of"),
@@ -163,7 +217,7 @@ def test_with_options(fake_runner):
 
 def test_with_options_undeclared(fake_runner_no_method):
     p2 = problem_from_dict(_uncertain())
-    with pytest.raises(ProblemFileError, match=r"option 'method' is not declared by the 'uncertain' runner"):
+    with pytest.raises(ProblemFileError, match=r"option 'method' is not declared for kind 'uncertain'"):
         with_options(p2, method="fake")
 
 
@@ -176,13 +230,8 @@ def test_problem_is_frozen(fake_runner):
     assert np.all(p.plant.A == [[1.0, -1.0], [1.0, 2.0]])
 
 
-def test_choices_in_options_tuple(monkeypatch):
-    import types
-
-    import synth.problems
-
-    runner = types.SimpleNamespace(OPTIONS={"method": (str, "a", "help", ("a", "b"))})
-    monkeypatch.setattr(synth.problems, "runner_for", lambda kind: runner)
+def test_choices_declared_in_options(monkeypatch):
+    monkeypatch.setitem(OPTIONS, "uncertain", {"method": Option("method", str, "a", "help", choices=("a", "b"))})
     assert problem_from_dict(_uncertain(synthesis={"method": "b"})).synthesis["method"] == "b"
     with pytest.raises(ProblemFileError, match=r"field 'synthesis\.method' must be one of \['a', 'b'\]; got 'c'"):
         problem_from_dict(_uncertain(synthesis={"method": "c"}))
@@ -194,6 +243,138 @@ def test_runner_for_unknown_and_missing(monkeypatch):
 
     with pytest.raises(ProblemFileError, match=r"kind must be one of \['delay', 'uncertain'\]; got 'ch4'"):
         runner_for("ch4")
-    monkeypatch.setitem(synth.problems._RUNNERS, "uncertain", "synth.design.no_such_runner")
+    monkeypatch.setitem(synth.problems.loader._RUNNERS, "uncertain", "synth.design.no_such_runner")
     with pytest.raises(RunnerUnavailableError, match=r"no runner for kind 'uncertain': module synth\.design\.no_such_runner"):
         runner_for("uncertain")
+
+
+# ---- the real declarations (synth.problems.options, synth.problems.thesis) -------------------------------
+
+ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
+
+
+def _delay_file(tmp_path, synthesis: str, thesis: str = "", plant: str = "a = 2.0\nb = 1.0") -> "Path":
+    path = tmp_path / "d.toml"
+    path.write_text(f'name = "d"\nkind = "delay"\n[plant]\n{plant}\n[delays]\ntau_a = 0.2\n'
+                    f"[synthesis]\n{synthesis}\n{thesis}")
+    return path
+
+
+@pytest.mark.parametrize("synthesis, match", [
+    ('family = "static"', r"field 'synthesis\.start_gains' must have 1 entry for family 'static' on a plant with n=1, m=1"),
+    ("start_gains = [-1.0]", r"field 'synthesis\.start_gains' must have 2 entries for family 'artificial-delay'"),
+    ("ray = [0.0, 0.0, 0.0]", r"field 'synthesis\.ray' must not be all zero"),
+    ("ray = [1.0, 1.0]", r"field 'synthesis\.ray' must have 3 items"),
+    ("ray = [1.0, -1.0, 0.0]", r"field 'synthesis\.ray' item 2 must be >= 0; got -1\.0"),
+    ("t_start = -0.1", r"field 'synthesis\.t_start' must be > 0; got -0\.1"),
+    ("t_start = 5.0", r"field 'synthesis\.t_start' must not exceed synthesis\.t_upper"),
+    ("robust_decay = -0.01", r"field 'synthesis\.robust_decay' must be >= 0"),
+    ('method = "simplex"', r"field 'synthesis\.method' must be one of \['bfgs', 'casadi', 'cpp', 'nelder-mead'\]"),
+    ('compare_methods = ["casadi", "ipopt"]', r"field 'synthesis\.compare_methods' item 2 must be one of"),
+    ('objective = "fastest"', r"field 'synthesis\.objective' must be one of"),
+    ('sweep = "fig3_11"', r"field 'synthesis\.sweep_values' must list the swept values"),
+    ('sweep = "fig3_14"\nsweep_values = [0.1, -0.2]', r"field 'synthesis\.sweep_values' are delays"),
+    ("seed = -1", r"field 'synthesis\.seed' must be >= 0"),
+    ("max_delay = 1", r"field 'synthesis\.max_delay' must be of type bool"),
+])
+def test_delay_option_values_checked_at_load(tmp_path, synthesis, match):
+    path = _delay_file(tmp_path, synthesis)
+    with pytest.raises(ProblemFileError, match=match) as info:
+        load_problem(path)
+    assert str(path) in str(info.value) and "DelayRay" not in str(info.value)
+
+
+def test_start_gains_size_follows_the_plant(tmp_path):
+    mimo = "A = [[0.0, 1.0], [1.0, 0.0]]\nB = [[0.0], [1.0]]"
+    with pytest.raises(ProblemFileError, match=r"must have 2 entries for family 'static' on a plant with n=2, m=1"):
+        load_problem(_delay_file(tmp_path, 'family = "static"\nstart_gains = [-1.0]', plant=mimo))
+    p = load_problem(_delay_file(tmp_path, 'family = "static"\nstart_gains = [-1.0, -2.0]', plant=mimo))
+    assert p.synthesis["start_gains"] == [-1.0, -2.0]
+    p = load_problem(_delay_file(tmp_path, "start_gains = [-1, -2, 0]", plant=mimo))   # (Ac 1x1, Bc 1x2)
+    assert p.synthesis["start_gains"] == [-1.0, -2.0, 0.0] and isinstance(p.synthesis["start_gains"][0], float)
+
+
+@pytest.mark.parametrize("option, value, match", [
+    ("orders", [0], r"field 'synthesis\.orders' item 1 must be >= 1; got 0"),
+    ("orders", [], r"field 'synthesis\.orders' must have at least 1 item"),
+    ("orders", [1.5], r"field 'synthesis\.orders' item 1 must be an integer"),
+    ("lmi_solver", "CVXOPT", r"field 'synthesis\.lmi_solver' must be one of \['CLARABEL', 'SCS'\]"),
+    ("sim_delta", 1.0, r"field 'synthesis\.sim_delta' must be < 1"),
+    ("thesis_decimals", -1, r"field 'synthesis\.thesis_decimals' must be >= 0"),
+    ("ladder", [10.0, 0.0], r"field 'synthesis\.ladder' item 2 must be > 0"),
+    ("p_max", 0.0, r"field 'synthesis\.p_max' must be > 0"),
+    ("static_starts", 0, r"field 'synthesis\.static_starts' must be >= 1"),
+])
+def test_uncertain_option_values_checked_at_load(option, value, match):
+    with pytest.raises(ProblemFileError, match=match):
+        problem_from_dict(_uncertain(synthesis={option: value}), path=None)
+
+
+def test_every_problem_file_loads_with_every_option():
+    for path in sorted((ROOT / "problems").glob("*.toml")):
+        p = load_problem(path)
+        assert set(p.synthesis) == set(OPTIONS[p.kind]), path.name
+
+
+def test_loading_imports_no_design_module():
+    import subprocess
+    import sys
+
+    code = ("import sys, synth.problems as P; P.load_problem('problems/ex3_5.toml'); P.load_problem('problems/ex2_3.toml');"
+            "bad = [m for m in sys.modules if m.startswith(('synth.design', 'scipy.optimize', 'cvxpy', 'casadi'))];"
+            "print(bad); sys.exit(1 if bad else 0)")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    assert out.returncode == 0, out.stdout + out.stderr
+
+
+def test_declared_choices_match_the_back_ends():
+    from synth.design.delay.maxdelay import METHODS
+    from synth.design.delay.sweeps import FAMILIES
+    from synth.design.uncertain.lmi import SOLVERS
+    from synth.problems import options
+
+    assert set(options.DELAY_METHODS) == set(METHODS)
+    assert set(options.DELAY_FAMILIES) == set(FAMILIES)
+    assert set(options.LMI_SOLVERS) == set(SOLVERS)
+
+
+def test_options_table_is_the_declarations():
+    from synth.problems import options_table
+
+    rows = options_table("uncertain")
+    assert [o.name for o in rows] == list(OPTIONS["uncertain"]) and rows[0].name == "objective"
+    assert {o.name: o.default for o in options_table("delay")}["objective"] == "max-known-delay"
+    for kind in ("uncertain", "delay"):
+        for o in options_table(kind):
+            assert o.help and check_value_ok(o), (kind, o.name)   # each default passes its own checks
+    with pytest.raises(ProblemFileError, match="kind must be one of"):
+        options_table("ch4")
+
+
+def check_value_ok(opt) -> bool:
+    from synth.problems.options import check_value
+
+    return check_value(opt, opt.default) is None
+
+
+@pytest.mark.parametrize("thesis, match", [
+    ("[thesis]\nmax_delay = 0.5\nmax_dealy = 0.4\n", r"unknown field\(s\) \['max_dealy'\] in \[thesis\]"),
+    ("[thesis]\nmax_delay = -0.5\n", r"field 'thesis\.max_delay' must be >= 0"),
+    ('[[thesis.designs]]\nfamily = "static"\n', r"missing field\(s\) \['k'\] in \[thesis\.designs\[1\]\]"),
+    ('[[thesis.designs]]\nfamily = "static"\nk = -2.1\nkk = 1.0\n', r"unknown field\(s\) \['kk'\] in \[thesis\.designs\[1\]\]"),
+    ('[[thesis.sweep_points]]\nfamily = "static"\nvalue = 1.0\n', r"missing field\(s\) \['tau_max'\]"),
+])
+def test_thesis_keys_declared(tmp_path, thesis, match):
+    with pytest.raises(ProblemFileError, match=match) as info:
+        load_problem(_delay_file(tmp_path, "", thesis))
+    assert "d.toml" in str(info.value)
+
+
+def test_thesis_design_must_fit_the_plant():
+    bad = {"designs": [{"family": "dynamic", "Ac": [[-1.0]], "Bc": [[1.0, 2.0, 3.0]], "Cc": [[1.0]],
+                        "Dc": [[1.0, 2.0, 3.0]]}]}
+    with pytest.raises(ProblemFileError, match=r"thesis\.designs\[1\] maps 3 states to 1 inputs; the plant has n=2, m=1"):
+        problem_from_dict(_uncertain(thesis=bad))
+    bad["designs"][0].update(Bc=[[1.0]], Dc=[[1.0, 2.0]])
+    with pytest.raises(ProblemFileError, match=r"thesis\.designs\[1\] is not a valid controller"):
+        problem_from_dict(_uncertain(thesis=bad))

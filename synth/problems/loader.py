@@ -14,12 +14,13 @@ key              type    notes
 ``[plant]``      table   uncertain: ``A``, ``B``, optional ``dA``, ``dB``;
                          delay: ``a``, ``b`` (numbers) or ``A``, ``B``
 ``[delays]``     table   delay only: ``tau_a``, ``tau_s``, ``tau_c`` >= 0
-``[synthesis]``  table   keys declared by the runner's ``OPTIONS``
-``[thesis]``     table   free-form; ``[[thesis.designs]]`` need a ``family``
+``[synthesis]``  table   keys declared in :data:`synth.problems.options.OPTIONS`
+``[thesis]``     table   optional; keys declared in :mod:`synth.problems.thesis`
 ===============  ======  ====================================================
 
-Matrices are lists of rows (``A = [[1, -1], [1, 2]]``).  Any unknown key
-outside ``[thesis]`` is an error, never a silent default.
+Matrices are lists of rows (``A = [[1, -1], [1, 2]]``).  Any unknown key is
+an error, never a silent default.  Loading imports nothing from
+:mod:`synth.design` (no optimizer is imported to read a file).
 """
 
 from __future__ import annotations
@@ -34,19 +35,17 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ._validate import as_delay, as_matrix
-from .errors import ProblemFileError, SynthError
-from .systems import DelayedFeedbackPlant, UncertainPlant
+from .._validate import as_delay, as_matrix
+from ..errors import ProblemFileError, SynthError
+from ..systems import DelayedFeedbackPlant, UncertainPlant
+from .options import OPTIONS, validate_options
+from .thesis import check_thesis
 
 __all__ = ["RunnerUnavailableError", "Problem", "load_problem", "load_problems", "problem_from_dict", "runner_for", "with_options"]
 
 _RUNNERS = {"uncertain": "synth.design.uncertain.runner", "delay": "synth.design.delay.runner"}
 _TOP = {"name", "title", "kind", "plant", "synthesis", "delays", "thesis"}
 _TABLES = ("plant", "synthesis", "delays", "thesis")
-_FAMILIES = {
-    "uncertain": {"static", "quadratic", "dynamic"},
-    "delay": {"static", "dynamic", "artificial-delay"},
-}
 
 
 class RunnerUnavailableError(SynthError, ImportError):
@@ -54,10 +53,11 @@ class RunnerUnavailableError(SynthError, ImportError):
 
 
 def runner_for(kind: str):
-    """The runner module of a problem kind (``"uncertain"`` or ``"delay"``).
+    """The runner module of a problem kind (``"uncertain"`` or ``"delay"``), imported on demand.
 
-    The module defines ``OPTIONS`` (``name -> (type, default, help)``) and
-    ``run(problem, *, executor=None, progress=False) -> ExampleResult``.
+    The module defines ``run(problem, *, executor=None, progress=False) ->
+    ExampleResult``.  Loading a problem never needs it: options are declared
+    in :mod:`synth.problems.options`.
 
     Raises
     ------
@@ -90,7 +90,8 @@ class Problem:
     tau_c : float
         Artificial controller delay (``kind="delay"``; 0 otherwise).
     synthesis : Mapping
-        Options validated against the runner's ``OPTIONS``, defaults filled in.
+        Options validated against :data:`synth.problems.options.OPTIONS`,
+        every declared key present (defaults filled in).
     thesis : Mapping
         The thesis's values, for comparison only.
     path : Path or None
@@ -153,36 +154,6 @@ def _matrix(where, key: str, value: Any, *, rows: int | None = None, cols: int |
         raise ProblemFileError(f"{where}: {exc}") from None
 
 
-def _options(path, kind: str, given: Mapping, table: str = "synthesis") -> dict:
-    """Check ``given`` against the runner's ``OPTIONS``; fill in defaults.
-
-    ``OPTIONS`` maps ``name -> (type, default, help)`` or ``(type, default,
-    help, choices)``; allowed values may also come from the runner's
-    ``CHOICES = {name: collection}``.
-    """
-    spec = runner_for(kind).OPTIONS
-    _check_keys(path, table, given, set(spec))
-    out = {}
-    for key, (typ, default, _help, *rest) in spec.items():
-        val = given.get(key, default)
-        if key in given:
-            ok = isinstance(val, typ) and not (typ in (int, float) and isinstance(val, bool))
-            if typ is float and isinstance(val, int) and not isinstance(val, bool):
-                val, ok = float(val), True
-            if not ok:
-                tname = getattr(typ, "__name__", str(typ))
-                raise ProblemFileError(
-                    f"{_where(path, table + '.' + key)} must be of type {tname}; got {val!r}"
-                )
-            choices = rest[0] if rest else getattr(runner_for(kind), "CHOICES", {}).get(key)
-            if choices is not None and val not in choices:
-                raise ProblemFileError(
-                    f"{_where(path, table + '.' + key)} must be one of {sorted(choices)}; got {val!r}"
-                )
-        out[key] = val
-    return out
-
-
 def _plant(where, kind: str, data: Mapping):
     plant_t = data["plant"]
     if kind == "uncertain":
@@ -217,19 +188,6 @@ def _plant(where, kind: str, data: Mapping):
             )
         taus[key] = as_delay(key, val)
     return DelayedFeedbackPlant(A, B, taus["tau_a"], taus["tau_s"]), taus["tau_c"]
-
-
-def _thesis(where, kind: str, thesis: Mapping) -> dict:
-    designs = thesis.get("designs", [])
-    if not isinstance(designs, list) or not all(isinstance(d, Mapping) for d in designs):
-        raise ProblemFileError(f"{_where(where, 'thesis.designs')} must be an array of tables [[thesis.designs]]")
-    for i, d in enumerate(designs, start=1):
-        fam = d.get("family")
-        if fam not in _FAMILIES[kind]:
-            raise ProblemFileError(
-                f"{where}: thesis.designs[{i}].family must be one of {sorted(_FAMILIES[kind])}; got {fam!r}"
-            )
-    return dict(thesis)
 
 
 def problem_from_dict(data: Mapping, path: Path | None = None) -> Problem:
@@ -272,16 +230,16 @@ def problem_from_dict(data: Mapping, path: Path | None = None) -> Problem:
         raise ProblemFileError(
             f"{_where(where, 'name')} must equal the file name stem {Path(path).stem!r}; got {name!r}"
         )
-    if kind not in _RUNNERS:
-        raise ProblemFileError(f"{_where(where, 'kind')} must be one of {sorted(_RUNNERS)}; got {kind!r}")
+    if kind not in OPTIONS:
+        raise ProblemFileError(f"{_where(where, 'kind')} must be one of {sorted(OPTIONS)}; got {kind!r}")
     try:
         plant, tau_c = _plant(where, kind, data)
     except ProblemFileError:
         raise
     except ValueError as exc:
         raise ProblemFileError(f"{where}: {exc}") from None
-    thesis = _thesis(where, kind, data.get("thesis", {}))
-    synthesis = _options(where, kind, data.get("synthesis", {}))
+    thesis = check_thesis(where, kind, data.get("thesis", {}), plant.n, plant.m)
+    synthesis = validate_options(where, kind, data.get("synthesis", {}), plant.n, plant.m)
     return Problem(
         name=name,
         title=data.get("title", name),
@@ -360,17 +318,17 @@ def with_options(problem: Problem, **options: Any) -> Problem:
     Raises
     ------
     ProblemFileError
-        The runner of ``problem.kind`` declares no such option, or the value
-        has the wrong type.
+        No such option is declared for ``problem.kind``, or the value fails
+        its checks.
     """
-    spec = runner_for(problem.kind).OPTIONS
+    spec = OPTIONS[problem.kind]
     for key in options:
         if key not in spec:
             raise ProblemFileError(
-                f"option {key!r} is not declared by the {problem.kind!r} runner "
-                f"(declared: {sorted(spec) or 'none'})"
+                f"option {key!r} is not declared for kind {problem.kind!r} "
+                f"(declared: {sorted(spec) or 'none'}; see `synth options {problem.kind}`)"
             )
     merged = {**problem.synthesis, **options}
     where = problem.path or problem.name
-    synthesis = _options(where, problem.kind, merged)
+    synthesis = validate_options(where, problem.kind, merged, problem.plant.n, problem.plant.m)
     return replace(problem, synthesis=MappingProxyType(synthesis))
