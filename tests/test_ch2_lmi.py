@@ -63,6 +63,22 @@ def test_solver_failure_is_a_failed_result(monkeypatch):
     monkeypatch.setattr(cp.Problem, "solve", boom)
     res = quadratic_bound(EX21)
     assert not res.success and res.K is None and "no half-width certified" in res.message
+    assert res.status.value == "failed" and any("forced failure" in w for w in res.warnings)
+
+
+def test_inaccurate_solves_are_captured_not_printed():
+    """SCS says 'optimal_inaccurate' near the limit of Example 2.3: the warning is kept, the bound is INACCURATE."""
+    import warnings
+
+    with warnings.catch_warnings(record=True) as escaped:
+        warnings.simplefilter("always")
+        res = quadratic_bound(EX23, solver="SCS")
+    assert not [str(w.message) for w in escaped]
+    assert res.status.value == "inaccurate" and "not proven" in res.message
+    assert any("may be inaccurate" in w for w in res.warnings)
+    _recheck(EX23, res.R, res.K, res.check.Q)          # the feasible side is still proven
+    clean = quadratic_bound(EX23, solver="CLARABEL")
+    assert clean.status.value == "certified" and not clean.warnings
 
 
 def test_lmi_bad_input():

@@ -15,11 +15,22 @@ eigenvalues of ``Q`` and of the vertex Lyapunov matrices with the recovered
 ``K``, and the Lemma 2.1 interval of ``K`` (which must contain ``[-R, R]``).
 By Khargonekar, Petersen & Zhou (1990) dynamic feedback cannot enlarge the
 quadratically stabilizable interval, so this baseline has order 0.
+
+Status tiers (:class:`synth.verify.certificate.Status`): a solve is
+``CERTIFIED`` when the recovered ``(Q, K)`` pass the eigenvalue re-check (that
+re-check, not the solver's word, is the proof of feasibility); ``FAILED`` when
+the solver cleanly reports infeasibility; ``INACCURATE`` when it reports an
+inaccurate solution, warns ("Solution may be inaccurate"), errs, or its
+answer fails the re-check.  CVXPY's warnings are captured (never printed) and
+kept in the result.  The bisection's ``R`` is always re-checked; its upper end
+``R_upper`` is only as good as the solves above ``R``, so the bound's status
+is ``INACCURATE`` when any of them was.
 """
 
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,11 +38,13 @@ import numpy as np
 from ..._validate import as_scalar
 from ...controllers import StaticGain
 from ...errors import InvalidValueError
-from .common import symmetric, verified_bound
+from ...problems.options import LMI_SOLVERS
+from ...verify.certificate import Status
+from .common import verified_bound
 
 __all__ = ["QuadraticResult", "LMICheck", "lmi_feasible", "quadratic_bound", "SOLVERS"]
 
-SOLVERS = ("CLARABEL", "SCS")
+SOLVERS = LMI_SOLVERS   # declared with the [synthesis] option lmi_solver
 
 
 @dataclass(frozen=True)
@@ -41,10 +54,13 @@ class LMICheck:
     Attributes
     ----------
     R : float
-    status : str
+    solver_status : str
         CVXPY status (or ``"solver_error"``).
-    certified : bool
-        Solver said optimal *and* the independent eigenvalue re-check passed.
+    status : Status
+        ``CERTIFIED`` (re-check passed), ``FAILED`` (solver: infeasible) or
+        ``INACCURATE`` (inaccurate/warned/erred solve, or re-check failed).
+    warnings : tuple of str
+        Warnings captured during the solve.
     K, Q : ndarray or None
     min_eig_Q : float
         Smallest eigenvalue of ``Q`` (re-check, must be ``> 0``).
@@ -56,14 +72,20 @@ class LMICheck:
     """
 
     R: float
-    status: str
-    certified: bool
+    solver_status: str
+    status: Status
+    warnings: tuple
     K: np.ndarray | None
     Q: np.ndarray | None
     min_eig_Q: float
     max_eig_lyap: float
     iterations: int
     seconds: float
+
+    @property
+    def certified(self) -> bool:
+        """The LMIs are feasible at ``R``, proven by the eigenvalue re-check."""
+        return self.status is Status.CERTIFIED
 
 
 def _vertices(plant, R):
@@ -105,19 +127,24 @@ def lmi_feasible(plant, R: float, *, solver: str = "CLARABEL", q_max: float = 1e
         cons.append(0.5 * (L + L.T) << -eye)
     prob = cp.Problem(cp.Minimize(0), cons)
     t0 = time.perf_counter()
-    try:
-        prob.solve(solver=solver)
-        status = str(prob.status)
-    except cp.SolverError:
-        status = "solver_error"
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            prob.solve(solver=solver)
+            status = str(prob.status)
+        except cp.SolverError as exc:
+            status = "solver_error"
+            warnings.warn(f"solver error: {exc}", RuntimeWarning)
+    said = tuple(dict.fromkeys(str(w.message) for w in caught))
     seconds = time.perf_counter() - t0
     iters = 0
     try:
         iters = int(prob.solver_stats.num_iters or 0)
     except (AttributeError, TypeError):
         pass
-    if status != "optimal" or Q.value is None:
-        return LMICheck(R, status, False, None, None, float("nan"), float("nan"), iters, seconds)
+    if status not in ("optimal", "optimal_inaccurate") or Q.value is None:
+        tier = Status.FAILED if status == "infeasible" and not said else Status.INACCURATE
+        return LMICheck(R, status, tier, said, None, None, float("nan"), float("nan"), iters, seconds)
     Qv = 0.5 * (Q.value + Q.value.T)
     K = np.linalg.solve(Qv, Y.value.T).T          # K = Y Q^{-1}
     min_q = float(np.min(np.linalg.eigvalsh(Qv)))
@@ -126,7 +153,8 @@ def lmi_feasible(plant, R: float, *, solver: str = "CLARABEL", q_max: float = 1e
         Acl = Ai + Bi @ K
         worst = max(worst, float(np.max(np.linalg.eigvalsh(Acl @ Qv + Qv @ Acl.T))))
     ok = min_q > 0 and worst < 0
-    return LMICheck(R, status, bool(ok), K, Qv, min_q, worst, iters, seconds)
+    return LMICheck(R, status, Status.CERTIFIED if ok else Status.INACCURATE, said, K, Qv, min_q, worst,
+                    iters, seconds)
 
 
 @dataclass(frozen=True)
@@ -135,8 +163,11 @@ class QuadraticResult:
 
     Attributes
     ----------
-    success : bool
-        Some ``R > 0`` was certified (LMI + eigenvalue re-check + Lemma 2.1).
+    status : Status
+        ``CERTIFIED``: ``R`` re-checked and every solve above it cleanly
+        infeasible; ``INACCURATE``: ``R`` re-checked but some solve was
+        inaccurate, so ``R_upper`` is not proven; ``FAILED``: no ``R > 0``
+        certified.
     R : float
         Largest certified half-width (``0`` if none).
     R_upper : float
@@ -152,9 +183,11 @@ class QuadraticResult:
         Number of LMI solves; solver iterations summed over them.
     seconds : float
     message : str
+    warnings : tuple of str
+        Every distinct warning captured from the solver.
     """
 
-    success: bool
+    status: Status
     R: float
     R_upper: float
     K: np.ndarray | None
@@ -166,6 +199,12 @@ class QuadraticResult:
     iterations: int
     seconds: float
     message: str
+    warnings: tuple = ()
+
+    @property
+    def success(self) -> bool:
+        """Some ``R > 0`` is certified (status ``CERTIFIED`` or ``INACCURATE``)."""
+        return self.status is not Status.FAILED
 
 
 def quadratic_bound(plant, *, solver: str = "CLARABEL", rtol: float = 1e-4, r_start: float = 0.5,
@@ -199,8 +238,8 @@ def quadratic_bound(plant, *, solver: str = "CLARABEL", rtol: float = 1e-4, r_st
 
     >>> from synth import UncertainPlant
     >>> res = quadratic_bound(UncertainPlant(A=[[1.0]], B=[[1.0]], dB=[[1.0]]), rtol=1e-3)
-    >>> res.success, abs(res.R - 1.0) < 2e-3, res.r_max >= res.R
-    (True, True, True)
+    >>> res.status.value, abs(res.R - 1.0) < 2e-3, res.r_max >= res.R
+    ('certified', True, True)
     """
     rtol = as_scalar("rtol", rtol, positive=True)
     r_start = as_scalar("r_start", r_start, positive=True)
@@ -209,10 +248,12 @@ def quadratic_bound(plant, *, solver: str = "CLARABEL", rtol: float = 1e-4, r_st
     solves = iters = 0
     best: LMICheck | None = None
     lo, hi = 0.0, None
+    checks: list[LMICheck] = []
 
     def attempt(R):
         nonlocal solves, iters, best, lo
         chk = lmi_feasible(plant, R, solver=solver, q_max=q_max)
+        checks.append(chk)
         solves += 1
         iters += chk.iterations
         if chk.certified:
@@ -240,10 +281,19 @@ def quadratic_bound(plant, *, solver: str = "CLARABEL", rtol: float = 1e-4, r_st
         else:
             hi = mid
     seconds = time.perf_counter() - t0
+    said = tuple(dict.fromkeys(w for c in checks for w in c.warnings))
     if best is None:
-        return QuadraticResult(False, 0.0, float(hi), None, float("nan"), float("nan"), None,
+        return QuadraticResult(Status.FAILED, 0.0, float(hi), None, float("nan"), float("nan"), None,
                                solver, solves, iters, seconds,
-                               "no half-width certified (infeasible or solver failure)")
+                               "no half-width certified (infeasible or solver failure)", said)
     b = verified_bound(plant, StaticGain(best.K))
-    return QuadraticResult(True, float(lo), float(hi), best.K, float(b[0]), float(b[1]), best,
-                           solver, solves, iters, seconds, "ok")
+    unclean = [c.R for c in checks if c.R > lo and c.status is not Status.FAILED]
+    if unclean:
+        msg = (f"R = {lo:.6g} re-checked; {len(unclean)} solve(s) above it were not cleanly infeasible "
+               f"(at R = {', '.join(f'{r:.6g}' for r in unclean[:3])}), so R_upper = {hi:.6g} is not proven")
+        return QuadraticResult(Status.INACCURATE, float(lo), float(hi), best.K, float(b[0]), float(b[1]), best,
+                               solver, solves, iters, seconds, msg, said)
+    return QuadraticResult(Status.CERTIFIED, float(lo), float(hi), best.K, float(b[0]), float(b[1]), best,
+                           solver, solves, iters, seconds,
+                           f"R = {lo:.6g} re-checked; " + (f"infeasible at R_upper = {hi:.6g}" if np.isfinite(hi)
+                                                            else "feasible up to r_cap"), said)
