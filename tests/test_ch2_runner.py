@@ -1,4 +1,4 @@
-"""Chapter 2: problem files, the runner contract, the report section."""
+"""Chapter 2: problem files, the runner contract (records with certificates, facts, no comparisons)."""
 
 import dataclasses
 import json
@@ -9,19 +9,20 @@ import pytest
 
 from synth.design.uncertain import runner
 from synth.errors import InvalidValueError, ProblemFileError
-from synth.problems import load_problem, problem_from_dict
+from synth.problems import load_problem
+from synth.problems.options import OPTIONS
+from synth.records import DesignRecord
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = json.loads((ROOT / "synth" / "report" / "results.schema.json").read_text())
 DESIGN = jsonschema.Draft202012Validator({"$ref": "#/$defs/ch2_design", "$defs": SCHEMA["$defs"]})
-COMPARISON = jsonschema.Draft202012Validator({"$ref": "#/$defs/comparison", "$defs": SCHEMA["$defs"]})
 
 
 @pytest.mark.parametrize("name, n, thesis_eq", [("ex2_1", 2, "(2.25)"), ("ex2_2", 2, "(2.29)"), ("ex2_3", 3, "(2.32)")])
 def test_problem_files_load(name, n, thesis_eq):
     pr = load_problem(ROOT / "problems" / f"{name}.toml")
     assert pr.kind == "uncertain" and pr.plant.n == n and pr.name == name
-    assert set(pr.synthesis) == set(runner.OPTIONS)
+    assert set(pr.synthesis) == set(OPTIONS["uncertain"])
     (entry, ctrl), = runner.thesis_controllers(pr)
     assert entry["equation"] == thesis_eq and ctrl.order == 1
 
@@ -42,34 +43,48 @@ def _quick(name, **over):
     return dataclasses.replace(pr, synthesis=opts)
 
 
-def test_runner_contract_and_report(tmp_path):
+def test_runner_contract(tmp_path):
     res = runner.run(_quick("ex2_1"))
-    assert res.name == "ex2_1" and res.problem is not None
-    json.dumps(res.designs, allow_nan=False)
-    json.dumps(res.comparisons, allow_nan=False)
+    assert res.name == "ex2_1" and res.problem is not None and not hasattr(res, "comparisons")
+    assert all(isinstance(d, DesignRecord) for d in res.designs)
     for d in res.designs:
-        DESIGN.validate(d)
-        assert d["verified"] is True
-    for c in res.comparisons:
-        COMPARISON.validate(c)
-    fams = {(d["family"], d["source"]) for d in res.designs}
-    assert {("static", "synth"), ("quadratic", "synth"), ("dynamic", "thesis"), ("dynamic", "synth")} <= fams
-    thesis = next(d for d in res.designs if d["source"] == "thesis")
-    assert abs(thesis["r_min"] - (-1.1709)) < 1e-4 and abs(thesis["r_max"] - 1.2655) < 1e-4
-    dyn = next(d for d in res.designs if d["family"] == "dynamic" and d["source"] == "synth")
-    assert dyn["symmetric_bound"] >= 1.1709          # the thesis controller is one of the starts
+        js = d.to_json()
+        json.dumps(js, allow_nan=False)
+        DESIGN.validate(js)
+        assert d.verified and js["verified"] is True and js["certificate"]["status"] == "certified"
+        assert js["certificate"]["kind"] == "uncertain-interval" and js["role"]
+    roles = {(d.info["role"], d.family, d.source) for d in res.designs}
+    assert {("best-static", "static", "synth"), ("quadratic", "quadratic", "synth"),
+            ("thesis-printed", "dynamic", "thesis"), ("dynamic", "dynamic", "synth")} <= roles
+    thesis = next(d for d in res.designs if d.info["role"] == "thesis-printed")
+    assert abs(thesis.values["r_min"] - (-1.1709)) < 1e-4 and abs(thesis.values["r_max"] - 1.2655) < 1e-4
+    assert thesis.info["equation"] == "(2.25)"
+    dyn = next(d for d in res.designs if d.info["role"] == "dynamic")
+    assert dyn.controller["order"] == 1
+    assert dyn.values["symmetric_bound"] >= 1.1709          # the thesis controller is one of the starts
+    assert dyn.values["symmetric_bound"] <= float(res.facts["order_limits"]["1"]) + 1e-9
+    f = res.facts
+    assert f["algorithm21"]["applies"] is False and f["algorithm21"]["applies_except_a4"] is True
+    assert f["algorithm21"]["failing"] == ["2_a4_eq_1"]
+    assert abs(f["remark21_bound"]["value"] - 1.0) < 1e-12
+    assert abs(f["static_limit"]["supremum"] - 1.0) < 1e-6 and f["static_limit"]["certificate"]["status"] == "certified"
+    assert f["static_limit"]["at"]["feasible"] is False        # the thesis's |r| < 1 is proven by the LP at R = 1
+    assert abs(float(f["order_limits"]["1"]) - 2.0) < 1e-6
+    json.dumps(f, allow_nan=False)
     assert "total" in res.timings
-    from synth.report.ch2 import render
 
-    md, figs = render(res, tmp_path)
-    assert "Thesis claim vs synth" in md and len(figs) == 2
-    assert all((tmp_path / f).stat().st_size < 400_000 for f in figs)
+
+def test_design_stage_writes_no_status_words():
+    words = ("reproduced", "differs", "beaten")
+    for path in [ROOT / "synth" / "design" / "base.py", *(ROOT / "synth" / "design" / "uncertain").rglob("*.py")]:
+        text = path.read_text().lower()
+        assert not [w for w in words if w in text], path
 
 
 def test_runner_bad_options():
-    with pytest.raises(InvalidValueError, match="synthesis.orders"):
+    with pytest.raises(ProblemFileError, match=r"ex2_1\.toml: field 'synthesis\.orders' item 1 must be >= 1"):
         runner.run(_quick("ex2_1", orders=[0]))
-    with pytest.raises(InvalidValueError, match="synthesis.lmi_solver"):
+    with pytest.raises(ProblemFileError, match="synthesis.lmi_solver"):
         runner.run(_quick("ex2_1", lmi_solver="CVXOPT"))
     pr = _quick("ex2_1")
     with pytest.raises(InvalidValueError, match="problem.kind must be 'uncertain'"):

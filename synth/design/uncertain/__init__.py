@@ -6,7 +6,9 @@
 * :mod:`.dynamic` -- dynamic controllers of order ``n_c`` (CasADi / IPOPT);
 * :mod:`.order1` -- order-1 cross-check in closed-loop coefficient space (SLSQP);
 * :mod:`.checks` -- simulation beside each bound, rounding of printed gains;
-* :mod:`.runner` -- one problem file -> certified designs (``run``, ``OPTIONS``).
+* :mod:`.tolerable` -- the "max-uncertainty" objective, :func:`maximize_tolerable_bound`;
+* :mod:`.records`, :mod:`.facts` -- certified design records, analysis facts;
+* :mod:`.runner` -- one problem file -> certified designs and facts (``run``).
 """
 
 from .algorithm21 import algorithm21 as algorithm21
@@ -18,6 +20,9 @@ from .dynamic import design_dynamic as design_dynamic
 from .lmi import quadratic_bound as quadratic_bound
 from .order1 import order1_search as order1_search
 from .static import best_static_bound as best_static_bound
+from .tolerable import TolerableBoundResult as TolerableBoundResult
+from .tolerable import maximize_tolerable_bound as maximize_tolerable_bound
 
 __all__ = ["algorithm21", "static_limit_lp", "static_supremum_lp", "best_static_bound", "quadratic_bound",
-           "design_dynamic", "order1_search", "simulation_check", "rounding_sensitivity"]
+           "design_dynamic", "order1_search", "simulation_check", "rounding_sensitivity",
+           "maximize_tolerable_bound", "TolerableBoundResult"]

@@ -28,6 +28,7 @@ test is *exact*.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,7 +40,7 @@ from ...errors import DimensionError, InvalidValueError
 from ...systems import UncertainPlant
 
 __all__ = ["Algorithm21Result", "algorithm21", "StaticLimitLP", "static_limit_lp",
-           "char_coefficients_affine", "static_supremum_lp"]
+           "char_coefficients_affine", "static_supremum_lp", "farkas_certificate"]
 
 
 @dataclass(frozen=True)
@@ -166,6 +167,8 @@ class StaticLimitLP:
         ``y^T G ~ 0`` and ``y^T c <= 0`` -- the contradiction certificate.
     exact : bool
         The test is necessary and sufficient (``n = 2``, ``dA = 0``).
+    k_max : float
+        Box on the gain entries of the LP.
     """
 
     R: float
@@ -174,6 +177,7 @@ class StaticLimitLP:
     K: np.ndarray
     farkas: np.ndarray | None
     exact: bool
+    k_max: float = 1e6
 
 
 def static_limit_lp(plant: UncertainPlant, R: float, *, k_max: float = 1e6,
@@ -223,7 +227,8 @@ def static_limit_lp(plant: UncertainPlant, R: float, *, k_max: float = 1e6,
         y = -np.asarray(res.ineqlin.marginals)
         farkas = y / scale / max(np.sum(y), 1e-300)
     exact = n == 2 and not np.any(plant.dA)
-    return StaticLimitLP(R=R, feasible=feasible, t=t, K=res.x[:n].copy(), farkas=farkas, exact=exact)
+    return StaticLimitLP(R=R, feasible=feasible, t=t, K=res.x[:n].copy(), farkas=farkas, exact=exact,
+                         k_max=float(k_max))
 
 
 def static_supremum_lp(plant: UncertainPlant, *, r_hi: float = 1e3, rtol: float = 1e-10,
@@ -249,3 +254,53 @@ def static_supremum_lp(plant: UncertainPlant, *, r_hi: float = 1e3, rtol: float 
         else:
             hi = mid
     return hi
+
+
+def farkas_certificate(plant: UncertainPlant, lp: StaticLimitLP):
+    """Check the Farkas multipliers of an infeasible :func:`static_limit_lp` from scratch.
+
+    With the characteristic coefficients ``c + G K`` at ``r = -R`` and
+    ``r = +R`` recomputed here, multipliers ``y >= 0`` with ``y^T c <= 0``
+    prove that no gain with ``max_j |K_j| <= K_proven = -y^T c / ||y^T G||_1``
+    makes every coefficient positive at both ends: ``y^T (c + G K) <= y^T c +
+    ||y^T G||_1 max|K_j| <= 0``.  Positive coefficients being necessary for
+    Hurwitz stability, no such static gain tolerates ``|r| <= R``.
+
+    Returns
+    -------
+    Certificate
+        ``kind="static-limit"``, ``value = R``; ``CERTIFIED`` when the proof
+        covers every gain of the LP's box (``K_proven >= k_max``),
+        ``INACCURATE`` when it covers only smaller gains, ``FAILED`` when the
+        LP was feasible or the multipliers prove nothing.
+
+    Examples
+    --------
+    Example 2.1: no static gain tolerates ``|r| <= 1.0001``:
+
+    >>> p = UncertainPlant(A=[[1, -1], [1, 2]], B=[[-1], [-2]], dB=[[1], [0]])
+    >>> farkas_certificate(p, static_limit_lp(p, 1.0001)).status.value
+    'certified'
+    """
+    from ...verify.certificate import Certificate, Status
+
+    figures = {"R": lp.R, "exact": lp.exact, "k_max": lp.k_max}
+    if lp.farkas is None:
+        return Certificate("static-limit", Status.FAILED, None, f"the LP is feasible at R = {lp.R:.6g}", figures)
+    rows = [char_coefficients_affine(plant, r) for r in (-lp.R, lp.R)]
+    c = np.concatenate([cr for cr, _ in rows])
+    G = np.vstack([Gr for _, Gr in rows])
+    y = np.asarray(lp.farkas, dtype=float)
+    neg = float(min(0.0, y.min())) / max(float(np.abs(y).max()), 1e-300)
+    y = np.clip(y, 0.0, None)
+    yc, yg = float(y @ c), float(np.abs(y @ G).sum())
+    proven = math.inf if yg == 0 else (-yc / yg if yc <= 0 else 0.0)
+    figures.update(y_dot_c=yc, y_G_norm1=yg, K_proven=proven, relative_negative_multiplier=neg)
+    if yc > 0 or not np.any(y > 0):
+        return Certificate("static-limit", Status.FAILED, None, "the multipliers prove nothing (y^T c > 0)", figures)
+    msg = (f"Farkas multipliers: no static gain with max|K_j| <= {proven:.3g} keeps every characteristic "
+           f"coefficient positive at r = +-{lp.R:.10g}")
+    status = Status.CERTIFIED if proven >= lp.k_max else Status.INACCURATE
+    if status is Status.INACCURATE:
+        msg += f" (the LP box was max|K_j| <= {lp.k_max:g})"
+    return Certificate("static-limit", status, lp.R, msg, figures)

@@ -18,7 +18,7 @@ import scipy.linalg as sla
 from ..._validate import as_scalar
 from ...controllers import uncertain_closed_loop
 from ...errors import InvalidValueError
-from .common import verified_bound
+from .common import spectral_abscissa_matrix, verified_bound
 
 __all__ = ["simulation_check", "simulate_growth", "rounding_sensitivity"]
 
@@ -43,7 +43,7 @@ def simulate_growth(M: np.ndarray, *, x0=None, t_final: float | None = None, hor
     n = M.shape[0]
     x0 = np.ones(n) / math.sqrt(n) if x0 is None else np.asarray(x0, float)
     if t_final is None:
-        alpha = float(np.max(np.linalg.eigvals(M).real))
+        alpha = spectral_abscissa_matrix(M)
         t_final = min(horizon / max(abs(alpha), 1e-3), 1e5)
     t_final = as_scalar("t_final", t_final, positive=True)
     x_half = sla.expm(M * (t_final / 2)) @ x0
@@ -90,7 +90,7 @@ def simulation_check(plant, controller, bound, *, delta: float = 0.02) -> dict:
         for inside, r in ((True, end * (1 - delta)), (False, end * (1 + delta))):
             M = M0 + r * M1
             g = simulate_growth(M)
-            alpha = float(np.max(np.linalg.eigvals(M).real))
+            alpha = spectral_abscissa_matrix(M)
             points.append({"r": float(r), "inside": inside, "decays": g["decays"], "t_final": g["t_final"],
                            "conclusive": bool(abs(alpha) * g["t_final"] >= 5.0)})
     conclusive = [p for p in points if p["conclusive"]]

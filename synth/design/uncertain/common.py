@@ -1,8 +1,17 @@
-"""Shared helpers of the chapter-2 designers: the verified bound of a controller.
+"""Shared helpers of the chapter-2 designers: the Lemma 2.1 interval of a controller.
 
-Every number here comes from :func:`synth.verify.tolerable_bound` (Lemma 2.1)
-applied to the closed loop built by :func:`synth.uncertain_closed_loop`; the
-designers never trust their own optimizer's view of stability.
+Every number here comes from :func:`synth.verify.tolerable_interval` (Lemma
+2.1) applied to the closed loop built by :func:`synth.uncertain_closed_loop`;
+the designers never trust their own optimizer's view of stability.
+
+Two entry points with the same algorithm and different error policies:
+
+* :func:`verified_bound` -- for reported numbers: ``None`` only when the
+  nominal loop is not Hurwitz (the meaning of "no interval"); any other
+  failure (a singular test matrix, non-finite entries) raises.
+* :func:`quick_bound` -- for search objectives (never reported): a point at
+  which the interval cannot be evaluated is treated like an unstable one
+  (``None``), so an optimizer can step away from it.
 """
 
 from __future__ import annotations
@@ -13,20 +22,34 @@ import warnings
 import numpy as np
 
 from ...controllers import uncertain_closed_loop
-from ...errors import NotHurwitzError
-from ...verify import tolerable_bound
-from ...verify.lemma21 import first_crossing
+from ...errors import NotHurwitzError, SolverError
+from ...verify.lemma21 import crossing_candidates, first_crossing, tolerable_interval
+
+_CHECK_TOL = 1e-7   # tolerable_interval's default check_tol
 
 __all__ = ["verified_bound", "quick_bound", "symmetric", "jsonable_end", "spectral_abscissa_matrix"]
 
 
 def spectral_abscissa_matrix(M: np.ndarray) -> float:
-    """``max Re eig(M)``."""
+    """``max Re eig(M)`` (the one matrix spectral abscissa of the chapter-2 designers).
+
+    Examples
+    --------
+    >>> spectral_abscissa_matrix(np.array([[-1.0, 2.0], [0.0, -3.0]]))
+    -1.0
+    """
     return float(np.max(np.linalg.eigvals(M).real))
 
 
 def verified_bound(plant, controller) -> tuple[float, float] | None:
     """Lemma 2.1 interval ``(r_min, r_max)`` of the closed loop, ``None`` if ``M0`` is not Hurwitz.
+
+    Raises
+    ------
+    SolverError
+        The Lemma 2.1 eigen-solve failed (``LinAlgError``) on a Hurwitz ``M0``.
+    InvalidValueError
+        The closed loop has non-finite entries.
 
     Examples
     --------
@@ -34,16 +57,49 @@ def verified_bound(plant, controller) -> tuple[float, float] | None:
     >>> p = UncertainPlant(A=[[-1.0]], B=[[1.0]], dB=[[1.0]])
     >>> verified_bound(p, StaticGain([[-1.0]]))    # x' = (-2 - r) x: Hurwitz for r > -2
     (-2.0, inf)
+    >>> verified_bound(p, StaticGain([[2.0]])) is None   # x' = (1 + 2 r) x
+    True
     """
     M0, M1 = uncertain_closed_loop(plant, controller)
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")   # ill-conditioned test matrices near optima
-            return tolerable_bound(M0, M1)
+        iv = tolerable_interval(M0, M1)
     except NotHurwitzError:
         return None
-    except (np.linalg.LinAlgError, ValueError):
+    except np.linalg.LinAlgError as exc:
+        raise SolverError(f"Lemma 2.1 eigen-solve failed on a Hurwitz closed loop: {exc}") from None
+    return iv.r_min, iv.r_max
+
+
+def quick_bound(plant, controller) -> tuple[float, float] | None:
+    """:func:`verified_bound` for *search* objectives: ``None`` also where it cannot be evaluated.
+
+    The same Lemma 2.1 functions as the verified one
+    (:func:`synth.verify.lemma21.crossing_candidates`, Kronecker form, which
+    for ``n <= 4`` costs a fifth of the bialternate form's Python overhead;
+    :func:`~synth.verify.lemma21.first_crossing`), without re-validating the
+    inputs; numerical warnings of ill-conditioned trial points are silenced,
+    and a trial point whose eigen-solve fails counts as "no interval" -- the
+    worst objective value -- instead of stopping the search.  Never reported.
+
+    Examples
+    --------
+    >>> from synth import UncertainPlant, StaticGain
+    >>> p = UncertainPlant(A=[[-1.0]], B=[[1.0]], dB=[[1.0]])
+    >>> quick_bound(p, StaticGain([[-1.0]]))
+    (-2.0, inf)
+    """
+    M0, M1 = uncertain_closed_loop(plant, controller)
+    if not np.all(np.isfinite(M0)) or not np.all(np.isfinite(M1)) or spectral_abscissa_matrix(M0) >= 0:
         return None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")   # ill-conditioned trial points near optima
+            cands = crossing_candidates(M0, M1, method="kronecker")
+            r_min, _ = first_crossing(M0, M1, cands[cands < 0], _CHECK_TOL, -1.0)
+            r_max, _ = first_crossing(M0, M1, cands[cands > 0], _CHECK_TOL, +1.0)
+    except np.linalg.LinAlgError:
+        return None
+    return r_min, r_max
 
 
 def symmetric(bound: tuple[float, float] | None) -> float:
@@ -62,45 +118,3 @@ def symmetric(bound: tuple[float, float] | None) -> float:
 def jsonable_end(x: float) -> float | None:
     """``None`` for an infinite end (JSON null), else the float."""
     return None if not math.isfinite(x) else float(x)
-
-
-def quick_bound(plant, controller, *, zero_tol: float = 1e-9, check_tol: float = 1e-7) -> tuple[float, float] | None:
-    """Fast Lemma 2.1 interval for *search* objectives (never reported; see :func:`verified_bound`).
-
-    Crossing candidates ``r = 1/lambda`` from the real eigenvalues of
-    ``-(M0 (+) M0)^{-1} (M1 (+) M1)`` and of ``-M0^{-1} M1``; on each side the
-    candidate of smallest ``|r|`` beyond which ``M0 + r M1`` is not clearly Hurwitz
-    (abscissa ``>= -check_tol (1 + ||M||)``), refined by bisection, is the end
-    (:func:`synth.verify.lemma21.first_crossing`).  ``None`` if ``M0``
-    is not Hurwitz.
-
-    Examples
-    --------
-    >>> from synth import UncertainPlant, StaticGain
-    >>> p = UncertainPlant(A=[[-1.0]], B=[[1.0]], dB=[[1.0]])
-    >>> quick_bound(p, StaticGain([[-1.0]]))
-    (-2.0, inf)
-    """
-    M0, M1 = uncertain_closed_loop(plant, controller)
-    if spectral_abscissa_matrix(M0) >= 0:
-        return None
-    n = M0.shape[0]
-    eye = np.eye(n)
-    cands = []
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        for K0, K1 in ((np.kron(M0, eye) + np.kron(eye, M0), np.kron(M1, eye) + np.kron(eye, M1)), (M0, M1)):
-            try:
-                ev = np.linalg.eigvals(-np.linalg.solve(K0, K1))
-            except np.linalg.LinAlgError:
-                return None
-            rho = float(np.max(np.abs(ev))) if ev.size else 0.0
-            if rho == 0.0:
-                continue
-            real = ev[np.abs(ev.imag) <= 1e-6 * np.abs(ev)].real
-            real = real[np.abs(real) > zero_tol * rho]
-            cands.extend((1.0 / real).tolist())
-    cands = np.array(cands)
-    r_min, _ = first_crossing(M0, M1, cands[cands < 0], check_tol, -1.0)
-    r_max, _ = first_crossing(M0, M1, cands[cands > 0], check_tol, +1.0)
-    return r_min, r_max

@@ -1,0 +1,113 @@
+"""Chapter-2 design records: controller <-> JSON fields, and the certified :class:`~synth.records.DesignRecord`.
+
+* :func:`controller_fields` / :func:`controller_from_fields` -- the one
+  mapping between a controller and its results.json / ``[[thesis.designs]]``
+  fields (``order``; ``Dc`` = K for static gains; ``Ac, Bc, Cc, Dc``);
+* :func:`certify_design` -- Lemma 2.1 interval of a closed loop and its
+  certificate from :func:`synth.verify.certify.certify_interval`;
+* :func:`design_record` -- both, plus the simulation check, as a record.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any, Mapping
+
+import numpy as np
+
+from ...controllers import DynamicController, StaticGain, uncertain_closed_loop
+from ...records import DesignRecord
+from ...verify.certificate import Certificate, Status
+from ...verify.certify import certify_interval
+from .checks import simulation_check
+from .common import jsonable_end, symmetric, verified_bound
+
+__all__ = ["controller_fields", "controller_from_fields", "certify_design", "design_record", "downgrade"]
+
+
+def controller_fields(controller) -> dict:
+    """JSON fields of a chapter-2 controller: ``order`` and ``Dc`` (static) or ``Ac, Bc, Cc, Dc``.
+
+    Examples
+    --------
+    >>> controller_fields(StaticGain([[1.0, 2.0]]))
+    {'order': 0, 'Dc': [[1.0, 2.0]]}
+    >>> controller_from_fields(controller_fields(StaticGain([[1.0, 2.0]]))).K.tolist()
+    [[1.0, 2.0]]
+    """
+    if isinstance(controller, StaticGain):
+        return {"order": 0, "Dc": controller.K.tolist()}
+    return {"order": int(controller.order), **{k: getattr(controller, k).tolist() for k in ("Ac", "Bc", "Cc", "Dc")}}
+
+
+def controller_from_fields(d: Mapping[str, Any]):
+    """Inverse of :func:`controller_fields` (a static gain when there is no ``Ac`` or ``order`` is 0)."""
+    if "Ac" not in d or d.get("order") == 0:
+        return StaticGain(d["Dc"])
+    return DynamicController(Ac=d["Ac"], Bc=d["Bc"], Cc=d["Cc"], Dc=d["Dc"])
+
+
+def certify_design(plant, controller) -> tuple[tuple[float, float], Certificate] | None:
+    """Lemma 2.1 interval of the closed loop with its certificate; ``None`` if ``M0`` is not Hurwitz.
+
+    Examples
+    --------
+    >>> from synth import UncertainPlant
+    >>> (lo, hi), cert = certify_design(UncertainPlant(A=[[1.0]], B=[[1.0]], dB=[[1.0]]), StaticGain([[-2.0]]))
+    >>> lo, hi, cert.status.value
+    (-0.5, inf, 'certified')
+    """
+    bound = verified_bound(plant, controller)
+    if bound is None:
+        return None
+    M0, M1 = uncertain_closed_loop(plant, controller)
+    return bound, certify_interval(M0, M1, bound[0], bound[1])
+
+
+def downgrade(cert: Certificate, why: str) -> Certificate:
+    """``cert`` as ``INACCURATE`` with ``why`` appended (a certificate is never upgraded)."""
+    if cert.status is Status.FAILED:
+        return cert
+    return replace(cert, status=Status.INACCURATE, message=f"{cert.message}; {why}")
+
+
+def design_record(plant, controller, *, family: str, source: str, role: str, sim_delta: float = 0.02,
+                  certified=None, info: Mapping[str, Any] | None = None,
+                  values: Mapping[str, Any] | None = None) -> DesignRecord | None:
+    """Certified record of one design, or ``None`` if its nominal loop is not Hurwitz.
+
+    Parameters
+    ----------
+    plant, controller
+        The design.
+    family, source, role : str
+        ``family`` in ``static | quadratic | dynamic``; ``source`` ``synth`` or
+        ``thesis``; ``role`` (``info["role"]``) in ``thesis-printed |
+        best-static | quadratic | dynamic``.
+    sim_delta : float
+        Relative distance of the simulation checks from each finite end.
+    certified : (bound, Certificate), optional
+        The result of :func:`certify_design` if already computed.
+    info, values : mapping, optional
+        Extra descriptive fields / measured values.
+
+    Examples
+    --------
+    >>> from synth import UncertainPlant
+    >>> p = UncertainPlant(A=[[1.0]], B=[[1.0]], dB=[[1.0]])
+    >>> rec = design_record(p, StaticGain([[-2.0]]), family="static", source="synth", role="best-static")
+    >>> d = rec.to_json()
+    >>> d["r_min"], d["r_max"], d["verified"], d["role"], d["certificate"]["kind"]
+    (-0.5, None, True, 'best-static', 'uncertain-interval')
+    """
+    got = certified if certified is not None else certify_design(plant, controller)
+    if got is None:
+        return None
+    bound, cert = got
+    sim = simulation_check(plant, controller, bound, delta=sim_delta)
+    vals = {"r_min": jsonable_end(bound[0]), "r_max": jsonable_end(bound[1]),
+            "symmetric_bound": jsonable_end(symmetric(bound)), **(values or {})}
+    extra = {"role": role, "max_abs_entry": float(np.max(np.abs(controller.parameters))), "simulation": sim,
+             **(info or {})}
+    return DesignRecord(family, source, controller=controller_fields(controller), values=vals,
+                        certificate=cert, info=extra)
