@@ -8,7 +8,10 @@ Rows (``run(repeats=...) -> list[dict]``, ``times`` in seconds):
 * ``ch2_order1_ex2_1`` -- the order-1 dynamic design of Example 2.1 with the
   problem file's options; goal: its best bound in under 20 s.
 * ``ch2_lmi`` -- quadratic-stability bisection with Clarabel vs SCS on the
-  same three plants: time, solver iterations, bound reached.
+  same three plants: time, solver iterations, bound reached, status tier.
+* ``ch2_max_uncertainty[unc_ab_3x2]`` -- the "max-uncertainty" objective
+  (:func:`synth.design.uncertain.maximize_tolerable_bound`, order 1) on the
+  three-state, two-input plant with uncertainty in A and B.
 
 Goals are printed, never asserted.  ``python -m synth.bench.ch2`` prints the table.
 Small dense problems suffer badly from multithreaded BLAS on a shared
@@ -30,6 +33,7 @@ from pathlib import Path
 __all__ = ["run", "PROBLEMS"]
 
 PROBLEMS = ("ex2_1", "ex2_2", "ex2_3")
+BEYOND = ("unc_ab_3x2",)
 _ROOT = Path(__file__).resolve().parents[2] / "problems"
 
 
@@ -88,8 +92,8 @@ def _measure(repeats: int, workers: int, lmi: bool, reproduction: bool) -> list[
                     t0 = time.perf_counter()
                     res = run_example(_load(name), executor=ex)
                     per[name].append(time.perf_counter() - t0)
-                    dyn = [d for d in res.designs if d["family"] == "dynamic" and d["source"] == "synth"]
-                    best[name] = {d["order"]: d["symmetric_bound"] for d in dyn}
+                    dyn = [d for d in res.designs if d.info.get("role") == "dynamic"]
+                    best[name] = {d.controller["order"]: d.values["symmetric_bound"] for d in dyn}
                 totals.append(time.perf_counter() - t_all)
             for name in PROBLEMS:
                 rows.append({"case": f"ch2_reproduction[{name}]", "method": f"runner, {workers} workers",
@@ -119,7 +123,29 @@ def _measure(repeats: int, workers: int, lmi: bool, reproduction: bool) -> list[
                     times.append(time.perf_counter() - t0)
                 rows.append({"case": f"ch2_lmi[{name}]", "method": solver, "times": times,
                              "bound": res.R, "solves": res.solves, "iterations": res.iterations,
-                             "success": res.success})
+                             "status": res.status.value})
+    if reproduction:
+        rows += _max_uncertainty(repeats)
+    return rows
+
+
+def _max_uncertainty(repeats: int) -> list[dict]:
+    from ..design.uncertain.tolerable import maximize_tolerable_bound
+
+    rows = []
+    for name in BEYOND:
+        pr = _load(name)
+        o = pr.synthesis
+        times, res = [], None
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            res = maximize_tolerable_bound(pr.plant, 1, starts=o["starts"], seed=o["seed"], p_max=o["p_max"],
+                                           ladder=o["ladder"], max_rounds=o["max_rounds"],
+                                           static_starts=o["static_starts"], static_maxfev=o["static_maxfev"],
+                                           k_max=o["k_max"])
+            times.append(time.perf_counter() - t0)
+        rows.append({"case": f"ch2_max_uncertainty[{name}]", "method": "static seed + CasADi/IPOPT, order 1",
+                     "times": times, "bound": res.symmetric_bound, "status": res.status.value})
     return rows
 
 
