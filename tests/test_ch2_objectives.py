@@ -89,3 +89,29 @@ def test_unc_ab_3x2_runs_in_synth_solve(tmp_path):
     out = subprocess.run([sys.executable, "-m", "synth", "solve", str(ROOT / "problems" / "unc_ab_3x2.toml")],
                          cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert out.returncode in (0, 2), out.stderr
+
+
+def test_search_bound_is_the_verified_bound():
+    """The search objective's interval must be the verified one (same Lemma 2.1 functions), checked by a scan."""
+    from synth.design.uncertain.common import quick_bound, verified_bound
+
+    plant = UncertainPlant(A=[[1, -1, -1], [1, 2, -2], [0, 0, 0]], B=[[0], [0], [1]], dA=[[0, 0, 1], [0, 0, 0], [0, 0, 0]])
+    from scipy.signal import place_poles
+
+    K0 = -place_poles(plant.A, plant.B, [-1.0, -2.0, -3.0]).gain_matrix
+    rng = np.random.default_rng(3)
+    seen = 0
+    for _ in range(40):
+        ctrl = StaticGain(K0 + rng.normal(scale=0.5, size=K0.shape))
+        q, v = quick_bound(plant, ctrl), verified_bound(plant, ctrl)
+        assert (q is None) == (v is None)
+        if v is None:
+            continue
+        seen += 1
+        np.testing.assert_allclose(q, v, rtol=1e-9)
+        for end in v:
+            if np.isfinite(end):   # brute force: stable just inside, unstable just outside
+                assert _scan_abscissa(plant, ctrl, [end * 0.999])[0] < 0 < _scan_abscissa(plant, ctrl, [end * 1.001])[0]
+    assert seen >= 10
+    with pytest.raises(ValueError):        # a non-finite closed loop is an error for reported numbers
+        verified_bound(plant, StaticGain([[np.nan, 0.0, 0.0]]))
