@@ -25,10 +25,11 @@ from synth.design.delay.methods import (
     lmi_max_delay,
     stabilize,
 )
-from synth.design.delay.methods.base import Parameterization, abscissa_and_gradient
+from synth.design.delay.methods.base import Parameterization
+from synth.design.delay.methods.evaluate import abscissa_and_gradient
 from synth.design.delay.methods.lmi_krasovskii import lmi_feasible
 
-METHODS = ("casadi", "cpp", "bfgs")
+METHODS = ("casadi", "cpp", "bfgs", "nelder-mead")
 
 
 def lambert_abscissa(a: float, bk: float, tau: float) -> float:

@@ -1,36 +1,26 @@
-"""Shared pieces of the chapter-3 stabilization back-ends.
+"""Types shared by the chapter-3 stabilization back-ends.
 
 * :class:`Status` -- how a run ended (enum members carry a message and a fix);
 * :class:`History` / :class:`StabilizationResult` -- the one frozen result type;
 * :class:`Parameterization` -- which controller parameters are free;
-* :func:`abscissa_and_gradient` -- the spectral abscissa
-  ``alpha(p) = max Re{lam : det Delta(lam; p) = 0}`` and, where one root (or one
-  conjugate pair) is active, its gradient from the root sensitivity
-  ``d lam / d p_j = -w^H (dDelta/dp_j) v / (w^H Delta'(lam) v)``;
-* :func:`verify` -- a fresh :func:`synth.rightmost_roots` on the final closed loop.
+* :class:`MethodOutput` / :class:`Recorder` -- what a back-end returns.
 
-Nothing here trusts an optimizer's own number: every reported abscissa is
-recomputed by :func:`verify` on the controller object that is returned.
+The spectral abscissa and its gradient are in :mod:`.evaluate`; the
+certification of the final controller in :func:`.registry.finish`.
 """
 
 from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
-from ....controllers import (
-    ArtificialDelayController,
-    DynamicController,
-    StaticGain,
-    delay_closed_loop,
-    delay_closed_loop_jacobian,
-)
+from ....controllers import ArtificialDelayController, DynamicController, StaticGain, delay_closed_loop
 from ....errors import DimensionError, InvalidValueError
-from ....spectrum import rightmost_roots
-from ....systems import DelayedFeedbackPlant, DelaySystem
+from ....systems import DelayedFeedbackPlant
+from ....verify.certificate import Certificate
 
 __all__ = [
     "MINIMIZE",
@@ -38,15 +28,9 @@ __all__ = [
     "History",
     "StabilizationResult",
     "Parameterization",
-    "AbscissaEval",
-    "abscissa_and_gradient",
-    "root_sensitivities",
-    "verify",
     "check_inputs",
-    "INNER_DEGREE",
     "MethodOutput",
     "Recorder",
-    "finish",
     "is_minimize",
 ]
 
@@ -55,7 +39,14 @@ MINIMIZE = "minimize"
 
 
 class Status(enum.Enum):
-    """How a stabilization run ended; ``.value`` is a human message with the fix."""
+    """How a stabilization run ended; ``.value`` is a human message with the fix.
+
+    A back-end returns its *stop reason* (``target_reached``, ``converged``,
+    ``max_iterations``, ``stalled``, ``numerical_failure``); :func:`finish`
+    combines it with the certificate of the final controller into the final
+    status (``target_not_reached``, ``not_certified``, ``verification_failed``
+    come only from there).
+    """
 
     target_reached = "verified spectral abscissa is below the target"
     converged = "minimization converged (stationary point or no further verified decrease)"
@@ -63,7 +54,8 @@ class Status(enum.Enum):
     stalled = "no verified decrease possible from the last iterate (step region collapsed); try another start"
     target_not_reached = "finished without reaching the target abscissa; the target may be infeasible for this structure"
     numerical_failure = "root computation or solver failed; try another start or method"
-    verification_failed = "the independent root computation did not converge on the final controller"
+    not_certified = "the final controller's certificate could not be completed (see certificate.message); not a result"
+    verification_failed = "the independent root computation failed on the final controller"
 
     @property
     def message(self) -> str:
@@ -116,32 +108,33 @@ class StabilizationResult:
 
     Attributes
     ----------
-    success : bool
-        Stabilize mode (``target`` a float): verified abscissa ``< target``.
-        Minimize mode: the run ended normally (``converged``) with a verified,
-        finite abscissa -- check :attr:`stable` for ``abscissa < 0``.
     status : Status
+        Final status, derived from the back-end's stop reason and the certificate.
+    stop : Status
+        The back-end's own stop reason.
     method : str
     controller : controller
         Same type as the start controller, with the optimized parameters.
     abscissa : float
-        Verified by a fresh :func:`synth.rightmost_roots` on the final closed loop.
+        Spectral abscissa of the final closed loop: the certificate's value
+        (NaN when the certification failed).
     roots : ndarray of complex
-        The verified rightmost roots.
+        Rightmost roots of the final closed loop (uncertified list, for figures).
     iterations : int
     history : History
     seconds : float
-    message : str
     target : float or str
     plant : DelayedFeedbackPlant
     controller0 : controller
-    certified : bool
-        The verifying root computation certified (argument principle) that
-        no root right of its region was missed.
+    certificate : Certificate
+        :func:`synth.verify.certify.certify_delay_loop` of the final closed loop
+        (``decay = max(0, -target)`` in stabilize mode, 0 when minimizing).
+    detail : str
+        The back-end's remark (starts, radius, ...).
     """
 
-    success: bool
     status: Status
+    stop: Status
     method: str
     controller: Any
     abscissa: float
@@ -149,24 +142,37 @@ class StabilizationResult:
     iterations: int
     history: History
     seconds: float
-    message: str
     target: Any
     plant: DelayedFeedbackPlant
     controller0: Any
-    certified: bool = False
+    certificate: Certificate
+    detail: str = ""
+
+    @property
+    def success(self) -> bool:
+        """Certified and ended as asked: ``target_reached`` (stabilize) or ``converged`` (minimize)."""
+        return self.status in (Status.target_reached, Status.converged) and self.certificate.certified
+
+    @property
+    def certified(self) -> bool:
+        """The certificate of the final closed loop is ``CERTIFIED``."""
+        return self.certificate.certified
 
     @property
     def stable(self) -> bool:
-        """Verified spectral abscissa is negative."""
-        return bool(self.abscissa < 0.0)
+        """Certified exponentially stable (``figures["stable"]`` of a certified certificate)."""
+        return bool(self.certificate.certified and self.certificate.figures.get("stable") is True
+                    and self.certificate.figures.get("decay", 0.0) >= 0.0 and self.abscissa < 0.0)
+
+    @property
+    def message(self) -> str:
+        msg = f"{self.status.message}; abscissa {self.abscissa:.6g} ({self.certificate.status.value}: {self.certificate.message})"
+        return msg + (f" ({self.detail})" if self.detail else "")
 
     @property
     def parameters(self) -> np.ndarray:
         return self.controller.parameters
 
-
-#: Collocation degree of the optimizers' inner (uncertified) root computations.
-INNER_DEGREE = 24
 
 _CONTROLLERS = (StaticGain, DynamicController, ArtificialDelayController)
 
@@ -302,216 +308,18 @@ class Parameterization:
 
 
 @dataclass(frozen=True)
-class AbscissaEval:
-    """Spectral abscissa at one parameter point, with roots and a gradient.
-
-    ``gradient`` is ``d alpha / d q`` of the rightmost root (imag >= 0 member of
-    a pair); ``active`` counts the roots within ``active_tol`` of the abscissa
-    (conjugates counted once); ``smooth`` is ``active == 1``.
-    """
-
-    abscissa: float
-    roots: np.ndarray
-    gradient: np.ndarray
-    active: int
-    smooth: bool
-    ok: bool
-
-
-def root_sensitivities(system: DelaySystem, lam: complex, derivs: Sequence[DelaySystem]) -> np.ndarray:
-    """``d lam / d p_j = -w^H (dDelta/dp_j) v / (w^H Delta'(lam) v)`` for a simple root.
-
-    ``dDelta/dp_j(lam) = derivs[j].char_matrix(lam) - lam I``.  Uses
-    :func:`synth.spectrum.root_sensitivity` when that function exists and
-    returns finite numbers; near a multiple root (which it flags with NaN) the
-    formula is evaluated here (large but finite: BFGS needs a direction there).
-
-    Examples
-    --------
-    Scalar ``x' = k x(t - 1)`` at ``k = -1``: ``d lam/dk = e^{-lam}/(1 + k e^{-lam})``.
-
-    >>> s = DelaySystem([[0.0]], [([[-1.0]], 1.0)])
-    >>> d = (DelaySystem([[0.0]], [([[1.0]], 1.0)]),)
-    >>> lam = complex(rightmost_roots(s, count=1).roots[0])
-    >>> g = root_sensitivities(s, lam, d)[0]
-    >>> bool(abs(g - np.exp(-lam) / (1 - np.exp(-lam))) < 1e-10)
-    True
-    """
-    try:  # prefer the colleague's implementation once present
-        from ....spectrum import root_sensitivity  # type: ignore[attr-defined]
-    except ImportError:
-        root_sensitivity = None
-    if root_sensitivity is not None:
-        try:
-            out = np.asarray(root_sensitivity(system, lam, derivs), dtype=complex)
-            if np.all(np.isfinite(out)):
-                return out
-        except Exception:  # fall back to the formula below (e.g. near-multiple root flagged NaN)
-            pass
-    D = system.char_matrix(lam)
-    U, s, Vh = np.linalg.svd(D)
-    v = Vh[-1].conj()
-    w = U[:, -1]
-    den = w.conj() @ system.char_matrix_derivative(lam) @ v
-    n = system.n
-    out = np.empty(len(derivs), dtype=complex)
-    for j, Jj in enumerate(derivs):
-        dD = Jj.char_matrix(lam) - lam * np.eye(n)
-        out[j] = -(w.conj() @ dD @ v) / den
-    return out
-
-
-def _distinct_upper(roots: np.ndarray) -> np.ndarray:
-    """Roots with ``imag >= 0`` (one representative of each conjugate pair)."""
-    return roots[roots.imag >= -1e-12 * np.maximum(1.0, np.abs(roots))]
-
-
-def abscissa_and_gradient(
-    plant: DelayedFeedbackPlant,
-    par: Parameterization,
-    q: np.ndarray,
-    *,
-    count: int = 6,
-    active_tol: float = 1e-6,
-    gradient: bool = True,
-    degree: int | None = INNER_DEGREE,
-) -> AbscissaEval:
-    """Spectral abscissa ``alpha(q)`` of the closed loop and ``d alpha / d q``.
-
-    The optimizers' inner evaluations use a fixed collocation ``degree``
-    without the argument-principle certificate (fast); the final answer is
-    always re-verified by :func:`verify` at the default, certified settings.
-
-    Examples
-    --------
-    >>> from synth import DelayedFeedbackPlant, StaticGain
-    >>> p = DelayedFeedbackPlant.scalar(1.0, 1.0, 0.5, 0.0)
-    >>> par = Parameterization.build(StaticGain([[-2.0]]), None)
-    >>> e = abscissa_and_gradient(p, par, np.array([-2.0]))
-    >>> bool(e.ok and e.abscissa < 0)
-    True
-    """
-    ctrl = par.controller(q)
-    system = delay_closed_loop(plant, ctrl)
-    try:
-        rr = rightmost_roots(system, count=count, degree=degree, certify=False)
-    except (np.linalg.LinAlgError, ValueError, ArithmeticError, MemoryError):
-        return AbscissaEval(np.inf, np.array([]), np.full(q.size, np.nan), 0, False, False)
-    roots, good = _trusted_roots(rr, VERIFY_RESIDUAL_TOL)
-    if not good:
-        return AbscissaEval(np.inf, roots, np.full(q.size, np.nan), 0, False, False)
-    alpha = float(roots[0].real)
-    up = _distinct_upper(roots)
-    active = int(np.sum(up.real >= alpha - active_tol * max(1.0, abs(alpha))))
-    g = np.full(q.size, np.nan)
-    if gradient:
-        lam = up[0] if up.size else roots[0]
-        derivs = delay_closed_loop_jacobian(plant, ctrl)
-        derivs = [d for d, f in zip(derivs, par.mask) if f]
-        try:
-            g = root_sensitivities(system, complex(lam), derivs).real
-        except ValueError:  # not a root to the sensitivity's tolerance
-            g = np.full(q.size, np.nan)
-    return AbscissaEval(alpha, roots, g, active, active <= 1, bool(np.all(np.isfinite(roots))))
-
-
-def rightmost_three(roots: np.ndarray) -> list[float]:
-    """Real parts of the first three listed roots, NaN-padded."""
-    out = [float(z.real) for z in roots[:3]]
-    return out + [np.nan] * (3 - len(out))
-
-
-def _trusted_roots(rr: Any, residual_tol: float) -> tuple[np.ndarray, bool]:
-    """Roots that Newton converged (or whose residual is tiny), and whether they can be trusted.
-
-    Unconverged collocation estimates (far-left, high-frequency spurious
-    eigenvalues) are dropped; the set is untrustworthy when none is left,
-    a root is not finite, or an unconverged estimate lies right of the
-    rightmost good root.
-    """
-    roots = np.asarray(rr.roots)
-    res = np.asarray(rr.residuals, dtype=float)
-    conv = np.asarray(getattr(rr, "root_converged", np.ones(roots.size, dtype=bool)), dtype=bool)
-    if conv.shape != roots.shape:
-        conv = np.full(roots.shape, bool(rr.converged))
-    if roots.size == 0 or not np.all(np.isfinite(roots)):
-        return roots, False
-    good = conv | (res <= residual_tol)
-    if not good.any():
-        return roots[:0], False
-    top = roots[good].real.max()
-    if np.any(roots[~good].real > top):
-        return roots[good], False
-    return roots[good], True
-
-
-#: Relative residual below which a root that Newton did not flag as converged
-#: (slow, linear convergence at a near-double root) still counts as verified.
-VERIFY_RESIDUAL_TOL = 1e-10
-
-
-def verify(
-    plant: DelayedFeedbackPlant, controller: Any, *, count: int = 6, residual_tol: float = VERIFY_RESIDUAL_TOL
-) -> tuple[float, np.ndarray, bool]:
-    """Fresh :func:`synth.rightmost_roots` on ``delay_closed_loop(plant, controller)``.
-
-    Returns ``(abscissa, roots, ok, certified)``; ``ok`` needs finite roots and
-    either Newton convergence or every relative residual ``<= residual_tol``;
-    ``certified`` is the argument-principle certificate of the root count.
-    """
-    try:
-        rr = rightmost_roots(delay_closed_loop(plant, controller), count=count)
-    except (np.linalg.LinAlgError, ValueError, ArithmeticError, MemoryError):
-        return float("nan"), np.array([], dtype=complex), False, False
-    roots, ok = _trusted_roots(rr, residual_tol)
-    return (float(roots[0].real) if ok else float("nan")), roots, ok, bool(rr.certified and ok)
-
-
-def finish(
-    *,
-    method: str,
-    plant: DelayedFeedbackPlant,
-    controller0: Any,
-    controller: Any,
-    target: Any,
-    status: Status,
-    iterations: int,
-    history: History,
-    seconds: float,
-    detail: str = "",
-) -> StabilizationResult:
-    """Verify the final controller and assemble the result (success from the verified number)."""
-    alpha, roots, ok, certified = verify(plant, controller)
-    if not ok:
-        status = Status.verification_failed
-        success = False
-    elif target == MINIMIZE:
-        success = status in (Status.converged, Status.stalled) and bool(np.isfinite(alpha))
-    else:
-        success = bool(alpha < float(target))
-        if success:
-            status = Status.target_reached
-        elif status in (Status.target_reached, Status.converged, Status.stalled):
-            status = Status.target_not_reached
-    msg = f"{status.message}; verified abscissa {alpha:.6g}"
-    if detail:
-        msg += f" ({detail})"
-    return StabilizationResult(
-        success=bool(success), status=status, method=method, controller=controller, abscissa=float(alpha),
-        roots=roots, iterations=int(iterations), history=history, seconds=float(seconds), message=msg,
-        target=target, plant=plant, controller0=controller0, certified=certified,
-    )
-
-
-@dataclass(frozen=True)
 class MethodOutput:
-    """What a back-end hands to :func:`finish`: last iterate, status, record."""
+    """What a back-end returns: last iterate, stop reason, record.
+
+    ``controller`` is filled in by :func:`.registry.optimize` (``par.controller(q)``).
+    """
 
     q: np.ndarray
     status: Status
     iterations: int
     history: History
     detail: str = ""
+    controller: Any = None
 
 
 class Recorder:
@@ -523,9 +331,15 @@ class Recorder:
         self.right: list[list[float]] = []
         self.params: list[np.ndarray] = []
 
-    def add(self, q: np.ndarray, ev: AbscissaEval) -> None:
-        self.absc.append(ev.abscissa)
-        self.right.append(rightmost_three(ev.roots))
+    def add(self, q: np.ndarray, ev: Any) -> None:
+        """Record an :class:`~.evaluate.AbscissaEval` at ``q``."""
+        self.add_values(q, ev.abscissa, ev.roots)
+
+    def add_values(self, q: np.ndarray, abscissa: float, roots: np.ndarray) -> None:
+        """Record ``abscissa`` and the real parts of the first three of ``roots``."""
+        out = [float(z.real) for z in np.asarray(roots)[:3]]
+        self.absc.append(float(abscissa))
+        self.right.append(out + [np.nan] * (3 - len(out)))
         self.params.append(self.par.full(q))
 
     def history(self) -> History:

@@ -20,16 +20,8 @@ import numpy as np
 from scipy.optimize import nnls
 
 from ....errors import InvalidValueError
-from .base import (
-    AbscissaEval,
-    INNER_DEGREE,
-    MethodOutput,
-    Parameterization,
-    Recorder,
-    Status,
-    abscissa_and_gradient,
-    is_minimize,
-)
+from .base import MethodOutput, Parameterization, Recorder, Status, is_minimize
+from .evaluate import INNER_DEGREE, abscissa_and_gradient, failed_eval
 
 __all__ = ["BFGSOptions", "run_bfgs"]
 
@@ -198,7 +190,7 @@ def run_bfgs(plant, par: Parameterization, *, target, options: BFGSOptions, rng:
 
     def f(q):
         if not par.inside(q):  # outside the gain box: treated as a failed evaluation
-            return AbscissaEval(np.inf, np.array([], dtype=complex), np.full(q.size, np.nan), 0, False, False)
+            return failed_eval(q.size)
         return abscissa_and_gradient(plant, par, q, count=options.count, degree=options.degree)
 
     rec = Recorder(par)

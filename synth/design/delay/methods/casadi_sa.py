@@ -28,17 +28,8 @@ import numpy as np
 from ....controllers import delay_closed_loop, delay_closed_loop_jacobian
 from ....errors import InvalidValueError
 from ....spectrum.newton import null_vectors
-from .base import (
-    INNER_DEGREE,
-    AbscissaEval,
-    MethodOutput,
-    Parameterization,
-    Recorder,
-    Status,
-    _distinct_upper,
-    abscissa_and_gradient,
-    is_minimize,
-)
+from .base import MethodOutput, Parameterization, Recorder, Status, is_minimize
+from .evaluate import INNER_DEGREE, AbscissaEval, distinct_upper, abscissa_and_gradient
 
 __all__ = ["CasadiOptions", "run_casadi", "AffineFamily"]
 
@@ -218,7 +209,7 @@ class _Subproblem:
 
 
 def _tracked(ev: AbscissaEval, system, k: int) -> tuple[np.ndarray, np.ndarray]:
-    lams = _distinct_upper(ev.roots)[:k]
+    lams = distinct_upper(ev.roots)[:k]
     V = np.array([null_vectors(system, complex(z))[0] for z in lams]).T  # n x m, unit norm
     return lams, V
 

@@ -28,17 +28,8 @@ import numpy as np
 
 from ....controllers import delay_closed_loop, delay_closed_loop_jacobian
 from ....errors import InvalidValueError
-from .base import (
-    INNER_DEGREE,
-    MethodOutput,
-    Parameterization,
-    Recorder,
-    Status,
-    _distinct_upper,
-    abscissa_and_gradient,
-    is_minimize,
-    root_sensitivities,
-)
+from .base import MethodOutput, Parameterization, Recorder, Status, is_minimize
+from .evaluate import INNER_DEGREE, distinct_upper, abscissa_and_gradient, root_sensitivities
 
 __all__ = ["CPPOptions", "run_cpp", "sensitivity_matrix"]
 
@@ -122,7 +113,7 @@ def sensitivity_matrix(plant, par: Parameterization, q: np.ndarray, lams) -> np.
 
 
 def _controlled(roots: np.ndarray, how_many: int, threshold: float) -> np.ndarray:
-    up = _distinct_upper(roots)
+    up = distinct_upper(roots)
     extra = up[how_many:]
     return np.concatenate([up[:how_many], extra[extra.real >= threshold]])
 

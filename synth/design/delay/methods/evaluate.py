@@ -1,0 +1,147 @@
+"""The optimizers' inner evaluation: spectral abscissa and its gradient at a parameter point.
+
+``alpha(q) = max Re{lam : det Delta(lam; q) = 0}`` of the closed loop
+``delay_closed_loop(plant, par.controller(q))``, from
+:func:`synth.rightmost_roots` at a fixed collocation degree *without* the
+argument-principle certificate (fast; the final controller is certified by
+:func:`.registry.finish`).  Where one root (or one conjugate pair) is active,
+``d alpha / d q_j = Re d lam / d q_j`` from :func:`synth.spectrum.root_sensitivity`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from ....controllers import delay_closed_loop, delay_closed_loop_jacobian
+from ....errors import InvalidValueError
+from ....spectrum import rightmost_roots, root_sensitivity
+from ....systems import DelayedFeedbackPlant, DelaySystem
+from .base import Parameterization
+
+__all__ = ["INNER_DEGREE", "AbscissaEval", "abscissa_and_gradient", "root_sensitivities", "distinct_upper",
+           "trusted_roots", "failed_eval", "RESIDUAL_TOL"]
+
+#: Collocation degree of the optimizers' inner (uncertified) root computations.
+INNER_DEGREE = 24
+#: Relative residual below which a root that Newton did not flag as converged
+#: (slow, linear convergence at a near-double root) still counts as a root.
+RESIDUAL_TOL = 1e-10
+
+
+@dataclass(frozen=True)
+class AbscissaEval:
+    """Spectral abscissa at one parameter point, with roots and a gradient.
+
+    ``gradient`` is ``d alpha / d q`` of the rightmost root (imag >= 0 member of
+    a pair), NaN where it is not defined (a multiple root); ``active`` counts
+    the roots within ``active_tol`` of the abscissa (conjugates counted once);
+    ``smooth`` is ``active == 1``; ``ok`` is False when the roots could not be
+    computed or trusted (``abscissa`` is then ``inf``).
+    """
+
+    abscissa: float
+    roots: np.ndarray
+    gradient: np.ndarray
+    active: int
+    smooth: bool
+    ok: bool
+
+
+def failed_eval(size: int) -> AbscissaEval:
+    """The evaluation of a point where nothing could be computed."""
+    return AbscissaEval(np.inf, np.array([], dtype=complex), np.full(size, np.nan), 0, False, False)
+
+
+def root_sensitivities(system: DelaySystem, lam: complex, derivs: Sequence[DelaySystem]) -> np.ndarray:
+    """``d lam / d p_j`` of a simple root by :func:`synth.spectrum.root_sensitivity`.
+
+    NaN entries where the root is not simple (the optimizers then treat the
+    point as a kink: BFGS hands over to gradient sampling, CPP stops).  A
+    ``lam`` that is not a root raises :class:`~synth.errors.InvalidValueError`.
+
+    Examples
+    --------
+    Scalar ``x' = k x(t - 1)`` at ``k = -1``: ``d lam/dk = e^{-lam}/(1 + k e^{-lam})``.
+
+    >>> s = DelaySystem([[0.0]], [([[-1.0]], 1.0)])
+    >>> d = (DelaySystem([[0.0]], [([[1.0]], 1.0)]),)
+    >>> lam = complex(rightmost_roots(s, count=1).roots[0])
+    >>> g = root_sensitivities(s, lam, d)[0]
+    >>> bool(abs(g - np.exp(-lam) / (1 - np.exp(-lam))) < 1e-10)
+    True
+    """
+    return np.asarray(root_sensitivity(system, lam, derivs), dtype=complex)
+
+
+def distinct_upper(roots: np.ndarray) -> np.ndarray:
+    """Roots with ``imag >= 0`` (one representative of each conjugate pair)."""
+    return roots[roots.imag >= -1e-12 * np.maximum(1.0, np.abs(roots))]
+
+
+def trusted_roots(rr: Any, residual_tol: float = RESIDUAL_TOL) -> tuple[np.ndarray, bool]:
+    """Roots that Newton converged (or whose residual is tiny), and whether they can be trusted.
+
+    Unconverged collocation estimates (far-left, high-frequency spurious
+    eigenvalues) are dropped; the set is untrustworthy when none is left,
+    a root is not finite, or an unconverged estimate lies right of the
+    rightmost good root.
+    """
+    roots = np.asarray(rr.roots)
+    res = np.asarray(rr.residuals, dtype=float)
+    conv = np.asarray(rr.root_converged, dtype=bool)
+    if roots.size == 0 or not np.all(np.isfinite(roots)):
+        return roots, False
+    good = conv | (res <= residual_tol)
+    if not good.any():
+        return roots[:0], False
+    top = roots[good].real.max()
+    if np.any(roots[~good].real > top):
+        return roots[good], False
+    return roots[good], True
+
+
+def abscissa_and_gradient(
+    plant: DelayedFeedbackPlant,
+    par: Parameterization,
+    q: np.ndarray,
+    *,
+    count: int = 6,
+    active_tol: float = 1e-6,
+    gradient: bool = True,
+    degree: int | None = INNER_DEGREE,
+) -> AbscissaEval:
+    """Spectral abscissa ``alpha(q)`` of the closed loop and ``d alpha / d q``.
+
+    Examples
+    --------
+    >>> from synth import DelayedFeedbackPlant, StaticGain
+    >>> p = DelayedFeedbackPlant.scalar(1.0, 1.0, 0.5, 0.0)
+    >>> par = Parameterization.build(StaticGain([[-2.0]]), None)
+    >>> e = abscissa_and_gradient(p, par, np.array([-2.0]))
+    >>> bool(e.ok and e.abscissa < 0)
+    True
+    """
+    ctrl = par.controller(q)
+    system = delay_closed_loop(plant, ctrl)
+    try:
+        rr = rightmost_roots(system, count=count, degree=degree, certify=False)
+    except (np.linalg.LinAlgError, ArithmeticError, MemoryError):
+        return failed_eval(q.size)
+    roots, good = trusted_roots(rr)
+    if not good:
+        return AbscissaEval(np.inf, roots, np.full(q.size, np.nan), 0, False, False)
+    alpha = float(roots[0].real)
+    up = distinct_upper(roots)
+    active = int(np.sum(up.real >= alpha - active_tol * max(1.0, abs(alpha))))
+    g = np.full(q.size, np.nan)
+    if gradient:
+        lam = up[0] if up.size else roots[0]
+        derivs = [d for d, f in zip(delay_closed_loop_jacobian(plant, ctrl), par.mask) if f]
+        try:
+            g = root_sensitivities(system, complex(lam), derivs).real
+        except InvalidValueError:  # not a root to the sensitivity's residual tolerance: no gradient here
+            g = np.full(q.size, np.nan)
+    return AbscissaEval(alpha, roots, g, active, active <= 1, bool(np.all(np.isfinite(roots))))

@@ -1,0 +1,178 @@
+"""Nelder-Mead multistart on the collocation abscissa (SciPy), with surface seeds.
+
+The objective is the spectral abscissa of the collocated generator at a low
+fixed degree (eigenvalues only, no Newton refinement): cheap, continuous and
+derivative-free, which suits the nonsmooth abscissa.  One run starts at the
+given controller; only if it fails to reach a negative abscissa, short runs
+start from :func:`surface_seeds` (just inside the surface
+``det(A0 + sum_k A_k) = 0`` where the best scalar chapter-3 designs sit,
+``METHODS.md``) and from seeded random perturbations.  A final polish run
+restarts the simplex at the best point (Nelder-Mead stalls on the nonsmooth
+abscissa).  In stabilize mode every run stops as soon as the abscissa is
+below ``target``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from ....controllers import ArtificialDelayController, DynamicController, delay_closed_loop
+from ....errors import InvalidValueError
+from ....spectrum.collocation import generator_matrix
+from ....systems import DelayedFeedbackPlant
+from .base import MethodOutput, Parameterization, Recorder, Status, is_minimize
+
+__all__ = ["NelderMeadOptions", "run_nelder_mead", "surface_seeds"]
+
+_PENALTY = 1e6  # objective value of a point outside the gain box or where the eigenvalues fail
+
+
+@dataclass(frozen=True)
+class NelderMeadOptions:
+    """Options of the Nelder-Mead back-end.
+
+    Parameters
+    ----------
+    restarts : int
+        Random restarts tried when the warm start does not reach a negative abscissa.
+    xatol, fatol : float
+        SciPy Nelder-Mead tolerances.
+    maxiter : int
+        Iterations of the first and the polish run (restarts get a quarter, at least 60).
+    degree : int
+        Collocation degree of the objective.
+    use_seeds : bool
+        Start from :func:`surface_seeds` before the random restarts.
+    polish_below : float
+        Polish the best point when its abscissa is below this.
+    """
+
+    restarts: int = 1
+    xatol: float = 1e-9
+    fatol: float = 1e-11
+    maxiter: int = 400
+    degree: int = 12
+    use_seeds: bool = True
+    polish_below: float = 0.05
+
+    def __post_init__(self) -> None:
+        for name in ("maxiter", "degree"):
+            if int(getattr(self, name)) < 2:
+                raise InvalidValueError(f"NelderMeadOptions.{name} must be an integer >= 2, got {getattr(self, name)}")
+        if int(self.restarts) < 0:
+            raise InvalidValueError(f"NelderMeadOptions.restarts must be >= 0, got {self.restarts}")
+        if not (self.xatol > 0 and self.fatol > 0):
+            raise InvalidValueError("NelderMeadOptions.xatol and fatol must be positive")
+
+
+def surface_seeds(plant: DelayedFeedbackPlant, controller, *, scales=(1, 3, 10, 30),
+                  offset: float = 1e-3) -> list[np.ndarray]:
+    """Starting points ``(a_c, b_c)`` just inside the surface ``det(A0 + sum_k A_k) = 0``.
+
+    At ``lam = 0`` the characteristic matrix is ``-(A0 + sum_k A_k)`` for every
+    delay; for the scalar loops of chapter 3 that determinant is
+    ``a a_c - b b_c`` and the best designs sit just on its stable side.
+    Seeds: ``a_c = -s``, ``b_c = (a a_c / b)(1 - offset)``.  Empty unless plant
+    and controller are scalar with an ``(a_c, b_c)`` pair.
+
+    Examples
+    --------
+    >>> from synth import ArtificialDelayController
+    >>> p = DelayedFeedbackPlant.scalar(2.0, 1.0)
+    >>> surface_seeds(p, ArtificialDelayController.scalar(-1, -1), scales=(1,))[0].round(3).tolist()
+    [-1.0, -1.998]
+    """
+    if plant.n != 1 or plant.m != 1 or not isinstance(controller, (ArtificialDelayController, DynamicController)):
+        return []
+    if controller.Ac.shape != (1, 1):
+        return []
+    a, b = float(plant.A[0, 0]), float(plant.B[0, 0])
+    return [np.array([-s, a * (-s) / b * (1.0 - offset)]) for s in scales]
+
+
+class _Objective:
+    """Collocation abscissa of the closed loop as a function of the free parameters."""
+
+    def __init__(self, plant, par: Parameterization, degree: int):
+        self.plant, self.par, self.degree = plant, par, degree
+        self.nfev = 0
+
+    def eigenvalues(self, q) -> np.ndarray:
+        M = generator_matrix(delay_closed_loop(self.plant, self.par.controller(q)), self.degree)
+        ev = np.linalg.eigvals(M)
+        return ev[np.argsort(-ev.real)]
+
+    def __call__(self, q) -> float:
+        self.nfev += 1
+        if not self.par.inside(q):
+            return _PENALTY
+        try:
+            val = float(self.eigenvalues(q)[0].real)
+        except (ValueError, np.linalg.LinAlgError):
+            return _PENALTY
+        return val if np.isfinite(val) else _PENALTY
+
+
+class _Stop(Exception):
+    def __init__(self, q, f):
+        self.q, self.f = q, f
+
+
+def _run(obj, start, opts: NelderMeadOptions, maxiter: int, stop: float) -> tuple[np.ndarray, float, Status]:
+    """One Nelder-Mead run; ends early (``target_reached``) once the objective is below ``stop``."""
+    def f(q):
+        v = obj(q)
+        if v < stop:
+            raise _Stop(np.array(q, dtype=float), v)
+        return v
+
+    try:
+        r = minimize(f, start, method="Nelder-Mead",
+                     options={"xatol": opts.xatol, "fatol": opts.fatol, "maxiter": maxiter,
+                              "adaptive": np.size(start) > 2})
+    except _Stop as s:
+        return s.q, float(s.f), Status.target_reached
+    return np.asarray(r.x), float(r.fun), (Status.converged if r.success else Status.max_iterations)
+
+
+def _starts(plant, par, q0, opts, rng) -> list[np.ndarray]:
+    seeds = surface_seeds(plant, par.controller0) if opts.use_seeds and q0.size == 2 else []
+    starts = [np.asarray(s, dtype=float) for s in seeds]
+    starts += [q0 * (1.0 + 0.5 * rng.standard_normal(q0.size)) + 0.5 * rng.standard_normal(q0.size)
+               for _ in range(int(opts.restarts))]
+    return starts
+
+
+def run_nelder_mead(plant, par: Parameterization, *, target, options: NelderMeadOptions,
+                    rng: np.random.Generator) -> MethodOutput:
+    """Multistart Nelder-Mead on the collocation abscissa (stabilize: stop below ``target``)."""
+    stop = -np.inf if is_minimize(target) else float(target)
+    obj = _Objective(plant, par, int(options.degree))
+    rec = Recorder(par)
+    q0 = par.q0.astype(float)
+
+    def record(q, f):
+        rec.add_values(q, f, obj.eigenvalues(q) if f < _PENALTY else np.array([]))
+
+    best_q, best_f, status = _run(obj, q0, options, options.maxiter, stop)
+    record(best_q, best_f)
+    if best_f >= 0 and status is not Status.target_reached:
+        for s in _starts(plant, par, q0, options, rng):
+            q, f, st = _run(obj, s, options, max(60, options.maxiter // 4), stop)
+            record(q, f)
+            if f < best_f:
+                best_q, best_f, status = q, f, st
+            if best_f < 0:
+                break
+    if stop < best_f < options.polish_below and status is not Status.target_reached:
+        q, f, st = _run(obj, best_q, options, options.maxiter, stop)
+        if f < best_f:
+            best_q, best_f = q, f
+        status = st
+        record(best_q, best_f)
+    if best_f >= _PENALTY:
+        status = Status.numerical_failure
+    return MethodOutput(best_q, status, obj.nfev, rec.history(), f"{len(rec.absc)} run(s), degree {options.degree}")

@@ -1,0 +1,208 @@
+"""The one registry of chapter-3 stabilization back-ends, and ``stabilize``.
+
+Every back-end is a module with a frozen options dataclass and one function
+``run(plant, par, *, target, options, rng) -> MethodOutput`` (SciPy's
+``MINIMIZE_METHODS`` / CVXPY's ``SOLVER_MAP`` style):
+
+=============== ============================ ==========================================
+name            options                      what it does
+=============== ============================ ==========================================
+``nelder-mead`` :class:`NelderMeadOptions`   SciPy multistart on the collocation abscissa
+``casadi``      :class:`CasadiOptions`       epigraph NLP over tracked roots, IPOPT, trust region
+``bfgs``        :class:`BFGSOptions`         BFGS + weak Wolfe, then gradient sampling
+``cpp``         :class:`CPPOptions`          continuous pole placement (thesis Algorithm 3.1)
+=============== ============================ ==========================================
+
+:func:`optimize` runs a back-end (no certificate: for inner loops such as the
+maximal-delay search); :func:`stabilize` runs it and certifies the final
+closed loop with :func:`synth.verify.certify.certify_delay_loop`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+from ....controllers import delay_closed_loop
+from ....errors import InvalidValueError
+from ....spectrum import rightmost_roots
+from ....verify.certify import certify_delay_loop
+from .base import MINIMIZE, MethodOutput, Parameterization, StabilizationResult, Status, check_inputs, is_minimize
+from .bfgs import BFGSOptions, run_bfgs
+from .casadi_sa import CasadiOptions, run_casadi
+from .cpp import CPPOptions, run_cpp
+from .nelder_mead import NelderMeadOptions, run_nelder_mead
+
+__all__ = ["Backend", "METHODS", "DEFAULT_METHOD", "optimize", "finish", "stabilize", "resolve_options"]
+
+
+@dataclass(frozen=True)
+class Backend:
+    """One registered back-end: its options class and its run function."""
+
+    name: str
+    options: type
+    run: Callable[..., MethodOutput]
+    summary: str
+
+
+#: Back-ends accepted by :func:`stabilize`, the maximal-delay search and the runner.
+METHODS: dict[str, Backend] = {
+    "nelder-mead": Backend("nelder-mead", NelderMeadOptions, run_nelder_mead,
+                           "SciPy Nelder-Mead multistart on the collocation abscissa, surface seeds"),
+    "casadi": Backend("casadi", CasadiOptions, run_casadi, "epigraph NLP over tracked roots (CasADi/IPOPT), trust region"),
+    "bfgs": Backend("bfgs", BFGSOptions, run_bfgs, "BFGS with weak Wolfe line search, then gradient sampling"),
+    "cpp": Backend("cpp", CPPOptions, run_cpp, "continuous pole placement (thesis Algorithm 3.1)"),
+}
+
+#: The default back-end, by measurement (``python -m synth.bench.ch3_methods`` and
+#: ``python -m synth.bench.ch3``, side by side on one machine): on the three thesis
+#: loops (Ex. 3.4, 3.6 at tau_s = 0.25 and 0.2565) and the static Lambert-W case,
+#: in stabilize mode Nelder-Mead reached a certified stable design in every case and
+#: was fastest; in the Ex. 3.4 maximal-delay search (tol 1e-4) it found the same
+#: tau_max 0.356534 as CasADi in 0.6x its time.  Minimize mode to a kink is CasADi's
+#: strength (smallest certified abscissa at Ex. 3.6): pass ``method="casadi"`` there.
+DEFAULT_METHOD = "nelder-mead"
+
+
+def resolve_options(method: Any, options: Any) -> tuple[Backend, Any]:
+    """The registry entry of ``method`` and its options object (from None, a dict or an instance)."""
+    if not isinstance(method, str) or method not in METHODS:
+        raise InvalidValueError(f"method must be one of {tuple(METHODS)}, got {method!r}")
+    be = METHODS[method]
+    if options is None:
+        return be, be.options()
+    if isinstance(options, dict):
+        try:
+            return be, be.options(**options)
+        except TypeError as exc:
+            raise InvalidValueError(f"options for method {method!r}: {exc}") from None
+    if not isinstance(options, be.options):
+        raise InvalidValueError(f"options for method {method!r} must be {be.options.__name__}, "
+                                f"got {type(options).__name__}")
+    return be, options
+
+
+def _target(target: Any, mode: str | None) -> Any:
+    if mode is None:
+        return target
+    if mode == "minimize":
+        return MINIMIZE
+    if mode != "stabilize":
+        raise InvalidValueError(f"mode must be 'stabilize' or 'minimize', got {mode!r}")
+    if isinstance(target, str):
+        raise InvalidValueError("mode='stabilize' needs a float target")
+    return target
+
+
+def optimize(plant, controller0, *, method: str = DEFAULT_METHOD, target: Any = 0.0, options: Any = None,
+             free: Any = None, max_gain: float | None = None, seed: int = 0) -> MethodOutput:
+    """Run one back-end from ``controller0``; no certificate (an inner-loop step).
+
+    Returns the back-end's :class:`~.base.MethodOutput` with ``controller`` set.
+    Same arguments as :func:`stabilize`.
+    """
+    check_inputs(plant, controller0, target)
+    be, options = resolve_options(method, options)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise InvalidValueError(f"seed must be an integer, got {seed!r}")
+    par = Parameterization.build(controller0, free, max_gain)
+    out = be.run(plant, par, target=target, options=options, rng=np.random.default_rng(int(seed)))
+    return dataclasses.replace(out, controller=par.controller(out.q))
+
+
+def _final_status(stop: Status, cert, target: Any) -> Status:
+    """Final status from the back-end's stop reason and the certificate."""
+    if cert.status.value == "failed":
+        return Status.verification_failed
+    if stop is Status.numerical_failure:
+        return stop
+    if cert.status.value == "inaccurate":
+        return Status.not_certified
+    if is_minimize(target):
+        return Status.converged if stop in (Status.converged, Status.target_reached) else stop
+    if cert.value + cert.figures["eps"] < float(target):
+        return Status.target_reached
+    return Status.target_not_reached
+
+
+def finish(plant, controller0, out: MethodOutput, *, method: str, target: Any, seconds: float) -> StabilizationResult:
+    """Certify the final controller of ``out`` and assemble the result (status from both)."""
+    system = delay_closed_loop(plant, out.controller)
+    decay = 0.0 if is_minimize(target) else max(0.0, -float(target))
+    cert = certify_delay_loop(system, decay=decay)
+    try:
+        roots = rightmost_roots(system, count=6, certify=False).roots
+    except (np.linalg.LinAlgError, ArithmeticError):
+        roots = np.array([], dtype=complex)
+    return StabilizationResult(
+        status=_final_status(out.status, cert, target), stop=out.status, method=method, controller=out.controller,
+        abscissa=float("nan") if cert.value is None else float(cert.value), roots=roots,
+        iterations=int(out.iterations), history=out.history, seconds=float(seconds), target=target, plant=plant,
+        controller0=controller0, certificate=cert, detail=out.detail)
+
+
+def stabilize(plant, controller0, *, method: str = DEFAULT_METHOD, target: Any = 0.0, mode: str | None = None,
+              options: Any = None, free: Any = None, max_gain: float | None = None,
+              seed: int = 0) -> StabilizationResult:
+    """Tune a controller so that the delay closed loop is stable (or its abscissa minimal).
+
+    Solves ``min_q alpha(q)``, ``alpha(q) = max{Re lam : det Delta(lam; q) = 0}``,
+    ``Delta(lam; q) = lam I - A0(q) - sum_k A_k(q) exp(-lam tau_k)`` for the loop
+    :func:`synth.delay_closed_loop` ``(plant, controller0.with_parameters(p(q)))``;
+    in stabilize mode it stops as soon as ``alpha < target``.  The final loop is
+    certified by :func:`synth.verify.certify.certify_delay_loop`.
+
+    Parameters
+    ----------
+    plant : DelayedFeedbackPlant
+    controller0 : StaticGain, DynamicController or ArtificialDelayController
+        Start point and structure (delays such as ``tau_c`` stay fixed).
+    method : str
+        A key of :data:`METHODS` (default :data:`DEFAULT_METHOD`).
+    target : float or "minimize"
+        Float: stop once the abscissa is below it; ``success`` when the
+        certificate proves ``alpha < target``.  ``"minimize"``: minimize;
+        ``success`` when the back-end converged and the result is certified.
+    mode : {"stabilize", "minimize"}, optional
+        ``mode="minimize"`` is ``target="minimize"``.
+    options : options dataclass of ``method``, or dict of its fields, optional
+    free : None, sequence of bool, of parameter names or of indices
+        Free parameters (see :class:`~.base.Parameterization`).
+    max_gain : float, optional
+        Box ``|q_j| <= max_gain`` on the free parameters.
+    seed : int
+        Seeds every random choice (multi-start, gradient sampling).
+
+    Returns
+    -------
+    StabilizationResult
+        ``status`` and ``success`` derive from the back-end's stop reason and
+        the certificate.
+
+    Raises
+    ------
+    InvalidValueError
+        Wrong plant/controller type, unknown method, options of another method,
+        bad ``target`` or ``free``.
+    DimensionError
+        Controller does not fit the plant; ``free`` of the wrong length.
+
+    Examples
+    --------
+    ``x' = x + u(t - 0.5)``, static ``u = k x``: stabilizable since ``a tau < 1``.
+
+    >>> from synth import DelayedFeedbackPlant, StaticGain
+    >>> r = stabilize(DelayedFeedbackPlant.scalar(1.0, 1.0, 0.5), StaticGain([[-0.1]]), method="bfgs")
+    >>> r.success, r.status.name, r.certificate.status.value, bool(r.abscissa < 0)
+    (True, 'target_reached', 'certified', True)
+    """
+    target = _target(target, mode)
+    t0 = time.perf_counter()
+    out = optimize(plant, controller0, method=method, target=target, options=options, free=free,
+                   max_gain=max_gain, seed=seed)
+    return finish(plant, controller0, out, method=method, target=target, seconds=time.perf_counter() - t0)
