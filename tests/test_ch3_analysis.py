@@ -17,16 +17,24 @@ from numpy.testing import assert_allclose
 import synth
 from synth import ArtificialDelayController, DelayedFeedbackPlant, DynamicController, StaticGain
 from synth.design.delay.margins import design_margins, ray_margin
-from synth.design.delay.maxdelay import (DelayRay, closed_loop_at, max_tolerable_delay, minimize_abscissa,
-                                         verified_abscissa)
+from synth.design.delay.loops import DelayRay, closed_loop_at, search_abscissa
+from synth.design.delay.maxdelay import max_tolerable_delay, minimize_abscissa
 from synth.design.delay.runner import OPTIONS, run
-from synth.design.delay.sweeps import SweepItem, fig3_10_items, run_point, run_sweep
+from synth.design.delay.sweeps import SweepItem, fig3_10_items, run_items, run_point
+from synth.verify.certify import certify_delay_loop
 from synth.errors import InvalidValueError, ProblemFileError
 from synth.executors import ProcessExecutor, SerialExecutor
 from synth.problems import load_problem, problem_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 PLANT = DelayedFeedbackPlant.scalar(2.0, 1.0)
+
+
+def certified_abscissa(system):
+    """Abscissa of a CERTIFIED certificate (the test fails if the certificate is not complete)."""
+    c = certify_delay_loop(system)
+    assert c.certified, c.message
+    return c.value
 
 
 def _ex34(a_c, b_c, tau):
@@ -37,16 +45,16 @@ def _ex34(a_c, b_c, tau):
 
 def test_ex34_thesis_gains_stabilize_at_03565_only_in_swapped_reading():
     # swapped reading a_c = -6.9719, b_c = -13.9439: stable at 0.3565 with a tiny margin
-    alpha = verified_abscissa(_ex34(-6.9719, -13.9439, 0.3565))
+    alpha = certified_abscissa(_ex34(-6.9719, -13.9439, 0.3565))
     assert -1e-3 < alpha < 0
     # ... and unstable at 0.3566 with the same gains
-    assert verified_abscissa(_ex34(-6.9719, -13.9439, 0.3566)) > 0
+    assert certified_abscissa(_ex34(-6.9719, -13.9439, 0.3566)) > 0
     # the Appendix C.1 reading (b_c = k1 = -6.9719, a_c = k2 = -13.9439) gives
     # det(A0 + sum A_k) = a a_c - b b_c < 0: a real root > 0 for every delay
     for tau in (0.1, 0.3565, 0.5):
         s = _ex34(-13.9439, -6.9719, tau)
         assert np.linalg.det(s.at_zero_delay()) < 0
-        assert verified_abscissa(s) > 0
+        assert certified_abscissa(s) > 0
 
 
 def test_ex34_max_delay_is_03565_to_1e4():
@@ -56,7 +64,8 @@ def test_ex34_max_delay_is_03565_to_1e4():
     assert 0.3565 <= r.t < 0.3566 <= r.t_fail + 1e-9 and r.t_fail - r.t <= 1e-4
     assert r.abscissa < 0
     # certified independently at the returned delay with the returned controller
-    assert verified_abscissa(closed_loop_at(PLANT, r.controller, r.delays), degrees=(30, 60)) < 0
+    assert certified_abscissa(closed_loop_at(PLANT, r.controller, r.delays)) < 0
+    assert r.certificate.certified and r.certificate.figures["stable"]
     assert r.controller.tau_c == pytest.approx(r.t, abs=1e-12)
 
 
@@ -82,8 +91,9 @@ def test_ex34_brute_force_scan_agrees():
 def test_static_min_abscissa_is_double_root():
     # x' = a x + b k x(t - tau): the best abscissa is the double root a - 1/tau
     for tau in (0.2, 0.4):
-        _, alpha, _, _ = minimize_abscissa(PLANT, StaticGain([[-1.0]]), (tau, 0.0, 0.0))
-        assert_allclose(alpha, 2.0 - 1.0 / tau, rtol=0, atol=1e-6)
+        r = minimize_abscissa(PLANT, StaticGain([[-1.0]]), (tau, 0.0, 0.0))
+        assert r.certified
+        assert_allclose(r.abscissa, 2.0 - 1.0 / tau, rtol=0, atol=1e-6)
 
 
 @pytest.mark.parametrize("a", [1.0, 2.0])
@@ -121,34 +131,35 @@ def test_margins_held_vs_scaled_ex34():
     assert_allclose(scan, m.delay_margin_scaled, rtol=0, atol=1e-8)
     # just below the margin the loop is stable, just above it is not (a slow pair near 0 crosses first)
     for f, sign in ((1 - 1e-6, -1), (1 + 1e-6, 1)):
-        assert sign * verified_abscissa(fam(scan / 0.713 * f)) > 0
+        assert sign * certified_abscissa(fam(scan / 0.713 * f)) > 0
 
 
 # --- sweeps -------------------------------------------------------------------------------
 
 def _strip(p):
-    return {k: v for k, v in p.items() if k != "seconds"}
+    return {k: v for k, v in p.to_json().items() if k != "seconds"}
 
 
 def test_sweep_points_identical_serial_and_processes():
     items = [SweepItem("t", a, "static", a, 1.0, (0, 0, 0), (1, 1, 0), t_start=0.1, tol=1e-2, seed=i)
              for i, a in enumerate((1.0, 2.0))]
     items.append(SweepItem("t", 2.0, "artificial-delay", 2.0, 1.0, (0, 0, 0), (1, 1, 1), t_start=0.2, tol=2e-2))
-    serial = run_sweep(items, SerialExecutor())
+    serial = run_items(items, SerialExecutor())
     with ProcessExecutor(2) as ex:
-        par = run_sweep(items, ex)
+        par = run_items(items, ex)
     assert [_strip(p) for p in serial] == [_strip(p) for p in par]
     for p, a in zip(serial[:2], (1.0, 2.0)):
-        assert p["certified"] and 1 / (2 * a) - 2e-2 <= p["tau_max"] < 1 / (2 * a)
+        assert p.verified and 1 / (2 * a) - 2e-2 <= p.values["tau_max"] < 1 / (2 * a)
+        assert p.info["role"] == "max-known-delay" and p.info["sweep_value"] == a
 
 
 @pytest.mark.slow
 def test_fig3_10_scaling_law():
     # lambda -> lambda / a, tau -> a tau maps the equal-delay loops onto each other: a tau_max is constant
-    pts = run_sweep(fig3_10_items([1.0, 2.0, 3.5], tol=1e-3))
+    pts = [p.to_json() for p in run_items(fig3_10_items([1.0, 2.0, 3.5], tol=1e-3))]
     art = [p for p in pts if p["family"] == "artificial-delay"]
     prod = [p["sweep_value"] * p["tau_max"] for p in art]
-    assert all(p["certified"] for p in pts)
+    assert all(p["verified"] for p in pts)
     assert_allclose(prod, prod[0], rtol=0, atol=5e-3)
     for p in pts:
         if p["family"] == "static":
@@ -160,8 +171,8 @@ def test_fig3_14_second_window_at_large_tau_c():
     # tau_s = 0.25, tau_c = 0.55: stabilizable for tiny tau_a, then not, then again near tau_a = 0.5
     from synth.design.delay.sweeps import fig3_14_items
 
-    p = run_point(fig3_14_items([0.55])[0])
-    assert p["certified"] and len(p["windows"]) >= 2
+    p = run_point(fig3_14_items([0.55])[0]).to_json()
+    assert p["verified"] and len(p["windows"]) >= 2
     assert p["windows"][0][2] < p["windows"][-1][0] and p["tau_max"] > 0.5
 
 
@@ -181,21 +192,45 @@ def test_options_defaults_have_declared_types():
         assert help_
 
 
-def test_runner_ex31_reproduces_thesis(tmp_path):
-    from synth.report.ch3 import render
-    from synth.report.results import example_entry, validate_example
-
+def test_runner_ex31_records_match_thesis():
     import dataclasses
 
     pr = load_problem(ROOT / "problems" / "ex3_1.toml")
-    pr = dataclasses.replace(pr, synthesis={**pr.synthesis, "lmi_baseline": False})  # LMI: ~10 s, run by synth reproduce
+    pr = dataclasses.replace(pr, synthesis={**pr.synthesis, "lmi_baseline": False, "simulate": False})  # LMI: ~2 s
     r = run(pr)
-    validate_example("ex3_1", example_entry(r))
-    assert {c["status"] for c in r.comparisons} == {"reproduced"}
-    assert all(d["spectral_abscissa"] < 0 for d in r.designs)
-    md, figs = render(r, tmp_path, simulate=False)
-    assert "Thesis vs synth" in md and "notion ii" in md
-    assert all((tmp_path / f).exists() for f in figs)
+    roles = {d.info["role"]: d for d in r.designs}
+    assert set(roles) == {"thesis-printed", "min-abscissa", "max-known-delay"}
+    assert all(d.verified and d.certificate.figures["stable"] for d in r.designs)
+    assert all(d.values["spectral_abscissa"] < 0 for d in r.designs)
+    # the thesis's FST margin 0.4839 of bk = -2.1, and the static supremum 1/a = 0.5 approached from below
+    assert abs(roles["thesis-printed"].values["delay_margin"] - 0.4839) <= 1e-4
+    tmax = roles["max-known-delay"].values["tau_max"]
+    assert 0.5 - 1e-4 - 1e-12 <= tmax < 0.5 and roles["max-known-delay"].info["t_fail"] >= 0.5 - 1e-12
+    assert r.facts["static_supremum"]["supremum_total_delay"] == 0.5
+    # figure data: rightmost roots of every design loop, histories of the run
+    assert len(r.artifacts["design_roots"]) == len(r.designs)
+    assert r.artifacts["histories"]["design"]["abscissa"][0] > r.artifacts["histories"]["design"]["abscissa"][-1]
+    for d in r.designs:
+        j = d.to_json()
+        assert j["verified"] is True and j["certificate"]["status"] == "certified"
+
+
+def test_runner_marks_uncertifiable_large_gain_designs_inaccurate():
+    # Ex 3.2: the thesis's gains ~2.4e4 and the search's gains ~1e5 need a root count beyond the sample
+    # budget -> INACCURATE with the reason; the search is repeated with a smaller gain box until it certifies
+    import dataclasses
+
+    pr = load_problem(ROOT / "problems" / "ex3_2.toml")
+    pr = dataclasses.replace(pr, synthesis={**pr.synthesis, "simulate": False})
+    r = run(pr)
+    thesis = [d for d in r.designs if d.info["role"] == "thesis-printed"]
+    assert thesis and all(not d.verified and d.certificate.status.value == "inaccurate" for d in thesis)
+    assert all("unresolved" in d.certificate.message for d in thesis)
+    md = [d for d in r.designs if d.info["role"] == "max-known-delay"]
+    assert not md[0].verified and md[0].info["gain_bound"] == 1e5
+    assert md[-1].verified and md[-1].info["gain_fallback"] and md[-1].info["gain_bound"] < 1e5
+    assert 0.49 < md[-1].values["tau_max"] < md[0].values["tau_max"] < 0.5
+    assert [g["status"] for g in r.facts["max_known_delay_gains"]][-1] == "converged"
 
 
 def _problem(**synthesis):
@@ -210,7 +245,7 @@ def _problem(**synthesis):
     ({"compare_methods": ["magic"]}, "compare_methods"),
     ({"tol": -1.0}, "synthesis.tol"),
     ({"start_gains": [1.0]}, "start_gains"),
-    ({"ray": [-1.0, 0.0, 0.0]}, "DelayRay.direction"),
+    ({"ray": [-1.0, 0.0, 0.0]}, "synthesis.ray"),
     ({"robust_decay": -0.1}, "synthesis.robust_decay"),
 ])
 def test_runner_rejects_bad_options(opts, match):
@@ -219,9 +254,10 @@ def test_runner_rejects_bad_options(opts, match):
         run(_problem(**opts))
 
 
-def test_runner_rejects_matrix_plant_and_unknown_keys():
-    pr = problem_from_dict({"name": "x", "kind": "delay", "plant": {"A": [[1.0, 0.0], [0.0, 1.0]], "B": [[1.0], [0.0]]}})
-    with pytest.raises(InvalidValueError, match="scalar plant"):
+def test_runner_rejects_scalar_only_options_on_matrix_plant_and_unknown_keys():
+    pr = problem_from_dict({"name": "x", "kind": "delay", "plant": {"A": [[1.0, 0.0], [0.0, 1.0]], "B": [[1.0], [0.0]]},
+                            "synthesis": {"sweep": "fig3_10"}})
+    with pytest.raises(InvalidValueError, match="scalar plants"):
         run(pr)
     with pytest.raises(ProblemFileError, match="unknown field"):
         _problem(bogus=1)
@@ -248,6 +284,8 @@ def test_bad_inputs_raise():
         max_tolerable_delay(PLANT, c, (1, 1, 1), t_start=0.1)
     with pytest.raises(InvalidValueError, match="method must be one of"):
         minimize_abscissa(PLANT, c, (0.1, 0.1, 0.1), method="simplex")
+    with pytest.raises(InvalidValueError, match="certify_tol"):
+        max_tolerable_delay(PLANT, c, ray, t_start=0.1, certify_tol=-1.0)
     with pytest.raises(InvalidValueError, match="SweepItem.family"):
         SweepItem("x", 1.0, "pid", 2.0, 1.0, (0, 0, 0), (1, 1, 1))
     with pytest.raises(InvalidValueError, match="SweepItem.tol"):
@@ -263,11 +301,14 @@ def test_failed_search_is_a_result_not_an_error():
     r = max_tolerable_delay(PLANT, StaticGain([[-1.0]]), DelayRay(base=(0.6, 0, 0), direction=(1, 0, 0)),
                             t_start=0.1, t_upper=0.3, tol=1e-2, scan_up=False)
     assert not r.success and r.status.name == "no_stable_start"
-    assert r.controller is None and math.isnan(r.t)
+    assert r.controller is None and math.isnan(r.t) and r.certificate is None
 
 
 def test_dynamic_structure_free_parameters_only_ac_bc():
     c0 = DynamicController([[-5.0]], [[-10.0]], [[1.0]], [[0.0]])
-    c, alpha, _, _ = minimize_abscissa(PLANT, c0, (0.2, 0.0, 0.0))
-    assert alpha < 0
-    assert_allclose(c.parameters[2:], [1.0, 0.0], rtol=0, atol=0)
+    # the abscissa keeps falling as a_c -> -inf; a box of 1e3 keeps the loop certifiable (at 1e5 the
+    # certificate's root count needs 263,971 samples > 20,000 and the result is not_certified)
+    r = minimize_abscissa(PLANT, c0, (0.2, 0.0, 0.0), max_gain=1e3)
+    assert r.stable and r.success
+    assert not minimize_abscissa(PLANT, c0, (0.2, 0.0, 0.0)).certified
+    assert_allclose(r.controller.parameters[2:], [1.0, 0.0], rtol=0, atol=0)

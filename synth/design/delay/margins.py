@@ -15,8 +15,9 @@ A margin of 0 means the loop is unstable at ``s = 0``; ``None`` means no
 crossing was found up to ``s_max`` (reported with ``capped=True``).
 
 The numbers come from :mod:`synth.verify`: ``delay_margin(method="exact")``
-when the scaled loop has a single delay, else ``ray_delay_margin``; otherwise from a scan of the verified
-spectral abscissa along the ray with bisection of the first crossing.
+when the scaled loop has a single delay, else ``ray_delay_margin``; when that
+fails its cross-check, from a scan of the fast abscissa along the ray with
+bisection of the first crossing.
 This module is a thin caller of the verifiers; it never optimizes.
 """
 
@@ -29,7 +30,9 @@ import numpy as np
 from ...controllers import ArtificialDelayController, StaticGain
 from ...errors import InvalidValueError
 from ...systems import DelayedFeedbackPlant
-from .maxdelay import closed_loop_at, verified_abscissa
+from ...verify import delay_margin, ray_delay_margin
+from ...verify.certify import certify_delay_loop
+from .loops import closed_loop_at, search_abscissa
 
 __all__ = ["RayMargin", "DesignMargins", "ray_margin", "design_margins"]
 
@@ -55,34 +58,48 @@ class RayMargin:
     method: str
 
 
+def _abscissa_at_zero(family) -> tuple[float, str]:
+    """Abscissa at ``s = 0`` and a note: certified, or the fast value when the certificate is undecided.
+
+    A loop whose root sits within the certificate's ``eps`` of 0 at ``s = 0``
+    (a design approaching a supremum) is marginal: its fast abscissa is used
+    and the note says ``"marginal at s=0"`` (``inf`` if even that fails).
+    """
+    c = certify_delay_loop(family(0.0))
+    if c.value is not None and c.figures.get("stable") is not None:
+        return float(c.value), ""
+    return search_abscissa(family(0.0)), " (marginal at s=0: uncertified)"
+
+
 def _scan(family, s_max: float, step: float, tol: float) -> RayMargin:
-    a0 = verified_abscissa(family(0.0))
+    a0, note = _abscissa_at_zero(family)
     if a0 >= 0:
-        return RayMargin(0.0, a0, False, "scan")
+        return RayMargin(0.0, a0, False, "scan" + note)
     lo = 0.0
     for s in np.arange(step, s_max + 0.5 * step, step):
-        if verified_abscissa(family(float(s))) >= 0:
+        if search_abscissa(family(float(s))) >= 0:
             hi = float(s)
             while hi - lo > tol:
                 mid = 0.5 * (lo + hi)
-                if verified_abscissa(family(mid)) >= 0:
+                if search_abscissa(family(mid)) >= 0:
                     hi = mid
                 else:
                     lo = mid
-            return RayMargin(0.5 * (lo + hi), a0, False, "scan")
+            return RayMargin(0.5 * (lo + hi), a0, False, "scan" + note)
         lo = float(s)
-    return RayMargin(None, a0, True, "scan")
+    return RayMargin(None, a0, True, "scan" + note)
 
 
 def ray_margin(family, *, s_max: float = 4.0, step: float = 0.02, tol: float = 1e-9,
                check_step: float = 0.1) -> RayMargin:
     """First ``s`` at which ``family(s)`` (a DelaySystem) loses stability.
 
-    Uses ``synth.verify.ray_delay_margin`` when it is available, else a scan
-    of the verified abscissa with step ``step`` (a stability window narrower
-    than ``step`` could be missed) and bisection to ``tol``.  The verifier's
-    answer is cross-checked on a grid of step ``check_step`` below it and just
-    before it; if that finds an unstable point, the scan result is used.
+    Uses :func:`synth.verify.ray_delay_margin`; when it reports no success,
+    or the cross-check (fast abscissa on a grid of step ``check_step`` below
+    its answer and just before it) finds an unstable point, a scan of the
+    fast abscissa with step ``step`` (a stability window narrower than
+    ``step`` could be missed) and bisection to ``tol`` is used instead.  The
+    abscissa at ``s = 0`` is certified (:func:`~synth.verify.certify.certify_delay_loop`).
 
     Examples
     --------
@@ -93,26 +110,22 @@ def ray_margin(family, *, s_max: float = 4.0, step: float = 0.02, tol: float = 1
     """
     if not (np.isfinite(s_max) and s_max > 0):
         raise InvalidValueError(f"s_max must be a positive finite number; got {s_max!r}")
-    try:
-        from ...verify import ray_delay_margin  # colleague's verifier
-    except ImportError:
-        return _scan(family, s_max, step, tol)
-    a0 = verified_abscissa(family(0.0))
+    a0, note = _abscissa_at_zero(family)
     if a0 >= 0:
-        return RayMargin(0.0, a0, False, "ray_delay_margin")
+        return RayMargin(0.0, a0, False, "ray_delay_margin" + note)
     r = ray_delay_margin(family, s_max=s_max)
-    if not getattr(r, "success", True):
+    if not r.success:
         return _scan(family, s_max, step, tol)
     s_bar = float(r.tau)
     # cross-check: stable on a coarse grid below s_bar and just before it; otherwise
     # an earlier crossing was missed (e.g. a slow pair near the origin) -> scan
     grid = list(np.arange(check_step, min(s_bar, s_max), check_step))
     grid.append(min(s_bar, s_max) * (1 - 1e-6))
-    if any(verified_abscissa(family(float(s))) >= 0 for s in grid):
+    if any(search_abscissa(family(float(s))) >= 0 for s in grid):
         return _scan(family, s_max, step, tol)
     if not np.isfinite(s_bar):
-        return RayMargin(None, a0, True, "ray_delay_margin")
-    return RayMargin(s_bar, a0, False, "ray_delay_margin")
+        return RayMargin(None, a0, True, "ray_delay_margin" + note)
+    return RayMargin(s_bar, a0, False, "ray_delay_margin" + note)
 
 
 @dataclass(frozen=True)
@@ -141,20 +154,16 @@ def _single_delay_margin(family, s_max: float) -> RayMargin | None:
     if len(sys1.delays) != 1 or len(family(0.5).delays) != 1 or \
             abs(family(0.5).delays[0] - 0.5 * sys1.delays[0]) > 1e-12 * sys1.delays[0]:
         return None
-    try:
-        from ...verify import delay_margin
-    except ImportError:
-        return None
-    a0 = verified_abscissa(family(0.0))
+    a0, note = _abscissa_at_zero(family)
     if a0 >= 0:
-        return RayMargin(0.0, a0, False, "delay_margin exact")
+        return RayMargin(0.0, a0, False, "delay_margin exact" + note)
     r = delay_margin(sys1.A0, sys1.matrices[0], method="exact")
     if not r.success:
         return None
     s_bar = float(r.tau) / sys1.delays[0]
     if not np.isfinite(s_bar) or s_bar > s_max:
-        return RayMargin(None, a0, True, "delay_margin exact")
-    return RayMargin(s_bar, a0, False, "delay_margin exact")
+        return RayMargin(None, a0, True, "delay_margin exact" + note)
+    return RayMargin(s_bar, a0, False, "delay_margin exact" + note)
 
 
 def design_margins(plant: DelayedFeedbackPlant, controller, *, tau_c: float = 0.0,

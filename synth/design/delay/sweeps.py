@@ -9,28 +9,30 @@
 Each point is one :class:`SweepItem` processed by the top-level function
 :func:`run_point` (picklable, carries its own seed), so
 ``executor.map(run_point, items)`` gives identical results whichever
-executor runs it.  Each returned point is a JSON-ready dict following the
-results.json chapter-3 design schema, plus ``sweep``, ``sweep_value``,
-``tau_max`` (ray parameter), ``t_fail`` and ``certified``.
+executor runs it.  Each point is a :class:`~synth.records.DesignRecord`
+(``info``: ``role = "max-known-delay"``, ``sweep``, ``sweep_value``, ``t_fail``,
+``search_status``, ``windows``; ``values["tau_max"]`` the ray parameter) whose
+certificate is that of the design at ``tau_max``.  :func:`run_sweep` is the
+``synth sweep`` entry point (``name``, ``grid``) with a derived ``success``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from ...controllers import ArtificialDelayController, DynamicController, StaticGain, delay_closed_loop
+from ...controllers import ArtificialDelayController, DynamicController, StaticGain
 from ...errors import InvalidValueError
-from ...spectrum import unstable_root_count
+from ...records import DesignRecord
 from ...systems import DelayedFeedbackPlant
-from .margins import design_margins
-from .maxdelay import METHODS, DelayRay, max_tolerable_delay
+from .loops import FAMILIES, DelayRay
+from .maxdelay import max_tolerable_delay
+from .methods import DEFAULT_METHOD, METHODS
+from .records import design_record
 
-__all__ = ["SweepItem", "run_point", "design_record", "fig3_10_items", "fig3_11_items",
-           "fig3_14_items", "run_sweep", "FAMILIES"]
-
-FAMILIES = ("static", "dynamic", "artificial-delay")
+__all__ = ["SweepItem", "SweepResult", "run_point", "fig3_10_items", "fig3_11_items", "fig3_14_items",
+           "run_items", "run_sweep", "FAMILIES", "DEFAULT_GRIDS"]
 
 
 def initial_controller(family: str, gains=None):
@@ -86,7 +88,7 @@ class SweepItem:
     direction: tuple
     t_start: float = 0.1
     tol: float = 1e-3
-    method: str = "nelder-mead"
+    method: str = DEFAULT_METHOD
     seed: int = 0
     s_max: float = 4.0
     gains: tuple | None = None
@@ -99,50 +101,20 @@ class SweepItem:
         if self.family not in FAMILIES:
             raise InvalidValueError(f"SweepItem.family must be one of {FAMILIES}; got {self.family!r}")
         if self.method not in METHODS:
-            raise InvalidValueError(f"SweepItem.method must be one of {METHODS}; got {self.method!r}")
+            raise InvalidValueError(f"SweepItem.method must be one of {tuple(METHODS)}; got {self.method!r}")
         if not (np.isfinite(self.tol) and self.tol > 0):
             raise InvalidValueError(f"SweepItem.tol must be a positive number; got {self.tol!r}")
         DelayRay(self.base, self.direction)  # validates
 
 
-def design_record(plant: DelayedFeedbackPlant, controller, *, family: str, source: str,
-                  abscissa: float, s_max: float = 4.0, **extra) -> dict:
-    """JSON-ready chapter-3 design dict with verified abscissa and both delay margins.
-
-    ``delay_margin`` holds the artificial delay at its design value,
-    ``delay_margin_scaled`` scales it with the loop delays; both are total
-    loop delays (``None`` = no loss of stability found up to ``s_max``).
-    """
-    tc = controller.tau_c if isinstance(controller, ArtificialDelayController) else 0.0
-    rec = {"family": family, "source": source, "a": float(plant.A[0, 0]), "b": float(plant.B[0, 0])}
-    if isinstance(controller, StaticGain):
-        rec["k"] = float(controller.K[0, 0])
-    else:
-        rec["a_c"], rec["b_c"] = float(controller.Ac[0, 0]), float(controller.Bc[0, 0])
-    rec.update({"tau_a": plant.tau_a, "tau_s": plant.tau_s, "tau_c": tc,
-                "tau_total": plant.tau_a + plant.tau_s, "spectral_abscissa": float(abscissa)})
-    if plant.tau_a + plant.tau_s > 0:
-        m = design_margins(plant, controller, s_max=s_max)
-        rec["delay_margin"] = m.delay_margin
-        rec["delay_margin_scaled"] = m.delay_margin_scaled
-        rec["margin_method"] = m.held.method
-    else:
-        rec["delay_margin"] = rec["delay_margin_scaled"] = None
-    rec["fundamental_limit"] = 2.0 / rec["a"] if rec["a"] > 0 else None
-    # second, root-free certificate: argument-principle count of roots in Re >= 0 (None: not resolved)
-    rec["rhp_roots"] = unstable_root_count(delay_closed_loop(plant, controller)).count
-    rec.update(extra)
-    return rec
-
-
-def run_point(item: SweepItem) -> dict:
-    """Maximal tolerable delay of one sweep item, as a JSON-ready record.
+def run_point(item: SweepItem) -> DesignRecord:
+    """Maximal tolerable delay of one sweep item, as a certified design record.
 
     Examples
     --------
     >>> it = SweepItem("demo", 2.0, "static", 2.0, 1.0, (0, 0, 0), (1, 1, 0), t_start=0.2, tol=1e-2)
     >>> pt = run_point(it)
-    >>> pt["certified"], bool(0.24 <= pt["tau_max"] < 0.25), bool(pt["spectral_abscissa"] < 0)
+    >>> pt.verified, bool(0.24 <= pt.values["tau_max"] < 0.25), bool(pt.values["spectral_abscissa"] < 0)
     (True, True, True)
     """
     plant = DelayedFeedbackPlant.scalar(item.a, item.b)
@@ -150,23 +122,21 @@ def run_point(item: SweepItem) -> dict:
     r = max_tolerable_delay(plant, initial_controller(item.family, item.gains), ray, t_start=item.t_start,
                             t_upper=item.t_upper, grow=item.grow, tol=item.tol,
                             windows_scan=item.windows_scan, scan_step=item.scan_step, method=item.method, seed=item.seed)
-    head = {"sweep": item.sweep, "sweep_value": item.sweep_value, "certified": bool(r.success),
-            "tau_max": r.t, "t_fail": r.t_fail, "abscissa_fail": r.abscissa_fail, "tol": item.tol,
-            "method": r.method, "iterations": r.iterations, "seconds": r.seconds,
-            "status": r.status.name, "windows": [list(w) for w in r.windows]}
+    info = {"role": "max-known-delay", "sweep": item.sweep, "sweep_value": item.sweep_value, "t_fail": r.t_fail,
+            "abscissa_fail": r.abscissa_fail, "tol": item.tol, "method": r.method, "iterations": r.iterations,
+            "seconds": r.seconds, "search_status": r.status.name, "windows": [list(w) for w in r.windows]}
     if r.controller is None or not np.isfinite(r.t):
         ta, ts, tc = ray.at(0.0)
-        rec = {"family": item.family, "source": "synth", "a": item.a, "b": item.b, "tau_a": ta,
-               "tau_s": ts, "tau_c": tc, "spectral_abscissa": None, "delay_margin": None,
-               "verified": False}
-        rec.update(head)
-        return rec
+        return DesignRecord(item.family, "synth", controller={"a": item.a, "b": item.b, "tau_a": ta, "tau_s": ts,
+                                                              "tau_c": tc},
+                            values={"spectral_abscissa": None, "tau_max": None, "delay_margin": None},
+                            certificate=None, info=info)
     ta, ts, _ = r.delays
     return design_record(plant.with_delays(ta, ts), r.controller, family=item.family, source="synth",
-                         abscissa=r.abscissa, s_max=item.s_max, verified=True, **head)
+                         certificate=r.certificate, s_max=item.s_max, tau_max=r.t, **info)
 
 
-def fig3_10_items(a_values, *, b: float = 1.0, tol: float = 1e-3, method: str = "nelder-mead",
+def fig3_10_items(a_values, *, b: float = 1.0, tol: float = 1e-3, method: str = DEFAULT_METHOD,
                   seed: int = 0, families=("static", "artificial-delay")) -> list[SweepItem]:
     """Fig. 3.10: equal delays, ``tau_max`` vs ``a``, for each family.
 
@@ -185,7 +155,7 @@ def fig3_10_items(a_values, *, b: float = 1.0, tol: float = 1e-3, method: str = 
 
 
 def fig3_11_items(tau_a_values, *, a: float = 2.0, b: float = 1.0, tol: float = 1e-3,
-                  method: str = "nelder-mead", seed: int = 0) -> list[SweepItem]:
+                  method: str = DEFAULT_METHOD, seed: int = 0) -> list[SweepItem]:
     """Fig. 3.11: for each ``tau_a``, the largest ``tau_s`` with ``tau_c = tau_s``."""
     return [SweepItem("fig3_11", float(ta), "artificial-delay", a, b, (float(ta), 0.0, 0.0), (0.0, 1.0, 1.0),
                       t_start=0.05, tol=tol, method=method, seed=seed + i)
@@ -193,7 +163,7 @@ def fig3_11_items(tau_a_values, *, a: float = 2.0, b: float = 1.0, tol: float = 
 
 
 def fig3_14_items(tau_c_values, *, tau_s: float = 0.25, a: float = 2.0, b: float = 1.0, tol: float = 1e-3,
-                  method: str = "nelder-mead", seed: int = 0, windows_scan: bool = True) -> list[SweepItem]:
+                  method: str = DEFAULT_METHOD, seed: int = 0, windows_scan: bool = True) -> list[SweepItem]:
     """Fig. 3.14: for each ``tau_c``, the largest ``tau_a`` at fixed ``tau_s``.
 
     With ``windows_scan`` (default) the search continues above the first
@@ -207,9 +177,60 @@ def fig3_14_items(tau_c_values, *, tau_s: float = 0.25, a: float = 2.0, b: float
             for i, tc in enumerate(tau_c_values)]
 
 
-def run_sweep(items, executor=None) -> list[dict]:
+def run_items(items, executor=None) -> list[DesignRecord]:
     """``executor.map(run_point, items)`` (serial if ``executor`` is None)."""
     items = list(items)
     if executor is None:
         return [run_point(it) for it in items]
     return list(executor.map(run_point, items))
+
+
+#: ``synth sweep`` grids when none is given: the swept key and its values
+DEFAULT_GRIDS = {
+    "fig3_10": ("a", [1.0, 1.5, 2.0, 2.5, 3.0, 3.5]),
+    "fig3_11": ("tau_a", [0.0, 0.1, 0.2, 0.25, 0.3, 0.33, 0.348, 0.36, 0.4]),
+    "fig3_14": ("tau_c", [0.1, 0.2, 0.3, 0.34, 0.4, 0.45, 0.49, 0.55, 0.6, 0.7, 0.8, 1.0]),
+}
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """Points of one ``synth sweep`` run; ``success`` when every point is certified."""
+
+    name: str
+    records: list = field(default_factory=list)
+
+    @property
+    def points(self) -> list[dict]:
+        return [r.to_json() for r in self.records]
+
+    @property
+    def success(self) -> bool:
+        return bool(self.records) and all(r.verified for r in self.records)
+
+    @property
+    def message(self) -> str:
+        bad = [r.info["sweep_value"] for r in self.records if not r.verified]
+        return f"{len(bad)} of {len(self.records)} point(s) not certified: {bad}" if bad else "all points certified"
+
+
+def run_sweep(name: str, *, grid: dict | None = None, executor=None, progress: bool = False) -> SweepResult:
+    """Run sweep ``name`` (``fig3_10`` / ``fig3_11`` / ``fig3_14``) on ``grid`` (``synth sweep``).
+
+    ``grid`` maps the swept key (``a``, ``tau_a`` or ``tau_c``) to its values;
+    other keys (``a``, ``b``, ``tau_s``, ``tol``, ``method``) are fixed
+    settings.  Default: :data:`DEFAULT_GRIDS`.
+    """
+    del progress  # one line per point would need the executor's progress hook
+    if name not in DEFAULT_GRIDS:
+        raise InvalidValueError(f"sweep name must be one of {tuple(DEFAULT_GRIDS)}; got {name!r}")
+    key, values = DEFAULT_GRIDS[name]
+    grid = dict(grid or {})
+    values = [float(v) for v in np.ravel(grid.pop(key, values))]
+    fixed = {k: (float(np.ravel(v)[0]) if k != "method" else v) for k, v in grid.items()}
+    builders = {"fig3_10": fig3_10_items, "fig3_11": fig3_11_items, "fig3_14": fig3_14_items}
+    try:
+        items = builders[name](values, **fixed)
+    except TypeError as exc:
+        raise InvalidValueError(f"sweep {name}: unknown grid key ({exc})") from None
+    return SweepResult(name, run_items(items, executor))

@@ -157,6 +157,7 @@ def run_nelder_mead(plant, par: Parameterization, *, target, options: NelderMead
     def record(q, f):
         rec.add_values(q, f, obj.eigenvalues(q) if f < _PENALTY else np.array([]))
 
+    record(q0, obj(q0))  # row 0 = the start, as for the other back-ends
     best_q, best_f, status = _run(obj, q0, options, options.maxiter, stop)
     record(best_q, best_f)
     if best_f >= 0 and status is not Status.target_reached:

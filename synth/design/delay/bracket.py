@@ -1,0 +1,179 @@
+"""The bracket search behind :func:`~.maxdelay.max_tolerable_delay`.
+
+Phase 1 finds a stable lower end (halving towards ``t_min``, then scanning
+upwards); phase 2 grows ``t`` until a solve fails; phase 3 shrinks the
+bracket by safeguarded regula falsi on ``f(t) = min_p alpha(p; t)`` (continuous
+in ``t``) with warm starts from the last stable controller.  Optionally the
+search continues above a closed window for further windows.  The design at
+the final ``t`` is certified.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+import numpy as np
+
+from ...controllers import ArtificialDelayController
+from .loops import DelayRay, certify_design, closed_loop_at, search_abscissa
+from .maxdelay import MaxDelayResult, MaxDelayStatus, SearchSettings
+from .methods import optimize
+
+__all__ = ["BracketSearch"]
+
+
+class _Stop(Exception):
+    """Raised inside the search when the step budget is used up."""
+
+
+class BracketSearch:
+    """State of one maximal-delay search (evaluations, best stable point, first failure)."""
+
+    def __init__(self, plant, controller0, ray: DelayRay, s: SearchSettings,
+                 progress: Callable[[dict], None] | None = None) -> None:
+        self.plant, self.ray, self.s, self.progress = plant, ray, s, progress
+        self.warm = controller0
+        self.evals: list[dict] = []
+        self.iterations = 0
+        self.best: dict | None = None
+        self.fail = (np.inf, np.nan)
+        self.t0 = time.perf_counter()
+
+    # -- one point -------------------------------------------------------------------------
+    def attempt(self, t: float) -> bool:
+        """Minimize at ``ray(t)`` from the warm start; True when the fast check finds it stable."""
+        if len(self.evals) >= self.s.max_steps:
+            raise _Stop
+        delays = self.ray.at(t)
+        c0 = self.warm.with_tau_c(delays[2]) if isinstance(self.warm, ArtificialDelayController) else self.warm
+        out = optimize(self.plant.with_delays(delays[0], delays[1]), c0, method=self.s.method,
+                       target=-self.s.early_stop, options=self.s.options, max_gain=self.s.max_gain,
+                       seed=self.s.seed + len(self.evals))
+        self.iterations += out.iterations
+        alpha = search_abscissa(closed_loop_at(self.plant, out.controller, delays))
+        ok = bool(alpha < -self.s.certify_tol)
+        ev = {"t": t, "abscissa": float(alpha), "stable": ok, "iterations": int(out.iterations)}
+        self.evals.append(ev)
+        if self.progress is not None:
+            self.progress(ev)
+        if ok:
+            if self.best is None or t > self.best["t"]:
+                self.best = {"t": t, "controller": out.controller, "delays": delays}
+            self.warm = out.controller
+        elif t < self.fail[0]:
+            self.fail = (t, float(alpha))
+        return ok
+
+    def above(self, t0: float) -> list[float]:
+        """Scan points above ``t0``: geometric (``grow``) or linear (``scan_step``)."""
+        s, out = self.s, []
+        t = t0 + s.scan_step if s.scan_step else t0 * s.grow
+        while t <= s.t_upper:
+            out.append(t)
+            t = t + s.scan_step if s.scan_step else t * s.grow
+        return out
+
+    # -- phases ----------------------------------------------------------------------------
+    def lower_end(self) -> float | None:
+        """Phase 1: a stable ``t``, halving towards ``t_min`` then (``scan_up``) scanning upwards."""
+        s = self.s
+        candidates, t = [s.t_start], s.t_start
+        while t - s.t_min >= 2 * s.tol:
+            t = 0.5 * (t + s.t_min)
+            candidates.append(t)
+        if s.scan_up:
+            candidates += self.above(s.t_start)
+        for t in candidates:
+            if self.attempt(t):
+                return t
+        return None
+
+    def grow(self, lo: float, hi: float) -> tuple[float, float] | None:
+        """Phase 2: grow ``lo`` until a failure; None when ``t_upper`` is still stable."""
+        s = self.s
+        while not np.isfinite(hi):
+            if lo >= s.t_upper:
+                return None
+            t = min(lo * s.grow, s.t_upper) if lo > 0 else s.t_start
+            if self.attempt(t):
+                lo = t
+            else:
+                hi = t
+        return lo, hi
+
+    def _trial(self, lo, hi, f_of, last) -> float:
+        """Secant root nudged by tol/3 towards the end that moved least recently, kept inside."""
+        s, w = self.s, hi - lo
+        f_lo, f_hi = f_of.get(lo, np.nan), f_of.get(hi, np.nan)
+        if s.secant and np.isfinite(f_lo) and np.isfinite(f_hi) and f_hi > 0 > f_lo:
+            est = lo + w * (-f_lo) / (f_hi - f_lo) + (s.tol / 3 if last == "lo" else -s.tol / 3)
+            return min(max(est, lo + s.tol / 4), hi - s.tol / 4)
+        return 0.5 * (lo + hi)
+
+    def shrink(self, lo: float, hi: float) -> tuple[float, float]:
+        """Phase 3: safeguarded regula falsi until ``hi - lo <= tol`` (bisect after a poor step)."""
+        s = self.s
+        f_of = {ev["t"]: ev["abscissa"] for ev in self.evals}
+        last = "lo"
+        while hi - lo > s.tol:
+            w = hi - lo
+            mid = self._trial(lo, hi, f_of, last)
+            ok = self.attempt(mid)
+            f_of[mid] = self.evals[-1]["abscissa"]
+            lo, hi, last = (mid, hi, "lo") if ok else (lo, mid, "hi")
+            if s.secant and hi - lo > 0.5 * w and hi - lo > s.tol:
+                mid = 0.5 * (lo + hi)
+                ok = self.attempt(mid)
+                f_of[mid] = self.evals[-1]["abscissa"]
+                lo, hi = (mid, hi) if ok else (lo, mid)
+        return lo, hi
+
+    def next_window(self, hi: float) -> float | None:
+        """A stable ``t`` above the failure ``hi`` (``windows_scan``), or None."""
+        for t in self.above(hi):
+            if self.attempt(t):
+                return t
+        return None
+
+    # -- driver ----------------------------------------------------------------------------
+    def run(self) -> MaxDelayResult:
+        windows: list[tuple] = []
+        try:
+            lo = self.lower_end()
+            if lo is None:
+                return self.finish(MaxDelayStatus.no_stable_start)
+            self.fail = (np.inf, np.nan) if self.fail[0] < lo else self.fail  # failures below lo do not bound it
+            hi = self.fail[0] if self.fail[0] > lo else np.inf
+            while True:
+                first = lo
+                grown = self.grow(lo, hi)
+                if grown is None:
+                    return self.finish(MaxDelayStatus.not_bracketed, windows)
+                lo, hi = self.shrink(*grown)
+                windows.append((first, lo, hi))
+                nxt = self.next_window(hi) if self.s.windows_scan else None
+                if nxt is None:
+                    break
+                lo, hi, self.fail = nxt, np.inf, (np.inf, np.nan)
+        except _Stop:
+            return self.finish(MaxDelayStatus.max_steps, windows)
+        return self.finish(MaxDelayStatus.converged, windows)
+
+    def finish(self, status: MaxDelayStatus, windows=()) -> MaxDelayResult:
+        """Certify the best design and assemble the result."""
+        b = self.best
+        cert, c, alpha = None, None, np.nan
+        if b is not None:
+            c = b["controller"]
+            if isinstance(c, ArtificialDelayController):
+                c = c.with_tau_c(b["delays"][2])
+            cert = certify_design(self.plant, c, b["delays"], decay=self.s.certify_tol)
+            alpha = np.nan if cert.value is None else cert.value
+            if status is MaxDelayStatus.converged and not (cert.certified and cert.figures.get("stable")):
+                status = MaxDelayStatus.not_certified
+        t = np.nan if b is None else b["t"]
+        delays = (np.nan,) * 3 if b is None else tuple(b["delays"])
+        return MaxDelayResult(status, float(t), delays, c, float(alpha), cert, float(self.fail[0]),
+                              float(self.fail[1]), self.s.tol, self.evals, self.iterations,
+                              time.perf_counter() - self.t0, self.s.method, self.ray, tuple(windows), self.s.max_gain)

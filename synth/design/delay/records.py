@@ -1,0 +1,98 @@
+"""Chapter-3 design records: a controller at its delays, certified, with its delay margins.
+
+:func:`design_record` builds the one :class:`~synth.records.DesignRecord` of a
+chapter-3 design: controller parameters (scalar keys ``k`` / ``a_c, b_c`` for
+the thesis's scalar loops, matrices ``k`` (as a matrix), ``Ac, Bc, Cc, Dc``
+otherwise), the plant (``a, b`` or ``A, B``) and delays, the certified
+abscissa, both delay margins and the root count in ``Re >= 0``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ...controllers import ArtificialDelayController, DynamicController, StaticGain, delay_closed_loop
+from ...records import DesignRecord
+from ...spectrum import unstable_root_count
+from ...systems import DelayedFeedbackPlant
+from ...verify.certificate import Certificate
+from .margins import design_margins
+
+__all__ = ["design_record", "controller_fields", "plant_fields"]
+
+
+def plant_fields(plant: DelayedFeedbackPlant) -> dict:
+    """``a, b`` for a scalar plant, else ``A, B``; plus ``tau_a, tau_s``."""
+    out: dict[str, Any] = {"tau_a": plant.tau_a, "tau_s": plant.tau_s}
+    if plant.n == 1 and plant.m == 1:
+        out.update(a=float(plant.A[0, 0]), b=float(plant.B[0, 0]))
+    else:
+        out.update(A=plant.A.tolist(), B=plant.B.tolist())
+    return out
+
+
+def _scalar_thesis_structure(c) -> bool:
+    """A first-order controller with the thesis's ``u = xc`` (``Cc = 1``, ``Dc = 0``) on a scalar loop."""
+    if c.Ac.shape != (1, 1) or c.Bc.shape != (1, 1):
+        return False
+    if isinstance(c, DynamicController):
+        return bool(c.Cc.shape == (1, 1) and c.Cc[0, 0] == 1.0 and c.Dc.shape == (1, 1) and c.Dc[0, 0] == 0.0)
+    return bool(c.Cc.shape == (1, 1) and c.Cc[0, 0] == 1.0)
+
+
+def controller_fields(controller) -> dict:
+    """JSON-ready controller parameters (see the module docstring) and ``tau_c``, ``order``.
+
+    Examples
+    --------
+    >>> controller_fields(ArtificialDelayController.scalar(-7.0, -14.0, 0.3))
+    {'order': 1, 'a_c': -7.0, 'b_c': -14.0, 'tau_c': 0.3}
+    >>> controller_fields(StaticGain([[-1.0, 2.0]]))
+    {'order': 0, 'k': [[-1.0, 2.0]], 'tau_c': 0.0}
+    """
+    if isinstance(controller, StaticGain):
+        K = controller.K
+        return {"order": 0, "k": float(K[0, 0]) if K.shape == (1, 1) else K.tolist(), "tau_c": 0.0}
+    out: dict[str, Any] = {"order": int(controller.Ac.shape[0])}
+    if _scalar_thesis_structure(controller):
+        out.update(a_c=float(controller.Ac[0, 0]), b_c=float(controller.Bc[0, 0]))
+    else:
+        out.update(Ac=controller.Ac.tolist(), Bc=controller.Bc.tolist(), Cc=controller.Cc.tolist())
+        if isinstance(controller, DynamicController):
+            out["Dc"] = controller.Dc.tolist()
+    out["tau_c"] = controller.tau_c if isinstance(controller, ArtificialDelayController) else 0.0
+    return out
+
+
+def design_record(plant: DelayedFeedbackPlant, controller, *, family: str, source: str,
+                  certificate: Certificate | None, s_max: float = 4.0, tau_max: float | None = None,
+                  **info) -> DesignRecord:
+    """The :class:`~synth.records.DesignRecord` of one design at ``plant``'s delays.
+
+    ``values``: ``spectral_abscissa`` (the certificate's value), ``tau_total``,
+    ``delay_margin`` (artificial delay held) and ``delay_margin_scaled`` (scaled
+    with the loop delays) as total loop delays (``None`` = no loss of
+    stability found up to ``s_max``), ``rhp_roots`` (argument-principle count
+    in ``Re >= 0``, ``None`` when unresolved) and ``tau_max`` when given.
+    ``info`` holds the rest (``role``, ``method``, ``margin_method``, ...).
+    """
+    ctrl = controller_fields(controller)
+    tc = ctrl["tau_c"]
+    fields = {**plant_fields(plant), **ctrl, "tau_c": tc}
+    values: dict[str, Any] = {"spectral_abscissa": None if certificate is None else certificate.value,
+                              "tau_total": plant.tau_a + plant.tau_s}
+    if tau_max is not None:
+        values["tau_max"] = tau_max
+    if plant.tau_a + plant.tau_s > 0:
+        m = design_margins(plant, controller, s_max=s_max)
+        values.update(delay_margin=m.delay_margin, delay_margin_scaled=m.delay_margin_scaled)
+        info["margin_method"] = m.held.method
+    else:
+        values.update(delay_margin=None, delay_margin_scaled=None)
+    values["rhp_roots"] = unstable_root_count(delay_closed_loop(plant, controller)).count
+    a = float(plant.A[0, 0]) if plant.n == 1 else None
+    info.setdefault("fundamental_limit", 2.0 / a if a is not None and a > 0 else None)
+    return DesignRecord(family, source, controller=fields, values=values, certificate=certificate,
+                        info={k: (np.asarray(v).tolist() if isinstance(v, np.ndarray) else v) for k, v in info.items()})

@@ -1,0 +1,188 @@
+"""The stages of the chapter-3 runner; each returns records, facts or artifacts (no prose).
+
+* :func:`thesis_designs` -- ``[[thesis.designs]]`` re-certified at their delays (role ``thesis-printed``);
+* :func:`design_at_delays` -- the structure minimized at the file's delays (``min-abscissa``);
+* :func:`max_known_delay` -- the maximal tolerable delay along the ray (``max-known-delay``),
+  with the gain-bound fallback when the certificate at the largest gains cannot be completed;
+* :func:`lmi_baseline` -- the Krasovskii LMI static design (``lmi``) and the ``lmi_delay`` fact;
+* :func:`compare_methods` -- every requested back-end from the same start (``min-abscissa``
+  records with ``info["comparison"] = True``) and their histories;
+* :func:`figure_data` -- rightmost roots of every design loop and a simulation trace.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from ...controllers import ArtificialDelayController, StaticGain
+from ...records import DesignRecord
+from ...spectrum import rightmost_roots
+from ...systems import DelayedFeedbackPlant
+from .loops import DelayRay, certify_design, closed_loop_at, controller_of
+from .maxdelay import GAIN_BOUND, max_tolerable_delay, minimize_abscissa
+from .records import design_record
+from .structure import free_mask
+
+__all__ = ["thesis_designs", "design_at_delays", "max_known_delay", "lmi_baseline", "compare_methods",
+           "figure_data", "history_artifact", "GAIN_FALLBACK"]
+
+#: Gain bounds tried, largest first, until the max-known-delay design certifies (the root
+#: count's default budget of 20,000 samples resolves loops with gains up to about 1.4e3).
+GAIN_FALLBACK = (GAIN_BOUND, 1e3, 1e2)
+
+
+def thesis_designs(problem, opts) -> list[DesignRecord]:
+    """Every printed design, certified at its own delays (role ``thesis-printed``, ``info["reading"]``)."""
+    plant, out = problem.plant, []
+    for d in problem.thesis.get("designs", []):
+        d = dict(d)
+        c = controller_of(d["family"], d, n=plant.n, m=plant.m)
+        p = plant.with_delays(d.get("tau_a", plant.tau_a), d.get("tau_s", plant.tau_s))
+        delays = (p.tau_a, p.tau_s, float(d.get("tau_c", 0.0)))
+        if isinstance(c, ArtificialDelayController):
+            c = c.with_tau_c(delays[2])
+        cert = certify_design(p, c, delays)
+        out.append(design_record(p, c, family=d["family"], source="thesis", certificate=cert, s_max=opts["s_max"],
+                                 role="thesis-printed", reading=d.get("reading", "as printed")))
+    return out
+
+
+def history_artifact(r) -> dict:
+    """A :class:`~.methods.StabilizationResult`'s run as figure data (see ``runner`` docstring)."""
+    h = r.history
+    P = h.parameters
+    stages = {}
+    for label, p in (("start", P[0] if len(P) else None), ("during", P[len(P) // 3] if len(P) else None),
+                     ("final", r.controller.parameters)):
+        if p is None:
+            continue
+        c = r.controller.with_parameters(np.asarray(p, dtype=float))
+        stages[label] = _roots(closed_loop_at(r.plant, c, (r.plant.tau_a, r.plant.tau_s, _tau_c(c))))
+    return {"method": r.method, "abscissa": h.abscissa.tolist(), "rightmost": h.rightmost.tolist(),
+            "parameters": P.tolist(), "final_parameters": r.controller.parameters.tolist(),
+            "certified_abscissa": r.abscissa, "certificate": r.certificate.to_json(), "status": r.status.name,
+            "iterations": r.iterations, "seconds": r.seconds, "stage_roots": stages}
+
+
+def _tau_c(c) -> float:
+    return c.tau_c if isinstance(c, ArtificialDelayController) else 0.0
+
+
+def _roots(system, count: int = 12) -> list[list[float]]:
+    try:
+        rr = rightmost_roots(system, count=count, certify=False)
+    except (np.linalg.LinAlgError, ArithmeticError):
+        return []
+    return [[float(z.real), float(z.imag)] for z in rr.roots]
+
+
+def design_at_delays(problem, opts, c0, *, method: str | None = None, comparison: bool = False):
+    """Minimize the abscissa at the file's delays: ``(record, history artifact)``."""
+    plant = problem.plant
+    delays = (plant.tau_a, plant.tau_s, problem.tau_c)
+    method = method or opts["method"]
+    t0 = time.perf_counter()
+    r = minimize_abscissa(plant, c0, delays, method=method, seed=opts["seed"], max_gain=GAIN_BOUND,
+                          free=free_mask(c0, opts["biproper"]))
+    info = {"role": "min-abscissa", "method": method, "iterations": r.iterations, "seconds": time.perf_counter() - t0,
+            "stop": r.stop.name, "result_status": r.status.name}
+    if comparison:
+        info["comparison"] = True
+    rec = design_record(plant, r.controller, family=opts["family"], source="synth", certificate=r.certificate,
+                        s_max=opts["s_max"], **info)
+    return rec, history_artifact(r)
+
+
+def _ray(opts, delays) -> DelayRay:
+    direction = tuple(float(x) for x in opts["ray"])
+    base = tuple(0.0 if dd > 0 else dv for dd, dv in zip(direction, delays))
+    return DelayRay(base, direction)
+
+
+def max_known_delay(problem, opts, c0, *, decay: float = 0.0) -> tuple[list[DesignRecord], dict]:
+    """Maximal tolerable delay along the ray: records and the search artifact.
+
+    The search runs with gain box :data:`GAIN_BOUND`; when the design it ends
+    at cannot be certified (e.g. gains ~1e5, whose root count needs more
+    samples than the budget), that design is kept as an uncertified record
+    (``info["gain_bound"]``) and the search is repeated with the next bound of
+    :data:`GAIN_FALLBACK` until one certifies (``info["gain_fallback"] = True``).
+    """
+    plant = problem.plant
+    ray = _ray(opts, (plant.tau_a, plant.tau_s, problem.tau_c))
+    records, trace = [], []
+    for bound in GAIN_FALLBACK:
+        r = max_tolerable_delay(plant, c0, ray, t_start=opts["t_start"], t_upper=opts["t_upper"], tol=opts["tol"],
+                                method=opts["method"], seed=opts["seed"], certify_tol=decay, max_gain=bound)
+        trace.append({"gain_bound": bound, "status": r.status.name, "t": r.t, "t_fail": r.t_fail,
+                      "seconds": r.seconds, "evaluations": r.evaluations, "windows": [list(w) for w in r.windows]})
+        if r.controller is not None:
+            pm = plant.with_delays(r.delays[0], r.delays[1])
+            records.append(design_record(
+                pm, r.controller, family=opts["family"], source="synth", certificate=r.certificate,
+                s_max=opts["s_max"], tau_max=r.t, role="max-known-delay", required_decay=decay, method=opts["method"],
+                iterations=r.iterations, seconds=r.seconds, t_fail=r.t_fail, abscissa_fail=r.abscissa_fail,
+                tol=opts["tol"], search_status=r.status.name, gain_bound=bound,
+                gain_fallback=bound != GAIN_FALLBACK[0], ray_base=list(ray.base), ray_direction=list(ray.direction)))
+        if r.status.name != "not_certified":
+            break
+    return records, {"ray": {"base": list(ray.base), "direction": list(ray.direction)}, "required_decay": decay,
+                     "searches": trace}
+
+
+def lmi_baseline(problem, opts) -> tuple[list[DesignRecord], dict]:
+    """Krasovskii LMI static design (role ``lmi``) and the ``lmi_delay`` fact."""
+    from .methods.lmi_krasovskii import lmi_max_delay
+
+    plant = problem.plant
+    a, b = float(plant.A[0, 0]), float(plant.B[0, 0])
+    lr = lmi_max_delay(a, b)
+    fact = {"h": lr.h, "k": float(np.ravel(lr.k)[0]), "bound": lr.bound, "lmi_success": lr.success,
+            "exact_limit": lr.exact_limit, "min_eigs": lr.min_eigs, "seconds": lr.seconds}
+    if not lr.h > 0:
+        return [], fact
+    c = StaticGain([[fact["k"]]])
+    cert = certify_design(plant, c, (lr.h, 0.0, 0.0))
+    rec = design_record(plant.with_delays(lr.h, 0.0), c, family="static", source="synth", certificate=cert,
+                        s_max=opts["s_max"], role="lmi", method=f"lmi-{lr.bound}", tau_max=lr.h)
+    fact["certificate"] = cert.to_json()
+    return [rec], fact
+
+
+def compare_methods(problem, opts, c0) -> tuple[list[DesignRecord], dict]:
+    """Every back-end of ``compare_methods`` from the same start at the file's delays."""
+    records, hist = [], {}
+    for m in opts["compare_methods"]:
+        rec, h = design_at_delays(problem, opts, c0, method=m, comparison=True)
+        records.append(rec)
+        hist[m] = h
+    return records, hist
+
+
+def figure_data(designs: list[DesignRecord], problem, main: DesignRecord | None, *, simulate: bool) -> dict[str, Any]:
+    """Rightmost roots of every design loop (aligned with ``designs``) and a simulation of ``main``."""
+    plant = problem.plant
+    out: dict[str, Any] = {"design_roots": [_roots(_loop_of(rec, plant)) for rec in designs]}
+    if simulate and main is not None:
+        from ...verify import simulate as sim
+
+        t_final = 15.0
+        try:
+            s = sim(_loop_of(main, plant), t_final=t_final, n_points=601)
+        except Exception as exc:  # an integrator that gives up (stiff loop, gains ~1e3) is reported, not fatal
+            out["simulation"] = {"design_index": designs.index(main), "success": False,
+                                 "error": f"{type(exc).__name__}: {str(exc).strip().splitlines()[0]}"}
+            return out
+        out["simulation"] = {"design_index": designs.index(main), "t": s.t.tolist(), "x": s.x.tolist(),
+                             "growth_rate": s.growth_rate, "backend": s.backend, "success": s.success,
+                             "t_final": t_final}
+    return out
+
+
+def _loop_of(rec: DesignRecord, plant: DelayedFeedbackPlant):
+    c = controller_of(rec.family, rec.controller, n=plant.n, m=plant.m)
+    d = rec.controller
+    return closed_loop_at(plant, c, (d["tau_a"], d["tau_s"], d.get("tau_c", 0.0)))
