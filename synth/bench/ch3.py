@@ -1,7 +1,7 @@
 """Benchmark of the chapter-3 analysis (:mod:`synth.design.delay`).
 
 * Example 3.4's maximal tolerable delay to ``1e-4`` (goal: under 10 s), for
-  the Nelder-Mead back-end (the runner's default) and CasADi;
+  the Nelder-Mead back-end (the registry's default) and CasADi;
 * the three sweeps (Figs. 3.10, 3.11, 3.14, the problem files' grids) through a
   2-process executor (goal: under 3 minutes together on 2 cores).
 
@@ -23,7 +23,8 @@ _ROOT = Path(__file__).resolve().parents[2]
 def max_delay_case(method: str = "nelder-mead") -> dict:
     """One run of Example 3.4's maximal-delay search; returns the row."""
     from ..controllers import ArtificialDelayController
-    from ..design.delay.maxdelay import DelayRay, max_tolerable_delay
+    from ..design.delay.loops import DelayRay
+    from ..design.delay.maxdelay import max_tolerable_delay
     from ..systems import DelayedFeedbackPlant
 
     t0 = time.perf_counter()
@@ -31,27 +32,29 @@ def max_delay_case(method: str = "nelder-mead") -> dict:
                             DelayRay(direction=(1, 1, 1)), t_start=0.3, tol=1e-4, method=method)
     return {"case": "ex3_4 max tolerable delay, tol 1e-4", "method": method, "seconds": time.perf_counter() - t0,
             "tau_max": r.t, "t_fail": r.t_fail, "abscissa": r.abscissa, "evaluations": len(r.evaluations),
-            "success": r.success, "goal_s": 10.0}
+            "success": r.success, "certificate": r.certificate.status.value if r.certificate else None,
+            "goal_s": 10.0}
 
 
 def sweeps_case(workers: int = 2) -> dict:
     """All three sweeps of the problem files through ``workers`` processes."""
     from ..design.delay.runner import _sweep_items
-    from ..design.delay.sweeps import run_sweep
+    from ..design.delay.runner import OPTIONS
+    from ..design.delay.sweeps import run_items
     from ..executors import get_executor
     from ..problems import load_problem
 
     items = []
     for name in ("ex3_4", "ex3_5", "ex3_6"):
         pr = load_problem(_ROOT / "problems" / f"{name}.toml")
-        opts = dict(pr.synthesis)
+        opts = {k: d for k, (_t, d, _h) in OPTIONS.items()} | dict(pr.synthesis)
         items += _sweep_items(pr, opts)
     t0 = time.perf_counter()
     with get_executor(workers) as ex:
-        pts = run_sweep(items, ex)
+        pts = run_items(items, ex)
     return {"case": "sweeps fig3_10 + fig3_11 + fig3_14", "method": f"nelder-mead, {workers} processes",
             "seconds": time.perf_counter() - t0, "points": len(pts),
-            "certified": sum(p["certified"] for p in pts), "goal_s": 180.0}
+            "certified": sum(p.verified for p in pts), "goal_s": 180.0}
 
 
 def run(repeats: int = 1, quick: bool = False) -> list[dict]:

@@ -59,13 +59,14 @@ METHODS: dict[str, Backend] = {
     "cpp": Backend("cpp", CPPOptions, run_cpp, "continuous pole placement (thesis Algorithm 3.1)"),
 }
 
-#: The default back-end, by measurement (``python -m synth.bench.ch3_methods`` and
-#: ``python -m synth.bench.ch3``, side by side on one machine): on the three thesis
-#: loops (Ex. 3.4, 3.6 at tau_s = 0.25 and 0.2565) and the static Lambert-W case,
-#: in stabilize mode Nelder-Mead reached a certified stable design in every case and
-#: was fastest; in the Ex. 3.4 maximal-delay search (tol 1e-4) it found the same
-#: tau_max 0.356534 as CasADi in 0.6x its time.  Minimize mode to a kink is CasADi's
-#: strength (smallest certified abscissa at Ex. 3.6): pass ``method="casadi"`` there.
+#: The default back-end, by measurement (``python -m synth.bench.ch3_methods --repeats 1`` and
+#: ``python -m synth.bench.ch3 --quick``, side by side in one run on a shared 2-core machine, so
+#: times are noisy): in minimize mode Nelder-Mead reached the same certified abscissa as CasADi
+#: (within 1e-6) on all four cases (Ex. 3.4; Ex. 3.6 at tau_s = 0.25 and 0.2565; the static
+#: Lambert-W loop) in 0.39 / 0.51 / 0.43 / 0.05 s against CasADi's 0.69 / 1.33 / 0.82 / 0.62 s
+#: (BFGS 2.2 / 1.2 / 1.5 / 0.7 s; CPP stops short: -1.636 vs -1.836 at Ex. 3.6); every
+#: stabilize-mode run of every back-end certified.  In the Ex. 3.4 maximal-delay search
+#: (tol 1e-4) both found tau_max = 0.35653, Nelder-Mead in 3.1 s, CasADi in 3.4 s.
 DEFAULT_METHOD = "nelder-mead"
 
 
