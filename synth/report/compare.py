@@ -1,0 +1,270 @@
+"""The one status policy: how a synth result is compared with a thesis claim.
+
+Every thesis-vs-synth row of the report is a :class:`Comparison` built here
+(the row builders :mod:`synth.report.rows_uncertain` and
+:mod:`synth.report.rows_delay` only gather the numbers and call the deciding
+functions of this module).  A row's ``status`` is one of
+
+``reproduced``
+    synth's certified value agrees with the thesis's number: rounded to the
+    thesis's printed digits it *is* that number
+    (``|synth - thesis| <= 0.5`` unit of the last printed digit), or, for a
+    boundary the thesis found by a search (a maximal delay), the thesis's
+    number (± half a printed unit) lies inside synth's certified bracket
+    ``[last certified, first failed]``; an exact analytic claim (``|r| < 1``,
+    ``tau < 1/a``) agrees within the relative accuracy ``EXACT_RTOL`` of the
+    optimizers and bisections (1e-4: every search bracket in ``problems/``
+    is at most that wide).
+``beaten``
+    like with like (same structure, same controller order, same criterion)
+    synth's certified value is better than the thesis's by more than that
+    tolerance -- and, where the thesis's criterion was bare stability
+    (abscissa < 0), still better when a decay rate ``MARGINAL_DECAY`` is
+    required.  Otherwise the row says ``differs`` and the evidence says
+    plainly that the gain is only marginal.
+``differs``
+    synth's certified value disagrees with the thesis's, and the thesis's
+    statement is not shown to be wrong by it (e.g. a search that stopped
+    elsewhere, a better value that needs a vanishing decay rate).
+``erratum``
+    the thesis's own statement is wrong: a certified computation on the
+    thesis's own printed numbers contradicts it (printed gains that are
+    unstable, a printed interval the printed controller does not have, a
+    condition that fails on the thesis's own example), or the thesis's
+    numbers do not add up.
+``result``
+    no thesis claim to compare with: synth's result only.
+``inaccurate`` / ``failed`` / ``uncertified``
+    the record behind the row is not certified (its certificate's status, or
+    no certificate at all): no agreement or disagreement is claimed.
+
+A row is ``marginal`` when its verdict rests on a spectral abscissa within
+``MARGINAL_DECAY`` of zero, or on a test point within ``END_RTOL`` of an
+interval end: "stable" there means decay rates near zero (or none).
+
+Examples
+--------
+>>> round_agrees(0.2036, 0.2), round_agrees(0.1425, 0.15), round_agrees(1.17093, 1.1709)
+(True, False, True)
+>>> bracket_status(0.4997, 0.5003, 0.5, exact=True)
+'reproduced'
+>>> compare_values(1.79, 1.1709, higher_is_better=True)
+'beaten'
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from decimal import Decimal
+from typing import Any, Mapping
+
+from .fmt import json_number
+
+__all__ = [
+    "REPRODUCED", "BEATEN", "DIFFERS", "ERRATUM", "RESULT", "STATUSES", "ROUNDING", "EXACT_RTOL",
+    "MARGINAL_DECAY", "END_RTOL", "Comparison", "unit", "round_agrees", "compare_values", "bracket_status",
+    "gate", "is_marginal", "compare", "compare_entry",
+]
+
+REPRODUCED, BEATEN, DIFFERS, ERRATUM, RESULT = "reproduced", "beaten", "differs", "erratum", "result"
+#: every status a row may carry (the last three come from a certificate that is not CERTIFIED)
+STATUSES = (REPRODUCED, BEATEN, DIFFERS, ERRATUM, RESULT, "inaccurate", "failed", "uncertified")
+
+#: a printed number is matched to half a unit of its last printed digit (it *rounds* to the print)
+ROUNDING = 0.5
+#: relative agreement for an exact analytic claim (|r| < 1, tau < 1/a): the search/bisection accuracy
+EXACT_RTOL = 1e-4
+#: a stability verdict resting on |abscissa| < MARGINAL_DECAY is marginal; also the decay required
+#: before a thesis result obtained with abscissa < 0 may be called beaten
+MARGINAL_DECAY = 1e-2
+#: a test point r within END_RTOL * (1 + |end|) of an interval end is marginal
+END_RTOL = 1e-6
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """One thesis-vs-synth row.
+
+    Attributes
+    ----------
+    ref : str
+        Where the claim is in the thesis (``"Ex. 2.1, (2.25)"``, ``"Fig. 3.10"``).
+    item : str
+        What is compared.
+    thesis : str
+        The thesis's claim as stated (``"—"`` when the thesis makes none).
+    synth : str
+        synth's value (formatted; ``∞`` for infinity).
+    status : str
+        One of :data:`STATUSES`.
+    evidence : str
+        How the verdict was reached (certificate, bracket, rounding).
+    marginal : bool
+        The verdict rests on a near-zero decay rate or an interval end.
+    thesis_value, synth_value : float or None
+        The numbers behind ``thesis`` / ``synth`` (``inf`` allowed).
+    """
+
+    ref: str
+    item: str
+    thesis: str
+    synth: str
+    status: str
+    evidence: str
+    marginal: bool = False
+    thesis_value: float | None = None
+    synth_value: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.status not in STATUSES:
+            raise ValueError(f"Comparison.status must be one of {STATUSES}; got {self.status!r}")
+
+    @property
+    def label(self) -> str:
+        """The status as shown in Markdown (``differs (marginal)``)."""
+        return self.status + (" (marginal)" if self.marginal else "")
+
+    def to_json(self) -> dict:
+        out = {"ref": self.ref, "item": self.item, "thesis": self.thesis, "synth": self.synth,
+               "status": self.status, "evidence": self.evidence, "marginal": self.marginal}
+        json_number(out, "thesis_value", self.thesis_value)
+        return json_number(out, "synth_value", self.synth_value)
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> "Comparison":
+        def val(key):
+            inf = d.get(f"{key}_infinite", 0)
+            return math.copysign(math.inf, inf) if inf else d.get(key)
+
+        return cls(d["ref"], d["item"], d["thesis"], d["synth"], d["status"], d["evidence"],
+                   bool(d.get("marginal", False)), val("thesis_value"), val("synth_value"))
+
+
+# ----------------------------------------------------------------------------- deciding functions
+
+
+def unit(printed: float, decimals: int | None = None) -> float:
+    """One unit of the last printed digit of ``printed`` (``decimals`` overrides).
+
+    Examples
+    --------
+    >>> unit(0.3565), unit(0.2), unit(40), unit(1.0), unit(0.713, decimals=4)
+    (0.0001, 0.1, 10.0, 0.1, 0.0001)
+    """
+    if decimals is not None:
+        return 10.0 ** -decimals
+    if isinstance(printed, int):  # a TOML integer: its trailing zeros are not significant
+        text = str(abs(printed))
+        return 10.0 ** (len(text) - len(text.rstrip("0"))) if printed else 1.0
+    return 10.0 ** Decimal(repr(float(printed))).as_tuple().exponent
+
+
+def round_agrees(value: float, printed: float, decimals: int | None = None) -> bool:
+    """``value`` rounds to ``printed`` at the thesis's printed digits (:data:`ROUNDING`)."""
+    return abs(float(value) - float(printed)) <= ROUNDING * unit(printed, decimals) * (1 + 1e-9)
+
+
+def _exact_agrees(value: float, claim: float) -> bool:
+    return abs(float(value) - float(claim)) <= EXACT_RTOL * max(1.0, abs(float(claim)))
+
+
+def compare_values(value: float | None, claim: float, *, higher_is_better: bool | None = None,
+                   exact: bool = False, decimals: int | None = None) -> str:
+    """Status of a certified ``value`` against a thesis number ``claim``.
+
+    ``higher_is_better=None`` means "no better or worse" (never ``beaten``);
+    ``exact`` uses :data:`EXACT_RTOL` instead of the printed-digit rule.
+    """
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return DIFFERS
+    if math.isinf(float(value)) or math.isinf(float(claim)):
+        return REPRODUCED if float(value) == float(claim) else DIFFERS
+    same = _exact_agrees(value, claim) if exact else round_agrees(value, claim, decimals)
+    if same:
+        return REPRODUCED
+    if higher_is_better is not None and (value > claim) == higher_is_better:
+        return BEATEN
+    return DIFFERS
+
+
+def bracket_status(lo: float | None, hi: float | None, claim: float, *, exact: bool = False,
+                   decimals: int | None = None) -> str:
+    """Status of a boundary ``claim`` against synth's certified bracket ``[lo, hi]``.
+
+    ``lo`` is the largest certified value, ``hi`` the first failure (``None``
+    when the search never failed).  ``beaten`` when the claim lies below the
+    bracket (synth certified more), ``differs`` when above.
+    """
+    if lo is None:
+        return DIFFERS
+    half = EXACT_RTOL * max(1.0, abs(claim)) if exact else ROUNDING * unit(claim, decimals)
+    top = math.inf if hi is None else hi
+    if claim + half >= lo and claim - half <= top:
+        return REPRODUCED
+    return BEATEN if claim + half < lo else DIFFERS
+
+
+def is_marginal(abscissa: float | None) -> bool:
+    """A verdict resting on ``|abscissa| < MARGINAL_DECAY`` is marginal."""
+    return abscissa is not None and math.isfinite(abscissa) and abs(abscissa) < MARGINAL_DECAY
+
+
+def gate(status: str, record: Any) -> str:
+    """``status`` if ``record`` (a DesignRecord or its JSON) is certified, else the certificate status.
+
+    Only a certified record may back a verdict other than ``result``.
+    """
+    cert = getattr(record, "certificate", None) if not isinstance(record, Mapping) else record.get("certificate")
+    if cert is None:
+        return "uncertified"
+    st = cert.get("status") if isinstance(cert, Mapping) else cert.status.value
+    return status if st == "certified" else st
+
+
+# ----------------------------------------------------------------------------- dispatch
+
+
+def compare(kind: str, thesis: Mapping[str, Any] | None, designs: list, sweeps: Mapping[str, list] | None = None,
+            facts: Mapping[str, Any] | None = None, delays: Mapping[str, float] | None = None) -> list[Comparison]:
+    """Every comparison row of one example.
+
+    Parameters
+    ----------
+    kind : str
+        ``"uncertain"`` or ``"delay"`` (other kinds have no thesis rows).
+    thesis : mapping or None
+        The problem's ``[thesis]`` table; empty or ``None`` gives ``[]``:
+        a problem without thesis claims has results and figures only.
+    designs, sweeps
+        :class:`~synth.records.DesignRecord` objects (or their JSON dicts).
+    facts : mapping
+        Named analysis results of the runner.
+    delays : mapping
+        The file's ``tau_a``, ``tau_s``, ``tau_c`` (arithmetic checks of stated totals).
+    """
+    if not thesis:
+        return []
+    from . import rows_delay, rows_uncertain
+
+    recs = [_record(d) for d in designs]
+    pts = {k: [_record(p) for p in v] for k, v in (sweeps or {}).items()}
+    if kind == "uncertain":
+        return rows_uncertain.rows(thesis, recs, facts or {})
+    if kind == "delay":
+        return rows_delay.rows(thesis, recs, pts, facts or {}, delays or {})
+    return []
+
+
+def compare_entry(entry: Mapping[str, Any], thesis: Mapping[str, Any] | None,
+                  delays: Mapping[str, float] | None = None) -> list[Comparison]:
+    """:func:`compare` on a results.json example entry."""
+    return compare(entry.get("kind"), thesis, entry.get("designs", []), entry.get("sweeps", {}),
+                   entry.get("facts", {}), delays)
+
+
+def _record(d: Any):
+    from ..records import DesignRecord
+    from .results import record_from_json
+
+    return d if isinstance(d, DesignRecord) else record_from_json(d)

@@ -1,0 +1,79 @@
+"""One rendering of numbers for every report: ∞ for infinity, — for "not applicable".
+
+Markdown shows an infinite value as ``∞`` (``-∞``) and a missing or
+not-applicable value as ``—``; JSON writes infinity as ``null`` next to an
+explicit flag ``<key>_infinite`` (``+1`` / ``-1``), so ``null`` alone always
+means "not applicable" (see :func:`json_number`).
+
+Examples
+--------
+>>> num(float("inf")), num(-float("inf")), num(None), num(0.123456789), num(2.5e-7)
+('∞', '-∞', '—', '0.123457', '2.5e-07')
+>>> interval(-float("inf"), 0.2408)
+'(-∞, 0.2408)'
+>>> json_number({}, "r_min", -float("inf"))
+{'r_min': None, 'r_min_infinite': -1}
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Iterable
+
+__all__ = ["num", "interval", "cell", "table", "json_number", "NA", "INF"]
+
+NA = "—"
+INF = "∞"
+
+
+def num(x: Any, digits: int = 6) -> str:
+    """A number for Markdown: ``∞``/``-∞``, ``—`` for ``None``, else ``digits`` significant digits."""
+    if x is None:
+        return NA
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, int):
+        return str(x)
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return str(x)
+    if math.isnan(v):
+        return NA
+    if math.isinf(v):
+        return INF if v > 0 else "-" + INF
+    return f"{v:.{digits}g}"
+
+
+def interval(lo: Any, hi: Any, digits: int = 6) -> str:
+    """An open interval ``(lo, hi)``; ``None`` ends are unbounded (Lemma 2.1 convention)."""
+    lo = -math.inf if lo is None else lo
+    hi = math.inf if hi is None else hi
+    return f"({num(lo, digits)}, {num(hi, digits)})"
+
+
+def cell(x: Any) -> str:
+    """A Markdown table cell (numbers by :func:`num`, lists bracketed, pipes escaped)."""
+    if isinstance(x, (list, tuple)):
+        return "[" + ", ".join(cell(v) for v in x) + "]"
+    if x is None or isinstance(x, (int, float, bool)):
+        return num(x)
+    return str(x).replace("|", "\\|").replace("\n", " ")
+
+
+def table(header: Iterable[str], rows: Iterable[Iterable[Any]]) -> str:
+    """A Markdown table."""
+    header = list(header)
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    out += ["| " + " | ".join(cell(c) for c in row) + " |" for row in rows]
+    return "\n".join(out)
+
+
+def json_number(out: dict, key: str, value: Any) -> dict:
+    """Write ``value`` under ``key``: infinity as ``None`` plus ``<key>_infinite = ±1``."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isinf(value):
+        out[key] = None
+        out[f"{key}_infinite"] = 1 if value > 0 else -1
+    else:
+        out[key] = value
+    return out

@@ -1,0 +1,247 @@
+"""Comparison rows of a chapter-3 (delay) example; statuses decided by :mod:`.compare`.
+
+Reads the ``[thesis]`` keys ``designs`` (printed gains with ``reading``,
+optional ``delay_margin``), ``max_delay`` (the thesis's searched maximum
+along the file's ray), ``max_delay_sup`` (an exact supremum, not attained),
+``tau_total`` / ``tau_total_text`` / ``tau_total_caption`` (stated totals,
+checked against the file's delays), ``sweep_points`` (``family``, ``value``,
+``tau_max``, optional ``quantity = "tau_total"``, ``decimals``, ``source``),
+``fig3_14_peak_tau_c``, ``enhancement_pct`` and ``ratio_to_static`` (the
+quantitative sentences "nearly 40 % enhancement", "almost twice"); the
+records by ``info["role"]`` (``thesis-printed``, ``min-abscissa``,
+``max-known-delay`` with optional ``info["required_decay"]``,
+``max-delay-margin``, ``lmi``); sweep points' ``values["tau_max"]``,
+``info["t_fail"]``, ``info["sweep_value"]``, ``info["windows"]``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping
+
+from . import compare as P
+from .fmt import num
+
+__all__ = ["rows"]
+
+
+def _role(recs, role, decay=False):
+    out = [r for r in recs if r.info.get("role") == role]
+    return [r for r in out if bool(r.info.get("required_decay")) == decay]
+
+
+def _alpha(rec) -> float | None:
+    v = rec.values.get("spectral_abscissa")
+    if v is None and rec.certificate is not None:
+        v = rec.certificate.value
+    return v
+
+
+def _bracket(rec) -> tuple[float | None, float | None]:
+    return rec.values.get("tau_max"), rec.info.get("t_fail")
+
+
+def _printed(th, recs) -> list:
+    out = []
+    entries = {e.get("reading"): e for e in th.get("designs", [])}
+    for rec in _role(recs, "thesis-printed"):
+        reading = rec.info.get("reading", "as printed")
+        a = _alpha(rec)
+        stable = a is not None and a < 0
+        delays = ", ".join(f"{k} = {num(rec.controller.get(k))}" for k in ("tau_a", "tau_s", "tau_c"))
+        out.append(P.Comparison("printed gains", f"gains ({reading}) stabilize at {delays}", "stable",
+                                f"abscissa {num(a, 4)}", P.gate(P.REPRODUCED if stable else P.ERRATUM, rec),
+                                "certified spectral abscissa of the printed gains"
+                                + ("; stable only with a decay rate near zero" if stable and P.is_marginal(a) else "")
+                                + ("; unstable, but only just" if not stable and P.is_marginal(a) else ""),
+                                marginal=P.is_marginal(a), synth_value=a))
+        claim = entries.get(reading, {}).get("delay_margin")
+        got = rec.values.get("delay_margin")
+        if claim is not None:
+            out.append(P.Comparison("printed gains", f"delay margin of the gains ({reading}), gains fixed",
+                                    num(claim), num(got), P.gate(P.compare_values(got, claim), rec),
+                                    "exact delay margin (every loop delay in [0, margin])",
+                                    thesis_value=claim, synth_value=got))
+    return out
+
+
+def _beaten_with_decay(status, main, robust, claim) -> tuple[str, bool, str]:
+    """``beaten`` only if also beaten with a decay rate; else ``differs``, flagged marginal."""
+    if status != P.BEATEN:
+        return status, False, ""
+    lo_r = robust.values.get("tau_max") if robust is not None else None
+    a_main = _alpha(main)
+    if lo_r is not None and P.bracket_status(lo_r, None, claim) == P.BEATEN:
+        return P.BEATEN, False, f"; with abscissa ≤ -{num(robust.info['required_decay'])} still {num(lo_r)}"
+    if lo_r is None and a_main is not None and a_main <= -P.MARGINAL_DECAY:
+        return P.BEATEN, False, ""
+    why = (f"; with abscissa ≤ -{num(robust.info['required_decay'])} synth reaches {num(lo_r)}, not more than "
+           f"the thesis: not beaten with a decay requirement" if lo_r is not None else
+           f"; reached only with abscissa {num(a_main, 3)} and no decay-rate search: not called beaten")
+    return P.DIFFERS, True, why
+
+
+def _max_delay(th, recs) -> list:
+    out = []
+    mains, robusts = _role(recs, "max-known-delay"), _role(recs, "max-known-delay", decay=True)
+    for main in mains:
+        lo, hi = _bracket(main)
+        robust = robusts[0] if robusts else None
+        ev = f"certified at {num(lo)} (abscissa {num(_alpha(main), 3)}), search failed at {num(hi)}"
+        if "max_delay" in th:
+            claim = th["max_delay"]
+            st, marg, why = _beaten_with_decay(P.bracket_status(lo, hi, claim), main, robust, claim)
+            out.append(P.Comparison("maximal delay", "largest delay along the ray at which the structure is "
+                                    "stabilizable (gains re-tuned, notion i)", num(claim), num(lo),
+                                    P.gate(st, main), ev + why, marginal=marg, thesis_value=claim, synth_value=lo))
+        if "max_delay_sup" in th:
+            sup = th["max_delay_sup"]
+            out.append(P.Comparison("maximal delay", "supremum of stabilizable delays (not attained)",
+                                    f"sup = {num(sup)}", num(lo),
+                                    P.gate(P.bracket_status(lo, hi, sup, exact=True), main),
+                                    ev + "; a supremum: the gains grow without bound as it is approached",
+                                    thesis_value=sup, synth_value=lo))
+        if not ("max_delay" in th or "max_delay_sup" in th):
+            out.append(P.Comparison("maximal delay", "largest stabilizable delay along the ray (notion i)", "—",
+                                    num(lo), P.gate(P.RESULT, main), ev, synth_value=lo))
+    for rob in robusts:
+        lo, hi = _bracket(rob)
+        out.append(P.Comparison("maximal delay", f"largest delay with abscissa ≤ -{num(rob.info['required_decay'])}",
+                                "— (the thesis requires abscissa < 0 only)", num(lo), P.gate(P.RESULT, rob),
+                                f"certified at {num(lo)}, failed at {num(hi)}", synth_value=lo))
+    return out
+
+
+def _results(recs, facts) -> list:
+    out = []
+    for rec in _role(recs, "min-abscissa"):
+        a = _alpha(rec)
+        out.append(P.Comparison("file's delays", f"{rec.family} controller minimizing the abscissa", "—",
+                                f"abscissa {num(a, 4)}", P.gate(P.RESULT, rec), "certified spectral abscissa",
+                                marginal=P.is_marginal(a), synth_value=a))
+    for rec in _role(recs, "max-delay-margin"):
+        m = rec.values.get("delay_margin")
+        out.append(P.Comparison("delay margin", f"{rec.family} controller maximizing the delay margin (notion ii)",
+                                "— (the thesis has no such design)", num(m), P.gate(P.RESULT, rec),
+                                "certified delay margin, gains fixed", synth_value=m))
+    sup = facts.get("static_supremum")
+    sup_v = sup.get("value") if isinstance(sup, Mapping) else sup
+    for rec in _role(recs, "lmi"):
+        h = rec.values.get("tau_max")
+        ref = f"; exact static supremum 1/a = {num(sup_v)}" if sup_v is not None else ""
+        out.append(P.Comparison("LMI baseline", "Lyapunov-Krasovskii LMI: certified delay of a static gain",
+                                "— (the thesis ran no LMI)", num(h), P.gate(P.RESULT, rec),
+                                "LMI feasibility at h, abscissa re-certified" + ref, synth_value=h))
+    return out
+
+
+def _totals(th, delays) -> list:
+    out = []
+    total = float(delays.get("tau_a", 0.0)) + float(delays.get("tau_s", 0.0))
+    for key, where in (("tau_total", "text"), ("tau_total_text", "text"), ("tau_total_caption", "figure caption")):
+        if key in th:
+            claim = th[key]
+            st = P.REPRODUCED if P.round_agrees(total, claim) else P.ERRATUM
+            out.append(P.Comparison(f"stated total ({where})", "τ_total = τa + τs of the stated delays", num(claim),
+                                    num(total), st, f"{num(delays.get('tau_a'))} + {num(delays.get('tau_s'))} "
+                                    f"= {num(total)} (arithmetic on the thesis's own numbers)",
+                                    thesis_value=claim, synth_value=total))
+    return out
+
+
+def _sweep_points(th, sweeps) -> list:
+    out = []
+    for t in th.get("sweep_points", []):
+        cands = [p for pts in sweeps.values() for p in pts
+                 if p.family == t.get("family") and p.info.get("sweep_value") is not None
+                 and abs(float(p.info["sweep_value"]) - float(t["value"])) < 1e-9]
+        name = next((k for k, pts in sweeps.items() if any(p in pts for p in cands)), "sweep")
+        label = f"{t.get('family')} at {t.get('variable', 'x')} = {num(t['value'])}"
+        if not cands:
+            out.append(P.Comparison(name, label, num(t["tau_max"]), "—", "failed", "no sweep point at this value"))
+            continue
+        p = cands[0]
+        lo, hi = _bracket(p)
+        dec = t.get("decimals")
+        st = P.bracket_status(lo, hi, t["tau_max"], decimals=dec)
+        why = ""
+        if t.get("quantity") == "tau_total" and lo:
+            k = (float(p.controller.get("tau_a", 0)) + float(p.controller.get("tau_s", 0))) / float(lo)
+            st_total = P.bracket_status(k * lo, None if hi is None else k * hi, t["tau_max"], decimals=dec)
+            if st == P.REPRODUCED and st_total != P.REPRODUCED:
+                st, why = P.ERRATUM, (f"; the text calls it τ_total, but τ_total = τa + τs = {num(k * lo)}: "
+                                      f"the stated number is the per-delay τ that the figure plots")
+        st, marg, w2 = _beaten_with_decay(st, p, None, t["tau_max"])
+        out.append(P.Comparison(name, f"{label}: largest tolerable delay", num(t["tau_max"]), num(lo),
+                                P.gate(st, p), f"certified {num(lo)}, failed at {num(hi)}; thesis: "
+                                f"{t.get('source', 'text')}{why}{w2}", marginal=marg,
+                                thesis_value=t["tau_max"], synth_value=lo))
+    return out
+
+
+def _peak(values: list[float], heights: list[float | None]) -> tuple[float | None, float, float]:
+    """Argmax of a sampled curve and the neighbouring grid values (the resolution of the peak)."""
+    ok = [(x, h) for x, h in zip(values, heights) if h is not None]
+    if not ok:
+        return None, -math.inf, math.inf
+    i = max(range(len(ok)), key=lambda j: ok[j][1])
+    xs = [x for x, _ in ok]
+    return xs[i], xs[i - 1] if i > 0 else xs[i], xs[i + 1] if i + 1 < len(xs) else xs[i]
+
+
+def _fig3_14(th, sweeps) -> list:
+    claim = th.get("fig3_14_peak_tau_c")
+    pts = sorted(sweeps.get("fig3_14", []), key=lambda p: float(p.info.get("sweep_value", 0)))
+    if claim is None or not pts:
+        return []
+    xs = [float(p.info["sweep_value"]) for p in pts]
+    cert = [p.values.get("tau_max") if p.verified else None for p in pts]
+    first = []
+    for p, h in zip(pts, cert):
+        wins = sorted(p.info.get("windows") or [], key=lambda w: w[0])
+        first.append(None if h is None else (wins[0][1] if wins else h))
+    out = []
+    for reading, hs in (("windows reading (largest certified delay)", cert),
+                        ("thesis procedure (start small, increase until failure)", first)):
+        x, left, right = _peak(xs, hs)
+        st = P.REPRODUCED if x is not None and left <= claim <= right else P.DIFFERS
+        gaps = [num(v) for v, h in zip(xs, hs) if h is None]
+        out.append(P.Comparison("Fig. 3.14", f"τc at which the tolerable τa peaks, {reading}", f"≈ {num(claim)}",
+                                num(x), P.gate(st, pts[0]) if x is not None else "failed",
+                                f"peak resolved to [{num(left)}, {num(right)}] by the grid"
+                                + (f"; no certified design at τc = {', '.join(gaps)}" if gaps else ""),
+                                thesis_value=claim, synth_value=x))
+    return out
+
+
+def _sentences(th, recs, facts) -> list:
+    out = []
+    mains, robusts = _role(recs, "max-known-delay"), _role(recs, "max-known-delay", decay=True)
+    if not mains:
+        return out
+    a = float(mains[0].controller.get("a", 0) or 0)
+    if a <= 0:
+        return out
+    tot = lambda r: float(r.controller.get("tau_a", 0)) + float(r.controller.get("tau_s", 0))  # noqa: E731
+    for key, what, f in (("enhancement_pct", "enhancement of the total tolerable delay over static 1/a (%)",
+                          lambda r: 100.0 * (tot(r) * a - 1.0)),
+                         ("ratio_to_static", "total tolerable delay / static supremum 1/a", lambda r: tot(r) * a)):
+        if key not in th:
+            continue
+        v = f(mains[0])
+        rob = f"; with abscissa ≤ -{num(robusts[0].info['required_decay'])}: {num(f(robusts[0]), 4)}" if robusts else ""
+        st = P.compare_values(v, th[key])
+        if robusts and P.compare_values(f(robusts[0]), th[key]) != P.REPRODUCED and st == P.REPRODUCED:
+            st = P.DIFFERS
+        out.append(P.Comparison("text", what, f"≈ {num(th[key])}", num(v, 4), P.gate(st, mains[0]),
+                                f"from synth's certified maximal delay (total {num(tot(mains[0]))}){rob}; "
+                                f"the stated figure is matched to its last significant digit",
+                                thesis_value=th[key], synth_value=v))
+    return out
+
+
+def rows(th: Mapping[str, Any], recs: list, sweeps: Mapping[str, list], facts: Mapping[str, Any],
+         delays: Mapping[str, float]) -> list:
+    """All rows of one chapter-3 example."""
+    return (_printed(th, recs) + _max_delay(th, recs) + _sentences(th, recs, facts) + _totals(th, delays)
+            + _sweep_points(th, sweeps) + _fig3_14(th, sweeps) + _results(recs, facts))

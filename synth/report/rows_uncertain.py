@@ -1,0 +1,199 @@
+"""Comparison rows of a chapter-2 (uncertain plant) example; statuses decided by :mod:`.compare`.
+
+Reads the ``[thesis]`` keys ``static_limit``, ``algorithm21_applies``,
+``designs`` (printed controllers with ``equation``, ``order``, ``r_min``,
+``r_max``), ``test_points`` (``[{controller, r, stable, ref}]``) or the
+shorter ``static_test_points`` / ``dynamic_test_points`` (the thesis's
+texts call every listed point stable except the last static one), and
+``figures``; the records by ``info["role"]`` (``thesis-printed``,
+``best-static``, ``quadratic``, ``dynamic``); the facts ``algorithm21``,
+``remark21_bound``, ``static_limit``, ``order_limits``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping
+
+from . import compare as P
+from .fmt import interval, num
+
+__all__ = ["rows"]
+
+
+def _role(recs, role):
+    return [r for r in recs if r.info.get("role") == role]
+
+
+def _end(v, sign):
+    return sign * math.inf if v is None else float(v)
+
+
+def _sym(rec) -> float | None:
+    v = rec.values.get("symmetric_bound")
+    if v is None and "r_max" in rec.values:
+        v = min(-_end(rec.values.get("r_min"), -1), _end(rec.values.get("r_max"), 1))
+    return v
+
+
+def _fact_value(fact) -> Any:
+    return fact.get("value", fact.get("supremum")) if isinstance(fact, Mapping) else fact
+
+
+def _algorithm21(th, facts, ref) -> list:
+    fact = facts.get("algorithm21")
+    if "algorithm21_applies" not in th or not isinstance(fact, Mapping):
+        return []
+    failing = [k for k, v in fact.get("conditions", {}).items() if v is not True]
+    claim = bool(th["algorithm21_applies"])
+    applies = bool(fact.get("applies"))
+    status = P.REPRODUCED if applies == claim else (P.ERRATUM if claim else P.DIFFERS)
+    synth = "all four conditions hold" if applies else "fails condition(s) " + ", ".join(failing)
+    extra = " (conditions other than a4 = +1 hold)" if fact.get("applies_except_a4") else ""
+    return [P.Comparison(", ".join(x for x in (ref, "Algorithm 2.1") if x), "Algorithm 2.1 (method of contradiction) applies",
+                         "applies" if claim else "does not apply", synth, status,
+                         f"conditions evaluated on the thesis's own plant{extra}")]
+
+
+def _remark21(th, facts, ref) -> list:
+    fact = facts.get("remark21_bound")
+    if fact is None or "algorithm21_applies" not in th:
+        return []
+    signed = fact.get("signed", fact.get("value")) if isinstance(fact, Mapping) else fact
+    limit = _fact_value(facts.get("static_limit"))
+    if signed is None:
+        return []
+    if signed <= 0:
+        status, ev = P.ERRATUM, (f"the printed bound (b1 (a4 - 1) - a2 b2) / (1 + a4) = {num(signed)} is not positive, "
+                                 f"so |r| < it is empty; its absolute value {num(abs(signed))} is the static limit"
+                                 f" ({num(limit)}) only with the sign reversed")
+    else:
+        status = P.compare_values(signed, limit, exact=True) if limit is not None else P.RESULT
+        ev = f"formula on the plant; static limit (LP) {num(limit)}"
+    return [P.Comparison(", ".join(x for x in (ref, "Remark 2.1") if x), "Remark 2.1 static bound (formula)",
+                         "|r| < (b1 (a4 - 1) - a2 b2) / (1 + a4)", num(signed), status, ev, thesis_value=None,
+                         synth_value=signed)]
+
+
+def _static(th, recs, facts, ref) -> list:
+    out = []
+    claim = th.get("static_limit")
+    fact = facts.get("static_limit")
+    best = _role(recs, "best-static")
+    if claim is None:
+        return out
+    lp = _fact_value(fact)
+    exact = bool(fact.get("exact")) if isinstance(fact, Mapping) else False
+    if best:
+        b = best[0]
+        status = P.gate(P.compare_values(_sym(b), claim, exact=True), b)
+        lp_txt = (f"LP on the characteristic coefficients proves no static gain exceeds {num(lp)}"
+                  + ("" if exact else " (a necessary condition only for n > 2 or dA != 0: not a proof of the claim)")
+                  if lp is not None else "no LP limit")
+        out.append(P.Comparison(ref, "static feedback: largest symmetric bound |r| < R",
+                                f"|r| < {num(claim)}", num(_sym(b)), status,
+                                f"best certified static gain (Lemma 2.1 interval {interval(b.values.get('r_min'), b.values.get('r_max'))}); "
+                                + lp_txt, thesis_value=claim, synth_value=_sym(b)))
+    for q in _role(recs, "quadratic"):
+        out.append(P.Comparison(ref, "quadratic stability (one Lyapunov matrix, LMI)", "— (not in the thesis)",
+                                num(q.values.get("quadratic_R", _sym(q))), P.gate(P.RESULT, q),
+                                f"LMI baseline; its gain's Lemma 2.1 interval {interval(q.values.get('r_min'), q.values.get('r_max'))}",
+                                synth_value=q.values.get("quadratic_R", _sym(q))))
+    return out
+
+
+def _printed(th, recs, ref) -> list:
+    out = []
+    printed = {r.info.get("equation"): r for r in _role(recs, "thesis-printed")}
+    for entry in th.get("designs", []):
+        eq = entry.get("equation", "")
+        rec = printed.get(eq)
+        claim = (entry.get("r_min"), entry.get("r_max"))
+        where = ", ".join(x for x in (ref, eq) if x)
+        if rec is None:
+            out.append(P.Comparison(where, f"printed controller {eq}: Lemma 2.1 interval", interval(*claim),
+                                    "—", "failed", "no record of the printed controller (not Hurwitz at r = 0?)"))
+            continue
+        got = (_end(rec.values.get("r_min"), -1), _end(rec.values.get("r_max"), 1))
+        agree = all(c is not None and P.compare_values(g, c) == P.REPRODUCED for c, g in zip(claim, got))
+        status = P.gate(P.REPRODUCED if agree else P.ERRATUM, rec)
+        ev = "Lemma 2.1 on the printed digits, each end rounded to the printed decimals"
+        rnd = rec.info.get("rounding")
+        if isinstance(rnd, Mapping) and "r_max_range" in rnd:
+            ev += (f"; every entry perturbed within its printed rounding gives r_max in "
+                   f"[{num(rnd['r_max_range'][0])}, {num(rnd['r_max_range'][1])}]")
+        out.append(P.Comparison(where, f"printed controller {eq}: Lemma 2.1 interval", interval(*claim),
+                                interval(*got), status, ev, thesis_value=claim[1], synth_value=got[1]))
+    return out
+
+
+def _test_points(th) -> list[dict]:
+    if "test_points" in th:
+        return [dict(t) for t in th["test_points"]]
+    figs = list(th.get("figures", []))
+    out = []
+    static = list(th.get("static_test_points", []))
+    out += [{"controller": "static", "r": r, "stable": i < len(static) - 1, "ref": figs[0] if figs else ""}
+            for i, r in enumerate(static)]
+    for entry in th.get("designs", []):
+        out += [{"controller": entry.get("equation", ""), "r": r, "stable": True,
+                 "ref": figs[1] if len(figs) > 1 else ""} for r in th.get("dynamic_test_points", [])]
+    return out
+
+
+def _point_rows(th, recs, ref) -> list:
+    out = []
+    printed = {r.info.get("equation"): r for r in _role(recs, "thesis-printed")}
+    best = _role(recs, "best-static")
+    for t in _test_points(th):
+        rec = best[0] if t["controller"] == "static" and best else printed.get(t["controller"])
+        if rec is None:
+            continue
+        lo, hi, r = _end(rec.values.get("r_min"), -1), _end(rec.values.get("r_max"), 1), float(t["r"])
+        near = [e for e in (lo, hi) if math.isfinite(e) and abs(r - e) <= P.END_RTOL * (1 + abs(e))]
+        stable = lo < r < hi
+        verdict = "at an interval end" if near else ("stable" if stable else "unstable")
+        agree = stable == bool(t["stable"]) and not near
+        # a printed controller's wrong verdict is the thesis's error; the best static gain stands for "any static gain"
+        status = P.REPRODUCED if agree else (P.ERRATUM if t["controller"] != "static" and not near else P.DIFFERS)
+        who = "best certified static gain" if t["controller"] == "static" else f"printed controller {t['controller']}"
+        out.append(P.Comparison(", ".join(x for x in (ref, t.get("ref", "")) if x), f"{who} at r = {num(r)}",
+                                "stable" if t["stable"] else "unstable", verdict, P.gate(status, rec),
+                                f"certified Lemma 2.1 interval {interval(lo, hi)}"
+                                + ("; r is an end of it: the abscissa is 0 to rounding there" if near else ""),
+                                marginal=bool(near), synth_value=r))
+    return out
+
+
+def _orders(th, recs, facts, ref) -> list:
+    out = []
+    limits = {int(k): v for k, v in (facts.get("order_limits") or {}).items()}
+    claims = {int(e.get("order", 1)): min(-_end(e.get("r_min"), -1), _end(e.get("r_max"), 1))
+              for e in th.get("designs", []) if e.get("family", "dynamic") == "dynamic" and "r_max" in e}
+    for sym_key in [e for e in th.get("designs", []) if "symmetric_bound" in e]:
+        claims[int(sym_key.get("order", 1))] = sym_key["symmetric_bound"]
+    by_order: dict[int, list] = {}
+    for rec in _role(recs, "dynamic"):
+        by_order.setdefault(int(rec.controller.get("order", 0)), []).append(rec)
+    for order in sorted(by_order):
+        best = max(by_order[order], key=lambda r: _sym(r) or 0.0)
+        val, lim, claim = _sym(best), limits.get(order), claims.get(order)
+        gap = f"; LP limit for any order-{order} controller {num(lim)} (synth at {100 * val / lim:.1f} % of it)" \
+            if lim and val else ""
+        gains = f"; largest |entry| {num(best.info.get('max_abs_entry'), 4)}" if "max_abs_entry" in best.info else ""
+        if claim is None:
+            status, shown = P.RESULT, "— (no order-%d result in the thesis)" % order
+        else:
+            status, shown = P.compare_values(val, claim, higher_is_better=True), f"|r| < {num(claim)}"
+        out.append(P.Comparison(ref, f"best certified dynamic controller of order {order}", shown, num(val),
+                                P.gate(status, best),
+                                f"Lemma 2.1 interval {interval(best.values.get('r_min'), best.values.get('r_max'))}"
+                                f"{gains}{gap}", thesis_value=claim, synth_value=val))
+    return out
+
+
+def rows(th: Mapping[str, Any], recs: list, facts: Mapping[str, Any]) -> list:
+    """All rows of one chapter-2 example (order: claims of the text, printed designs, test points, orders)."""
+    ref = str(th.get("ref", ""))
+    return (_algorithm21(th, facts, ref) + _remark21(th, facts, ref) + _static(th, recs, facts, ref)
+            + _printed(th, recs, ref) + _point_rows(th, recs, ref) + _orders(th, recs, facts, ref))
