@@ -97,27 +97,27 @@ def result_failed(result: Any) -> bool:
     """Whether an ExampleResult reports a failure.
 
     A result failed when it holds no design from synth, or when a synth
-    design carries ``"success": False`` or ``"verified": False``.  Sweep
-    points that could not be certified are findings of the sweep, counted by
-    :func:`uncertified_points`, not failures of the example.
+    design is not verified (its certificate is missing or not
+    ``CERTIFIED``).  Sweep points that could not be certified are findings
+    of the sweep, counted by :func:`uncertified_points`, not failures of the
+    example.
 
     Examples
     --------
     >>> from synth.design.base import ExampleResult
-    >>> result_failed(ExampleResult("x", designs=[{"family": "static", "source": "thesis"}]))
+    >>> from synth.records import DesignRecord
+    >>> result_failed(ExampleResult("x", designs=[DesignRecord("static", "thesis")]))
     True
     """
-    synth_designs = [d for d in result.designs if d.get("source") == "synth"]
-    if not synth_designs:
-        return True
-    return any(d.get("success") is False or d.get("verified") is False for d in synth_designs)
+    synth_designs = [d for d in result.designs if d.source == "synth"]
+    return not synth_designs or not all(d.verified for d in synth_designs)
 
 
 def uncertified_points(result: Any) -> dict[str, int]:
-    """``{sweep: number of points with "verified" or "success" False}`` (only sweeps that have some)."""
+    """``{sweep: number of points not verified}`` (only sweeps that have some)."""
     out = {}
     for name, pts in result.sweeps.items():
-        k = sum(1 for p in pts if p.get("verified") is False or p.get("success") is False)
+        k = sum(1 for p in pts if not p.verified)
         if k:
             out[name] = k
     return out

@@ -6,13 +6,17 @@
     synth reproduce [--only NAME ...] [--workers N] [--scheduler ADDR] [--problems DIR] [--out DIR]
     synth sweep fig3_10|fig3_11|fig3_14 [--grid KEY=START:STOP:NUM | KEY=V1,V2,...] [--workers N] [--json]
     synth bench [--quick] [--repeats N] [--only PIECE ...] [--out DIR]
+    synth options [KIND]
+    synth analyze PROBLEM.toml [--json]
 
 Exit codes: 0 success; 1 bad input (one line on stderr naming the file and
 field); 2 a synthesis or verification failed (the failed result is printed);
 64 bad command-line usage; 70 internal error (``--debug`` shows the
 traceback); 130 interrupted.  ``reproduce`` keeps going past an example that
 raises: it is listed under ``crashed`` in results.json and the report, and
-the exit code is 70.
+the exit code is 70.  ``sweep`` exits 2 when a point has no certified
+design.  Progress is a bar on a terminal and one line per finished step
+(with the elapsed time) otherwise; ``--no-progress`` silences both.
 """
 
 from __future__ import annotations
@@ -114,36 +118,14 @@ def _fmt(x: Any) -> str:
 
 
 def _summary(result, entry: dict, failed: bool) -> str:
-    lines = [f"{result.name}: {entry.get('title')} (kind {entry.get('kind')})"]
-    cols = ["family", "source", "method", "order", "r_min", "r_max", "k", "a_c", "b_c", "tau_a", "tau_s",
-            "tau_c", "spectral_abscissa", "delay_margin", "verified"]
-    designs = entry["designs"]
-    cols = [c for c in cols if any(c in d for d in designs)]
-    if designs:
-        rows = [[_fmt(d.get(c)) for c in cols] for d in designs]
-        widths = [max(len(c), *(len(r[i]) for r in rows)) for i, c in enumerate(cols)]
-        lines.append("designs:")
-        lines.append("  " + "  ".join(c.ljust(w) for c, w in zip(cols, widths)))
-        lines += ["  " + "  ".join(v.ljust(w) for v, w in zip(r, widths)) for r in rows]
-    else:
-        lines.append("designs: none")
-    for name, pts in entry.get("sweeps", {}).items():
-        bad = sum(1 for p in pts if p.get("verified") is False or p.get("success") is False)
-        lines.append(f"sweep {name}: {len(pts)} points" + (f", {bad} not certified" if bad else ""))
-    if entry["comparisons"]:
-        lines.append("thesis vs synth:")
-        for c in entry["comparisons"]:
-            lines.append(f"  {c['item']}: thesis {_fmt(c.get('thesis'))}, synth {_fmt(c.get('synth'))} "
-                         f"-> {c['status']} ({c.get('evidence', '')})")
-    if entry["timings"]:
-        lines.append("timings: " + ", ".join(f"{k} {_fmt(v)} s" for k, v in entry["timings"].items()))
-    lines.append("status: FAILED (no certified synth design, or a design failed verification)" if failed
-                 else "status: ok (every synth design certified by the independent verifier)")
-    return "\n".join(lines)
+    from .report.front import summary_text
+
+    return summary_text(result.name, entry, dict(getattr(result, "timings", {})), failed)
 
 
 def _progress(args) -> bool:
-    return not getattr(args, "no_progress", False) and not getattr(args, "json", False) and sys.stderr.isatty()
+    """Progress unless ``--no-progress`` or ``--json`` (a bar on a terminal, else one line per step)."""
+    return not getattr(args, "no_progress", False) and not getattr(args, "json", False)
 
 
 # ----------------------------------------------------------------------------- commands
@@ -173,13 +155,15 @@ def _cmd_reproduce(args, command: str) -> int:
     from .executors import get_executor
     from .problems import load_problems
     from .report.markdown import write_report
-    from .report.results import build_results, example_entry, git_commit, merge_results, read_results, \
-        validate_example, write_results
+    from .report.results import build_results, build_timings, example_entry, inputs_commit, merge_results, \
+        read_results, timings_entry, validate_example, write_results, write_timings
 
     out = Path(args.out)
     problems = load_problems(args.problems, only=args.only)  # every file validated before anything runs
     old = read_results(out / "results.json") if args.only else None
-    entries, results, failed, crashed = {}, [], [], {}
+    old_t = json.loads((out / "timings.json").read_text()) if args.only and (out / "timings.json").exists() else None
+    entries, times, results, failed, crashed = {}, {}, [], [], {}
+    t_all = time.perf_counter()
     with get_executor(args.workers, args.scheduler) as ex:
         for i, problem in enumerate(problems, start=1):
             tag = f"[{i}/{len(problems)}] {problem.name}"
@@ -197,20 +181,21 @@ def _cmd_reproduce(args, command: str) -> int:
                       file=sys.stderr, flush=True)
                 continue
             entries[problem.name] = entry
+            times[problem.name] = {**timings_entry(result), "wall": time.perf_counter() - t0}
             results.append(result)
             if result_failed(result):
                 failed.append(problem.name)
             notes = "".join(f"; sweep {k}: {v} point(s) not certified" for k, v in uncertified_points(result).items())
-            print(f"{tag}: {'FAILED' if result_failed(result) else 'ok'} in {time.perf_counter() - t0:.1f} s{notes}",
-                  file=sys.stderr, flush=True)
-    commit = git_commit(Path(args.problems).resolve())
-    new = build_results(entries, command=command, commit=commit)
+            print(f"{tag}: {'FAILED' if result_failed(result) else 'ok'} in {time.perf_counter() - t0:.1f} s "
+                  f"(total {time.perf_counter() - t_all:.1f} s){notes}", file=sys.stderr, flush=True)
+    new = build_results(entries, command=command, commit=inputs_commit(Path(args.problems).resolve()))
     if crashed:
         new["crashed"] = crashed
     doc = merge_results(old, new)  # an example that crashed now keeps no stale entry from an earlier run
     written = write_results(doc, out)
+    timings = write_timings(build_timings(times, command=command, old=old_t), out)
     report = write_report(doc, results, out)
-    print(f"wrote {written.results}, {written.schema}, {report} and figures under {out / 'figures'}")
+    print(f"wrote {written.results}, {written.schema}, {timings}, {report} and figures under {out / 'figures'}")
     if crashed:
         names = ", ".join(f"{k} ({v})" for k, v in crashed.items())
         print(f"synth: internal error: {len(crashed)} example(s) crashed: {names}"
@@ -224,7 +209,7 @@ def _cmd_reproduce(args, command: str) -> int:
 
 def _cmd_sweep(args) -> int:
     from .executors import get_executor
-    from .report.results import to_jsonable, validate_example
+    from .report.results import validate_example
 
     grid = parse_grid(args.grid)
     try:
@@ -241,17 +226,19 @@ def _cmd_sweep(args) -> int:
             out = sweeps.run_sweep(args.name, grid=grid, executor=ex, progress=_progress(args))
         else:  # fallback: run_sweep(items, executor) with <name>_items(values, ...) builders
             out = _sweep_from_items(sweeps, args.name, grid, ex, _progress(args))
-    points = getattr(out, "points", out)
-    points = to_jsonable(list(points))
-    validate_example(args.name, {"title": args.name, "kind": "delay", "designs": [], "sweeps": {args.name: points},
-                                 "comparisons": [], "timings": {}})
-    failed = getattr(out, "success", True) is False
+    from .report.front import sweep_points
+
+    points, bad = sweep_points(out)
+    if points and all("certificate" in p for p in points):
+        validate_example(args.name, {"title": args.name, "kind": "delay", "designs": [],
+                                     "sweeps": {args.name: points}, "facts": {}, "comparisons": []})
+    doc = {"sweep": args.name, "grid": grid, "points": points, "uncertified": bad}
     if args.out:
         path = Path(args.out)
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps({"sweep": args.name, "grid": grid, "points": points}, indent=2) + "\n")
+        path.write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
     if args.json:
-        print(json.dumps({"sweep": args.name, "grid": grid, "points": points}, indent=2, allow_nan=False))
+        print(json.dumps(doc, indent=2, allow_nan=False))
     else:
         cols: list[str] = []
         for p in points:
@@ -260,10 +247,25 @@ def _cmd_sweep(args) -> int:
         print("  ".join(cols))
         for p in points:
             print("  ".join(_fmt(p.get(c)) for c in cols))
-    if failed:
-        _err(f"sweep {args.name} failed: {getattr(out, 'message', 'see the points above')}")
+    if bad or getattr(out, "success", True) is False:
+        _err(f"sweep {args.name}: {bad} of {len(points)} point(s) have no certified design")
         return EXIT_FAILED
     return EXIT_OK
+
+
+def _cmd_options(args) -> int:
+    from .report.front import options_text
+
+    print(options_text(args.kind))
+    return EXIT_OK
+
+
+def _cmd_analyze(args) -> int:
+    from .report.front import analyze_problem
+
+    text, doc, ok = analyze_problem(args.problem)
+    print(json.dumps(doc, indent=2, allow_nan=False) if args.json else text)
+    return EXIT_OK if ok else EXIT_FAILED
 
 
 #: grids used when ``--grid`` is not given (fallback path only): the swept key and its values
@@ -363,6 +365,13 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--repeats", type=_positive_int, default=None, metavar="N", help="repeats (default 5)")
     b.add_argument("--only", nargs="+", metavar="PIECE", help="run only these pieces")
     b.add_argument("--out", default="reports", metavar="DIR", help="output directory (default: reports)")
+
+    o = sub.add_parser("options", parents=[common], help="list every [synthesis] option: type, default, meaning")
+    o.add_argument("kind", nargs="?", default=None, metavar="KIND", help="problem kind (default: all kinds)")
+
+    z = sub.add_parser("analyze", parents=[common], help="analyse a delay system (problem kind 'dde')")
+    z.add_argument("problem", metavar="PROBLEM.toml")
+    z.add_argument("--json", action="store_true", help="print the analysis as JSON")
     return p
 
 
@@ -383,6 +392,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_reproduce(args, command)
         if args.command == "sweep":
             return _cmd_sweep(args)
+        if args.command == "options":
+            return _cmd_options(args)
+        if args.command == "analyze":
+            return _cmd_analyze(args)
         return _cmd_bench(args, command)
     except UsageError as exc:
         _err(exc)

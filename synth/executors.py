@@ -30,9 +30,34 @@ class MissingDependencyError(SynthError, ImportError):
     """An optional dependency (e.g. ``dask.distributed``) is not installed."""
 
 
+class _Lines:
+    """Progress without a terminal: one line per finished item with the elapsed time (stderr)."""
+
+    def __init__(self, total: int, desc: str | None) -> None:
+        import time
+
+        self.total, self.desc, self.done, self._clock, self.t0 = total, desc or "progress", 0, time.perf_counter, 0.0
+        self.t0 = self._clock()
+
+    def update(self, n: int = 1) -> None:
+        import sys
+
+        self.done += n
+        print(f"{self.desc}: {self.done}/{self.total} done ({self._clock() - self.t0:.1f} s)",
+              file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        pass
+
+
 def _bar(total: int, progress: bool, desc: str | None):
+    """A tqdm bar on a terminal, one line per finished item otherwise, ``None`` without ``progress``."""
+    import sys
+
     if not progress:
         return None
+    if not sys.stderr.isatty():
+        return _Lines(total, desc)
     from tqdm import tqdm
 
     return tqdm(total=total, desc=desc, leave=False)

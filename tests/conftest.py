@@ -33,7 +33,7 @@ dB = [[1.0], [0.0]]
 method = "fake"
 
 [thesis]
-r_max = 1.0
+static_limit = 1.0
 """
 
 DELAY_TOML = """\
@@ -63,41 +63,50 @@ def seeded_work(seed: int) -> float:
 
 
 def _fake_run(problem, *, executor=None, progress=False):
-    """Fake runner: static pole placement, certified by the real verifiers."""
+    """Fake runner (contract v2): static pole placement, certified by the real verifiers.
+
+    Method ``fail`` attaches a FAILED certificate (the fake's failure mode),
+    ``badschema`` a record whose family is empty in JSON, ``explode`` raises.
+    """
     from synth.controllers import StaticGain, uncertain_closed_loop
     from synth.executors import SerialExecutor
+    from synth.records import DesignRecord
     from synth.verify import tolerable_bound
+    from synth.verify.certificate import Certificate, Status
+    from synth.verify.certify import certify_delay_loop, certify_interval
 
     executor = executor or SerialExecutor()
     method = problem.synthesis.get("method", "fake")
     if method == "explode":
         raise RuntimeError("boom in the fake runner")
     starts = executor.map(seeded_work, range(problem.synthesis.get("starts", 2)))
-    verified = method != "fail"
     if problem.kind == "uncertain":
         p = problem.plant
         K = -place_poles(p.A, p.B, [-1.0, -2.0]).gain_matrix
         M0, M1 = uncertain_closed_loop(p, StaticGain(K))
         r_min, r_max = tolerable_bound(M0, M1)
-        design = {"family": "static", "source": "synth", "Dc": K, "r_min": r_min, "r_max": r_max,
-                  "verified": verified, "method": method}
-        if method == "badschema":
-            design["family"] = "bogus"
-        thesis = problem.thesis.get("r_max")
-        comps = [{"item": "r_max (static)", "thesis": thesis, "synth": r_max,
-                  "status": "differs" if thesis is not None and abs(r_max - thesis) > 1e-3 else "reproduced",
-                  "evidence": "Lemma 2.1 on the pole-placement gain"}]
+        cert = certify_interval(M0, M1, r_min, r_max)
+        design = DesignRecord("static", "synth", {"order": 0, "Dc": K},
+                              {"r_min": r_min, "r_max": r_max, "symmetric_bound": min(-r_min, r_max)},
+                              cert, {"method": method, "role": "best-static", "seconds": 0.01})
     else:
+        from synth.controllers import delay_closed_loop
+
         a, b = float(problem.plant.A[0, 0]), float(problem.plant.B[0, 0])
         tau = problem.plant.tau_a + problem.plant.tau_s
         k = -(a + 0.1) / b
         lam = a + lambertw(b * k * tau * np.exp(-a * tau)) / tau
-        design = {"family": "static", "source": "synth", "a": a, "b": b, "k": k, "tau_a": problem.plant.tau_a,
-                  "tau_s": problem.plant.tau_s, "tau_c": 0.0, "spectral_abscissa": float(lam.real),
-                  "delay_margin": None, "verified": verified}
-        comps = [{"item": "static tau < 1/a", "thesis": 0.5, "synth": tau, "status": "reproduced",
-                  "evidence": "Lambert W"}]
-    return ExampleResult(name=problem.name, designs=[design], comparisons=comps,
+        cert = certify_delay_loop(delay_closed_loop(problem.plant, StaticGain([[k]])))
+        design = DesignRecord("static", "synth", {"a": a, "b": b, "k": k, "tau_a": problem.plant.tau_a,
+                                                  "tau_s": problem.plant.tau_s, "tau_c": 0.0},
+                              {"spectral_abscissa": float(lam.real)}, cert,
+                              {"method": method, "role": "min-abscissa"})
+    if method == "fail":
+        design = DesignRecord(design.family, design.source, design.controller, design.values,
+                              Certificate(cert.kind, Status.FAILED, None, "fake failure"), design.info)
+    if method == "badschema":
+        design = DesignRecord(design.family, "elsewhere", design.controller, design.values, cert, design.info)
+    return ExampleResult(name=problem.name, designs=[design], facts={"fake": {"starts": len(starts)}},
                          artifacts={"starts": starts}, timings={"total": 0.01}, problem=problem)
 
 

@@ -30,14 +30,14 @@ def test_solve_path_and_problem(fake_runner, write_problem):
     r2 = solve(synth.load_problem(path))
     r3 = solve(str(path))
     assert isinstance(r1, ExampleResult) and r1.name == "ex_api"
-    assert r1.designs[0]["r_max"] == r2.designs[0]["r_max"] == r3.designs[0]["r_max"]
+    assert r1.designs[0].values["r_max"] == r2.designs[0].values["r_max"] == r3.designs[0].values["r_max"]
     assert not result_failed(r1)
 
 
 def test_solve_method_override(fake_runner, write_problem):
     path = write_problem("ex_api")
     r = solve(path, method="fail")
-    assert r.designs[0]["method"] == "fail" and result_failed(r)
+    assert r.designs[0].info["method"] == "fail" and result_failed(r)
     with pytest.raises(ProblemFileError, match=r"synthesis\.method' must be one of"):
         solve(path, method="nelder-mead")
 
@@ -56,7 +56,9 @@ def test_solve_executor_does_not_change_result(fake_runner, write_problem):
     with ProcessExecutor(2) as ex:
         parallel = solve(path, executor=ex)
     assert serial.artifacts["starts"] == parallel.artifacts["starts"]
-    assert serial.designs[0]["r_max"] == parallel.designs[0]["r_max"]
+    from synth.report.results import record_json
+
+    assert record_json(serial.designs[0]) == record_json(parallel.designs[0])
 
 
 def test_solve_rejects_other_types():
@@ -65,15 +67,21 @@ def test_solve_rejects_other_types():
 
 
 def test_result_failed_rules():
-    ok = {"family": "static", "source": "synth"}
+    from synth.records import DesignRecord
+    from synth.verify.certificate import Certificate, Status
+
+    cert = lambda st: Certificate("delay-loop", st, -1.0 if st is not Status.FAILED else None, "m")  # noqa: E731
+    ok = DesignRecord("static", "synth", certificate=cert(Status.CERTIFIED))
     assert not result_failed(ExampleResult("x", designs=[ok]))
     assert result_failed(ExampleResult("x", designs=[]))
-    assert result_failed(ExampleResult("x", designs=[{**ok, "success": False}]))
-    swept = ExampleResult("x", designs=[ok], sweeps={"s": [{"source": "synth", "verified": False}, {}]})
+    assert result_failed(ExampleResult("x", designs=[DesignRecord("static", "synth")]))  # no certificate
+    for st in (Status.INACCURATE, Status.FAILED):
+        assert result_failed(ExampleResult("x", designs=[ok, DesignRecord("static", "synth", certificate=cert(st))]))
+    swept = ExampleResult("x", designs=[ok], sweeps={"s": [DesignRecord("static", "synth", certificate=cert(Status.FAILED)),
+                                                          ok]})
     assert not result_failed(swept) and uncertified_points(swept) == {"s": 1}
-    assert result_failed(ExampleResult("x", designs=[{**ok, "verified": False}]))
     # a thesis design failing verification is a finding, not a failure of synth
-    assert not result_failed(ExampleResult("x", designs=[ok, {"source": "thesis", "verified": False}]))
+    assert not result_failed(ExampleResult("x", designs=[ok, DesignRecord("static", "thesis")]))
 
 
 def test_uncertain_plant_from_statespace_matches_arrays():

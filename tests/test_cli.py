@@ -20,6 +20,16 @@ def run(argv, capsys):
     return code, out, err
 
 
+def _point(status="certified", **controller):
+    """A sweep point (DesignRecord) with a hand-made certificate of the given status."""
+    from synth.records import DesignRecord
+    from synth.verify.certificate import Certificate, Status
+
+    margin = controller.pop("delay_margin", None)
+    cert = Certificate("delay-loop", Status(status), -0.1 if status != "failed" else None, "test point")
+    return DesignRecord("artificial-delay", "synth", controller, {"delay_margin": margin}, cert)
+
+
 def one_line_error(err: str) -> str:
     lines = [line for line in err.splitlines() if line.strip()]
     assert len(lines) == 1, err
@@ -35,7 +45,7 @@ def test_solve_summary_and_json(fake_runner, write_problem, capsys):
     code, out, err = run(["solve", path], capsys)
     assert code == 0, err
     assert "ex_cli: Fake uncertain example (kind uncertain)" in out
-    assert "status: ok" in out and "r_max (static): thesis 1" in out
+    assert "status: ok" in out and "static feedback: largest symmetric bound |r| < R: thesis |r| < 1" in out
     code, out, _ = run(["solve", path, "--json"], capsys)
     doc = json.loads(out)
     assert code == 0 and doc["name"] == "ex_cli" and doc["failed"] is False
@@ -137,7 +147,11 @@ def test_reproduce_writes_results_report_and_merges(fake_runner, fake_renderers,
     assert set(doc["examples"]) == {"ex_a", "ex_b"}
     assert (out / "results.schema.json").exists()
     report = (out / "README.md").read_text()
-    assert "## Summary" in report and "| ex_a | r_max (static) |" in report
+    assert "## Summary" in report and "| ex_a | — | static feedback: largest symmetric bound" in report
+    assert "| ex_b | — | (no [thesis] table: results only) |" in report
+    timings = json.loads((out / "timings.json").read_text())
+    assert set(timings["examples"]) == {"ex_a", "ex_b"} and timings["machine"]["cores"] >= 1
+    assert "seconds" not in json.dumps(doc) and "machine" not in doc
     assert "## Chapter 2" in report and "## Chapter 3" in report
     assert "![ex_a_fake.png](figures/ex_a_fake.png)" in report and (out / "figures" / "ex_a_fake.png").exists()
     assert doc["command"].startswith("synth reproduce")
@@ -174,7 +188,7 @@ def test_reproduce_failed_exit_2_and_crashes_exit_70(fake_runner, fake_renderers
     assert code == 70
     assert err.strip().splitlines()[-1] == (
         "synth: internal error: 2 example(s) crashed: ex_f (ResultsSchemaError: results of ex_f violates its "
-        "schema at examples/ex_f/designs/0/family: 'bogus' is not one of ['static', 'quadratic', 'dynamic'] "
+        "schema at examples/ex_f/designs/0/source: 'elsewhere' is not one of ['thesis', 'synth'] "
         "(1 violation(s) in all)), ex_g (RuntimeError: boom in the fake runner) "
         "(run with --debug for the traceback)")
     doc = read_results(out / "results.json")  # the example that worked is kept; the crashed ones are named
@@ -191,8 +205,7 @@ def test_sweep_calls_run_sweep(monkeypatch, capsys):
 
     def run_sweep(name, *, grid=None, executor, progress):
         calls.update(name=name, grid=grid, executor=executor, progress=progress)
-        return [{"family": "artificial-delay", "source": "synth", "a": a, "delay_margin": 1.0 / a}
-                for a in (grid or {"a": [1.0]})["a"]]
+        return [_point(a=a, delay_margin=1.0 / a) for a in (grid or {"a": [1.0]})["a"]]
 
     mod = types.ModuleType("synth.design.delay.sweeps")
     mod.run_sweep = run_sweep
@@ -201,10 +214,19 @@ def test_sweep_calls_run_sweep(monkeypatch, capsys):
     assert code == 0, err
     doc = json.loads(out)
     assert calls["name"] == "fig3_10" and calls["grid"] == {"a": [1.0, 1.5, 2.0]}
-    assert calls["progress"] is False and hasattr(calls["executor"], "map")
+    assert calls["progress"] is False and hasattr(calls["executor"], "map")  # --json: no progress lines
     assert [p["a"] for p in doc["points"]] == [1.0, 1.5, 2.0]
     code, out, _ = run(["sweep", "fig3_10"], capsys)
     assert code == 0 and "sweep fig3_10: 1 points" in out
+
+
+def test_sweep_exits_2_when_a_point_is_not_certified(monkeypatch, capsys):
+    mod = types.ModuleType("synth.design.delay.sweeps")
+    mod.run_sweep = lambda name, *, grid=None, executor, progress: [_point(a=1.0), _point(a=2.0, status="failed")]
+    monkeypatch.setitem(sys.modules, "synth.design.delay.sweeps", mod)
+    code, out, err = run(["sweep", "fig3_10", "--json"], capsys)
+    assert code == cli.EXIT_FAILED and json.loads(out)["uncertified"] == 1
+    assert "1 of 2 point(s) have no certified design" in one_line_error(err)
 
 
 def test_sweep_missing_module_is_input_error(monkeypatch, capsys):
@@ -250,8 +272,7 @@ def test_sweep_fallback_items_interface(monkeypatch, capsys):
     mod = types.ModuleType("synth.design.delay.sweeps")
     mod.run_sweep = lambda items, executor=None: None  # signature without grid -> fallback path
     mod.fig3_14_items = lambda values, *, tau_s=0.25: [(v, tau_s) for v in values]
-    mod.run_point = lambda item: {"family": "artificial-delay", "source": "synth", "tau_c": item[0],
-                                  "tau_s": item[1], "tau_a": 0.1, "delay_margin": None}
+    mod.run_point = lambda item: _point(tau_c=item[0], tau_s=item[1], tau_a=0.1)
     monkeypatch.setitem(sys.modules, "synth.design.delay.sweeps", mod)
     code, out, err = run(["sweep", "fig3_14", "--grid", "tau_c=0,0.2", "--grid", "tau_s=0.3", "--json"], capsys)
     assert code == 0, err
@@ -263,6 +284,6 @@ def test_sweep_fallback_items_interface(monkeypatch, capsys):
     assert code == 64 and "give one value for tau_s" in one_line_error(err)
     code, _, err = run(["sweep", "fig3_14", "--grid", "a=2"], capsys)
     assert code == 64 and "it takes no fixed a" in one_line_error(err)
-    mod.run_point = lambda item: {"family": "pid", "source": "synth"}
+    mod.run_point = lambda item: _point(tau_a=-1.0)
     code, _, err = run(["sweep", "fig3_14"], capsys)
-    assert code == 70 and "violates its schema at examples/fig3_14/sweeps/fig3_14/0/family" in err
+    assert code == 70 and "violates its schema at examples/fig3_14/sweeps/fig3_14/0/tau_a" in err

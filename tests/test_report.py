@@ -12,24 +12,32 @@ import numpy as np
 import pytest
 
 from synth.design.base import ExampleResult
+from synth.records import DesignRecord
 from synth.report import markdown
 from synth.report.results import (
     SCHEMA_PATH, ResultsSchemaError, build_results, example_entry, machine_info, merge_results, read_results,
-    to_jsonable, validate_results, write_results,
+    record_json, to_jsonable, validate_results, write_results,
 )
+from synth.verify.certificate import Certificate, Status
 
-CH2 = {"family": "dynamic", "source": "thesis", "order": 1, "Ac": [[-2.3592]], "Bc": [[-122.5501, 12.0676]],
-       "Cc": [[0.8173]], "Dc": [[-40.8416, 51.1517]], "r_min": None, "r_max": 1.2}
-CH3 = {"family": "artificial-delay", "source": "synth", "a": 2.0, "b": 1.0, "a_c": -13.9, "b_c": -6.97,
-       "tau_a": 0.3565, "tau_s": 0.3565, "tau_c": 0.3565, "spectral_abscissa": -0.01, "delay_margin": None}
-COMP = {"item": "r_max", "thesis": 1.2, "synth": 1.5, "status": "beaten", "evidence": "Lemma 2.1"}
+CERT2 = Certificate("uncertain-interval", Status.CERTIFIED, 1.2, "eigenvalues inside/outside each end")
+CERT3 = Certificate("delay-loop", Status.CERTIFIED, -0.01, "0 roots in Re >= -0.009", {"stable": True})
+REC2 = DesignRecord("dynamic", "thesis", {"order": 1, "Ac": [[-2.3592]], "Bc": [[-122.5501, 12.0676]],
+                                          "Cc": [[0.8173]], "Dc": [[-40.8416, 51.1517]]},
+                    {"r_min": -np.inf, "r_max": 1.2}, CERT2, {"role": "thesis-printed", "equation": "(2.25)"})
+REC3 = DesignRecord("artificial-delay", "synth", {"a": 2.0, "b": 1.0, "a_c": -13.9, "b_c": -6.97, "tau_a": 0.3565,
+                                                  "tau_s": 0.3565, "tau_c": 0.3565},
+                    {"spectral_abscissa": -0.01, "delay_margin": None}, CERT3, {"role": "min-abscissa"})
+CH2, CH3 = record_json(REC2), record_json(REC3)
+COMP = {"ref": "(2.25)", "item": "r_max", "thesis": "1.2", "synth": "1.5", "status": "beaten", "evidence": "Lemma 2.1",
+        "marginal": False, "thesis_value": 1.2, "synth_value": 1.5}
 
 
 def _doc():
-    ex2 = {"title": "Ex 2.1", "kind": "uncertain", "designs": [dict(CH2)], "sweeps": {}, "comparisons": [dict(COMP)],
-           "timings": {"total": 1.0}}
+    ex2 = {"title": "Ex 2.1", "kind": "uncertain", "designs": [dict(CH2)], "sweeps": {}, "facts": {},
+           "comparisons": [dict(COMP)]}
     ex3 = {"title": "Ex 3.4", "kind": "delay", "designs": [dict(CH3)], "sweeps": {"fig3_10": [dict(CH3)]},
-           "comparisons": [], "timings": {}}
+           "facts": {}, "comparisons": []}
     return build_results({"ex3_4": ex3, "ex2_1": ex2}, command="synth reproduce", commit="abc")
 
 
@@ -52,18 +60,20 @@ def test_valid_document_passes_and_examples_sorted():
     doc = _doc()
     validate_results(doc)
     assert list(doc["examples"]) == ["ex2_1", "ex3_4"]
-    assert doc["machine"]["cores"] >= 1
+    assert "machine" not in doc and "generated" not in doc  # results only: reruns leave the file unchanged
 
 
 @pytest.mark.parametrize(
     "path, value, match",
     [
-        (("examples", "ex2_1", "designs", 0, "family"), "pid", r"examples/ex2_1/designs/0/family"),
+        (("examples", "ex2_1", "designs", 0, "family"), "", r"examples/ex2_1/designs/0/family"),
         (("examples", "ex2_1", "designs", 0, "source"), "paper", r"designs/0/source"),
         (("examples", "ex2_1", "designs", 0, "r_max"), "inf", r"designs/0/r_max"),
         (("examples", "ex2_1", "designs", 0, "Ac"), [[1, "x"]], r"designs/0/Ac"),
         (("examples", "ex2_1", "comparisons", 0, "status"), "better", r"comparisons/0/status"),
-        (("examples", "ex3_4", "designs", 0, "family"), "quadratic", r"examples/ex3_4/designs/0"),
+        (("examples", "ex2_1", "designs", 0, "verified"), "yes", r"designs/0/verified"),
+        (("examples", "ex2_1", "designs", 0, "certificate"), {"status": "ok"}, r"designs/0/certificate"),
+        (("examples", "ex2_1", "designs", 0, "r_min_infinite"), 2, r"designs/0/r_min_infinite"),
         (("examples", "ex3_4", "designs", 0, "tau_a"), -0.1, r"examples/ex3_4/designs/0"),
         (("examples", "ex3_4", "sweeps", "fig3_10", 0, "delay_margin"), "big", r"sweeps/fig3_10/0/delay_margin"),
         (("examples", "ex3_4", "kind"), "chapter3", r"examples/ex3_4/kind"),
@@ -79,30 +89,47 @@ def test_schema_violations_are_named(path, value, match):
         validate_results(doc)
 
 
-def test_schema_requires_fields_per_family():
+def test_schema_requires_certificate_verified_facts():
+    for where, key in ((("examples", "ex2_1", "designs", 0), "certificate"), (("examples", "ex2_1", "designs", 0), "verified"),
+                       (("examples", "ex2_1"), "facts"), (("examples", "ex2_1", "comparisons", 0), "marginal")):
+        doc = copy.deepcopy(_doc())
+        target = doc
+        for p in where:
+            target = target[p]
+        del target[key]
+        with pytest.raises(ResultsSchemaError, match=rf"'{key}' is a required property"):
+            validate_results(doc)
     doc = copy.deepcopy(_doc())
-    del doc["examples"]["ex2_1"]["designs"][0]["r_max"]
-    with pytest.raises(ResultsSchemaError, match=r"'r_max' is a required property"):
+    doc["examples"]["ex2_1"]["timings"] = {"total": 1.0}  # timings belong in timings.json
+    with pytest.raises(ResultsSchemaError, match=r"timings"):
         validate_results(doc)
-    doc = copy.deepcopy(_doc())
-    static = {"family": "static", "source": "synth", "Dc": [[1.0, 2.0]], "Ac": [[1.0]], "r_min": None, "r_max": 1.0}
-    doc["examples"]["ex2_1"]["designs"] = [static]
-    with pytest.raises(ResultsSchemaError, match=r"designs/0"):  # static: only Dc
-        validate_results(doc)
-    doc = copy.deepcopy(_doc())
-    doc["examples"]["ex3_4"]["designs"][0] = {**CH3, "family": "static"}  # static needs k
-    with pytest.raises(ResultsSchemaError, match=r"'k' is a required property"):
-        validate_results(doc)
-    doc = copy.deepcopy(_doc())
-    del doc["machine"]
-    with pytest.raises(ResultsSchemaError, match=r"'machine' is a required property"):
-        validate_results(doc)
+
+
+def test_schema_file_is_generated_from_the_record_keys():
+    from synth.records import CONTROLLER_KEYS, VALUE_KEYS
+    from synth.report.schema import KEY_TYPES, build_schema
+
+    assert json.loads(SCHEMA_PATH.read_text()) == build_schema()  # regenerate: python -m synth.report.schema
+    props = build_schema()["$defs"]["design"]["properties"]
+    assert set(CONTROLLER_KEYS | VALUE_KEYS) <= set(props) and set(KEY_TYPES) == set(CONTROLLER_KEYS | VALUE_KEYS)
+
+
+def test_infinity_is_null_plus_flag_and_round_trips():
+    from synth.report.results import record_from_json
+
+    d = record_json(REC2)
+    assert d["r_min"] is None and d["r_min_infinite"] == -1 and "r_max_infinite" not in d
+    assert record_from_json(d) == REC2
+    na = record_json(REC3)
+    assert na["delay_margin"] is None and "delay_margin_infinite" not in na  # null alone: not applicable
 
 
 def test_write_read_merge(tmp_path):
     doc = _doc()
     written = write_results(doc, tmp_path)
     assert written.schema.read_text() == SCHEMA_PATH.read_text()
+    first = written.results.read_bytes()
+    assert write_results(_doc(), tmp_path).results.read_bytes() == first  # deterministic
     back = read_results(written.results)
     assert back["examples"]["ex2_1"]["designs"][0]["r_min"] is None
     new = build_results({"ex2_1": {**back["examples"]["ex2_1"], "title": "new"}}, command="synth reproduce --only")
@@ -118,18 +145,20 @@ def test_write_read_merge(tmp_path):
 
 def test_write_refuses_invalid_document(tmp_path):
     doc = _doc()
-    doc["examples"]["ex2_1"]["designs"][0]["family"] = "pid"
+    doc["examples"]["ex2_1"]["designs"][0]["family"] = ""
     with pytest.raises(ResultsSchemaError, match=r"violates its schema"):
         write_results(doc, tmp_path)
     assert not (tmp_path / "results.json").exists()
 
 
-def test_example_entry_converts_numpy():
-    prob = types.SimpleNamespace(title="T", kind="uncertain")
-    res = ExampleResult("x", designs=[{**CH2, "r_min": -np.inf, "Dc": np.array([[1.0, 2.0]])}], problem=prob)
-    e = example_entry(res)
+def test_example_entry_converts_numpy_and_drops_seconds():
+    prob = types.SimpleNamespace(title="T", kind="uncertain", thesis={})
+    rec = DesignRecord("static", "synth", {"Dc": np.array([[1.0, 2.0]])}, {"r_min": -np.inf, "r_max": 1.0}, CERT2,
+                       {"seconds": 1.5, "role": "best-static"})
+    e = example_entry(ExampleResult("x", designs=[rec], problem=prob))
     assert e["designs"][0]["r_min"] is None and e["designs"][0]["Dc"] == [[1.0, 2.0]]
-    assert (e["title"], e["kind"], e["sweeps"]) == ("T", "uncertain", {})
+    assert "seconds" not in e["designs"][0] and e["designs"][0]["verified"] is True
+    assert (e["title"], e["kind"], e["sweeps"], e["comparisons"]) == ("T", "uncertain", {}, [])  # no [thesis]
 
 
 def test_machine_info_fields():
@@ -141,12 +170,14 @@ def test_machine_info_fields():
 def test_summary_and_assembly():
     doc = _doc()
     table = markdown.summary_table(doc)
-    assert "0 reproduced, 0 differs, 1 beaten." in table
-    assert "| ex2_1 | r_max | 1.2 | 1.5 | **beaten** | Lemma 2.1 |" in table
-    assert "| ex3_4 | (no comparison rows) |" in table
+    assert table.startswith("1 beaten.")
+    assert "| ex2_1 | (2.25) | r_max | 1.2 | 1.5 | **beaten** | Lemma 2.1 |" in table
+    assert "| ex3_4 | — | (no [thesis] table: results only) |" in table
     text = markdown.assemble(doc, {"ex2_1": "### ex2_1\n\nbody2\n"})
-    assert text.index("## Summary") < text.index("## Chapter 2") < text.index("body2") < text.index("## Chapter 3")
-    assert "git commit `abc`" in text and "command: `synth reproduce`" in text
+    order = ["## How statuses are decided", "## Summary", "## Errata", "## Coverage of the thesis", "## Chapter 2",
+             "body2", "## Chapter 3"]
+    assert [text.index(h) for h in order] == sorted(text.index(h) for h in order)
+    assert "git commit `abc`" in text and "command: `synth reproduce`" in text and "bench.md" in text
     assert "### ex3_4\n\n(section not rendered)" in text
 
 
@@ -160,7 +191,7 @@ def test_render_section_with_renderer_and_relinks(tmp_path, monkeypatch):
     mod.render = render
     monkeypatch.setitem(sys.modules, "fake_ch2", mod)
     monkeypatch.setitem(markdown.RENDERERS, "uncertain", "fake_ch2")
-    res = ExampleResult("ex2_1", designs=[CH2], problem=types.SimpleNamespace(kind="uncertain", title="T"))
+    res = ExampleResult("ex2_1", designs=[REC2], problem=types.SimpleNamespace(kind="uncertain", title="T"))
     body, figs = markdown.render_section(res, tmp_path)
     assert figs == ["figures/ex2_1.png"] and "![fig](figures/ex2_1.png)" in body
     assert (tmp_path / "figures" / "ex2_1.png").exists()
@@ -176,14 +207,14 @@ def test_render_section_bare_figure_names(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "fake_ch3", mod)
     monkeypatch.setitem(markdown.RENDERERS, "delay", "fake_ch3")
     monkeypatch.chdir(tmp_path)
-    res = ExampleResult("ex", designs=[CH3], problem=types.SimpleNamespace(kind="delay", title="T"))
+    res = ExampleResult("ex", designs=[REC3], problem=types.SimpleNamespace(kind="delay", title="T"))
     body, figs = markdown.render_section(res, tmp_path / "reports")
     assert figs == ["figures/roots.png"] and "![roots.png](figures/roots.png)" in body
 
 
 def test_render_section_fallback_and_cache(tmp_path, monkeypatch):
     monkeypatch.setitem(markdown.RENDERERS, "delay", "synth.report.no_such_renderer")
-    res = ExampleResult("ex3_4", designs=[CH3], sweeps={"fig3_10": [CH3]},
+    res = ExampleResult("ex3_4", designs=[REC3], sweeps={"fig3_10": [REC3]},
                         problem=types.SimpleNamespace(kind="delay", title="Ex 3.4"))
     body, figs = markdown.render_section(res, tmp_path)
     assert body.startswith("### ex3_4 — Ex 3.4") and "artificial-delay" in body and figs == []
@@ -192,6 +223,7 @@ def test_render_section_fallback_and_cache(tmp_path, monkeypatch):
     assert (tmp_path / "sections" / "ex3_4.md").exists()
     text = path.read_text()
     assert "Sweep `fig3_10`: 1 points." in text
+    assert "| artificial-delay | synth | min-abscissa |" in body
 
 
 def test_validate_example_names_the_example():
@@ -202,5 +234,5 @@ def test_validate_example_names_the_example():
     entry["designs"][0]["r_min"] = "minus infinity"
     with pytest.raises(ResultsSchemaError, match=r"results of ex2_1 violates its schema at examples/ex2_1/designs/0/r_min"):
         validate_example("ex2_1", entry)
-    with pytest.raises(ResultsSchemaError, match=r"'timings' is a required property"):
-        validate_example("x", {k: v for k, v in _doc()["examples"]["ex2_1"].items() if k != "timings"})
+    with pytest.raises(ResultsSchemaError, match=r"'facts' is a required property"):
+        validate_example("x", {k: v for k, v in _doc()["examples"]["ex2_1"].items() if k != "facts"})

@@ -1,68 +1,44 @@
 """Chapter-2 report section: thesis claim vs synth, stability intervals, simulations.
 
 ``render(result, outdir) -> (markdown, figures)`` for one uncertain-plant
-example.  It reads only the certified designs of the
-:class:`~synth.design.base.ExampleResult` and rebuilds their closed loops with
-:func:`synth.uncertain_closed_loop`; figures are PNGs (matplotlib Agg,
-dpi 100) written to ``outdir`` and returned as paths relative to it.
+example.  It reads the certified design records of the
+:class:`~synth.design.base.ExampleResult`; the figures' own data (the
+spectral abscissa of ``M0 + r M1`` on a grid, a matrix-exponential
+trajectory) are computed here from the records' controllers and drawn
+without clipping (symlog axis; a diverging trajectory stops at 1e6 with a
+marker).  Interval ends are marked; thesis test points are drawn on the
+curves they refer to.
 """
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
 
 from ..controllers import DynamicController, StaticGain, uncertain_closed_loop
+from .compare import compare
+from .fmt import interval, num
+from .fmt import table as _table
 
 __all__ = ["render", "abscissa_curve"]
 
 DPI = 100
+_FIGS = {"ex2_1": ("Fig. 2.1", "Fig. 2.2"), "ex2_2": ("Fig. 2.3", "Fig. 2.4"), "ex2_3": ("Fig. 2.5", "Fig. 2.6")}
 
 
-def _fmt(x: Any) -> str:
-    if x is None:
-        return "inf"
-    if isinstance(x, bool):
-        return "yes" if x else "no"
-    if isinstance(x, float):
-        return f"{x:.6g}"
-    if isinstance(x, (list, tuple)):
-        return "[" + ", ".join(_fmt(v) for v in x) + "]"
-    return str(x).replace("|", "\\|").replace("\n", " ")
+def _controller(d):
+    c = d.controller if hasattr(d, "controller") else d
+    fam = d.family if hasattr(d, "family") else d.get("family")
+    if fam in ("static", "quadratic") or "Ac" not in c:
+        return StaticGain(c["Dc"])
+    return DynamicController(Ac=c["Ac"], Bc=c["Bc"], Cc=c["Cc"], Dc=c["Dc"])
 
 
-def _interval(v) -> str:
-    """``[lo, hi]`` with ``None`` as ``-inf`` on the left and ``inf`` on the right."""
-    if isinstance(v, (list, tuple)) and len(v) == 2:
-        lo = "-inf" if v[0] is None else _fmt(v[0])
-        hi = "inf" if v[1] is None else _fmt(v[1])
-        return f"[{lo}, {hi}]"
-    return _fmt(v)
-
-
-def _neg_range(v) -> str:
-    """A range of ``r_min`` values, ``None`` meaning ``-inf``."""
-    return "[" + ", ".join("-inf" if x is None else _fmt(x) for x in v) + "]"
-
-
-def _table(header, rows) -> str:
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    out += ["| " + " | ".join(_fmt(c) for c in row) + " |" for row in rows]
-    return "\n".join(out)
-
-
-def _controller(d: dict):
-    if d.get("family") in ("static", "quadratic"):
-        return StaticGain(d["Dc"])
-    return DynamicController(Ac=d["Ac"], Bc=d["Bc"], Cc=d["Cc"], Dc=d["Dc"])
-
-
-def abscissa_curve(plant, design: dict, r: np.ndarray) -> np.ndarray:
-    """``max Re eig(M0 + r M1)`` of a design on the grid ``r``.
+def abscissa_curve(plant, design, r: np.ndarray) -> np.ndarray:
+    """``max Re eig(M0 + r M1)`` of a design (record or ``{"family", "Dc", ...}``) on the grid ``r``.
 
     Examples
     --------
@@ -75,9 +51,13 @@ def abscissa_curve(plant, design: dict, r: np.ndarray) -> np.ndarray:
     return np.array([np.max(np.linalg.eigvals(M0 + x * M1).real) for x in r])
 
 
-def _label(d: dict) -> str:
-    tag = d.get("equation") or d.get("source")
-    fam = d["family"] if d["family"] != "dynamic" else f"dynamic n_c={d['order']}"
+def _end(v, sign):
+    return sign * math.inf if v is None else float(v)
+
+
+def _label(d) -> str:
+    tag = d.info.get("equation") or d.source
+    fam = d.family if d.family != "dynamic" else f"dynamic n_c={d.controller.get('order')}"
     return f"{fam} ({tag})"
 
 
@@ -90,75 +70,96 @@ def _plt():
     return plt
 
 
-def _abscissa_figure(result, outdir: Path) -> str:
-    plt = _plt()
-    plant = result.problem.plant
-    ends = [abs(v) for d in result.designs for v in (d["r_min"], d["r_max"]) if v is not None]
-    span = min(max([2.0] + [1.25 * e for e in ends if e < 10]), 10.0)
-    r = np.linspace(-span, span, 801)
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for d in result.designs:
-        y = abscissa_curve(plant, d, r)
-        ax.plot(r, np.clip(y, -2.0, 2.0), lw=1.2, label=_label(d))
-    ax.axhline(0.0, color="k", lw=0.6)
-    ax.set_xlabel("r")
-    ax.set_ylabel("max Re eig (clipped to [-2, 2])")
-    ax.set_title(f"{result.name}: stability interval of each design")
-    ax.legend(fontsize=7, loc="best")
+def _save(fig, plt, outdir: Path, name: str) -> str:
     fig.tight_layout()
-    name = f"{result.name}_abscissa.png"
-    fig.savefig(outdir / name, dpi=DPI)
+    fig.savefig(outdir / name, dpi=DPI, metadata={"Software": None})
     plt.close(fig)
     return name
 
 
-def _norm_trajectory(M: np.ndarray, t: np.ndarray) -> np.ndarray:
-    n = M.shape[0]
-    x0 = np.ones(n) / math.sqrt(n)
-    step = sla.expm(M * (t[1] - t[0]))
-    out, x = [], x0
-    with np.errstate(over="ignore", invalid="ignore"):
-        for _ in t:
-            out.append(np.linalg.norm(x))
-            x = step @ x
-    return np.nan_to_num(np.array(out), nan=np.inf)
-
-
-def _simulation_figure(result, outdir: Path, t_final: float = 20.0) -> tuple[str, list[list]]:
+def _abscissa_figure(result, outdir: Path) -> str:
     plt = _plt()
     plant = result.problem.plant
-    th = result.problem.thesis
-    by = lambda fam, src: [d for d in result.designs if d["family"] == fam and d["source"] == src]
+    ends = [abs(e) for d in result.designs for e in (_end(d.values.get("r_min"), -1), _end(d.values.get("r_max"), 1))
+            if math.isfinite(e)]
+    span = min(max([2.0] + [1.25 * e for e in ends if e < 10]), 10.0)
+    r = np.linspace(-span, span, 801)
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    styles = ["-", "--", "-.", ":"]
+    for i, d in enumerate(result.designs):
+        ln = ax.plot(r, abscissa_curve(plant, d, r), ls=styles[i % 4], lw=1.2, label=_label(d))[0]
+        for e in (_end(d.values.get("r_min"), -1), _end(d.values.get("r_max"), 1)):
+            if math.isfinite(e) and abs(e) <= span:
+                ax.plot([e], [0.0], "|", ms=14, mew=2, color=ln.get_color())
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_yscale("symlog", linthresh=0.1)
+    ax.set_xlabel("uncertain parameter r (dimensionless)")
+    ax.set_ylabel("spectral abscissa max Re λ(M0 + r M1) [1/s]")
+    figs = _FIGS.get(result.name, ("", ""))
+    ax.set_title(f"{result.name}: stability interval of each design (| = certified interval ends; "
+                 f"thesis {' and '.join(f for f in figs if f)} as intervals)", fontsize=8)
+    ax.legend(fontsize=7, loc="best")
+    return _save(fig, plt, outdir, f"{result.name}_abscissa.png")
+
+
+def _norm_trajectory(M: np.ndarray, t: np.ndarray, cap: float = 1e6) -> np.ndarray:
+    """``||exp(M t) x0||`` on ``t``; NaN (a gap) after the norm first exceeds ``cap``."""
+    n = M.shape[0]
+    x = np.ones(n) / math.sqrt(n)
+    step = sla.expm(M * (t[1] - t[0]))
+    out = np.full(len(t), np.nan)
+    for i in range(len(t)):
+        v = float(np.linalg.norm(x))
+        if not math.isfinite(v) or v > cap:
+            break
+        out[i] = v
+        x = step @ x
+    return out
+
+
+def _panels(result):
+    th = result.problem.thesis or {}
+    by = lambda role: [d for d in result.designs if d.info.get("role") == role]  # noqa: E731
     panels = []
-    st = by("static", "synth")
-    if st:
-        panels.append((st[0], list(th.get("static_test_points", [0.0, 0.9, 1.0, 1.1])), "thesis test points"))
-    for d in by("dynamic", "thesis"):
-        panels.append((d, list(th.get("dynamic_test_points", [])), "thesis test points"))
-    dyn = by("dynamic", "synth")
+    figs = _FIGS.get(result.name, ("", ""))
+    st = by("best-static")
+    if st and th.get("static_test_points"):
+        panels.append((st[0], list(th["static_test_points"]), f"thesis {figs[0]} test points"))
+    for d in by("thesis-printed"):
+        if th.get("dynamic_test_points"):
+            panels.append((d, list(th["dynamic_test_points"]), f"thesis {figs[1]} test points"))
+    dyn = [d for d in by("dynamic") if d.values.get("symmetric_bound")]
     if dyn:
-        best = max(dyn, key=lambda d: d["symmetric_bound"] or 0.0)
-        b = best["symmetric_bound"]
-        panels.append((best, [-1.02 * b, -0.98 * b, 0.98 * b, 1.02 * b], "+-2% around our bound"))
+        best = max(dyn, key=lambda d: d.values["symmetric_bound"])
+        b = best.values["symmetric_bound"]
+        panels.append((best, [-1.02 * b, -0.98 * b, 0.98 * b, 1.02 * b], "±2 % around synth's bound"))
+    return panels
+
+
+def _simulation_figure(result, outdir: Path, t_final: float = 20.0) -> tuple[str | None, list[list]]:
+    panels = _panels(result)
+    if not panels:
+        return None, []
+    plt = _plt()
     t = np.linspace(0.0, t_final, 401)
     fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 3.4), squeeze=False)
     rows = []
     for ax, (d, pts, what) in zip(axes[0], panels):
-        M0, M1 = uncertain_closed_loop(plant, _controller(d))
+        M0, M1 = uncertain_closed_loop(result.problem.plant, _controller(d))
+        lo, hi = _end(d.values.get("r_min"), -1), _end(d.values.get("r_max"), 1)
         for r in pts:
-            M = M0 + r * M1
-            alpha = float(np.max(np.linalg.eigvals(M).real))
-            ax.semilogy(t, np.clip(_norm_trajectory(M, t), 1e-300, 1e150), lw=1.1, label=f"r={r:.4g}")
-            rows.append([_label(d), r, alpha, "stable" if alpha < 0 else "unstable"])
+            y = _norm_trajectory(M0 + r * M1, t)
+            ln = ax.semilogy(t, y, lw=1.1, label=f"r={r:.4g}")[0]
+            if np.isnan(y[-1]):
+                k = int(np.argmax(np.isnan(y))) - 1
+                ax.plot(t[max(k, 0)], y[max(k, 0)], "x", color=ln.get_color())
+            verdict = "stable" if lo < r < hi else "unstable"
+            rows.append([_label(d), r, verdict, interval(lo, hi)])
         ax.set_title(f"{_label(d)}\n{what}", fontsize=8)
-        ax.set_xlabel("t")
+        ax.set_xlabel("t [s]")
         ax.legend(fontsize=7)
-    axes[0][0].set_ylabel("||x(t)||, x(0) = 1/sqrt(n)")
-    fig.tight_layout()
-    name = f"{result.name}_simulations.png"
-    fig.savefig(outdir / name, dpi=DPI)
-    plt.close(fig)
-    return name, rows
+    axes[0][0].set_ylabel("||x(t)||, x(0) = 1/sqrt(n); x: left 1e6")
+    return _save(fig, plt, outdir, f"{result.name}_simulations.png"), rows
 
 
 def render(result, outdir: Path) -> tuple[str, list[str]]:
@@ -179,42 +180,24 @@ def render(result, outdir: Path) -> tuple[str, list[str]]:
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     title = getattr(result.problem, "title", result.name)
-    md = [f"## {title}", ""]
-    md += ["### Thesis claim vs synth", "",
-           _table(["item", "thesis", "synth", "status", "evidence"],
-                  [[c["item"], _interval(c["thesis"]), _interval(c["synth"]), c["status"], c["evidence"]]
-                   for c in result.comparisons]), ""]
-    md += ["### Certified designs (Lemma 2.1 on the closed loop; simulation just inside/outside each end)", "",
-           _table(["family", "source", "order", "r_min", "r_max", "symmetric", "max abs entry", "simulation check"],
-                  [[d["family"], d.get("equation") or d["source"], d["order"],
-                    "-inf" if d["r_min"] is None else d["r_min"], d["r_max"],
-                    d["symmetric_bound"], d["max_abs_entry"],
-                    ("passed" if d["sim_check"]["passed"] else "FAILED")
-                    + (f" ({d['sim_check'].get('inconclusive')} inconclusive)" if d["sim_check"].get("inconclusive")
-                       else "")] for d in result.designs]), ""]
-    dyn = sorted((d for d in result.designs if d["family"] == "dynamic" and d["source"] == "synth"),
-                 key=lambda d: d["order"])
-    if dyn:
-        md += ["Best verified symmetric bound by controller order: "
-               + ", ".join(f"n_c={d['order']}: {_fmt(d['symmetric_bound'])}" for d in dyn) + ".", ""]
-        if any(d.get("order_upper_bound") is not None for d in dyn):
-            md += ["Upper bound for *any* controller of that order (no controller can keep every "
-                   "closed-loop characteristic coefficient positive on [-R, R] beyond it; an LP over "
-                   "the coefficients of C(s) = N(s)/a(s), `synth.design.uncertain.limits.order_limit`): "
-                   + ", ".join(f"n_c={d['order']}: {_fmt(d.get('order_upper_bound'))}" for d in dyn) + ".", ""]
-    for d in result.designs:
-        if d.get("rounding"):
-            rnd = d["rounding"]
-            md += [f"Rounding check of {d.get('equation', 'the thesis controller')}: every printed entry "
-                   f"perturbed by U(-{rnd['half_unit']:g}, {rnd['half_unit']:g}) ({rnd['samples']} samples, "
-                   f"{rnd['stabilizing']} stabilizing): r_min in {_neg_range(rnd['r_min_range'])}, "
-                   f"r_max in {_fmt(rnd['r_max_range'])}; claimed ({_fmt(d.get('claimed_r_min'))}, "
-                   f"{_fmt(d.get('claimed_r_max'))}).", ""]
+    md = [f"### {result.name}: {title}", ""]
+    rows = compare("uncertain", result.problem.thesis, result.designs, result.sweeps, result.facts)
+    if rows:
+        md += ["**Thesis vs synth** (statuses: `synth.report.compare`)", "",
+               _table(["where", "item", "thesis", "synth", "status", "evidence"],
+                      [[c.ref, c.item, c.thesis, c.synth, c.label, c.evidence] for c in rows]), ""]
+    md += ["**Designs** (Lemma 2.1 interval of the closed loop; certificate: eigenvalues just inside and outside "
+           "each end)", "",
+           _table(["family", "role", "order", "interval", "symmetric", "max |entry|", "certificate"],
+                  [[d.family, d.info.get("equation") or d.info.get("role"), d.controller.get("order"),
+                    interval(d.values.get("r_min"), d.values.get("r_max")), d.values.get("symmetric_bound"),
+                    d.info.get("max_abs_entry"), d.certificate.status.value if d.certificate else "none"]
+                   for d in result.designs]), ""]
     figs = [_abscissa_figure(result, outdir)]
-    sim_name, sim_rows = _simulation_figure(result, outdir)
-    figs.append(sim_name)
-    md += [f"![stability intervals]({figs[0]})", "", f"![simulations]({figs[1]})", "",
-           _table(["design", "r", "max Re eig", "verdict"], sim_rows), ""]
-    if result.timings:
-        md += ["Timings (s): " + ", ".join(f"{k} {v:.2f}" for k, v in result.timings.items()), ""]
+    md += [f"![stability intervals]({figs[0]})", ""]
+    sim, sim_rows = _simulation_figure(result, outdir)
+    if sim:
+        figs.append(sim)
+        md += [f"![simulations]({sim})", "",
+               _table(["design", "r", "verdict from the certified interval", "interval"], sim_rows), ""]
     return "\n".join(md), figs

@@ -5,9 +5,17 @@ notions of tolerable delay labelled apart, root plots (start / intermediate /
 final, thesis Figs. 3.4-3.6), convergence histories of the back-ends (Figs.
 3.7, 3.12, 3.15), a time-domain simulation (Figs. 3.8, 3.13, 3.16) and the
 sweeps (Figs. 3.10, 3.11, 3.14) with the thesis's *text-stated* values
-overlaid (nothing is digitized from the thesis's figures) and the
-Middleton-Miller limit ``2/a`` on the total loop delay of finite-dimensional
-LTI controllers.  Reads only certified results.
+overlaid (nothing is digitized from the thesis's figures).  Nothing is
+recomputed here: root plots and simulations are drawn from artifacts the
+runner cached (documented keys)::
+
+    artifacts["roots"]      = {"start" | "during" | "final": [[re, im], ...], "method": str}
+    artifacts["simulation"] = {"t": [...], "x": [[x, x_c1, ...], ...], "growth_rate": float,
+                               "rightmost": [re, im], "t_final": float}
+    artifacts["methods"]    = [{"method", "iterations", "seconds", "abscissa", "error",
+                                "history", "rightmost"}, ...]
+
+A missing artifact leaves its figure out and says so in the text.
 """
 
 from __future__ import annotations
@@ -17,6 +25,9 @@ from typing import Any
 
 import numpy as np
 
+from .compare import compare
+from .fmt import num, table as _table
+
 __all__ = ["render"]
 
 DPI = 100
@@ -25,24 +36,7 @@ _TM = "maximal tolerable delay (known delay, gains re-tuned; notion i)"
 
 
 def _fmt(x: Any) -> str:
-    if x is None:
-        return "—"
-    if isinstance(x, bool):
-        return str(x)
-    if isinstance(x, (int, np.integer)):
-        return str(int(x))
-    if isinstance(x, (float, np.floating)):
-        x = float(x)
-        if not np.isfinite(x):
-            return "∞" if x > 0 else "—"
-        return f"{x:.4g}" if abs(x) >= 1e-3 or x == 0 else f"{x:.2e}"
-    return str(x).replace("|", "\\|")
-
-
-def _table(header, rows) -> str:
-    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    out += ["| " + " | ".join(_fmt(c) for c in r) + " |" for r in rows]
-    return "\n".join(out)
+    return num(x, 4)
 
 
 def _plt():
@@ -54,67 +48,31 @@ def _plt():
     return plt
 
 
-def _controller(d: dict):
-    from ..controllers import ArtificialDelayController, DynamicController, StaticGain
-
-    if d["family"] == "static":
-        return StaticGain([[d["k"]]])
-    if d["family"] == "dynamic":
-        return DynamicController([[d["a_c"]]], [[d["b_c"]]], [[1.0]], [[0.0]])
-    return ArtificialDelayController.scalar(d["a_c"], d["b_c"], d.get("tau_c", 0.0))
-
-
-def _loop(d: dict, params=None):
-    from ..controllers import delay_closed_loop
-    from ..systems import DelayedFeedbackPlant
-
-    c = _controller(d)
-    if params is not None:
-        c = c.with_parameters(np.asarray(params, dtype=float))
-    return delay_closed_loop(DelayedFeedbackPlant.scalar(d["a"], d["b"], d["tau_a"], d["tau_s"]), c)
-
-
-def _main_design(result) -> dict | None:
-    synth = [d for d in result.designs if d["source"] == "synth"]
-    at = [d for d in synth if "file's delays" in str(d.get("role", ""))]
-    return (at or synth or [None])[0]
-
-
-def _roots_figure(result, outdir: Path) -> str | None:
-    """Rightmost roots at the start gains, mid-way and at the end of the best back-end's run."""
-    from ..spectrum import rightmost_roots
-
-    d = _main_design(result)
-    rows = [r for r in result.artifacts.get("methods", []) if r.get("history_parameters")]
-    if d is None or d["family"] == "static":
-        return None
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 4))
-    if rows:
-        best = min(rows, key=lambda r: r["abscissa"] if r["abscissa"] is not None else np.inf)
-        P = best["history_parameters"]
-        stages = [("start", P[0]), ("during", P[len(P) // 3]), ("final", best["parameters"])]
-        title = f"rightmost roots, {best['method']} run"
-    else:
-        stages = [("final", None)]
-        title = "rightmost roots of the synth design"
-    for (label, p), mk in zip(stages, ("x", "+", "o")):
-        try:
-            roots = rightmost_roots(_loop(d, p), count=12).roots
-        except Exception:  # a stage that cannot be computed is left out of the plot
-            continue
-        ax.plot(roots.real, roots.imag, mk, label=label, mfc="none")
-    ax.axvline(0, color="k", lw=0.8)
-    ax.set_xlabel("Re λ")
-    ax.set_ylabel("Im λ")
-    ax.set_title(title)
-    ax.legend()
-    ax.grid(alpha=0.3)
-    name = f"{result.name}_roots.png"
+def _save(fig, plt, outdir: Path, name: str) -> str:
     fig.tight_layout()
-    fig.savefig(outdir / name, dpi=DPI)
+    fig.savefig(outdir / name, dpi=DPI, metadata={"Software": None})
     plt.close(fig)
     return name
+
+
+def _roots_figure(result, outdir: Path) -> tuple[str | None, str]:
+    """Rightmost roots at the start, during and at the end of the best back-end's run (Figs. 3.4-3.6)."""
+    art = result.artifacts.get("roots")
+    if not art:
+        return None, "Root plot (thesis Figs. 3.4-3.6): not drawn, the runner cached no `artifacts['roots']`."
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for label, mk in (("start", "x"), ("during", "+"), ("final", "o")):
+        R = np.asarray(art.get(label) or [], dtype=float).reshape(-1, 2)
+        if len(R):
+            ax.plot(R[:, 0], R[:, 1], mk, label=f"{label} ({len(R)} roots)", mfc="none")
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_xlabel("Re λ [1/s]")
+    ax.set_ylabel("Im λ [rad/s]")
+    ax.set_title(f"thesis Figs. 3.4-3.6: rightmost roots, {art.get('method', 'synth')} run")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, plt, outdir, f"{result.name}_roots.png"), ""
 
 
 def _history_figure(result, outdir: Path) -> str | None:
@@ -132,127 +90,114 @@ def _history_figure(result, outdir: Path) -> str | None:
         else:
             ax.plot(h, label=f"{r['method']} (best per start)")
     ax.axhline(0, color="k", lw=0.8)
-    ax.set_xlabel("iteration")
-    ax.set_ylabel("Re λ of rightmost roots")
-    ax.set_title("convergence at the file's delays")
+    ax.set_xlabel("iteration (one accepted step of the method)")
+    ax.set_ylabel("Re λ of rightmost roots [1/s]")
+    ax.set_title(f"thesis {_FIGS.get(result.name, {}).get('convergence', '')}: convergence at the file's delays")
     ax.set_yscale("symlog", linthresh=1e-3)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    name = f"{result.name}_convergence.png"
-    fig.tight_layout()
-    fig.savefig(outdir / name, dpi=DPI)
-    plt.close(fig)
-    return name
+    return _save(fig, plt, outdir, f"{result.name}_convergence.png")
 
 
-def _simulation_figure(result, outdir: Path, t_final: float = 15.0) -> tuple[str | None, str]:
-    d = _main_design(result)
-    if d is None:
-        return None, ""
-    try:
-        from ..verify import simulate
+_FIGS = {"ex3_4": {"convergence": "Fig. 3.7", "simulation": "Fig. 3.8"},
+         "ex3_5": {"convergence": "Fig. 3.12", "simulation": "Fig. 3.13"},
+         "ex3_6": {"convergence": "Fig. 3.15", "simulation": "Fig. 3.16"}}
 
-        sim = simulate(_loop(d), t_final=t_final, n_points=601)
-    except Exception as exc:  # simulation back-end missing: say so in the text
-        return None, f"simulation not available ({type(exc).__name__}: {exc})"
+
+def _simulation_figure(result, outdir: Path) -> tuple[str | None, str]:
+    """The cached simulation of the main design (Figs. 3.8, 3.13, 3.16); the title states the certified abscissa."""
+    sim = result.artifacts.get("simulation")
+    if not sim:
+        return None, "Simulation: not drawn, the runner cached no `artifacts['simulation']`."
+    t, x = np.asarray(sim["t"], dtype=float), np.asarray(sim["x"], dtype=float).reshape(len(sim["t"]), -1)
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6, 3.5))
-    labels = ["x"] + [f"x_c{i}" for i in range(1, sim.x.shape[1])]
-    for i in range(sim.x.shape[1]):
-        ax.plot(sim.t, sim.x[:, i], label=labels[i])
-    ax.set_xlabel("t")
-    ax.set_title(f"simulation, constant unit history (growth rate {sim.growth_rate:.2e})")
-    ax.legend()
+    for i in range(x.shape[1]):
+        ax.plot(t, x[:, i], label="x (plant)" if i == 0 else f"x_c{i} (controller)")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("state (constant unit history)")
+    ref = _FIGS.get(result.name, {}).get("simulation", "")
+    ax.set_title(f"thesis {ref}: simulation of the main synth design".strip())
+    ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    name = f"{result.name}_simulation.png"
-    fig.tight_layout()
-    fig.savefig(outdir / name, dpi=DPI)
-    plt.close(fig)
-    text = (f"Simulation of the synth design at the file's delays: fitted growth rate "
-            f"{sim.growth_rate:.3e} (spectral abscissa {d['spectral_abscissa']:.3e}).")
-    try:
-        from ..spectrum import rightmost_roots
-
-        lam = complex(rightmost_roots(_loop(d), count=1).roots[0])
-    except Exception:  # the explanation is optional; the numbers above stand
-        lam = None
-    if lam is not None and lam.real < 0 and abs(lam.real) * t_final < 1.0:
-        period = f"period 2π/ω = {2 * np.pi / abs(lam.imag):.4g}, " if abs(lam.imag) * t_final >= 1.0 else ""
-        text += (f" The rightmost root is {lam.real:.3e}{lam.imag:+.3e}j ({period}decay time "
-                 f"1/|Re| = {1 / abs(lam.real):.4g} against a horizon of {t_final:g}): a finite-horizon "
-                 f"fit cannot see a decay that slow, so the simulation is no evidence either way here; "
-                 f"the certificate is the spectral abscissa.")
+    name = _save(fig, plt, outdir, f"{result.name}_simulation.png")
+    text = f"Simulation (fitted growth rate {num(sim.get('growth_rate'), 3)} over {num(t[-1])} s)."
+    lam = sim.get("rightmost")
+    if lam is not None and lam[0] < 0 and abs(lam[0]) * t[-1] < 1.0:
+        text += (f" The certified rightmost root {num(lam[0], 3)}{lam[1]:+.3e}j decays over 1/|Re| = "
+                 f"{num(1 / abs(lam[0]))} s, longer than the horizon: the fit cannot see it, and the simulation is "
+                 f"no evidence either way; the certificate is the spectral abscissa.")
     return name, text
 
 
+_SWEEP_AXES = {"fig3_10": ("a [1/s]", "largest τ = τa = τs = τc [s]", "Fig. 3.10"),
+               "fig3_11": ("τa [s]", "largest τs = τc [s]", "Fig. 3.11"),
+               "fig3_14": ("τc [s]", "largest τa [s] (τs fixed)", "Fig. 3.14")}
+
+
+def _series(pts, family=None):
+    """Sweep values, certified τ_max (NaN = gap) and the values with no certified design."""
+    P = sorted((p for p in pts if family is None or p.family == family), key=lambda p: p.info["sweep_value"])
+    x = np.array([float(p.info["sweep_value"]) for p in P])
+    y = np.array([p.values.get("tau_max") if p.verified and p.values.get("tau_max") is not None else np.nan
+                  for p in P], dtype=float)
+    return x, y, x[np.isnan(y)]
+
+
 def _sweep_figure(result, name: str, pts: list, outdir: Path) -> str:
+    """τ_max along the sweep; uncertified points are gaps marked at the bottom; thesis text values as stars."""
     plt = _plt()
-    thesis = [dict(t) for t in (result.problem.thesis.get("sweep_points", []) if result.problem else [])]
+    xl, yl, ref = _SWEEP_AXES.get(name, ("value", "largest delay", name))
+    thesis = [dict(t) for t in ((result.problem.thesis or {}).get("sweep_points", []) if result.problem else [])]
     fig, ax = plt.subplots(figsize=(6, 4))
-    a = float(pts[0]["a"]) if pts else 2.0
+    fams = sorted({p.family for p in pts})
+    for fam, mk in zip(fams, ("o", "s", "^")):
+        x, y, miss = _series(pts, fam)
+        ax.plot(x, y, mk + "-", label=f"synth {fam}: largest certified delay (notion i)")
+        if len(miss):
+            ax.plot(miss, np.zeros(len(miss)), "rx", ms=8, label=f"synth {fam}: no certified design (gap)")
     if name == "fig3_10":
-        for fam, mk in (("static", "s"), ("artificial-delay", "o")):
-            P = [p for p in pts if p["family"] == fam and p["certified"]]
-            x = np.array([p["sweep_value"] for p in P])
-            ax.plot(x, [p["tau_max"] for p in P], mk + "-", label=f"{fam}: {_TM}")
-            dm = [p.get("delay_margin_scaled") for p in P]
-            ax.plot(x, [np.nan if v is None else v / 2 for v in dm], mk, mfc="none", ls="--",
-                    label=f"{fam}: {_DM} / 2 (τc scaled)")
-        aa = np.linspace(1, 3.5, 100)
-        ax.plot(aa, 1 / (2 * aa), "k:", label="static supremum 1/(2a) per delay")
-        ax.plot(aa, 1 / aa, "r--", lw=1, label="Middleton-Miller: margin (ii) of finite-dim. LTI < 2/a on τa+τs (per delay 1/a)")
-        ax.set_xlabel("a")
-        ax.set_ylabel("τ (τa = τs [= τc])")
-        for t in thesis:
-            ax.plot(t["value"], t["tau_max"], "k*", ms=10)
-        ax.plot([], [], "k*", label="thesis (values stated in text)")
-    else:
-        P = [p for p in pts if p["certified"]]
-        x = np.array([p["sweep_value"] for p in P])
-        ax.plot(x, [p["tau_max"] for p in P], "o-", label=f"artificial-delay: {_TM}")
-        ax.plot(x, [p["t_fail"] for p in P], "v", mfc="none", label="search failed at")
-        fails = [p["sweep_value"] for p in pts if not p["certified"]]
-        if fails:
-            ax.plot(fails, np.zeros(len(fails)), "rx", label="no certified design found")
-        xx = np.linspace(0, max([p["sweep_value"] for p in pts] + [0.5]), 50)
-        if name == "fig3_11":
-            ax.plot(xx, 2 / a - xx, "r--", lw=1, label="Middleton-Miller bound on margins (ii): τa + τs = 2/a")
-            ax.plot(xx, 1 / a - xx, "k:", label="static supremum τa + τs = 1/a")
-            ax.set_xlabel("τa")
-            ax.set_ylabel("largest τs (τc = τs)")
-        else:
-            ts = float(P[0]["tau_s"]) if P else 0.25
-            ax.axhline(2 / a - ts, color="r", ls="--", lw=1, label="Middleton-Miller bound on margins (ii): τa = 2/a - τs")
-            ax.axhline(1 / a - ts, color="k", ls=":", label="static supremum τa = 1/a - τs")
-            peak = result.problem.thesis.get("fig3_14_peak_tau_c") if result.problem else None
-            if peak:
-                ax.axvline(peak, color="gray", ls="-.", label=f"thesis: peak near τc = {peak} (no value stated)")
-            ax.set_xlabel("τc")
-            ax.set_ylabel(f"largest τa (τs = {ts})")
-        for t in thesis:
-            ax.plot(t["value"], t["tau_max"], "k*", ms=10, label="thesis (value stated in text)")
+        aa = np.linspace(min(p.info["sweep_value"] for p in pts), max(p.info["sweep_value"] for p in pts), 100)
+        ax.plot(aa, 1 / (2 * aa), "k:", label="static feedback supremum 1/(2a) per delay")
+    for t in thesis:
+        ax.plot(t["value"], t["tau_max"], "k*", ms=11, label=f"thesis ({t.get('family')}, value stated in text)")
+    peak = (result.problem.thesis or {}).get("fig3_14_peak_tau_c") if result.problem and name == "fig3_14" else None
+    if peak:
+        ax.axvline(peak, color="gray", ls="-.", label=f"thesis: peak near τc = {peak} (no value stated)")
+    ax.set_xlabel(xl)
+    ax.set_ylabel(yl)
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    ax.set_title(f"{name.replace('fig', 'Fig. ').replace('_', '.')}: certified points")
-    fname = f"{result.name}_{name}.png"
-    fig.tight_layout()
-    fig.savefig(outdir / fname, dpi=DPI)
-    plt.close(fig)
-    return fname
+    handles, labels = ax.get_legend_handles_labels()
+    seen = {}
+    for h, lab in zip(handles, labels):
+        seen.setdefault(lab, h)
+    ax.legend(seen.values(), seen.keys(), fontsize=7)
+    ax.set_title(f"thesis {ref}: certified points (text values as stars; nothing digitized)", fontsize=9)
+    return _save(fig, plt, outdir, f"{result.name}_{name}.png")
 
 
-def render(result, outdir: Path, *, simulate: bool = True) -> tuple[str, list[str]]:
+def _design_rows(result) -> list:
+    rows = []
+    for d in result.designs:
+        c, v = d.controller, d.values
+        gains = f"k={_fmt(c.get('k'))}" if "k" in c else f"a_c={_fmt(c.get('a_c'))}, b_c={_fmt(c.get('b_c'))}"
+        cert = d.certificate.status.value if d.certificate is not None else "none"
+        rows.append([d.source, d.family, d.info.get("reading", d.info.get("role", "")), gains, c.get("tau_a"),
+                     c.get("tau_s"), c.get("tau_c"), v.get("spectral_abscissa"), v.get("delay_margin"),
+                     v.get("delay_margin_scaled"), cert])
+    return rows
+
+
+def render(result, outdir: Path) -> tuple[str, list[str]]:
     """Markdown section and figure files (relative to ``outdir``) of one chapter-3 example.
 
     Parameters
     ----------
     result : ExampleResult
-        From :func:`synth.design.delay.runner.run`.
+        From :func:`synth.design.delay.runner.run` (records, facts, cached artifacts).
     outdir : pathlib.Path
         Figures are written here (created if missing).
-    simulate : bool
-        Include the time-domain simulation (a few seconds per example).
 
     Returns
     -------
@@ -262,52 +207,51 @@ def render(result, outdir: Path, *, simulate: bool = True) -> tuple[str, list[st
     """
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    title = getattr(result.problem, "title", result.name) if result.problem else result.name
-    lim = result.artifacts.get("fundamental_limit")
+    problem = result.problem
+    title = getattr(problem, "title", result.name) if problem else result.name
     md = [f"### {result.name}: {title}", "",
           f"Two notions, never compared with each other: **τ_max** = {_TM}; **margin** = {_DM}, "
           "reported as a total loop delay τa + τs with the artificial delay τc *held* at its design value "
-          "and *scaled* with the loop delays. "
-          + (f"Middleton-Miller limit for finite-dimensional LTI controllers: margin < 2/a = {lim:.4g}." if lim else ""),
-          ""]
-    if result.comparisons:
-        md += ["**Thesis vs synth**", "",
-               _table(["item", "thesis", "synth", "status", "evidence"],
-                      [[c["item"], c["thesis"], c["synth"], c["status"], c["evidence"]] for c in result.comparisons]),
-               ""]
-    rows = []
-    for d in result.designs:
-        gains = f"k={_fmt(d['k'])}" if "k" in d else f"a_c={_fmt(d['a_c'])}, b_c={_fmt(d['b_c'])}"
-        rows.append([d["source"], d["family"], d.get("reading", d.get("role", "")), gains, d["tau_a"], d["tau_s"],
-                     d["tau_c"], d["spectral_abscissa"], d["delay_margin"], d.get("delay_margin_scaled")])
+          "and *scaled* with the loop delays.", ""]
+    delays = {"tau_a": getattr(problem.plant, "tau_a", 0.0), "tau_s": getattr(problem.plant, "tau_s", 0.0),
+              "tau_c": getattr(problem, "tau_c", 0.0)} if problem else {}
+    rows = compare("delay", getattr(problem, "thesis", None), result.designs, result.sweeps, result.facts, delays)
     if rows:
-        md += ["**Certified designs** (abscissa by fresh collocation; margins by synth.verify)", "",
+        md += ["**Thesis vs synth** (statuses: `synth.report.compare`)", "",
+               _table(["where", "item", "thesis", "synth", "status", "evidence"],
+                      [[c.ref, c.item, c.thesis, c.synth, c.label, c.evidence] for c in rows]), ""]
+    if result.designs:
+        md += ["**Designs** (certificate: argument-principle root counts of the closed loop)", "",
                _table(["source", "family", "reading / role", "gains", "τa", "τs", "τc", "abscissa",
-                       "margin (τc held)", "margin (τc scaled)"], rows), ""]
+                       "margin (τc held)", "margin (τc scaled)", "certificate"], _design_rows(result)), ""]
     methods = result.artifacts.get("methods", [])
     if methods:
-        md += ["**Back-ends at the file's delays** (same start; abscissa re-verified)", "",
-               _table(["method", "iterations", "seconds", "verified abscissa", "error"],
-                      [[m["method"], m["iterations"], m["seconds"], m["abscissa"], m["error"]] for m in methods]), ""]
+        md += ["**Back-ends at the file's delays** (same start; an iteration is one accepted step of the method; "
+               "seconds are wall-clock on a shared 2-core machine)", "",
+               _table(["method", "iterations", "seconds", "certified abscissa", "error"],
+                      [[m.get("method"), m.get("iterations"), m.get("seconds"), m.get("abscissa"), m.get("error")]
+                       for m in methods]), ""]
     figs = []
-    for fn in (_roots_figure, _history_figure):
-        f = fn(result, outdir)
+    for fn in (_roots_figure, _simulation_figure):
+        f, text = fn(result, outdir)
         if f:
             figs.append(f)
             md += [f"![{f}]({f})", ""]
-    f, text = _simulation_figure(result, outdir) if simulate else (None, "")
+        if text:
+            md += [text, ""]
+    f = _history_figure(result, outdir)
     if f:
         figs.append(f)
         md += [f"![{f}]({f})", ""]
-    if text:
-        md += [text, ""]
     for name, pts in result.sweeps.items():
         f = _sweep_figure(result, name, pts, outdir)
         figs.append(f)
         md += [f"![{f}]({f})", "",
-               _table(["value", "family", "certified", "τ_max", "failed at", "a_c", "b_c", "k", "abscissa",
-                       "margin (τc held)", "margin (τc scaled)", "s"],
-                      [[p["sweep_value"], p["family"], p["certified"], p["tau_max"], p["t_fail"], p.get("a_c"),
-                        p.get("b_c"), p.get("k"), p["spectral_abscissa"], p["delay_margin"],
-                        p.get("delay_margin_scaled"), p.get("seconds")] for p in pts]), ""]
+               _table(["value", "family", "certificate", "τ_max", "failed at", "a_c", "b_c", "k", "abscissa",
+                       "margin (τc held)", "margin (τc scaled)"],
+                      [[p.info.get("sweep_value"), p.family,
+                        p.certificate.status.value if p.certificate else "none", p.values.get("tau_max"),
+                        p.info.get("t_fail"), p.controller.get("a_c"), p.controller.get("b_c"), p.controller.get("k"),
+                        p.values.get("spectral_abscissa"), p.values.get("delay_margin"),
+                        p.values.get("delay_margin_scaled")] for p in pts]), ""]
     return "\n".join(md), figs

@@ -1,8 +1,9 @@
 """Assembly of ``reports/README.md``, the thesis-vs-synth comparison report.
 
-The report is: a header (synth version, git commit, command, date, machine),
-a summary table over every example built from the ``comparisons`` rows of
-results.json, then one section per example made by the chapter's renderer
+The report is: a header (synth version, inputs commit, command), the verdict
+(:mod:`.verdict`), the status rule (:mod:`.compare`), a summary table of the
+``comparisons`` rows of results.json, the errata and the coverage of the
+thesis (:mod:`.coverage`), then one section per example made by the chapter's renderer
 ``synth.report.ch2.render`` / ``synth.report.ch3.render``
 (``render(result, outdir) -> (markdown, figures)``, ``outdir`` being
 ``reports/figures``).  Sections are cached as ``reports/sections/<name>.md``
@@ -22,28 +23,15 @@ __all__ = ["RENDERERS", "render_section", "summary_table", "assemble", "write_re
 #: problem kind -> module with ``render(result, outdir)``
 RENDERERS = {"uncertain": "synth.report.ch2", "delay": "synth.report.ch3"}
 
-_STATUS = {"reproduced": "reproduced", "differs": "**differs**", "beaten": "**beaten**"}
 
 
-def _cell(x: Any) -> str:
-    if x is None:
-        return "—"
-    if isinstance(x, float):
-        return f"{x:.6g}"
-    if isinstance(x, (list, tuple)):
-        return "[" + ", ".join(_cell(v) for v in x) + "]"
-    return str(x).replace("|", "\\|").replace("\n", " ")
-
-
-def _table(header: list[str], rows: Iterable[list[Any]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(_cell(c) for c in row) + " |" for row in rows]
-    return "\n".join(lines)
+from .fmt import cell as _cell  # noqa: E402  (one rendering of numbers: ∞ and —)
+from .fmt import table as _table  # noqa: E402
 
 
 def _generic_section(entry: Mapping) -> str:
     """Designs as a table, for kinds without a renderer."""
-    keys = ["family", "source", "r_min", "r_max", "spectral_abscissa", "delay_margin"]
+    keys = ["family", "source", "role", "r_min", "r_max", "spectral_abscissa", "delay_margin", "verified"]
     designs = entry.get("designs", [])
     keys = [k for k in keys if any(k in d for d in designs)]
     out = [_table(keys, ([d.get(k) for k in keys] for d in designs))] if designs else ["No designs."]
@@ -103,53 +91,87 @@ def render_section(result: Any, report_dir: str | Path) -> tuple[str, list[str]]
     return body.strip() + "\n", figures
 
 
+def status_rule() -> str:
+    """The one status rule, stated with the tolerances of :mod:`synth.report.compare`."""
+    from . import compare as P
+
+    return "\n".join([
+        "## How statuses are decided",
+        "",
+        "One policy, `synth/report/compare.py`, decides every status below:",
+        "",
+        f"- **reproduced**: synth's certified value rounded to the thesis's printed digits is the thesis's number "
+        f"(tolerance {P.ROUNDING:g} unit of the last printed digit); for a boundary found by a search (a maximal "
+        f"delay), the printed number lies in synth's certified bracket [last certified, first failed]; an exact "
+        f"analytic claim (|r| < 1, τ < 1/a) within a relative {P.EXACT_RTOL:g} (the searches' bracket width).",
+        f"- **beaten**: like with like (same structure, order and criterion), synth is better by more than that "
+        f"tolerance, and still better with a required decay rate (abscissa ≤ -{P.MARGINAL_DECAY:g}); otherwise "
+        f"**differs**, and the evidence says the gain is marginal.",
+        "- **differs**: synth's certified value disagrees and the thesis's statement is not shown wrong by it.",
+        "- **erratum**: the thesis's own statement is wrong -- a certified computation on its own printed numbers "
+        "contradicts it, or its numbers do not add up.",
+        "- **result**: no thesis claim; synth's result only.",
+        "- **inaccurate / failed / uncertified**: the record behind the row has no CERTIFIED certificate; no "
+        "verdict is drawn.",
+        f"- **(marginal)**: the verdict rests on |abscissa| < {P.MARGINAL_DECAY:g} or on a test point at an "
+        f"interval end (within {P.END_RTOL:g}).",
+        "",
+        "∞ is infinity; — means not applicable.",
+    ])
+
+
 def summary_table(doc: Mapping) -> str:
-    """Thesis claim vs synth (verified) for every comparison row of every example."""
+    """Thesis claim vs synth for every comparison row of every example, with the status counts."""
     rows = []
-    counts = {"reproduced": 0, "differs": 0, "beaten": 0}
+    counts: dict[str, int] = {}
     for name, entry in doc.get("examples", {}).items():
         comps = entry.get("comparisons", [])
         if not comps:
-            rows.append([name, "(no comparison rows)", None, None, None, None])
+            rows.append([name, "—", "(no [thesis] table: results only)", "—", "—", "—", "—"])
         for c in comps:
             counts[c["status"]] = counts.get(c["status"], 0) + 1
-            rows.append([name, c["item"], c.get("thesis"), c.get("synth"), _STATUS.get(c["status"], c["status"]),
-                         c.get("evidence")])
-    head = ", ".join(f"{v} {k}" for k, v in counts.items())
-    return f"{head}.\n\n" + _table(["example", "item", "thesis", "synth (verified)", "status", "evidence"], rows)
+            label = c["status"] + (" (marginal)" if c.get("marginal") else "")
+            rows.append([name, c.get("ref") or "—", c["item"], c["thesis"], c["synth"],
+                         f"**{label}**" if c["status"] != "reproduced" else label, c["evidence"]])
+    head = ", ".join(f"{v} {k}" for k, v in sorted(counts.items())) or "no comparison rows"
+    return f"{head}.\n\n" + _table(["example", "where", "item", "thesis", "synth", "status", "evidence"], rows)
 
 
 def _header(doc: Mapping) -> str:
-    m = doc.get("machine", {})
-    pk = m.get("packages", {})
-    versions = ", ".join(f"{k} {v}" for k, v in pk.items() if v)
     return "\n".join([
         "# synth — comparison with the thesis",
         "",
         "Regenerated by `synth reproduce`; do not edit by hand. Every synth number below comes from a design "
         "certified by the independent verifiers (`synth.spectrum`, `synth.verify`); thesis numbers are quoted "
         "for comparison only. Machine-readable: [results.json](results.json) "
-        "([schema](results.schema.json)).",
+        "([schema](results.schema.json)); wall-clock timings and the machine are in `timings.json` "
+        "(not committed: they change on every run); benchmarks: [bench.md](bench.md).",
         "",
-        f"- synth {doc.get('version')}, git commit `{doc.get('git_commit') or 'unknown'}`",
+        f"- synth {doc.get('version')}, inputs at git commit `{doc.get('git_commit') or 'unknown'}`",
         f"- command: `{doc.get('command')}`",
-        f"- generated: {doc.get('generated')}",
-        f"- machine: {m.get('cpu')}, {m.get('cores')} cores ({m.get('usable_cores', '?')} usable), "
-        f"Python {m.get('python')}, {m.get('platform')}",
-        f"- packages: {versions}",
     ])
 
 
 def assemble(doc: Mapping, sections: Mapping[str, str]) -> str:
-    """The full report: header, summary table, then sections grouped by chapter."""
-    parts = [_header(doc), "", "## Summary", "", summary_table(doc)]
+    """The full report: header, verdict, status rule, summary, errata, coverage, then the chapter sections."""
+    from .coverage import coverage_table, errata_section
+    from .verdict import verdict
+
+    parts = [_header(doc), ""]
+    v = verdict(doc)
+    if v:
+        parts += [v]
+    parts += [status_rule(), "", "## Summary", "", summary_table(doc), "", "## Errata", "", errata_section(doc),
+              "", "## Coverage of the thesis", "", coverage_table(doc)]
     if doc.get("crashed"):
         parts += ["", "## Crashed examples", "", "These raised an unexpected exception; they have no results:", ""]
         parts += [f"- `{n}`: {_cell(msg)}" for n, msg in doc["crashed"].items()]
     chapters = (("uncertain", "## Chapter 2 — tolerable uncertainty bounds"),
-                ("delay", "## Chapter 3 — feedback delays"))
-    for kind, heading in chapters:
-        names = [n for n, e in doc.get("examples", {}).items() if e.get("kind") == kind]
+                ("delay", "## Chapter 3 — feedback delays"), ("dde", "## Delay systems (analysis)"))
+    known = {k for k, _ in chapters}
+    others = [n for n, e in doc.get("examples", {}).items() if e.get("kind") not in known]
+    for kind, heading in chapters + ((None, "## Other problems"),):
+        names = ([n for n, e in doc.get("examples", {}).items() if e.get("kind") == kind] if kind else others)
         if names:
             parts += ["", heading]
             for n in names:

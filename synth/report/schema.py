@@ -89,7 +89,7 @@ def build_schema() -> dict:
     example = {
         "type": "object", "required": ["title", "kind", "designs", "sweeps", "facts", "comparisons"],
         "properties": {
-            "title": {"type": "string"}, "kind": {"type": ["string", "null"]},
+            "title": {"type": "string"}, "kind": {"enum": ["uncertain", "delay", "dde", None]},
             "designs": {"type": "array", "items": {"$ref": "#/$defs/design"}},
             "sweeps": {"type": "object", "additionalProperties": {"type": "array", "items": {"$ref": "#/$defs/design"}}},
             "facts": {"type": "object", "description": "named analysis results that are not designs"},

@@ -1,0 +1,120 @@
+"""Coverage of the thesis and its errata.
+
+:data:`COVERAGE` lists every numbered example, figure (2.1-2.6, 3.1-3.16),
+algorithm and remark of the thesis and its quantitative sentences; each maps
+to comparison rows of results.json (``(example, text that the row's ref or
+item contains)``) or says why it is out of scope.  :data:`TEXT_ERRATA` are
+errors visible in the thesis's text itself (evidence: the quoted text);
+every other erratum is a comparison row with status ``erratum``, whose
+evidence is a certified computation.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+from .fmt import table
+
+__all__ = ["COVERAGE", "TEXT_ERRATA", "coverage_table", "errata_section"]
+
+_FIG = "figure in the section"
+#: (thesis item, [(example, needle), ...], sentence when no row matches / what else covers it)
+COVERAGE: list[tuple[str, list[tuple[str, str]], str]] = [
+    ("Algorithm 2.1 (conditions of the method of contradiction)", [("ex2_1", "Algorithm 2.1"), ("ex2_2", "Algorithm 2.1")], ""),
+    ("Remark 2.1 (static bound formula)", [("ex2_1", "Remark 2.1"), ("ex2_2", "Remark 2.1")], ""),
+    ("Note: controllable canonical form (Sec. 2.3.1)", [], "out of scope: a hedged remark ('may not be possible') "
+     "with no example or number to check"),
+    ("Lemma 2.1", [("ex2_1", "Lemma 2.1"), ("ex2_2", "Lemma 2.1"), ("ex2_3", "Lemma 2.1")],
+     "used as the verifier of every chapter-2 interval (tests check it against eigenvalues)"),
+    ("Example 2.1, static limit |r| < 1", [("ex2_1", "static feedback")], ""),
+    ("Example 2.1, controller (2.25) and its interval", [("ex2_1", "(2.25)")], ""),
+    ("Fig. 2.1", [("ex2_1", "Fig. 2.1")], ""), ("Fig. 2.2", [("ex2_1", "Fig. 2.2")], ""),
+    ("Example 2.2, static limit |r| < 1", [("ex2_2", "static feedback")], ""),
+    ("Example 2.2, controller (2.29) and its interval", [("ex2_2", "(2.29)")], ""),
+    ("Fig. 2.3", [("ex2_2", "Fig. 2.3")], ""), ("Fig. 2.4", [("ex2_2", "Fig. 2.4")], ""),
+    ("Example 2.3, static limit |r| < 1", [("ex2_3", "static feedback")], ""),
+    ("Example 2.3, controller (2.32) and its interval", [("ex2_3", "(2.32)")], ""),
+    ("Fig. 2.5", [("ex2_3", "Fig. 2.5")], ""), ("Fig. 2.6", [("ex2_3", "Fig. 2.6")], ""),
+    ("Dynamic feedback improves the bound (Sec. 2.4, conclusions)", [("ex2_1", "order 1"), ("ex2_2", "order 1"),
+                                                                    ("ex2_3", "order 1")], ""),
+    ("Figs. 3.1, 3.2 (block diagrams), Fig. 3.3 (flow diagram)", [], "out of scope: diagrams, no data"),
+    ("Example 3.1 (FST margin 0.4839; τ < 1/a)", [("ex3_1", "")], ""),
+    ("Example 3.2 (dynamic (3.6), Case I, τ = 0.5)", [("ex3_2", "")], ""),
+    ("Example 3.3 (dynamic (3.6), Case II, τ = 0.25)", [("ex3_3", "")], ""),
+    ("Example 3.4 (artificial delay, τ = 0.3565, τ_total = 0.7130)", [("ex3_4", "printed gains"), ("ex3_4", "maximal")], ""),
+    ("'nearly 40 % enhancement' (Sec. 3.3.4)", [("ex3_4", "enhancement")],
+     "pending: needs [thesis] enhancement_pct = 40 in problems/ex3_4.toml; the verdict states the measured ratio"),
+    ("Remark 3.1 (eigenvalues of A_d)", [], "out of scope: a qualitative explanation, not a result"),
+    ("Algorithm 3.1 (continuous pole placement)", [("ex3_4", "")],
+     "implemented as back-end 'cpp'; compared with the other back-ends in the ex3_4/ex3_5/ex3_6 sections"),
+    ("Remark 3.2 (step proportional to the rightmost real part)", [], "out of scope: advice on convergence speed"),
+    ("Figs. 3.4-3.6 (roots before/during/after)", [("ex3_4", "")], _FIG + " ex3_4 (roots figure)"),
+    ("Fig. 3.7 (convergence, equal delays)", [("ex3_4", "")], _FIG + " ex3_4 (back-end convergence)"),
+    ("Fig. 3.8 (simulation at τ_total = 0.7130)", [("ex3_4", "")], _FIG + " ex3_4 (simulation)"),
+    ("Fig. 3.9 (divergence at τ = 0.3566)", [("ex3_4", "maximal delay")], "the failure point of the maximal-delay search"),
+    ("Fig. 3.10 (τ_max vs a)", [("ex3_4", "fig3_10")], ""),
+    ("Fig. 3.11 (τa vs τs)", [("ex3_5", "fig3_11")], ""),
+    ("τc = τa gives the same plot as τc = τs (Sec. 3.5.2)", [("ex3_5", "symmetry")],
+     "not yet checked: needs a sweep with τc = τa from the chapter-3 runner"),
+    ("τ_total 1.0640 (text) vs 1.0720 (captions)", [("ex3_5", "stated total")], ""),
+    ("'almost twice' the static delay (Sec. 3.5.2, conclusions)", [("ex3_5", "static supremum")],
+     "pending: needs [thesis] ratio_to_static = 2 in problems/ex3_5.toml; the verdict states the measured totals"),
+    ("Figs. 3.12, 3.13 ('near about 64 iterations', simulation)", [("ex3_5", "")],
+     _FIG + " ex3_5 (back-end table: iterations per method)"),
+    ("Fig. 3.14 (τa vs τc, peak near τc = 0.49)", [("ex3_6", "Fig. 3.14")], ""),
+    ("Example 3.6, Figs. 3.15, 3.16 ('after an iteration of 70', gains [-10.4469 -5.2229])",
+     [("ex3_6", "printed gains")], ""),
+    ("Appendix A.1 (FST delay margin)", [("ex3_1", "delay margin")], ""),
+    ("Appendix C (gain conventions C.1-C.3)", [("ex3_4", "printed gains"), ("ex3_6", "printed gains")], ""),
+]
+
+#: errors in the thesis's text itself: (where, what is wrong, evidence)
+TEXT_ERRATA = [
+    ("Example 2.3, text before Fig. 2.5", "'stable at r = 0, 0.9 and 1 but unstable for a chosen r ≥ 1' "
+     "contradicts itself at r = 1", "the sentence as printed; synth's best static gain has r = 1 at its interval end"),
+    ("Sec. 3.5.3, before (3.32)", "'The characteristics equation of the closed loop system (3.17)' refers to the "
+     "equal-delay system; the equation is that of (3.31)", "equation numbers as printed"),
+    ("Example 3.6, text before Fig. 3.15", "'τ_d = 0.25': no τ_d is defined; τ_s is meant",
+     "Example 3.6 and Appendix C.3 use τ_s (0.25 in the text, 0.2565 in the code)"),
+    ("Fig. 3.10 text", "'the maximum tolerable delay (τ_total) ... is 0.7130, when a is 1': τ_total at a = 1 "
+     "would be about 1.43; 0.7130 is the per-delay τ plotted in Fig. 3.10",
+     "the ex3_4 fig3_10 row: certified per-delay τ at a = 1"),
+]
+
+
+def _rows_for(doc: Mapping[str, Any], needles) -> list[dict]:
+    out = []
+    for name, needle in needles:
+        for c in doc.get("examples", {}).get(name, {}).get("comparisons", []):
+            if needle in c.get("ref", "") or needle in c.get("item", ""):
+                out.append(c)
+    return out
+
+
+def coverage_table(doc: Mapping[str, Any]) -> str:
+    """Thesis item -> statuses of its rows (counts), or the sentence saying why none."""
+    rows = []
+    for item, needles, note in COVERAGE:
+        found = _rows_for(doc, needles)
+        counts: dict[str, int] = {}
+        for c in found:
+            key = c["status"] + (" (marginal)" if c.get("marginal") else "")
+            counts[key] = counts.get(key, 0) + 1
+        where = ", ".join(sorted({n for n, _ in needles if doc.get("examples", {}).get(n)}))
+        status = ", ".join(f"{v} {k}" for k, v in sorted(counts.items())) if counts else "—"
+        rows.append([item, where or "—", status, note])
+    return table(["thesis item", "examples", "rows (status)", "note"], rows)
+
+
+def errata_section(doc: Mapping[str, Any]) -> str:
+    """Every erratum: computed ones (status ``erratum``, with their evidence) and the text errata."""
+    rows = []
+    for name, e in doc.get("examples", {}).items():
+        for c in e.get("comparisons", []):
+            if c["status"] == "erratum":
+                rows.append([name, c["ref"] or "—", f"{c['item']}: thesis {c['thesis']}, computed {c['synth']}",
+                             c["evidence"]])
+    rows += [["text", where, what, ev] for where, what, ev in TEXT_ERRATA]
+    return ("Places where the thesis's own statement is wrong. Computed errata rest on a certified computation "
+            "with the thesis's own printed numbers; text errata quote the text.\n\n"
+            + table(["example", "where", "what", "evidence"], rows))

@@ -1,0 +1,127 @@
+"""The verdict that opens the report: the thesis's question answered with numbers from results.json.
+
+Every number here is read from the results document (records by
+``role``, facts by name); a sentence whose numbers are missing is left out,
+never filled with a guess.  Headlines are stated both with bare stability
+(abscissa < 0) and, where the runner searched it, with a required decay
+rate.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+from .compare import MARGINAL_DECAY
+from .fmt import num
+
+__all__ = ["verdict"]
+
+
+def _recs(doc, name, role=None, decay=None):
+    out = []
+    for d in doc.get("examples", {}).get(name, {}).get("designs", []):
+        if role is not None and d.get("role") != role:
+            continue
+        if decay is not None and bool(d.get("required_decay")) != decay:
+            continue
+        out.append(d)
+    return out
+
+
+def _first(doc, name, role, decay=False):
+    got = _recs(doc, name, role, decay)
+    return got[0] if got else None
+
+
+def _ch2(doc) -> list[str]:
+    out = []
+    for name, e in doc.get("examples", {}).items():
+        if e.get("kind") != "uncertain":
+            continue
+        st = _first(doc, name, "best-static")
+        lim = e.get("facts", {}).get("static_limit")
+        dyn = {}
+        for d in _recs(doc, name, "dynamic"):
+            if d.get("verified"):
+                o = int(d.get("order", 0))
+                dyn[o] = max(dyn.get(o, 0.0), d.get("symmetric_bound") or 0.0)
+        limits = {int(k): v for k, v in (e.get("facts", {}).get("order_limits") or {}).items()}
+        parts = []
+        if st is not None:
+            lp = lim.get("value") if isinstance(lim, Mapping) else lim
+            proof = (" (proven: no static gain exceeds it, LP on the characteristic coefficients)"
+                     if isinstance(lim, Mapping) and lim.get("exact") else
+                     f" (LP bound {num(lp)} is only a necessary condition here)" if lp is not None else "")
+            parts.append(f"static feedback tolerates |r| < {num(st.get('symmetric_bound'))}{proof}")
+        if dyn:
+            parts.append("dynamic feedback reaches " + ", ".join(
+                f"{num(v, 4)} at order {o}" + (f" (of at most {num(limits[o], 4)})" if o in limits else "")
+                for o, v in sorted(dyn.items())))
+        if parts:
+            out.append(f"- **{name}**: " + "; ".join(parts) + ".")
+    if out:
+        out.append("- Every dynamic bound is a supremum approached with growing gains (largest |entry| in the "
+                   "sections); the order limits are upper bounds for *any* controller of that order.")
+    return out
+
+
+def _total(d: Mapping) -> float:
+    return float(d.get("tau_a", 0) or 0) + float(d.get("tau_s", 0) or 0)
+
+
+def _ch3(doc) -> list[str]:
+    out = []
+    s = _first(doc, "ex3_1", "max-known-delay")
+    if s is not None:
+        out.append(f"- **Static feedback, known delay**: stabilizable for τ < 1/a = {num(1 / s['a'])} only "
+                   f"(certified up to {num(s['tau_max'])}, failure at {num(s.get('t_fail'))}; a supremum, "
+                   f"not attained).")
+    dyn = [(n, _first(doc, n, "max-known-delay")) for n in ("ex3_2", "ex3_3")]
+    dyn = [(n, d) for n, d in dyn if d is not None]
+    if dyn:
+        out.append("- **Conventional dynamic controller (3.6), known delay**: total loop delay "
+                   + ", ".join(f"{num(_total(d), 4)} ({n})" for n, d in dyn)
+                   + " -- nothing beyond 1/a; the gains grow without bound as it is approached "
+                   + "(|b_c| = " + ", ".join(num(abs(d.get('b_c', 0)), 3) for _, d in dyn) + ").")
+    m, r = _first(doc, "ex3_4", "max-known-delay"), _first(doc, "ex3_4", "max-known-delay", decay=True)
+    if m is not None:
+        a = float(m["a"])
+        txt = (f"- **Artificial-delay controller (3.11), equal delays**: per-leg delay from 1/(2a) = {num(0.5 / a)} "
+               f"(static) to {num(m['tau_max'], 4)} = {num(m['tau_max'] * a, 4)}/a, i.e. a total loop delay "
+               f"τa + τs = {num(_total(m), 4)} (abscissa {num(m.get('spectral_abscissa'), 2)})")
+        if r is not None:
+            txt += (f"; with abscissa ≤ -{num(r['required_decay'])}: {num(r['tau_max'], 4)} per leg "
+                    f"(total {num(_total(r), 4)})")
+        out.append(txt + ".")
+    m5, r5 = _first(doc, "ex3_5", "max-known-delay"), _first(doc, "ex3_5", "max-known-delay", decay=True)
+    if m5 is not None:
+        txt = (f"- **Unequal delays (τc = τs)**: at τa = {num(m5['tau_a'])} synth certifies τs up to "
+               f"{num(m5['tau_s'], 4)} (total {num(_total(m5), 4)}) but only with abscissa "
+               f"{num(m5.get('spectral_abscissa'), 2)}")
+        if r5 is not None:
+            txt += f"; with abscissa ≤ -{num(r5['required_decay'])} τs reaches {num(r5['tau_s'], 4)}"
+        out.append(txt + ".")
+    if m is not None:
+        out.append(f"- **The other delay notion (delay margin: gains fixed, every delay in [0, τ̄])**: the ex3_4 "
+                   f"design at its maximal delay has margin {num(m.get('delay_margin'))} with τc held at its design "
+                   f"value and {num(m.get('delay_margin_scaled'), 4)} (total) when τc is scaled with the loop delays.")
+    return out
+
+
+def verdict(doc: Mapping[str, Any]) -> str:
+    """The Markdown verdict section (empty when results.json has no thesis example)."""
+    ch2, ch3 = _ch2(doc), _ch3(doc)
+    if not ch2 and not ch3:
+        return ""
+    parts = ["## Verdict", "",
+             "Does dynamic state feedback tolerate more than static feedback? Answered from results.json "
+             "(every number certified; 'a supremum' means not attained):", ""]
+    if ch2:
+        parts += ["**Uncertainty (chapter 2)** -- largest symmetric interval |r| < R:", ""] + ch2 + [""]
+    if ch3:
+        parts += ["**Feedback delay (chapter 3)**:", ""] + ch3 + [""]
+    parts += ["Caveats a referee would raise: designs at a supremum need unbounded gains; the optimal "
+              "artificial-delay designs carry a root at or near s = 0, so 'stable' there means decay rates of "
+              f"1e-7..1e-3; a thesis result is called *beaten* only if synth also beats it with abscissa ≤ "
+              f"-{num(MARGINAL_DECAY)}.", ""]
+    return "\n".join(parts)
