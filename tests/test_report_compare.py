@@ -1,0 +1,156 @@
+"""The one status policy (synth.report.compare) on hand-made records, facts and [thesis] tables."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from synth.records import DesignRecord
+from synth.report.compare import MARGINAL_DECAY, Comparison, compare, round_agrees, unit
+from synth.verify.certificate import Certificate, Status
+
+
+def cert(value, status=Status.CERTIFIED, kind="delay-loop"):
+    return Certificate(kind, status, value, "hand-made", {"stable": value is not None and value < 0})
+
+
+def delay_rec(role, tau_max=None, alpha=-0.1, status=Status.CERTIFIED, **info):
+    ctrl = {"a": 2.0, "b": 1.0, "a_c": -6.97, "b_c": -13.9, "tau_a": 0.348, "tau_s": tau_max or 0.5, "tau_c": 0.5}
+    vals = {"spectral_abscissa": alpha}
+    if tau_max is not None:
+        vals["tau_max"] = tau_max
+    return DesignRecord("artificial-delay", "synth" if role != "thesis-printed" else "thesis", ctrl, vals,
+                        cert(alpha, status), {"role": role, **info})
+
+
+def by_item(rows, text):
+    got = [r for r in rows if text in r.item]
+    assert got, [r.item for r in rows]
+    return got
+
+
+def test_printed_digits_rule():
+    assert unit(0.3565) == pytest.approx(1e-4) and unit(40) == 10.0 and unit(0.2) == pytest.approx(0.1)
+    assert round_agrees(0.2036, 0.2) and not round_agrees(0.1425, 0.15) and round_agrees(1.17093, 1.1709)
+    assert not round_agrees(0.9974, 1.0, decimals=3)
+
+
+def test_no_thesis_table_gives_no_rows():
+    assert compare("delay", {}, [delay_rec("min-abscissa")]) == []
+    assert compare("uncertain", None, []) == []
+
+
+def test_beaten_only_with_the_decay_requirement():
+    th = {"max_delay": 0.724}
+    main = delay_rec("max-known-delay", 0.8452, alpha=-5e-7, t_fail=0.8453)
+    low = delay_rec("max-known-delay", 0.639, alpha=-0.0100, t_fail=0.6391, required_decay=MARGINAL_DECAY)
+    row = by_item(compare("delay", th, [main, low]), "largest delay along the ray")[0]
+    assert row.status == "differs" and row.marginal and "not beaten with a decay requirement" in row.evidence
+    high = delay_rec("max-known-delay", 0.80, alpha=-0.0100, t_fail=0.8001, required_decay=MARGINAL_DECAY)
+    row = by_item(compare("delay", th, [main, high]), "largest delay along the ray")[0]
+    assert row.status == "beaten" and not row.marginal
+    # a claim inside the certified bracket is reproduced, above it differs
+    inside = delay_rec("max-known-delay", 0.35653, t_fail=0.35661)
+    assert by_item(compare("delay", {"max_delay": 0.3565}, [inside]), "along the ray")[0].status == "reproduced"
+    assert by_item(compare("delay", {"max_delay": 0.45}, [inside]), "along the ray")[0].status == "differs"
+
+
+def test_status_needs_a_certified_record():
+    th = {"max_delay": 0.3565}
+    for status in (Status.INACCURATE, Status.FAILED):
+        rec = delay_rec("max-known-delay", 0.35653, t_fail=0.35661, status=status)
+        assert by_item(compare("delay", th, [rec]), "along the ray")[0].status == status.value
+    bare = DesignRecord("static", "synth", {"a": 2.0}, {"tau_max": 0.3565}, None,
+                        {"role": "max-known-delay", "t_fail": 0.3566})
+    assert by_item(compare("delay", th, [bare]), "along the ray")[0].status == "uncertified"
+
+
+def test_printed_gains_unstable_is_an_erratum_and_marginal_is_named():
+    th = {"designs": [{"reading": "as printed"}, {"reading": "swapped"}]}
+    rows = compare("delay", th, [delay_rec("thesis-printed", alpha=2.27, reading="as printed"),
+                                 delay_rec("thesis-printed", alpha=-3.8e-4, reading="swapped")])
+    printed, swapped = by_item(rows, "as printed")[0], by_item(rows, "swapped")[0]
+    assert printed.status == "erratum" and not printed.marginal
+    assert swapped.status == "reproduced" and swapped.marginal and swapped.label == "reproduced (marginal)"
+
+
+def test_stated_totals_must_add_up():
+    rows = compare("delay", {"tau_total_text": 1.0640, "tau_total_caption": 1.0720}, [],
+                   delays={"tau_a": 0.348, "tau_s": 0.724})
+    assert [r.status for r in rows] == ["erratum", "reproduced"]
+
+
+def test_sweep_point_rounding_and_tau_total_label():
+    def point(value, tau, fail, family="static"):
+        return DesignRecord(family, "synth", {"a": value, "b": 1.0, "tau_a": tau, "tau_s": tau, "tau_c": 0.0},
+                            {"tau_max": tau, "spectral_abscissa": -1e-3}, cert(-1e-3),
+                            {"role": "max-known-delay", "sweep": "fig3_10", "sweep_value": value, "t_fail": fail})
+    pts = {"fig3_10": [point(3.5, 0.14247, 0.14320), point(1.0, 0.71284, 0.71346, "artificial-delay")]}
+    th = {"sweep_points": [{"family": "static", "variable": "a", "value": 3.5, "tau_max": 0.15},
+                           {"family": "artificial-delay", "variable": "a", "value": 1.0, "tau_max": 0.7130,
+                            "quantity": "tau_total"}]}
+    rows = compare("delay", th, [], pts)
+    assert rows[0].status == "differs"  # 0.1425 does not round to "near 0.15"
+    assert rows[1].status == "erratum" and "per-delay" in rows[1].evidence
+
+
+def test_fig3_14_peak_under_both_readings():
+    def point(tc, hi, first):
+        return DesignRecord("artificial-delay", "synth", {"tau_a": hi, "tau_s": 0.25, "tau_c": tc},
+                            {"tau_max": hi, "spectral_abscissa": -1e-3}, cert(-1e-3),
+                            {"role": "max-known-delay", "sweep_value": tc, "windows": [[0.05, first, first + 1e-3],
+                                                                                        [first + 0.1, hi, hi + 1e-3]]})
+    pts = [point(0.4, 0.50, 0.50), point(0.49, 0.59, 0.59), point(0.6, 0.70, 0.30), point(0.7, 0.80, 0.20)]
+    rows = compare("delay", {"fig3_14_peak_tau_c": 0.49}, [], {"fig3_14": pts})
+    windows, procedure = rows
+    assert windows.status == "differs" and windows.synth_value == 0.7
+    assert procedure.status == "reproduced" and procedure.synth_value == 0.49
+
+
+def _unc(role, r_min, r_max, order=0, status=Status.CERTIFIED, **info):
+    fam = "dynamic" if role in ("dynamic", "thesis-printed") else ("quadratic" if role == "quadratic" else "static")
+    return DesignRecord(fam, "thesis" if role == "thesis-printed" else "synth", {"order": order, "Dc": [[1.0]]},
+                        {"r_min": r_min, "r_max": r_max, "symmetric_bound": min(-r_min, r_max)},
+                        Certificate("uncertain-interval", status, min(-r_min, r_max), "hand-made"),
+                        {"role": role, **info})
+
+
+def test_chapter2_like_with_like_and_errata():
+    th = {"static_limit": 1.0, "algorithm21_applies": True, "static_test_points": [0.0, 1.0, 1.1],
+          "figures": ["Fig. 2.1", "Fig. 2.2"], "dynamic_test_points": [1.11],
+          "designs": [{"family": "dynamic", "order": 1, "equation": "(2.32)", "r_min": -21.3666, "r_max": 1.6698}]}
+    recs = [_unc("best-static", -1.0, 1.0), _unc("quadratic", -0.9974, 0.9974),
+            _unc("thesis-printed", -math.inf, 0.2408, 1, equation="(2.32)"),
+            _unc("dynamic", -1.70, 1.6953, 1), _unc("dynamic", -1.70, 1.6953, 2)]
+    facts = {"algorithm21": {"applies": False, "conditions": {"1": True, "2_a4_eq_1": False}},
+             "remark21_bound": {"signed": -1.0}, "static_limit": {"value": 1.0, "exact": True},
+             "order_limits": {"1": 3.0, "2": 5.0}}
+    rows = compare("uncertain", th, recs, facts=facts)
+    status = {r.item: r.status for r in rows}
+    assert status["Algorithm 2.1 (method of contradiction) applies"] == "erratum"
+    assert status["Remark 2.1 static bound (formula)"] == "erratum"
+    assert status["static feedback: largest symmetric bound |r| < R"] == "reproduced"
+    quad = by_item(rows, "quadratic")[0]
+    assert quad.status == "result" and quad.thesis_value is None  # the thesis ran no LMI
+    assert status["printed controller (2.32): Lemma 2.1 interval"] == "erratum"
+    end = by_item(rows, "static gain at r = 1")[0]
+    assert end.marginal and end.status == "differs"  # r = 1 is the interval end: not "stable"
+    assert by_item(rows, "(2.32) at r = 1.11")[0].status == "erratum"
+    assert status["best certified dynamic controller of order 1"] == "beaten"
+    assert status["best certified dynamic controller of order 2"] == "result"  # not compared with order 1
+
+
+def test_comparison_json_round_trip_with_infinity():
+    c = Comparison("x", "y", "1", "∞", "differs", "e", synth_value=math.inf)
+    d = c.to_json()
+    assert d["synth_value"] is None and d["synth_value_infinite"] == 1
+    assert Comparison.from_json(d) == c
+    with pytest.raises(ValueError, match="status must be one of"):
+        Comparison("x", "y", "1", "2", "better", "e")
+
+
+def test_a_test_point_at_an_interval_end_is_never_reproduced():
+    th = {"test_points": [{"controller": "static", "r": -1.0, "stable": False, "ref": "Fig. 2.1"}]}
+    row = compare("uncertain", th, [_unc("best-static", -1.0, 1.0)])[0]
+    assert row.marginal and row.status == "differs" and "end" in row.evidence
