@@ -33,7 +33,7 @@ dB = [[1.0], [0.0]]
 method = "fake"
 
 [thesis]
-static_limit = 1.0
+r_max = 1.0
 """
 
 DELAY_TOML = """\

@@ -40,8 +40,8 @@ def one_line_error(err: str) -> str:
 # ----------------------------------------------------------------------------- solve
 
 
-def test_solve_summary_and_json(fake_runner, write_problem, capsys):
-    path = write_problem("ex_cli")
+def test_solve_summary_and_json(fake_runner, write_problem, texts, capsys):
+    path = write_problem("ex_cli", text=texts.uncertain.replace("r_max = 1.0", "static_limit = 1.0"))
     code, out, err = run(["solve", path], capsys)
     assert code == 0, err
     assert "ex_cli: Fake uncertain example (kind uncertain)" in out
@@ -137,8 +137,9 @@ def test_console_entry_point_subprocess(tmp_path):
 # ----------------------------------------------------------------------------- reproduce
 
 
-def test_reproduce_writes_results_report_and_merges(fake_runner, fake_renderers, write_problem, tmp_path, capsys):
-    write_problem("ex_a")
+def test_reproduce_writes_results_report_and_merges(fake_runner, fake_renderers, write_problem, texts, tmp_path,
+                                                    capsys):
+    write_problem("ex_a", text=texts.uncertain.replace("r_max = 1.0", "static_limit = 1.0"))
     pdir = write_problem("ex_b", kind="delay").parent
     out = tmp_path / "reports"
     code, stdout, err = run(["reproduce", "--problems", pdir, "--out", out], capsys)
@@ -287,3 +288,51 @@ def test_sweep_fallback_items_interface(monkeypatch, capsys):
     mod.run_point = lambda item: _point(tau_a=-1.0)
     code, _, err = run(["sweep", "fig3_14"], capsys)
     assert code == 70 and "violates its schema at examples/fig3_14/sweeps/fig3_14/0/tau_a" in err
+
+
+# ----------------------------------------------------------------------------- options, analyze, progress
+
+
+def test_options_lists_every_declared_option(capsys):
+    from synth import problems
+
+    code, out, _ = run(["options", "delay"], capsys)
+    assert code == 0 and "| option | type | default | choices | meaning |" in out
+    declared = problems.runner_for("delay").OPTIONS
+    assert all(f"| {name} | {typ.__name__} |" in out for name, (typ, *_rest) in declared.items())
+    code, _, err = run(["options", "chapter9"], capsys)
+    assert code == 1 and "kind must be one of" in one_line_error(err)
+
+
+def test_analyze_prints_certificates_and_json(monkeypatch, tmp_path, capsys):
+    import synth.problems
+
+    class Result:
+        def to_json(self):
+            return {"spectral_abscissa": -0.5, "delay_margin": None, "delay_margin_infinite": 1, "s_max": 4.0,
+                    "roots": [{"re": -0.5, "im": 1.0}],
+                    "windows": [{"lo": 0.0, "hi": 1.2, "certificate": {"kind": "w", "status": "certified",
+                                                                       "message": "ends certified"}}]}
+
+    problem = types.SimpleNamespace(kind="dde", name="dde1", title="T", system=object(), synthesis={"s_max": 4.0})
+    monkeypatch.setattr(synth.problems, "load_problem", lambda path: problem)
+    mod = types.ModuleType("synth.verify.windows")
+    mod.analyze_delay_system = lambda system, *, s_max, count=6: Result()
+    monkeypatch.setitem(sys.modules, "synth.verify.windows", mod)
+    code, out, err = run(["analyze", tmp_path / "dde1.toml"], capsys)
+    assert code == 0, err
+    assert "delay margin: ∞" in out and "(0, 1.2)  [certified]" in out and "status: ok" in out
+    code, out, _ = run(["analyze", tmp_path / "dde1.toml", "--json"], capsys)
+    assert code == 0 and json.loads(out)["windows"][0]["hi"] == 1.2
+    problem.kind = "delay"
+    code, _, err = run(["analyze", tmp_path / "dde1.toml"], capsys)
+    assert code == 1 and "must be 'dde'" in one_line_error(err)
+
+
+def test_progress_lines_without_a_terminal(capsys):
+    from synth.executors import SerialExecutor
+
+    assert SerialExecutor().map(abs, [-1, -2], progress=True, desc="work") == [1, 2]
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert [line.split(" (")[0] for line in lines] == ["work: 1/2 done", "work: 2/2 done"]
+    assert all(line.endswith(" s)") for line in lines)

@@ -236,3 +236,42 @@ def test_validate_example_names_the_example():
         validate_example("ex2_1", entry)
     with pytest.raises(ResultsSchemaError, match=r"'facts' is a required property"):
         validate_example("x", {k: v for k, v in _doc()["examples"]["ex2_1"].items() if k != "facts"})
+
+
+def test_inputs_commit_survives_committing_the_reports(tmp_path):
+    import subprocess
+
+    from synth.report.results import inputs_commit, results_current
+
+    git = lambda *a: subprocess.run(["git", *a], cwd=tmp_path, check=True, capture_output=True, text=True)  # noqa: E731
+    git("init", "-q")
+    git("config", "user.email", "t@example.invalid")
+    git("config", "user.name", "t")
+    (tmp_path / "problems").mkdir()
+    (tmp_path / "problems" / "p.toml").write_text("name = 'p'\n")
+    git("add", ".")
+    git("commit", "-qm", "inputs")
+    head = git("rev-parse", "HEAD").stdout.strip()
+    doc = {"git_commit": inputs_commit(tmp_path)}
+    assert doc["git_commit"] == head
+    (tmp_path / "reports").mkdir()
+    (tmp_path / "reports" / "results.json").write_text("{}")
+    git("add", ".")
+    git("commit", "-qm", "reports")  # HEAD moves, the inputs do not
+    assert git("rev-parse", "HEAD").stdout.strip() != head and results_current(doc, tmp_path)
+    (tmp_path / "problems" / "p.toml").write_text("name = 'q'\n")
+    assert inputs_commit(tmp_path) == head + "+dirty" and not results_current(doc, tmp_path)
+
+
+def test_reproduce_twice_gives_identical_files(fake_runner, fake_renderers, write_problem, tmp_path, capsys):
+    from synth import cli
+
+    pdir = write_problem("ex_a").parent
+    out = tmp_path / "reports"
+    first = {}
+    for _ in range(2):
+        assert cli.main(["reproduce", "--problems", str(pdir), "--out", str(out), "--no-progress"]) == 0
+        now = {f: (out / f).read_bytes() for f in ("results.json", "README.md", "results.schema.json")}
+        assert not first or now == first
+        first = now
+    capsys.readouterr()

@@ -131,6 +131,16 @@ def _fmt(x: Any) -> str:
     return str(x).replace("|", "\\|")
 
 
+#: what one "iteration" counts, per method (the benchmark tables' ``iterations`` column)
+ITERATIONS = {
+    "casadi (chapter 3)": "outer trust-region iterations, one NLP solve each, per start",
+    "nelder-mead": "evaluations of the spectral abscissa (function evaluations, not simplex steps)",
+    "bfgs": "BFGS iterations (one line search each) plus gradient-sampling iterations",
+    "cpp": "continuous pole placement steps (one gain update from the root sensitivities, Algorithm 3.1)",
+    "LMI (chapter 2)": "conic-solver iterations summed over the bisection's SDP solves (`solves` counts the solves)",
+}
+
+
 def bench_markdown(report: BenchReport, *, command: str = "synth bench") -> str:
     """``bench.md``: machine, then one table per piece (columns = union of row keys)."""
     m = report.machine
@@ -146,6 +156,11 @@ def bench_markdown(report: BenchReport, *, command: str = "synth bench") -> str:
         f"- BLAS: {blas.get('library')}; threads: "
         + ", ".join(f"{k}={blas.get(k)}" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")),
         f"- packages: {pk}",
+        "- the machine is shared (2 cores, several jobs): absolute times are noisy; compare ratios of rows "
+        "measured side by side in one run",
+        "",
+        "**Definitions.** `repeats`: how many times each case was run (median_s / min_s over them). "
+        + " ".join(f"`iterations` ({k}): {v}." for k, v in ITERATIONS.items()),
         "",
     ]
     for name, rows in report.pieces.items():
