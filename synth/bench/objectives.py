@@ -1,0 +1,112 @@
+"""Benchmark of the ``"max-delay-margin"`` objective (:func:`synth.design.objectives.maximize_delay_margin`).
+
+Rows (``run(repeats=...) -> list[dict]``, ``times`` in seconds):
+
+* ``dm_scalar`` -- ``x' = a x + u(t - tau)`` (``1/(s - a)`` with input delay),
+  ``a in {1, 2}``: static gain and first-order biproper controller, with
+  and without a decay requirement, for several gain bounds ``max_gain``;
+  the certified margin ``tau_bar`` beside ``1/a`` (static supremum) and
+  ``2/a`` (Middleton & Miller 2007: no finite-dimensional LTI controller
+  reaches it), as ``a tau_bar / 2``.
+* ``dm_mimo`` -- a 3-state, 2-input unstable plant with input delay: static
+  and order-1 controllers.
+
+Each dynamic search starts from the static optimum of the same row (``Dc = K``,
+``Ac = -1``, ``Bc``, ``Cc`` small).  ``python -m synth.bench.objectives``
+prints the table.  Benchmarks measure; tests check: nothing is asserted.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..controllers import DynamicController, StaticGain
+from ..design.objectives import maximize_delay_margin
+from ..systems import DelayedFeedbackPlant
+
+__all__ = ["run", "mimo_plant"]
+
+GAINS = (2.0, 5.0, 10.0, 20.0, 50.0)
+QUICK_GAINS = (5.0, 20.0)
+
+
+def mimo_plant() -> DelayedFeedbackPlant:
+    """``n = 3``, ``m = 2``, eigenvalues ``0.5, 0.2, -1`` (two unstable), input delay."""
+    A = [[0.5, 1.0, 0.0], [0.0, 0.2, 1.0], [0.0, 0.0, -1.0]]
+    B = [[0.0, 1.0], [1.0, 0.0], [0.0, 1.0]]
+    return DelayedFeedbackPlant(A, B, tau_a=1.0)
+
+
+def _dynamic_start(K: np.ndarray) -> DynamicController:
+    m, n = K.shape
+    return DynamicController(Ac=[[-1.0]], Bc=0.1 * np.ones((1, n)), Cc=0.1 * np.ones((m, 1)), Dc=K)
+
+
+def _row(case, plant, c0, *, decay, max_gain, ref, **kw) -> dict:
+    t0 = time.perf_counter()
+    d = maximize_delay_margin(plant, c0, decay=decay, max_gain=max_gain, **kw)
+    dt = time.perf_counter() - t0
+    tau = d.delay_margin
+    return {"case": case, "order": getattr(d.controller, "order", 0), "decay": decay, "max_gain": max_gain,
+            "tau_bar": tau, "ratio_to_ref": None if tau is None else tau / ref, "ref": ref,
+            "decay_achieved": d.decay_achieved, "status": d.status.value,
+            "max_abs_param": float(np.max(np.abs(d.controller.parameters))),
+            "evaluations": d.evaluations, "times": [dt], "_design": d}
+
+
+def scalar_rows(a: float, gains, decays, **kw) -> list[dict]:
+    plant = DelayedFeedbackPlant.scalar(a=a, b=1.0)
+    rows = []
+    for decay in decays:
+        for g in gains:
+            st = _row(f"scalar a={a:g} static", plant, StaticGain([[-max(1.5 * a, a + 2 * decay + 0.1)]]),
+                      decay=decay, max_gain=g, ref=2.0 / a, **kw)
+            dyn = _row(f"scalar a={a:g} order-1", plant, _dynamic_start(st["_design"].controller.K),
+                       decay=decay, max_gain=g, ref=2.0 / a, **kw)
+            rows += [st, dyn]
+    return rows
+
+
+def mimo_rows(decay: float, max_gain: float, **kw) -> list[dict]:
+    plant = mimo_plant()
+    K0 = np.array([[-0.5, -2.0, -1.0], [-2.0, -0.5, 0.0]])
+    st = _row("mimo n=3 m=2 static", plant, StaticGain(K0), decay=decay, max_gain=max_gain, ref=np.nan, **kw)
+    dyn = _row("mimo n=3 m=2 order-1", plant, _dynamic_start(st["_design"].controller.K), decay=decay,
+               max_gain=max_gain, ref=np.nan, **kw)
+    return [st, dyn]
+
+
+def run(repeats: int = 1, *, quick: bool = False) -> list[dict]:
+    """One row per (plant, structure, decay, gain bound); ``repeats`` is ignored (one timed search each)."""
+    gains = QUICK_GAINS if quick else GAINS
+    kw = {"restarts": 1, "max_evals": 400} if quick else {"restarts": 3, "max_evals": 800}
+    rows = []
+    for a in (1.0, 2.0):
+        rows += scalar_rows(a, gains, (0.0, 0.05 * a), **kw)
+    rows += mimo_rows(0.05, 10.0, **kw)
+    for r in rows:
+        r.pop("_design")
+    return rows
+
+
+def _fmt(x, spec=".4f"):
+    return "-" if x is None or (isinstance(x, float) and not np.isfinite(x)) else format(x, spec)
+
+
+def table(rows) -> str:
+    head = (f"{'case':24s} {'decay':>6s} {'gain':>5s} {'tau_bar':>9s} {'tau/(2/a)':>9s} {'decay ach':>10s} "
+            f"{'max|p|':>7s} {'status':>10s} {'evals':>6s} {'s':>6s}")
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        lines.append(f"{r['case']:24s} {r['decay']:6.3f} {r['max_gain']:5.0f} {_fmt(r['tau_bar'])} "
+                     f"{_fmt(r['ratio_to_ref']):>9s} {_fmt(r['decay_achieved'], '.2e'):>10s} "
+                     f"{r['max_abs_param']:7.2f} {r['status']:>10s} {r['evaluations']:6d} {r['times'][0]:6.1f}")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    import sys
+
+    print(table(run(quick="--quick" in sys.argv)))

@@ -1,0 +1,303 @@
+"""Objective ``"max-delay-margin"``: a controller stable for every loop delay in ``[0, tau_bar]``.
+
+Problem (notion ii of ``METHODS.md``; loop delay ``t`` as in :mod:`._loop`)::
+
+    maximize   tau_bar(p)        (first imaginary-axis crossing in t)
+    subject to alpha(p, t) <= -decay  for t in [0, (1 - margin_frac) tau_bar(p)]
+               |p_i| <= max_gain
+
+over the controller parameters ``p`` (``controller0.parameters``), with
+``alpha(p, t)`` the spectral abscissa of the loop at ``t``.  ``tau_bar`` is
+the exact Chen-Gu-Nett margin when the loop has one delay, the ray margin
+otherwise; it is a nonsmooth function of ``p`` (minimum over crossings).
+Without the decay requirement the optimum drifts to designs that park a root
+at ``s -> 0`` (the constant coefficient of the characteristic polynomial
+going to 0 -- a supremum, not a design); ``decay`` is therefore a required
+argument (``0.0`` must be asked for explicitly).
+
+Method: derivative-free search (SciPy Nelder-Mead or Powell, with bounds)
+on the merit function
+
+    f(p) = -tau_bar(p)                          if the requirement holds,
+    f(p) = v(p) = max_i alpha(p, t_i) + decay   (> 0) otherwise,
+
+where the requirement is sampled at ``t_i = theta_i (1 - margin_frac)
+tau_bar(p)``, ``theta_i in {0, 1/4, 1/2, 3/4, 1}`` (uncertified abscissae;
+also with ``decay = 0``: then ``alpha(t_i) < 0`` is required, which rejects
+loops whose margin verifier misses a root passing through ``s = 0``);
+every infeasible point ranks below every feasible one, so the same search
+first reaches the feasible set and then maximises the margin.  The search
+restarts from the best point (Nelder-Mead simplices collapse on nonsmooth
+functions) and from ``restarts`` random perturbations.  The final design is
+certified independently by :func:`.certify.certify_delay_margin` (denser
+grid, root counts, crossing confirmed) -- the optimizer's numbers are never
+reported.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.optimize import minimize
+
+from ..._validate import as_scalar
+from ...controllers import ArtificialDelayController, DynamicController, StaticGain
+from ...errors import InvalidValueError
+from ...systems import DelayedFeedbackPlant
+from ...verify.certificate import Certificate, Status
+from ._loop import LoopFamily, LoopMargin, abscissa, loop_margin
+from .certify import certify_delay_margin
+
+__all__ = ["DelayMarginDesign", "maximize_delay_margin", "METHODS"]
+
+#: search back-ends (SciPy ``minimize`` methods that take bounds and no gradient)
+METHODS = {"nelder-mead": "Nelder-Mead", "powell": "Powell"}
+_THETAS = (1.0, 0.0, 0.5, 0.25, 0.75)  # the end first: it is the usual active one
+#: the search requires ``alpha <= -(decay + SLACK (1 + decay))`` (10x the certificate's abscissa tolerance)
+SLACK = 1e-5
+
+
+@dataclass(frozen=True)
+class DelayMarginDesign:
+    """Result of :func:`maximize_delay_margin`.
+
+    Attributes
+    ----------
+    controller : StaticGain, DynamicController or ArtificialDelayController
+        The best design found (``controller0`` if nothing feasible was found).
+    delay_margin : float or None
+        Certified margin ``tau_bar`` in loop delay (stable for every
+        ``t in [0, tau_bar)``); ``None`` when the certificate FAILED.
+    decay : float
+        The decay requirement asked for.
+    margin_frac : float
+        The requirement holds on ``[0, (1 - margin_frac) tau_bar]``.
+    decay_achieved : float or None
+        ``-max alpha(t)`` over the certified grid of ``[0, (1 - margin_frac) tau_bar]``.
+    certificate : Certificate
+        ``kind="delay-margin"`` (:mod:`.certify`); the flags below read it.
+    margin_method : str
+        ``"exact"`` (one delay) or ``"ray"`` (several).
+    omega : float
+        Crossing frequency at ``tau_bar``.
+    start_margin : float
+        Margin of ``controller0`` (0 if it does not stabilize at ``t = 0``).
+    max_gain : float
+        Bound on every controller parameter ``|p_i|``.
+    evaluations : int
+        Merit-function evaluations.
+    seconds : float
+    message : str
+    """
+
+    controller: Any
+    delay_margin: float | None
+    decay: float
+    margin_frac: float
+    decay_achieved: float | None
+    certificate: Certificate
+    margin_method: str
+    omega: float
+    start_margin: float
+    max_gain: float
+    evaluations: int
+    seconds: float
+    message: str
+    history: tuple[float, ...] = field(default=(), repr=False)
+
+    @property
+    def status(self) -> Status:
+        """The certificate's status."""
+        return self.certificate.status
+
+    @property
+    def certified(self) -> bool:
+        """Margin, crossing and decay requirement all certified."""
+        return self.certificate.certified
+
+    @property
+    def decay_end(self) -> float | None:
+        """``(1 - margin_frac) tau_bar``: end of the interval where the decay is required."""
+        return self.certificate.figures.get("decay_end")
+
+
+class _Merit:
+    """``f(p)`` of the module docstring, with a cache of the best feasible point."""
+
+    def __init__(self, family, controller0, decay, margin_frac, s_max, verifier):
+        self.family, self.c0 = family, controller0
+        self.decay, self.frac, self.s_max, self.verifier = decay, margin_frac, s_max, verifier
+        self.evals, self.best, self.best_p, self.history = 0, -math.inf, None, []
+        # the search asks for a little more than ``decay``: an abscissa exactly at -decay cannot be certified
+        self.target = decay + SLACK * (1.0 + decay) if decay > 0.0 else 0.0
+        self.count = 2
+
+    def margin(self, p) -> tuple[LoopMargin, Any]:
+        c = self.c0.with_parameters(p)
+        return loop_margin(self.family, c, s_max=self.s_max, method=self.verifier), c
+
+    def violation(self, c, tau) -> float:
+        """``max_i alpha(t_i) + target`` if ``>= 0`` (first violated sample, end first), else 0."""
+        end = (1.0 - self.frac) * tau
+        for th in _THETAS:
+            v = abscissa(self.family.system(c, th * end), self.count) + self.target
+            if v >= 0.0:
+                return v + 1e-12
+        return 0.0
+
+    def __call__(self, p) -> float:
+        self.evals += 1
+        try:
+            m, c = self.margin(p)
+        except (np.linalg.LinAlgError, ArithmeticError, ValueError):
+            return 1e3
+        if not m.stable_at_zero:
+            a0 = abscissa(self.family.system(c, 0.0))
+            return 1.0 + max(a0, 0.0) + self.decay
+        tau = min(m.tau, self.s_max)
+        v = self.violation(c, tau)
+        if v > 0.0:
+            return v
+        if tau > self.best:
+            self.best, self.best_p = tau, np.array(p, dtype=float)
+            self.history.append(tau)
+        return -tau
+
+
+def _check(plant, controller0, decay, margin_frac, max_gain, method, verifier):
+    if not isinstance(plant, DelayedFeedbackPlant):
+        raise InvalidValueError(f"plant must be a synth.DelayedFeedbackPlant; got {type(plant).__name__}")
+    if not isinstance(controller0, (StaticGain, DynamicController, ArtificialDelayController)):
+        raise InvalidValueError(f"controller0 must be a synth controller; got {type(controller0).__name__}")
+    decay = as_scalar("decay", decay, nonnegative=True)
+    margin_frac = as_scalar("margin_frac", margin_frac, positive=True)
+    if margin_frac >= 1.0:
+        raise InvalidValueError(f"margin_frac must lie in (0, 1); got {margin_frac!r}")
+    max_gain = as_scalar("max_gain", max_gain, positive=True)
+    if method not in METHODS:
+        raise InvalidValueError(f"method must be one of {sorted(METHODS)}; got {method!r}")
+    if verifier not in ("exact", "fst"):
+        raise InvalidValueError(f"verifier must be 'exact' or 'fst'; got {verifier!r}")
+    p0 = controller0.parameters
+    if np.any(np.abs(p0) > max_gain):
+        raise InvalidValueError(f"controller0 has a parameter of modulus {np.max(np.abs(p0)):.6g} > max_gain = {max_gain:g}")
+    return decay, margin_frac, max_gain
+
+
+def _search(merit, p0, bounds, method, max_evals, restarts, rng):
+    """Restarted derivative-free search; returns the best feasible point or None."""
+    opts = {"maxfev": max_evals, "xatol": 1e-7, "fatol": 1e-9} if method == "nelder-mead" else {"maxfev": max_evals}
+    if method == "nelder-mead":
+        opts["adaptive"] = p0.size > 2
+    lo, hi = np.array([b[0] for b in bounds]), np.array([b[1] for b in bounds])
+    span = 0.1 * (hi - lo)
+    starts = [p0] + [np.clip(p0 + span * rng.standard_normal(p0.size), lo, hi) for _ in range(restarts)]
+    for x in starts:
+        for _ in range(4):  # restart from the best point while that still improves it
+            before = merit.best
+            minimize(merit, x, method=METHODS[method], bounds=bounds, options=opts)
+            if merit.best_p is None or not merit.best > before + 1e-9 * (1.0 + abs(merit.best)):
+                break
+            x = merit.best_p
+    return merit.best_p
+
+
+def maximize_delay_margin(
+    plant: DelayedFeedbackPlant,
+    controller0,
+    *,
+    decay: float,
+    margin_frac: float = 0.1,
+    max_gain: float = 20.0,
+    tau_bar_hint: float | None = None,
+    method: str = "nelder-mead",
+    verifier: str = "exact",
+    max_evals: int = 400,
+    restarts: int = 1,
+    seed: int = 0,
+    n_decay: int = 12,
+) -> DelayMarginDesign:
+    """Controller of ``controller0``'s structure maximising the delay margin (module docstring).
+
+    Parameters
+    ----------
+    plant : DelayedFeedbackPlant
+        ``x' = A x + B u(t - tau_a)``, measured ``x(t - tau_s)``; the ratio of
+        ``tau_a`` and ``tau_s`` fixes the direction of the loop delay (input
+        delay when both are 0), their values are ignored.
+    controller0 : StaticGain, DynamicController or ArtificialDelayController
+        Structure and starting parameters (need not stabilize).
+    decay : float
+        Required decay rate ``>= 0``: ``alpha(t) <= -decay`` on ``[0, (1 - margin_frac) tau_bar]``.
+    margin_frac : float
+        In ``(0, 1)``; the decay is not required on the last fraction of ``[0, tau_bar]``.
+    max_gain : float
+        Bound on the modulus of every controller parameter.
+    tau_bar_hint : float, optional
+        Scale of the margin; margins are capped at ``10 tau_bar_hint`` (the
+        ray margin searches that far). Default: the start's margin, else 1.
+    method : {"nelder-mead", "powell"}
+    verifier : {"exact", "fst"}
+        Single-delay margin used by the search (the certificate uses the same).
+    max_evals, restarts, seed : int
+        Evaluations per local search; random restarts; their seed.
+    n_decay : int
+        Certified grid points of the decay requirement.
+
+    Returns
+    -------
+    DelayMarginDesign
+
+    Raises
+    ------
+    InvalidValueError
+        Bad plant/controller type, ``decay < 0``, ``margin_frac`` outside
+        ``(0, 1)``, ``max_gain <= 0``, unknown ``method``, or ``controller0``
+        outside the gain bound.
+
+    Examples
+    --------
+    Static gain on ``x' = x + u(t - tau)``: the supremum is ``1/a = 1``,
+    approached as ``k -> -1`` (a root parked at 0); a decay of 0.1 keeps
+    the design away from it:
+
+    >>> p = DelayedFeedbackPlant.scalar(a=1.0, b=1.0)
+    >>> d = maximize_delay_margin(p, StaticGain([[-2.0]]), decay=0.1, restarts=0, n_decay=4)
+    >>> d.status.value, round(d.delay_margin, 2), d.decay_achieved >= 0.1 - 1e-6
+    ('certified', 0.79, True)
+    """
+    t0 = time.perf_counter()
+    decay, margin_frac, max_gain = _check(plant, controller0, decay, margin_frac, max_gain, method, verifier)
+    family = LoopFamily.of(plant)
+    m0 = loop_margin(family, controller0, s_max=10.0 * (tau_bar_hint or 1.0), method=verifier)
+    scale = tau_bar_hint or (m0.tau if 0.0 < m0.tau < math.inf else 1.0)
+    s_max = 10.0 * scale
+    merit = _Merit(family, controller0, decay, margin_frac, s_max, verifier)
+    p0 = controller0.parameters
+    bounds = [(-max_gain, max_gain)] * p0.size
+    best = _search(merit, p0, bounds, method, int(max_evals), int(restarts), np.random.default_rng(seed))
+    controller = controller0 if best is None else controller0.with_parameters(best)
+    margin = loop_margin(family, controller, s_max=s_max, method=verifier)
+    cert = certify_delay_margin(family, controller, margin, decay=decay, margin_frac=margin_frac,
+                                s_max=s_max, n_decay=n_decay)
+    found = "no design met the requirement; returning controller0" if best is None else "best design certified"
+    return DelayMarginDesign(
+        controller=controller,
+        delay_margin=cert.value,
+        decay=decay,
+        margin_frac=margin_frac,
+        decay_achieved=cert.figures.get("decay_achieved"),
+        certificate=cert,
+        margin_method=margin.method,
+        omega=margin.omega,
+        start_margin=m0.tau,
+        max_gain=max_gain,
+        evaluations=merit.evals,
+        seconds=time.perf_counter() - t0,
+        message=f"{found}: {cert.message}",
+        history=tuple(merit.history),
+    )
