@@ -1,0 +1,84 @@
+"""``[synthesis]`` options of ``objective = "max-delay-margin"`` and the call a runner makes.
+
+A runner that meets ``objective = "max-delay-margin"`` merges :data:`OPTIONS`
+into its own declarations (same ``name -> (type, default, help)`` format as
+``synth.design.delay.runner.OPTIONS``) and calls
+:func:`run_delay_margin` with the problem's plant and validated options.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import numpy as np
+import scipy.linalg as sla
+
+from ...controllers import DynamicController, StaticGain
+from ...errors import InvalidValueError
+from ...systems import DelayedFeedbackPlant
+from .delay_margin import METHODS, DelayMarginDesign, maximize_delay_margin
+
+__all__ = ["OPTIONS", "CHOICES", "default_start", "run_delay_margin"]
+
+OPTIONS: dict[str, tuple[type, Any, str]] = {
+    "family": (str, "dynamic", "controller structure: static | dynamic"),
+    "order": (int, 1, "order of the dynamic controller (family = dynamic)"),
+    "decay": (float, 0.0, "required decay rate: abscissa <= -decay for every loop delay in [0, (1 - margin_frac) tau_bar]"),
+    "margin_frac": (float, 0.1, "the decay is not required on the last margin_frac of [0, tau_bar]; in (0, 1)"),
+    "max_gain": (float, 20.0, "bound on the modulus of every controller parameter"),
+    "method": (str, "nelder-mead", "search back-end: " + " | ".join(sorted(METHODS))),
+    "max_evals": (int, 400, "merit evaluations per local search"),
+    "restarts": (int, 1, "random restarts of the search"),
+    "seed": (int, 0, "seed of the restarts"),
+    "start_gains": (list, [], "starting parameters (controller.parameters order); [] = LQR-based start"),
+}
+CHOICES = {"family": ("static", "dynamic"), "method": tuple(sorted(METHODS))}
+
+
+def default_start(plant: DelayedFeedbackPlant, family: str, order: int = 1):
+    """A start stabilizing at zero delay: the LQR gain ``K`` (``Q = I``, ``R = I``); dynamic: ``Dc = K``.
+
+    Examples
+    --------
+    >>> default_start(DelayedFeedbackPlant.scalar(a=1.0, b=1.0), "static").K.round(4).tolist()
+    [[-2.4142]]
+    """
+    A, B = plant.A, plant.B
+    P = sla.solve_continuous_are(A, B, np.eye(plant.n), np.eye(plant.m))
+    K = -B.T @ P
+    if family == "static":
+        return StaticGain(K)
+    return DynamicController(Ac=-np.eye(order), Bc=0.1 * np.ones((order, plant.n)),
+                             Cc=0.1 * np.ones((plant.m, order)), Dc=K)
+
+
+def run_delay_margin(plant: DelayedFeedbackPlant, options: Mapping[str, Any]) -> DelayMarginDesign:
+    """Run the objective with validated ``[synthesis]`` options (defaults from :data:`OPTIONS`).
+
+    Raises
+    ------
+    InvalidValueError
+        Unknown option, bad family/order, or ``start_gains`` of the wrong length.
+    """
+    unknown = set(options) - set(OPTIONS) - {"objective"}
+    if unknown:
+        raise InvalidValueError(f"synthesis: unknown option(s) {sorted(unknown)} for max-delay-margin")
+    opts = {k: options.get(k, spec[1]) for k, spec in OPTIONS.items()}
+    if opts["family"] not in CHOICES["family"]:
+        raise InvalidValueError(f"synthesis.family must be one of {CHOICES['family']}; got {opts['family']!r}")
+    if opts["family"] == "dynamic" and (not isinstance(opts["order"], int) or opts["order"] < 1):
+        raise InvalidValueError(f"synthesis.order must be an integer >= 1; got {opts['order']!r}")
+    c0 = default_start(plant, opts["family"], opts["order"])
+    if opts["start_gains"]:
+        p = np.asarray(opts["start_gains"], dtype=float)
+        if p.size != c0.parameters.size:
+            raise InvalidValueError(
+                f"synthesis.start_gains has {p.size} entries; the {opts['family']} controller has "
+                f"{c0.parameters.size} parameters ({', '.join(c0.parameter_names)})")
+        c0 = c0.with_parameters(p)
+    else:  # the LQR start is only a start: bring it inside the gain bound
+        c0 = c0.with_parameters(np.clip(c0.parameters, -opts["max_gain"], opts["max_gain"]))
+    return maximize_delay_margin(plant, c0, decay=opts["decay"], margin_frac=opts["margin_frac"],
+                                 max_gain=opts["max_gain"],
+                                 method=opts["method"], max_evals=opts["max_evals"], restarts=opts["restarts"],
+                                 seed=opts["seed"])

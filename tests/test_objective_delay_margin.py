@@ -1,0 +1,191 @@
+"""Objective "max-delay-margin": analytic oracles, the 2/a limit, an independent certificate check.
+
+Oracles written here, sharing no code with the implementation:
+* the static-gain margin ``arccos(-a/(bk)) / sqrt((bk)^2 - a^2)``;
+* Lambert W roots of ``x' = a x + bk x(t - tau)``: ``a + W_0(bk tau e^{-a tau}) / tau``;
+* the Walton-Marshall crossing set of ``P(s) + Q(s) e^{-s tau}`` for the
+  first-order loop (``|P(jw)| = |Q(jw)|`` as a quadratic in ``w^2``);
+* a brute-force scan of abscissae along the loop delay (own grid).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.special import lambertw
+
+from synth.controllers import DynamicController, StaticGain
+from synth.design.objectives import maximize_delay_margin
+from synth.design.objectives._loop import LoopFamily, LoopMargin, loop_margin
+from synth.design.objectives.certify import certify_delay_margin
+from synth.design.objectives.options import OPTIONS, run_delay_margin
+from synth.errors import InvalidValueError
+from synth.spectrum import rightmost_roots
+from synth.systems import DelayedFeedbackPlant
+from synth.verify.certificate import Status
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def static_margin(a, bk):
+    return math.acos(-a / bk) / math.sqrt(bk**2 - a**2)
+
+
+def lambert_abscissa(a, bk, tau):
+    if tau == 0.0:
+        return a + bk
+    return (a + lambertw(bk * tau * math.exp(-a * tau), 0) / tau).real
+
+
+def walton_marshall_margin(a, c: DynamicController):
+    """First crossing of (s - a)(s - ac) - e^{-s tau} (dc (s - ac) + cc bc) = 0, tau > 0."""
+    ac, bc, cc, dc = (float(np.squeeze(M)) for M in (c.Ac, c.Bc, c.Cc, c.Dc))
+    e = cc * bc - dc * ac  # Q(s) = -(dc s + e)
+    W = np.roots([1.0, a**2 + ac**2 - dc**2, a**2 * ac**2 - e**2])
+    taus = []
+    for w2 in W:
+        if abs(w2.imag) < 1e-12 and w2.real > 0:
+            w = math.sqrt(w2.real)
+            P = (1j * w - a) * (1j * w - ac)
+            Q = -(dc * 1j * w + e)
+            taus.append((-np.angle(-P / Q)) % (2 * math.pi) / w)
+    return min(taus) if taus else math.inf
+
+
+def scan_abscissae(plant, controller, ts):
+    fam = LoopFamily.of(plant)
+    return np.array([rightmost_roots(fam.system(controller, t), count=4, certify=False).abscissa for t in ts])
+
+
+@pytest.mark.parametrize("a,b,k", [(1.0, 1.0, -1.5), (2.0, 1.0, -2.1), (0.5, -2.0, 3.0), (-1.0, 1.0, -3.0)])
+def test_static_margin_matches_the_analytic_formula(a, b, k):
+    for tau_a, tau_s in ((1.0, 0.0), (0.3, 0.7)):  # the split does not matter for a static gain
+        fam = LoopFamily.of(DelayedFeedbackPlant.scalar(a=a, b=b, tau_a=tau_a, tau_s=tau_s))
+        m = loop_margin(fam, StaticGain([[k]]), s_max=10.0)
+        assert m.method == "exact" and m.stable_at_zero
+        np.testing.assert_allclose(m.tau, static_margin(a, b * k), rtol=1e-9)
+
+
+def _best_static_by_lambert_w(a, decay, frac):
+    """Brute force over k on a fine grid: the largest static margin meeting the decay requirement."""
+    best = 0.0
+    for k in np.linspace(-(a + decay) - 1e-9, -(a + decay) - 2.0, 2001):
+        tau = static_margin(a, k)
+        ts = np.linspace(0.0, (1 - frac) * tau, 41)
+        if max(lambert_abscissa(a, k, t) for t in ts) <= -decay:
+            best = max(best, tau)
+    return best
+
+
+def test_static_optimum_with_decay_matches_a_lambert_w_brute_force():
+    a, decay, frac = 1.0, 0.1, 0.1
+    d = maximize_delay_margin(DelayedFeedbackPlant.scalar(a=a, b=1.0), StaticGain([[-2.5]]),
+                              decay=decay, margin_frac=frac, restarts=0, n_decay=6)
+    assert d.status is Status.CERTIFIED, d.message
+    k = float(d.controller.K[0, 0])
+    np.testing.assert_allclose(d.delay_margin, static_margin(a, k), rtol=1e-8)
+    np.testing.assert_allclose(d.delay_margin, _best_static_by_lambert_w(a, decay, frac), rtol=2e-3)
+    ts = np.linspace(0.0, (1 - frac) * d.delay_margin, 57)
+    assert max(lambert_abscissa(a, k, t) for t in ts) <= -decay + 1e-9
+    assert d.decay_achieved >= decay
+
+
+def test_without_decay_the_static_search_parks_a_root_at_zero_and_is_not_certified():
+    a = 1.0
+    d = maximize_delay_margin(DelayedFeedbackPlant.scalar(a=a, b=1.0), StaticGain([[-2.0]]), decay=0.0,
+                              restarts=0, n_decay=4)
+    assert 0.99 / a < d.delay_margin < 1.0 / a  # the supremum 1/a, approached, never reached
+    assert abs(a + float(d.controller.K[0, 0])) < 1e-3  # root a + k near s = 0
+    assert d.status is not Status.CERTIFIED and d.decay_achieved < 1e-3
+
+
+def test_first_order_margin_is_below_2_over_a_and_its_certificate_checks_independently():
+    a, decay, frac = 1.0, 0.05, 0.1
+    plant = DelayedFeedbackPlant.scalar(a=a, b=1.0)
+    c0 = DynamicController([[-1.0]], [[0.1]], [[0.1]], [[-1.1]])
+    d = maximize_delay_margin(plant, c0, decay=decay, margin_frac=frac, max_gain=5.0, restarts=0,
+                              max_evals=80, n_decay=6)
+    tau = d.delay_margin
+    assert d.status is Status.CERTIFIED, d.message
+    assert d.start_margin < tau < 2.0 / a  # improves, and never reaches the Middleton-Miller limit
+    np.testing.assert_allclose(tau, walton_marshall_margin(a, d.controller), rtol=1e-7)
+    alpha = scan_abscissae(plant, d.controller, np.linspace(0.0, (1 - frac) * tau, 23))
+    assert alpha.max() <= -decay + 1e-6 and d.decay_achieved >= decay - 1e-6
+    assert scan_abscissae(plant, d.controller, np.linspace((1 - frac) * tau, 0.999 * tau, 7)).max() < 0
+    assert scan_abscissae(plant, d.controller, [1.001 * tau])[0] > 0
+
+
+def test_the_certificate_rejects_a_wrong_margin():
+    fam = LoopFamily.of(DelayedFeedbackPlant.scalar(a=2.0, b=1.0))
+    k = StaticGain([[-2.1]])
+    true = loop_margin(fam, k, s_max=5.0)
+    kw = dict(decay=0.0, margin_frac=0.1, s_max=5.0, n_decay=3, n_tail=3)
+    assert certify_delay_margin(fam, k, true, **kw).status is Status.CERTIFIED
+    for factor, what in ((1.2, "not certified stable"), (0.8, "crossing is not confirmed")):
+        wrong = LoopMargin(factor * true.tau, true.omega, "exact", True, True)
+        c = certify_delay_margin(fam, k, wrong, **kw)
+        assert c.status is Status.INACCURATE and what in c.message
+
+
+def test_a_root_parked_exactly_at_zero_is_not_stable():
+    fam = LoopFamily.of(DelayedFeedbackPlant.scalar(a=1.0, b=1.0))
+    m = loop_margin(fam, StaticGain([[-1.0]]), s_max=5.0)  # a + bk = 0: s = 0 is a root at every delay
+    assert not m.stable_at_zero and m.tau == 0.0
+    c = certify_delay_margin(fam, StaticGain([[-1.0]]), m, decay=0.0, margin_frac=0.1, s_max=5.0)
+    assert c.status is Status.FAILED
+
+
+def test_mimo_input_delay_static_design_is_certified():
+    A = [[0.5, 1.0, 0.0], [0.0, 0.2, 1.0], [0.0, 0.0, -1.0]]
+    B = [[0.0, 1.0], [1.0, 0.0], [0.0, 1.0]]
+    plant = DelayedFeedbackPlant(A, B, tau_a=1.0)
+    K0 = StaticGain([[-0.5, -2.0, -1.0], [-2.0, -0.5, 0.0]])
+    d = maximize_delay_margin(plant, K0, decay=0.05, max_gain=5.0, restarts=0, max_evals=80, n_decay=5)
+    assert d.status is Status.CERTIFIED and d.margin_method == "exact", d.message
+    assert d.delay_margin > d.start_margin > 0
+    alpha = scan_abscissae(plant, d.controller, np.linspace(0.0, (1 - d.margin_frac) * d.delay_margin, 9))
+    assert alpha.max() <= -0.05 + 1e-6
+    assert scan_abscissae(plant, d.controller, [1.001 * d.delay_margin])[0] > 0
+
+
+@pytest.mark.slow
+def test_several_delays_use_the_ray_margin():
+    plant = DelayedFeedbackPlant.scalar(a=1.0, b=1.0, tau_a=0.5, tau_s=0.5)
+    c0 = DynamicController([[-1.0]], [[0.1]], [[0.1]], [[-1.5]])
+    d = maximize_delay_margin(plant, c0, decay=0.05, max_gain=5.0, restarts=0, max_evals=60, n_decay=4)
+    assert d.margin_method == "ray" and d.status is Status.CERTIFIED, d.message
+    assert 1.0 < d.delay_margin < 2.0
+    assert scan_abscissae(plant, d.controller, [1.002 * d.delay_margin])[0] > 0
+
+
+@pytest.mark.parametrize("kw,match", [
+    ({"decay": -0.1}, "decay"),
+    ({"decay": 0.0, "margin_frac": 1.0}, "margin_frac"),
+    ({"decay": 0.0, "method": "simplex"}, "method"),
+    ({"decay": 0.0, "max_gain": 1.0}, "max_gain"),
+    ({"decay": 0.0, "verifier": "lambert"}, "verifier"),
+])
+def test_bad_input_raises(kw, match):
+    with pytest.raises(InvalidValueError, match=match):
+        maximize_delay_margin(DelayedFeedbackPlant.scalar(a=1.0, b=1.0), StaticGain([[-2.0]]), **kw)
+    with pytest.raises(TypeError):  # decay must be stated
+        maximize_delay_margin(DelayedFeedbackPlant.scalar(a=1.0, b=1.0), StaticGain([[-2.0]]))
+
+
+def test_problem_file_declares_only_known_options():
+    data = tomllib.loads((ROOT / "problems" / "dm_first_order.toml").read_text())
+    syn = data["synthesis"]
+    assert syn["objective"] == "max-delay-margin"
+    for key, val in syn.items():
+        if key == "objective":
+            continue
+        typ = OPTIONS[key][0]
+        assert isinstance(val, typ), key
+    with pytest.raises(InvalidValueError, match="start_gains has 2 entries"):
+        run_delay_margin(DelayedFeedbackPlant.scalar(a=1.0, b=1.0), {**syn, "start_gains": [-1.0, 0.1]})
+    with pytest.raises(InvalidValueError, match="unknown option"):
+        run_delay_margin(DelayedFeedbackPlant.scalar(a=1.0, b=1.0), {"decai": 0.1})
