@@ -137,6 +137,9 @@ def test_a_root_parked_exactly_at_zero_is_not_stable():
     assert not m.stable_at_zero and m.tau == 0.0
     c = certify_delay_margin(fam, StaticGain([[-1.0]]), m, decay=0.0, margin_frac=0.1, s_max=5.0)
     assert c.status is Status.FAILED
+    # within rounding of s = 0 is not stable either (a root at -1e-12 for every delay is no design)
+    assert not loop_margin(fam, StaticGain([[-1.0 - 1e-12]]), s_max=5.0).stable_at_zero
+    assert loop_margin(fam, StaticGain([[-1.0 - 1e-6]]), s_max=5.0).stable_at_zero
 
 
 def test_mimo_input_delay_static_design_is_certified():
@@ -158,7 +161,7 @@ def test_several_delays_use_the_ray_margin():
     c0 = DynamicController([[-1.0]], [[0.1]], [[0.1]], [[-1.5]])
     d = maximize_delay_margin(plant, c0, decay=0.05, max_gain=5.0, restarts=0, max_evals=60, n_decay=4)
     assert d.margin_method == "ray" and d.status is Status.CERTIFIED, d.message
-    assert 1.0 < d.delay_margin < 2.0
+    assert d.start_margin < d.delay_margin < 2.0
     assert scan_abscissae(plant, d.controller, [1.002 * d.delay_margin])[0] > 0
 
 

@@ -268,7 +268,7 @@ def maximize_delay_margin(
     >>> p = DelayedFeedbackPlant.scalar(a=1.0, b=1.0)
     >>> d = maximize_delay_margin(p, StaticGain([[-2.0]]), decay=0.1, restarts=0, n_decay=4)
     >>> d.status.value, round(d.delay_margin, 2), d.decay_achieved >= 0.1 - 1e-6
-    ('certified', 0.79, True)
+    ('certified', 0.94, True)
     """
     t0 = time.perf_counter()
     decay, margin_frac, max_gain = _check(plant, controller0, decay, margin_frac, max_gain, method, verifier)
