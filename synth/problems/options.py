@@ -294,10 +294,11 @@ def start_gains_size(family: str, n: int, m: int) -> int:
     return m * n if family == "static" else m * m + m * n
 
 
-def _delay_relations(opts: dict, n: int, m: int) -> list[tuple[str, str]]:
+def _delay_relations(opts: dict, n: int, m: int, given=frozenset()) -> list[tuple[str, str]]:
     out = []
     size = start_gains_size(opts["family"], n, m)
-    if len(opts["start_gains"]) != size:
+    # the default [-1, -1] is the thesis's scalar start; on a matrix plant only a given start_gains is sized
+    if len(opts["start_gains"]) != size and ((n, m) == (1, 1) or "start_gains" in given):
         out.append(("start_gains", f"must have {size} entr{'y' if size == 1 else 'ies'} for family "
                                    f"{opts['family']!r} on a plant with n={n}, m={m}; got {opts['start_gains']!r}"))
     if opts["t_start"] > opts["t_upper"]:
@@ -312,19 +313,22 @@ def _delay_relations(opts: dict, n: int, m: int) -> list[tuple[str, str]]:
     return out
 
 
-def _uncertain_relations(opts: dict, n: int, m: int) -> list[tuple[str, str]]:
+def _uncertain_relations(opts: dict, n: int, m: int, given=frozenset()) -> list[tuple[str, str]]:
     return []   # every chapter-2 option is checked on its own (ladder entries >= p_max are skipped by design)
 
 
-_RELATIONS: dict[str, Callable[[dict, int, int], list[tuple[str, str]]]] = {
+_RELATIONS: dict[str, Callable[..., list[tuple[str, str]]]] = {
     "uncertain": _uncertain_relations, "delay": _delay_relations,
 }
 #: options the relations of each kind read (skipped when a kind's declarations lack them)
 _RELATION_KEYS = {"uncertain": set(), "delay": {"family", "start_gains", "t_start", "t_upper", "sweep", "sweep_values"}}
 
 
-def cross_checks(kind: str, opts: dict, n: int, m: int) -> list[tuple[str, str]]:
+def cross_checks(kind: str, opts: dict, n: int, m: int, given=frozenset()) -> list[tuple[str, str]]:
     """Checks that involve several options or the plant: ``[(option, problem), ...]``.
+
+    ``given`` names the options the file set itself (a default is only
+    checked where it is meant to fit every plant).
 
     Examples
     --------
@@ -334,7 +338,7 @@ def cross_checks(kind: str, opts: dict, n: int, m: int) -> list[tuple[str, str]]
     """
     if not _RELATION_KEYS[kind] <= set(opts):
         return []
-    return _RELATIONS[kind](opts, n, m)
+    return _RELATIONS[kind](opts, n, m, frozenset(given))
 
 
 def validate_options(where, kind: str, given: Mapping, n: int, m: int, table: str = "synthesis") -> dict:
@@ -389,6 +393,6 @@ def validate_options(where, kind: str, given: Mapping, n: int, m: int, table: st
         elif opt.type is list and opt.items is float:
             val = [float(x) for x in val]
         out[key] = copy.deepcopy(val)
-    for key, bad in cross_checks(kind, out, n, m):
+    for key, bad in cross_checks(kind, out, n, m, given=set(given)):
         raise ProblemFileError(f"{where}: field '{table}.{key}' {bad}")
     return out
