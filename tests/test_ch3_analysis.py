@@ -310,5 +310,6 @@ def test_dynamic_structure_free_parameters_only_ac_bc():
     # certificate's root count needs 263,971 samples > 20,000 and the result is not_certified)
     r = minimize_abscissa(PLANT, c0, (0.2, 0.0, 0.0), max_gain=1e3)
     assert r.stable and r.success
-    assert not minimize_abscissa(PLANT, c0, (0.2, 0.0, 0.0)).certified
+    r5 = minimize_abscissa(PLANT, c0, (0.2, 0.0, 0.0))
+    assert not r5.certified and not r5.success and r5.status.name == "not_certified"
     assert_allclose(r.controller.parameters[2:], [1.0, 0.0], rtol=0, atol=0)
