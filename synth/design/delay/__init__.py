@@ -1,11 +1,13 @@
-"""Chapter 3: feedback-delay systems -- maximal tolerable delay, margins, sweeps, runner.
+"""Chapter 3: feedback-delay systems -- back-ends, maximal tolerable delay, margins, sweeps, runner.
 
-* :mod:`.maxdelay` -- largest delay at which a controller *structure* stabilizes
-  (notion i: known delay, structure fixed, gains free);
+* :mod:`.methods` -- the one registry of stabilization back-ends (``METHODS``) and ``stabilize``;
+* :mod:`.loops` -- delay rays, closed loops at given delays, the fast search check, certification;
+* :mod:`.maxdelay` / :mod:`.bracket` -- largest delay at which a controller *structure*
+  stabilizes (notion i: known delay, structure fixed, gains free);
 * :mod:`.margins` -- delay margins of a *fixed* design (notion ii);
+* :mod:`.records` -- the :class:`~synth.records.DesignRecord` of a chapter-3 design;
 * :mod:`.sweeps` -- the thesis's Figs. 3.10, 3.11, 3.14 as certified points;
-* :mod:`.runner` -- ``OPTIONS`` and ``run(problem)`` for ``problems/ex3_*.toml``;
-* :mod:`.methods` -- stabilization back-ends (CasADi, BFGS, pole placement).
+* :mod:`.structure`, :mod:`.stages`, :mod:`.runner` -- ``OPTIONS`` and ``run(problem)``.
 
 Submodules load on first use (``from synth.design.delay.maxdelay import ...``).
 """
