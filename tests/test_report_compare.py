@@ -154,3 +154,21 @@ def test_a_test_point_at_an_interval_end_is_never_reproduced():
     th = {"test_points": [{"controller": "static", "r": -1.0, "stable": False, "ref": "Fig. 2.1"}]}
     row = compare("uncertain", th, [_unc("best-static", -1.0, 1.0)])[0]
     assert row.marginal and row.status == "differs" and "end" in row.evidence
+
+
+def test_coverage_names_every_thesis_figure_example_algorithm_and_remark():
+    import re
+
+    from synth.report.coverage import COVERAGE
+
+    text = " ".join(item for item, _, _ in COVERAGE)
+    figs = {f"2.{i}" for i in range(1, 7)} | {f"3.{i}" for i in range(1, 17)}
+    named = set(re.findall(r"\b[23]\.\d+\b", text))
+    for lo, hi in re.findall(r"([23]\.\d+)-([23]\.\d+)", text):  # ranges such as 3.4-3.6
+        named |= {f"{lo.split('.')[0]}.{i}" for i in range(int(lo.split(".")[1]), int(hi.split(".")[1]) + 1)}
+    assert figs <= named, sorted(figs - named)
+    for thing in ["Example 2.1", "Example 2.2", "Example 2.3", "Example 3.1", "Example 3.2", "Example 3.3",
+                  "Example 3.4", "Example 3.6", "Algorithm 2.1", "Algorithm 3.1", "Remark 2.1", "Remark 3.1",
+                  "Remark 3.2", "Lemma 2.1", "40 %", "almost twice", "canonical form", "τc = τa", "iteration"]:
+        assert thing in text, thing
+    assert all(note or needles for _, needles, note in COVERAGE)  # each item: rows, or a sentence why not

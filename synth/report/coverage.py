@@ -3,7 +3,8 @@
 :data:`COVERAGE` lists every numbered example, figure (2.1-2.6, 3.1-3.16),
 algorithm and remark of the thesis and its quantitative sentences; each maps
 to comparison rows of results.json (``(example, text that the row's ref or
-item contains)``) or says why it is out of scope.  :data:`TEXT_ERRATA` are
+item contains)``; ``None`` points to the example's section, e.g. a figure)
+or says why it is out of scope.  :data:`TEXT_ERRATA` are
 errors visible in the thesis's text itself (evidence: the quoted text);
 every other erratum is a comparison row with status ``erratum``, whose
 evidence is a certified computation.
@@ -45,12 +46,12 @@ COVERAGE: list[tuple[str, list[tuple[str, str]], str]] = [
     ("'nearly 40 % enhancement' (Sec. 3.3.4)", [("ex3_4", "enhancement")],
      "pending: needs [thesis] enhancement_pct = 40 in problems/ex3_4.toml; the verdict states the measured ratio"),
     ("Remark 3.1 (eigenvalues of A_d)", [], "out of scope: a qualitative explanation, not a result"),
-    ("Algorithm 3.1 (continuous pole placement)", [("ex3_4", "")],
+    ("Algorithm 3.1 (continuous pole placement)", [("ex3_4", None)],
      "implemented as back-end 'cpp'; compared with the other back-ends in the ex3_4/ex3_5/ex3_6 sections"),
     ("Remark 3.2 (step proportional to the rightmost real part)", [], "out of scope: advice on convergence speed"),
-    ("Figs. 3.4-3.6 (roots before/during/after)", [("ex3_4", "")], _FIG + " ex3_4 (roots figure)"),
-    ("Fig. 3.7 (convergence, equal delays)", [("ex3_4", "")], _FIG + " ex3_4 (back-end convergence)"),
-    ("Fig. 3.8 (simulation at τ_total = 0.7130)", [("ex3_4", "")], _FIG + " ex3_4 (simulation)"),
+    ("Figs. 3.4-3.6 (roots before/during/after)", [("ex3_4", None)], _FIG + " ex3_4 (roots figure)"),
+    ("Fig. 3.7 (convergence, equal delays)", [("ex3_4", None)], _FIG + " ex3_4 (back-end convergence)"),
+    ("Fig. 3.8 (simulation at τ_total = 0.7130)", [("ex3_4", None)], _FIG + " ex3_4 (simulation)"),
     ("Fig. 3.9 (divergence at τ = 0.3566)", [("ex3_4", "maximal delay")], "the failure point of the maximal-delay search"),
     ("Fig. 3.10 (τ_max vs a)", [("ex3_4", "fig3_10")], ""),
     ("Fig. 3.11 (τa vs τs)", [("ex3_5", "fig3_11")], ""),
@@ -59,7 +60,7 @@ COVERAGE: list[tuple[str, list[tuple[str, str]], str]] = [
     ("τ_total 1.0640 (text) vs 1.0720 (captions)", [("ex3_5", "stated total")], ""),
     ("'almost twice' the static delay (Sec. 3.5.2, conclusions)", [("ex3_5", "static supremum")],
      "pending: needs [thesis] ratio_to_static = 2 in problems/ex3_5.toml; the verdict states the measured totals"),
-    ("Figs. 3.12, 3.13 ('near about 64 iterations', simulation)", [("ex3_5", "")],
+    ("Figs. 3.12, 3.13 ('near about 64 iterations', simulation)", [("ex3_5", None)],
      _FIG + " ex3_5 (back-end table: iterations per method)"),
     ("Fig. 3.14 (τa vs τc, peak near τc = 0.49)", [("ex3_6", "Fig. 3.14")], ""),
     ("Example 3.6, Figs. 3.15, 3.16 ('after an iteration of 70', gains [-10.4469 -5.2229])",
@@ -86,7 +87,7 @@ def _rows_for(doc: Mapping[str, Any], needles) -> list[dict]:
     out = []
     for name, needle in needles:
         for c in doc.get("examples", {}).get(name, {}).get("comparisons", []):
-            if needle in c.get("ref", "") or needle in c.get("item", ""):
+            if needle is not None and (needle in c.get("ref", "") or needle in c.get("item", "")):
                 out.append(c)
     return out
 
