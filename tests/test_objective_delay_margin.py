@@ -94,6 +94,14 @@ def test_static_optimum_with_decay_matches_a_lambert_w_brute_force():
     assert d.decay_achieved >= decay
 
 
+@pytest.mark.slow
+def test_the_global_stage_finds_the_static_optimum_from_a_poor_start():
+    d = maximize_delay_margin(DelayedFeedbackPlant.scalar(a=1.0, b=1.0), StaticGain([[-4.0]]), decay=0.1,
+                              max_gain=5.0, method="differential-evolution", restarts=0, max_evals=100, n_decay=4)
+    assert d.status is Status.CERTIFIED, d.message
+    np.testing.assert_allclose(d.delay_margin, static_margin(1.0, -1.1), rtol=1e-3)
+
+
 def test_without_decay_the_static_search_parks_a_root_at_zero_and_is_not_certified():
     a = 1.0
     d = maximize_delay_margin(DelayedFeedbackPlant.scalar(a=a, b=1.0), StaticGain([[-2.0]]), decay=0.0,

@@ -28,8 +28,8 @@ from ..systems import DelayedFeedbackPlant
 
 __all__ = ["run", "mimo_plant"]
 
-GAINS = (2.0, 5.0, 10.0, 20.0, 50.0)
-QUICK_GAINS = (5.0, 20.0)
+GAINS = (5.0, 20.0, 50.0)
+QUICK_GAINS = (20.0,)
 
 
 def mimo_plant() -> DelayedFeedbackPlant:
@@ -81,10 +81,16 @@ def mimo_rows(decay: float, max_gain: float, **kw) -> list[dict]:
 def run(repeats: int = 1, *, quick: bool = False) -> list[dict]:
     """One row per (plant, structure, decay, gain bound); ``repeats`` is ignored (one timed search each)."""
     gains = QUICK_GAINS if quick else GAINS
-    kw = {"restarts": 1, "max_evals": 400} if quick else {"restarts": 3, "max_evals": 800}
+    kw = {"restarts": 0, "max_evals": 300} if quick else {"restarts": 1, "max_evals": 600}
     rows = []
     for a in (1.0, 2.0):
         rows += scalar_rows(a, gains, (0.0, 0.05 * a), **kw)
+    for a in (1.0, 2.0):  # the global stage on the order-1 controller
+        plant = DelayedFeedbackPlant.scalar(a=a, b=1.0)
+        for decay in (0.0, 0.05 * a):
+            rows.append(_row(f"scalar a={a:g} order-1 DE", plant, _dynamic_start(np.array([[-1.1 * a]])),
+                             decay=decay, max_gain=20.0, ref=2.0 / a, method="differential-evolution",
+                             restarts=0, max_evals=300))
     rows += mimo_rows(0.05, 10.0, **kw)
     for r in rows:
         r.pop("_design")

@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.optimize import minimize
+from scipy.optimize import differential_evolution, minimize
 
 from ..._validate import as_scalar
 from ...controllers import ArtificialDelayController, DynamicController, StaticGain
@@ -55,7 +55,9 @@ from .certify import certify_delay_margin
 __all__ = ["DelayMarginDesign", "maximize_delay_margin", "METHODS"]
 
 #: search back-ends (SciPy ``minimize`` methods that take bounds and no gradient)
-METHODS = {"nelder-mead": "Nelder-Mead", "powell": "Powell"}
+#: ``"differential-evolution"``: a global stage over the whole gain box (``max_evals`` evaluations
+#: per generation bound, ``40`` generations), then Nelder-Mead from its best point
+METHODS = {"nelder-mead": "Nelder-Mead", "powell": "Powell", "differential-evolution": "Nelder-Mead"}
 _THETAS = (1.0, 0.0, 0.5, 0.25, 0.75)  # the end first: it is the usual active one
 #: the search requires ``alpha <= -(decay + SLACK (1 + decay))`` (10x the certificate's abscissa tolerance)
 SLACK = 1e-5
@@ -194,6 +196,11 @@ def _search(merit, p0, bounds, method, max_evals, restarts, rng):
     if method == "nelder-mead":
         opts["adaptive"] = p0.size > 2
     lo, hi = np.array([b[0] for b in bounds]), np.array([b[1] for b in bounds])
+    if method == "differential-evolution":
+        differential_evolution(merit, bounds, seed=rng, maxiter=40, popsize=12, tol=1e-8, polish=False,
+                               init="latinhypercube", x0=p0)
+        if merit.best_p is not None:
+            p0 = merit.best_p
     span = 0.1 * (hi - lo)
     starts = [p0] + [np.clip(p0 + span * rng.standard_normal(p0.size), lo, hi) for _ in range(restarts)]
     for x in starts:
@@ -240,7 +247,10 @@ def maximize_delay_margin(
     tau_bar_hint : float, optional
         Scale of the margin; margins are capped at ``10 tau_bar_hint`` (the
         ray margin searches that far). Default: the start's margin, else 1.
-    method : {"nelder-mead", "powell"}
+    method : {"nelder-mead", "powell", "differential-evolution"}
+        Local search from ``controller0``, or a global stage first (much
+        closer to the optimum for dynamic controllers, about 2000 more
+        evaluations; see ``synth/bench/objectives.py``).
     verifier : {"exact", "fst"}
         Single-delay margin used by the search (the certificate uses the same).
     max_evals, restarts, seed : int
