@@ -33,7 +33,7 @@ dB = [[1.0], [0.0]]
 method = "fake"
 
 [thesis]
-r_max = 1.0
+static_limit = 1.0
 """
 
 DELAY_TOML = """\
@@ -110,17 +110,27 @@ def _fake_run(problem, *, executor=None, progress=False):
                          artifacts={"starts": starts}, timings={"total": 0.01}, problem=problem)
 
 
-FAKE_RUNNER = types.SimpleNamespace(
-    OPTIONS={
-        "method": (str, "fake", "fake method"),
-        "starts": (int, 2, "number of seeded starts"),
-        "tol": (float, 1e-8, "tolerance"),
-    },
-    CHOICES={"method": {"fake", "fail", "explode", "badschema"}},
-    run=_fake_run,
-)
+def _fake_options():
+    from synth.problems.options import Option
 
-FAKE_RUNNER_NO_METHOD = types.SimpleNamespace(OPTIONS={"tol": (float, 1e-8, "tolerance")}, run=_fake_run)
+    return {
+        "method": Option("method", str, "fake", "fake method", choices=("fake", "fail", "explode", "badschema")),
+        "starts": Option("starts", int, 2, "number of seeded starts", minimum=0),
+        "tol": Option("tol", float, 1e-8, "tolerance", minimum=0.0, exclusive=True),
+    }
+
+
+FAKE_RUNNER = types.SimpleNamespace(run=_fake_run)
+
+
+def _route(monkeypatch, options: dict) -> None:
+    """Declare ``options`` for both kinds (the loader reads only synth.problems.options) and fake the runner."""
+    import synth.problems
+    from synth.problems.options import OPTIONS
+
+    for kind in ("uncertain", "delay"):
+        monkeypatch.setitem(OPTIONS, kind, dict(options))
+    monkeypatch.setattr(synth.problems, "runner_for", lambda kind: FAKE_RUNNER)
 
 
 @pytest.fixture
@@ -131,11 +141,9 @@ def texts():
 
 @pytest.fixture
 def fake_runner_no_method(monkeypatch):
-    """Route every problem kind to a fake runner that declares no ``method`` option."""
-    import synth.problems
-
-    monkeypatch.setattr(synth.problems, "runner_for", lambda kind: FAKE_RUNNER_NO_METHOD)
-    return FAKE_RUNNER_NO_METHOD
+    """Route every problem kind to the fake runner, declaring only the ``tol`` option."""
+    _route(monkeypatch, {"tol": _fake_options()["tol"]})
+    return FAKE_RUNNER
 
 
 @pytest.fixture
@@ -146,10 +154,8 @@ def seeded():
 
 @pytest.fixture
 def fake_runner(monkeypatch):
-    """Route every problem kind to :data:`FAKE_RUNNER`."""
-    import synth.problems
-
-    monkeypatch.setattr(synth.problems, "runner_for", lambda kind: FAKE_RUNNER)
+    """Route every problem kind to :data:`FAKE_RUNNER` with its options declared."""
+    _route(monkeypatch, _fake_options())
     return FAKE_RUNNER
 
 

@@ -19,7 +19,8 @@ from synth import ArtificialDelayController, DelayedFeedbackPlant, DynamicContro
 from synth.design.delay.margins import design_margins, ray_margin
 from synth.design.delay.loops import DelayRay, closed_loop_at, search_abscissa
 from synth.design.delay.maxdelay import max_tolerable_delay, minimize_abscissa
-from synth.design.delay.runner import OPTIONS, run
+from synth.design.delay.runner import run
+from synth.problems.options import OPTIONS
 from synth.design.delay.sweeps import SweepItem, fig3_10_items, run_items, run_point
 from synth.verify.certify import certify_delay_loop
 from synth.errors import InvalidValueError, ProblemFileError
@@ -187,9 +188,9 @@ def test_problem_files_load(name):
 
 
 def test_options_defaults_have_declared_types():
-    for key, (typ, default, help_) in OPTIONS.items():
-        assert isinstance(default, typ), key
-        assert help_
+    for key, opt in OPTIONS["delay"].items():
+        assert isinstance(opt.default, opt.type), key
+        assert opt.help
 
 
 def test_runner_ex31_records_match_thesis():
@@ -255,10 +256,10 @@ def test_runner_rejects_bad_options(opts, match):
 
 
 def test_runner_rejects_scalar_only_options_on_matrix_plant_and_unknown_keys():
-    pr = problem_from_dict({"name": "x", "kind": "delay", "plant": {"A": [[1.0, 0.0], [0.0, 1.0]], "B": [[1.0], [0.0]]},
-                            "synthesis": {"sweep": "fig3_10"}})
-    with pytest.raises(InvalidValueError, match="scalar plants"):
-        run(pr)
+    # a thesis sweep on a matrix plant: rejected when the file is loaded, naming the field
+    with pytest.raises(ProblemFileError, match=r"synthesis\.sweep.*scalar plant"):
+        problem_from_dict({"name": "x", "kind": "delay", "plant": {"A": [[1.0, 0.0], [0.0, 1.0]], "B": [[1.0], [0.0]]},
+                           "synthesis": {"sweep": "fig3_10", "sweep_values": [1.0]}})
     with pytest.raises(ProblemFileError, match="unknown field"):
         _problem(bogus=1)
     with pytest.raises(ProblemFileError, match="synthesis.tol"):

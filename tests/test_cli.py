@@ -294,12 +294,12 @@ def test_sweep_fallback_items_interface(monkeypatch, capsys):
 
 
 def test_options_lists_every_declared_option(capsys):
-    from synth import problems
+    from synth.problems.options import OPTIONS
 
     code, out, _ = run(["options", "delay"], capsys)
     assert code == 0 and "| option | type | default | choices | meaning |" in out
-    declared = problems.runner_for("delay").OPTIONS
-    assert all(f"| {name} | {typ.__name__} |" in out for name, (typ, *_rest) in declared.items())
+    declared = OPTIONS["delay"]
+    assert all(f"| {name} | {opt.type.__name__} |" in out for name, opt in declared.items())
     code, _, err = run(["options", "chapter9"], capsys)
     assert code == 1 and "kind must be one of" in one_line_error(err)
 

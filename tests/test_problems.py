@@ -11,40 +11,6 @@ from synth.errors import ProblemFileError
 from synth.problems import load_problem, load_problems, problem_from_dict, with_options
 from synth.problems.options import OPTIONS, Option
 
-FAKE_OPTIONS = {
-    "method": Option("method", str, "fake", "fake method", choices=("fake", "fail", "explode", "badschema")),
-    "starts": Option("starts", int, 2, "number of seeded starts", minimum=0),
-    "tol": Option("tol", float, 1e-8, "tolerance", minimum=0.0, exclusive=True),
-}
-
-
-@pytest.fixture
-def fake_runner(monkeypatch):
-    """Declare the fake options for both kinds (the loader reads only synth.problems.options)."""
-    for kind in ("uncertain", "delay"):
-        monkeypatch.setitem(OPTIONS, kind, dict(FAKE_OPTIONS))
-
-
-@pytest.fixture
-def write_problem(tmp_path):
-    """``write_problem(name, kind="uncertain", text=None) -> Path`` with this module's texts."""
-
-    def _write(name, kind="uncertain", text=None):
-        d = tmp_path / "problems"
-        d.mkdir(parents=True, exist_ok=True)
-        path = d / f"{name}.toml"
-        path.write_text((text or {"uncertain": UNCERTAIN_TOML, "delay": DELAY_TOML}[kind]).replace("{name}", name))
-        return path
-
-    return _write
-
-
-@pytest.fixture
-def fake_runner_no_method(monkeypatch):
-    for kind in ("uncertain", "delay"):
-        monkeypatch.setitem(OPTIONS, kind, {"tol": FAKE_OPTIONS["tol"]})
-
-
 def _uncertain(**over):
     d = {"name": "x", "kind": "uncertain",
          "plant": {"A": [[1.0, -1.0], [1.0, 2.0]], "B": [[-1.0], [-2.0]], "dB": [[1.0], [0.0]]}}
@@ -261,7 +227,7 @@ def _delay_file(tmp_path, synthesis: str, thesis: str = "", plant: str = "a = 2.
 
 
 @pytest.mark.parametrize("synthesis, match", [
-    ('family = "static"', r"field 'synthesis\.start_gains' must have 1 entry for family 'static' on a plant with n=1, m=1"),
+    ('family = "static"\nstart_gains = [-1.0, -1.0]', r"field 'synthesis\.start_gains' must have 1 entry for family 'static' on a plant with n=1, m=1"),
     ("start_gains = [-1.0]", r"field 'synthesis\.start_gains' must have 2 entries for family 'artificial-delay'"),
     ("ray = [0.0, 0.0, 0.0]", r"field 'synthesis\.ray' must not be all zero"),
     ("ray = [1.0, 1.0]", r"field 'synthesis\.ray' must have 3 items"),
@@ -328,12 +294,13 @@ def test_loading_imports_no_design_module():
 
 
 def test_declared_choices_match_the_back_ends():
-    from synth.design.delay.maxdelay import METHODS
-    from synth.design.delay.sweeps import FAMILIES
+    from synth.design.delay.loops import FAMILIES
+    from synth.design.delay.methods import DEFAULT_METHOD, METHODS
     from synth.design.uncertain.lmi import SOLVERS
     from synth.problems import options
 
     assert set(options.DELAY_METHODS) == set(METHODS)
+    assert options.OPTIONS["delay"]["method"].default == DEFAULT_METHOD
     assert set(options.DELAY_FAMILIES) == set(FAMILIES)
     assert set(options.LMI_SOLVERS) == set(SOLVERS)
 

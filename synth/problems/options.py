@@ -240,8 +240,11 @@ _DELAY = dict([
     _o("t_upper", float, 3.0, "largest ray parameter searched", **_POSITIVE),
     _o("robust_decay", float, 0.0, "if > 0: repeat the maximal-delay search requiring abscissa < -robust_decay",
        minimum=0.0),
-    _o("start_gains", list, [-1.0, -1.0],
-       "starting gains [a_c, b_c] (static: [k]); thesis Appendix C starts at K = [-1, -1]", items=float),
+    _o("order", int, 1, "order of the dynamic controller (artificial-delay: the number of inputs m)", minimum=1),
+    _o("biproper", bool, False, "dynamic family: Dc is free too (biproper controller)"),
+    _o("start_gains", list, [],
+       "starting free parameters (order of controller.parameter_names); [] = the structure's default "
+       "(scalar: K = [-1, -1] as in thesis Appendix C)", items=float),
     _o("compare_methods", list, [],
        "back-ends compared at the file's [delays], e.g. ['nelder-mead', 'casadi', 'bfgs', 'cpp']",
        items=str, choices=DELAY_METHODS),
@@ -251,6 +254,7 @@ _DELAY = dict([
     _o("sweep_tau_s", float, 0.25, "fixed tau_s of fig3_14", minimum=0.0),
     _o("lmi_baseline", bool, False, "static family: also run the Lyapunov-Krasovskii LMI baseline (lmi_max_delay)"),
     _o("s_max", float, 4.0, "largest delay-scale factor examined by the delay margins", **_POSITIVE),
+    _o("simulate", bool, True, "simulate the main design (figure data in artifacts['simulation'])"),
     _o("seed", int, 0, "seed of every random restart", minimum=0),
 ])
 
@@ -279,26 +283,34 @@ def options_table(kind: str) -> list[Option]:
     return list(OPTIONS[kind].values())
 
 
-def start_gains_size(family: str, n: int, m: int) -> int:
+def start_gains_size(family: str, n: int, m: int, order: int = 1, biproper: bool = False) -> int:
     """Entries of ``synthesis.start_gains`` for a chapter-3 structure on an ``n``-state, ``m``-input plant.
 
-    ``static``: ``K`` (``m x n``); ``dynamic`` and ``artificial-delay``: the
-    design parameters ``(Ac, Bc)`` of a controller with ``m`` states and
-    ``Cc = I`` (``m m + m n``) -- for the thesis's scalar plant ``[a_c, b_c]``.
+    The free parameters of the runner's structures (``synth.design.delay.structure``):
+    ``static``: ``K`` (``m x n``); ``artificial-delay``: ``Ac`` (``m x m``) and
+    ``Bc`` (``m x n``); ``dynamic`` of order ``q``: ``Ac`` (``q x q``) and ``Bc``
+    (``q x n``), plus ``Dc`` (``m x n``) when ``biproper``.  For the thesis's
+    scalar plant ``[a_c, b_c]``.
 
     Examples
     --------
     >>> start_gains_size("static", 1, 1), start_gains_size("artificial-delay", 1, 1)
     (1, 2)
+    >>> start_gains_size("dynamic", 3, 2, order=2, biproper=True)  # 4 + 6 + 6
+    16
     """
-    return m * n if family == "static" else m * m + m * n
+    if family == "static":
+        return m * n
+    if family == "artificial-delay":
+        return m * m + m * n
+    return order * order + order * n + (m * n if biproper else 0)
 
 
 def _delay_relations(opts: dict, n: int, m: int, given=frozenset()) -> list[tuple[str, str]]:
     out = []
-    size = start_gains_size(opts["family"], n, m)
-    # the default [-1, -1] is the thesis's scalar start; on a matrix plant only a given start_gains is sized
-    if len(opts["start_gains"]) != size and ((n, m) == (1, 1) or "start_gains" in given):
+    size = start_gains_size(opts["family"], n, m, opts.get("order", 1), opts.get("biproper", False))
+    # [] means the structure's default start; a given list must match the free parameters
+    if opts["start_gains"] and len(opts["start_gains"]) != size:
         out.append(("start_gains", f"must have {size} entr{'y' if size == 1 else 'ies'} for family "
                                    f"{opts['family']!r} on a plant with n={n}, m={m}; got {opts['start_gains']!r}"))
     if opts["t_start"] > opts["t_upper"]:
@@ -321,7 +333,8 @@ _RELATIONS: dict[str, Callable[..., list[tuple[str, str]]]] = {
     "uncertain": _uncertain_relations, "delay": _delay_relations,
 }
 #: options the relations of each kind read (skipped when a kind's declarations lack them)
-_RELATION_KEYS = {"uncertain": set(), "delay": {"family", "start_gains", "t_start", "t_upper", "sweep", "sweep_values"}}
+_RELATION_KEYS = {"uncertain": set(), "delay": {"family", "order", "biproper", "start_gains", "t_start", "t_upper", "sweep",
+                                                      "sweep_values"}}
 
 
 def cross_checks(kind: str, opts: dict, n: int, m: int, given=frozenset()) -> list[tuple[str, str]]:

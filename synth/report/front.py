@@ -72,30 +72,14 @@ def sweep_points(out: Any) -> tuple[list[dict], int]:
 
 
 def option_rows(kind: str) -> list[list[Any]]:
-    """``[name, type, default, choices, meaning]`` of every ``[synthesis]`` option of ``kind``."""
-    try:
-        decl = importlib.import_module("synth.problems.options").OPTIONS.get(kind)
-    except ModuleNotFoundError as exc:  # the declarations module is not in this tree yet
-        if exc.name not in ("synth.problems.options", "synth.problems"):
-            raise
-        decl = None
-    except AttributeError:  # synth.problems is still a module without .options
-        decl = None
-    rows = []
-    if decl is not None:
-        for name, opt in decl.items():
-            choices = getattr(opt, "choices", None)
-            rows.append([name, getattr(opt.type, "__name__", str(opt.type)), repr(opt.default),
-                         ", ".join(map(str, sorted(choices))) if choices else "", opt.help])
-        return rows
-    from .. import problems
+    """``[name, type, default, choices, meaning]`` of every ``[synthesis]`` option of ``kind``.
 
-    runner = problems.runner_for(kind)  # legacy: the runner's OPTIONS validate the files
-    for name, (typ, default, help_, *rest) in runner.OPTIONS.items():
-        choices = rest[0] if rest else getattr(runner, "CHOICES", {}).get(name)
-        rows.append([name, getattr(typ, "__name__", str(typ)), repr(default),
-                     ", ".join(map(str, sorted(choices))) if choices else "", help_])
-    return rows
+    Generated from :data:`synth.problems.options.OPTIONS`, the declarations that validate problem files.
+    """
+    from ..problems.options import options_table
+
+    return [[o.name, getattr(o.type, "__name__", str(o.type)), repr(o.default),
+             ", ".join(map(str, o.choices)) if o.choices else "", o.help] for o in options_table(kind)]
 
 
 def options_text(kind: str | None = None) -> str:

@@ -34,8 +34,8 @@ Artifacts (figure data; not written to results.json):
   (``min-abscissa`` if present, else the certified ``max-known-delay``);
 * ``fundamental_limit``: ``2/a`` for scalar ``a > 0`` (Middleton-Miller), else None.
 
-``OPTIONS`` declares the ``[synthesis]`` keys (name -> (type, default, help));
-``CHOICES`` their allowed values.
+The ``[synthesis]`` keys are declared in :mod:`synth.problems.options`
+(``OPTIONS["delay"]``); the runner re-checks what depends on the back-ends.
 """
 
 from __future__ import annotations
@@ -46,50 +46,23 @@ from typing import Any
 import numpy as np
 
 from ...errors import InvalidValueError
+from ...problems.options import OPTIONS
 from ..base import ExampleResult
 from . import stages
 from .loops import FAMILIES, DelayRay
-from .methods import DEFAULT_METHOD, METHODS
+from .methods import METHODS
 from .structure import start_controller
 from .sweeps import fig3_10_items, fig3_11_items, fig3_14_items, run_items
 
-__all__ = ["OPTIONS", "CHOICES", "SWEEPS", "run"]
+__all__ = ["SWEEPS", "run"]
 
 SWEEPS = ("", "fig3_10", "fig3_11", "fig3_14")
 
-OPTIONS: dict[str, tuple[type, Any, str]] = {
-    "family": (str, "artificial-delay", "controller structure synthesized: static | dynamic | artificial-delay"),
-    "order": (int, 1, "order of the dynamic controller (artificial-delay: the number of inputs m)"),
-    "biproper": (bool, False, "dynamic family: Dc is free too (biproper controller)"),
-    "method": (str, DEFAULT_METHOD, "back-end of the design and maximal-delay search: " + " | ".join(METHODS)),
-    "design_at_delays": (bool, True, "minimize the spectral abscissa at the file's [delays]"),
-    "max_delay": (bool, True, "search the maximal tolerable delay (notion i) along `ray`"),
-    "ray": (list, [1.0, 1.0, 1.0], "direction (d_a, d_s, d_c) of the search; delays with d = 0 keep their [delays] value"),
-    "tol": (float, 1e-4, "final bracket width of the maximal-delay search"),
-    "t_start": (float, 0.1, "first ray parameter tried by the maximal-delay search"),
-    "t_upper": (float, 3.0, "largest ray parameter searched"),
-    "robust_decay": (float, 0.0, "if > 0: repeat the maximal-delay search requiring abscissa < -robust_decay"),
-    "start_gains": (list, [], "starting free parameters (order of controller.parameter_names); "
-                              "[] = the structure's default (scalar: K = [-1, -1] as in thesis Appendix C)"),
-    "compare_methods": (list, [], "back-ends compared at the file's [delays], e.g. ['nelder-mead', 'casadi', 'bfgs', 'cpp']"),
-    "sweep": (str, "", "sweep of this example: fig3_10 | fig3_11 | fig3_14 | '' (none)"),
-    "sweep_values": (list, [], "swept values: a (fig3_10), tau_a (fig3_11) or tau_c (fig3_14)"),
-    "sweep_tol": (float, 1e-3, "bracket width of each sweep point"),
-    "sweep_tau_s": (float, 0.25, "fixed tau_s of fig3_14"),
-    "lmi_baseline": (bool, False, "static family, scalar plant: also run the Lyapunov-Krasovskii LMI baseline"),
-    "s_max": (float, 4.0, "largest delay-scale factor examined by the delay margins"),
-    "simulate": (bool, True, "simulate the main design (figure data in artifacts['simulation'])"),
-    "seed": (int, 0, "seed of every random restart"),
-}
-
-#: allowed values, checked by synth.problems when a file is loaded (so the error names the file)
-CHOICES = {"family": FAMILIES, "method": tuple(METHODS), "sweep": SWEEPS}
-
-
 def _check(problem, opts) -> None:
-    for key, allowed in CHOICES.items():
-        if opts[key] not in allowed:
-            raise InvalidValueError(f"synthesis.{key} must be one of {allowed}; got {opts[key]!r}")
+    allowed = {"family": FAMILIES, "method": tuple(METHODS), "sweep": SWEEPS}
+    for key, choices in allowed.items():
+        if opts[key] not in choices:
+            raise InvalidValueError(f"synthesis.{key} must be one of {choices}; got {opts[key]!r}")
     bad = [m for m in opts["compare_methods"] if m not in METHODS]
     if bad:
         raise InvalidValueError(f"synthesis.compare_methods has unknown method(s) {bad}; expected some of {tuple(METHODS)}")
@@ -169,9 +142,8 @@ def run(problem, *, executor=None, progress: bool = False) -> ExampleResult:
     InvalidValueError
         An invalid option value (the message names the ``synthesis.`` field).
     """
-    opts = dict(problem.synthesis)
-    for key, (_t, default, _h) in OPTIONS.items():
-        opts.setdefault(key, default)
+    opts = {name: o.default for name, o in OPTIONS["delay"].items()}
+    opts.update(problem.synthesis)
     _check(problem, opts)
     plant = problem.plant
     say = (lambda msg: print(f"[{problem.name}] {msg}", flush=True)) if progress else (lambda msg: None)
