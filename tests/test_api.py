@@ -44,7 +44,7 @@ def test_solve_method_override(fake_runner, write_problem):
 
 def test_solve_method_not_declared(fake_runner_no_method, write_problem):
     path = write_problem("ex_api", text="name = 'ex_api'\nkind = 'delay'\n[plant]\na = 2.0\nb = 1.0\n")
-    with pytest.raises(ProblemFileError, match=r"option 'method' is not declared by the 'delay' runner"):
+    with pytest.raises(ProblemFileError, match=r"option 'method' is not declared for kind 'delay'"):
         solve(path, method="casadi")
 
 

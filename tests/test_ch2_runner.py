@@ -15,7 +15,7 @@ from synth.records import DesignRecord
 
 ROOT = Path(__file__).resolve().parents[1]
 SCHEMA = json.loads((ROOT / "synth" / "report" / "results.schema.json").read_text())
-DESIGN = jsonschema.Draft202012Validator({"$ref": "#/$defs/ch2_design", "$defs": SCHEMA["$defs"]})
+DESIGN = jsonschema.Draft202012Validator({"$ref": "#/$defs/design", "$defs": SCHEMA["$defs"]})
 
 
 @pytest.mark.parametrize("name, n, thesis_eq", [("ex2_1", 2, "(2.25)"), ("ex2_2", 2, "(2.29)"), ("ex2_3", 3, "(2.32)")])

@@ -47,7 +47,7 @@ def test_static_mimo_plant_min_abscissa_and_max_delay():
 
 
 def test_mimo_start_gains_length_is_checked():
-    with pytest.raises(ValueError, match="synthesis.start_gains must have 6 entries"):
+    with pytest.raises(ValueError, match=r"synthesis\.start_gains' must have 6 entries"):
         run(_problem(family="static", start_gains=[-1.0, -1.0]))
 
 

@@ -93,7 +93,7 @@ def test_solve_unknown_method(fake_runner, write_problem, capsys):
 def test_solve_method_not_declared(fake_runner_no_method, write_problem, capsys):
     path = write_problem("ex_cli", text="name = 'ex_cli'\nkind = 'delay'\n[plant]\na = 2.0\nb = 1.0\n")
     code, _, err = run(["solve", path, "--method", "casadi"], capsys)
-    assert code == 1 and "option 'method' is not declared by the 'delay' runner" in one_line_error(err)
+    assert code == 1 and "option 'method' is not declared for kind 'delay'" in one_line_error(err)
 
 
 def test_internal_error_exit_70_and_debug(fake_runner, write_problem, capsys):

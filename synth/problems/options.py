@@ -346,7 +346,7 @@ def cross_checks(kind: str, opts: dict, n: int, m: int, given=frozenset()) -> li
     Examples
     --------
     >>> opts = {k: o.default for k, o in OPTIONS["delay"].items()}
-    >>> cross_checks("delay", {**opts, "family": "static"}, 1, 1)[0][0]
+    >>> cross_checks("delay", {**opts, "family": "static", "start_gains": [-1.0, -1.0]}, 1, 1)[0][0]
     'start_gains'
     """
     if not _RELATION_KEYS[kind] <= set(opts):
