@@ -58,6 +58,20 @@ def test_broken_root_locator_is_caught(monkeypatch):
     assert abs(bad.value - good.value) > 1e-3
 
 
+def test_missed_rightmost_pair_is_caught(monkeypatch):
+    """Mutation: a locator that skips the rightmost pair returns genuine roots; only the count above sees it."""
+    import dataclasses
+
+    def skipping(system, count, certify):
+        r = rightmost_roots(system, count + 2, certify=False)
+        return dataclasses.replace(r, roots=r.roots[2:], residuals=r.residuals[2:])
+
+    monkeypatch.setattr(certify_mod, "rightmost_roots", skipping)
+    c = certify_delay_loop(DelaySystem([[0.0]], [([[-1.0]], 1.0)]))   # pairs -0.318 +- 1.337j, -2.062 +- 7.589j
+    assert c.status is Status.INACCURATE and c.figures["count_above"] == 2
+    assert c.figures["stable"] is True          # the verdict still follows from the count at -decay
+
+
 def test_bad_inputs():
     with pytest.raises(DimensionError, match="0x0"):
         certify_delay_loop(DelaySystem(np.zeros((0, 0))))
