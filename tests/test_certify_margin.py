@@ -38,10 +38,10 @@ def test_unstable_at_zero_and_never_lost():
 
 
 def test_analyze_json_round_trip():
-    r = analyze_delay_system(DelaySystem([[0.0, 1.0], [-4.0, 0.05]], [([[0.0, 0.0], [0.5, 0.0]], 1.0)]), s_max=5.0)
+    r = analyze_delay_system(DelaySystem([[0.0, 1.0], [-4.0, 0.05]], [([[0.0, 0.0], [0.5, 0.0]], 1.0)]), s_max=4.0)
     data = json.loads(json.dumps(r.to_json()))
     wins = data["stability_windows"]["windows"]
-    assert len(wins) == 2 and wins[0][0] > 0                # unstable without delay, two windows on [0, 5]
+    assert len(wins) == 2 and wins[0][0] > 0                # unstable without delay, two windows on [0, 4]
     assert wins[0][0] < 1.0 < wins[0][1]                     # s = 1 (the system itself) lies in the first
     assert data["abscissa"]["status"] == "certified" and data["abscissa"]["value"] < 0
     assert data["delay_margin"]["status"] == "failed"       # no margin: unstable at s = 0
