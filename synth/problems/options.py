@@ -45,7 +45,7 @@ from ..errors import ProblemFileError
 
 __all__ = ["Option", "OPTIONS", "KINDS", "options_table", "check_value", "cross_checks",
            "start_gains_size", "LMI_SOLVERS", "DELAY_METHODS", "DELAY_FAMILIES", "DELAY_SWEEPS",
-           "UNCERTAIN_OBJECTIVES", "DELAY_OBJECTIVES", "validate_options"]
+           "UNCERTAIN_OBJECTIVES", "DELAY_OBJECTIVES", "MARGIN_SEARCHES", "validate_options"]
 
 #: CVXPY solvers of the chapter-2 quadratic-stability LMIs.
 LMI_SOLVERS = ("CLARABEL", "SCS")
@@ -57,6 +57,8 @@ DELAY_FAMILIES = ("static", "dynamic", "artificial-delay")
 DELAY_SWEEPS = ("", "fig3_10", "fig3_11", "fig3_14")
 UNCERTAIN_OBJECTIVES = ("max-uncertainty",)
 DELAY_OBJECTIVES = ("min-abscissa", "max-known-delay", "max-delay-margin")
+#: Searches of the max-delay-margin objective (``synth.design.objectives``).
+MARGIN_SEARCHES = ("nelder-mead", "powell", "differential-evolution")
 
 
 @dataclass(frozen=True)
@@ -255,6 +257,15 @@ _DELAY = dict([
     _o("lmi_baseline", bool, False, "static family: also run the Lyapunov-Krasovskii LMI baseline (lmi_max_delay)"),
     _o("s_max", float, 4.0, "largest delay-scale factor examined by the delay margins", **_POSITIVE),
     _o("simulate", bool, True, "simulate the main design (figure data in artifacts['simulation'])"),
+    _o("decay", float, 0.0, "max-delay-margin: required decay, abscissa <= -decay for every loop delay in "
+       "[0, (1 - margin_frac) margin]", minimum=0.0),
+    _o("margin_frac", float, 0.1, "max-delay-margin: the decay is not required on the last margin_frac of "
+       "[0, margin]", minimum=0.0, maximum=1.0, exclusive=True),
+    _o("max_gain", float, 20.0, "max-delay-margin: bound on the modulus of every controller parameter", **_POSITIVE),
+    _o("margin_search", str, "nelder-mead", "max-delay-margin: search of the margin objective: "
+       + " | ".join(MARGIN_SEARCHES), choices=MARGIN_SEARCHES),
+    _o("max_evals", int, 400, "max-delay-margin: merit evaluations per local search", minimum=1),
+    _o("restarts", int, 1, "max-delay-margin: random restarts of the search", minimum=0),
     _o("seed", int, 0, "seed of every random restart", minimum=0),
 ])
 
@@ -283,14 +294,16 @@ def options_table(kind: str) -> list[Option]:
     return list(OPTIONS[kind].values())
 
 
-def start_gains_size(family: str, n: int, m: int, order: int = 1, biproper: bool = False) -> int:
+def start_gains_size(family: str, n: int, m: int, order: int = 1, biproper: bool = False,
+                     objective: str = "max-known-delay") -> int:
     """Entries of ``synthesis.start_gains`` for a chapter-3 structure on an ``n``-state, ``m``-input plant.
 
     The free parameters of the runner's structures (``synth.design.delay.structure``):
     ``static``: ``K`` (``m x n``); ``artificial-delay``: ``Ac`` (``m x m``) and
     ``Bc`` (``m x n``); ``dynamic`` of order ``q``: ``Ac`` (``q x q``) and ``Bc``
     (``q x n``), plus ``Dc`` (``m x n``) when ``biproper``.  For the thesis's
-    scalar plant ``[a_c, b_c]``.
+    scalar plant ``[a_c, b_c]``.  The ``max-delay-margin`` objective tunes every
+    parameter: static ``K``; dynamic ``Ac, Bc, Cc, Dc``.
 
     Examples
     --------
@@ -298,7 +311,11 @@ def start_gains_size(family: str, n: int, m: int, order: int = 1, biproper: bool
     (1, 2)
     >>> start_gains_size("dynamic", 3, 2, order=2, biproper=True)  # 4 + 6 + 6
     16
+    >>> start_gains_size("dynamic", 1, 1, objective="max-delay-margin")  # Ac, Bc, Cc, Dc
+    4
     """
+    if objective == "max-delay-margin" and family == "dynamic":
+        return order * order + order * n + m * order + m * n
     if family == "static":
         return m * n
     if family == "artificial-delay":
@@ -308,7 +325,8 @@ def start_gains_size(family: str, n: int, m: int, order: int = 1, biproper: bool
 
 def _delay_relations(opts: dict, n: int, m: int, given=frozenset()) -> list[tuple[str, str]]:
     out = []
-    size = start_gains_size(opts["family"], n, m, opts.get("order", 1), opts.get("biproper", False))
+    size = start_gains_size(opts["family"], n, m, opts.get("order", 1), opts.get("biproper", False),
+                            opts.get("objective", "max-known-delay"))
     # [] means the structure's default start; a given list must match the free parameters
     if opts["start_gains"] and len(opts["start_gains"]) != size:
         out.append(("start_gains", f"must have {size} entr{'y' if size == 1 else 'ies'} for family "
@@ -320,6 +338,8 @@ def _delay_relations(opts: dict, n: int, m: int, given=frozenset()) -> list[tupl
     if opts["sweep"] in ("fig3_11", "fig3_14") and any(v < 0 for v in opts["sweep_values"]):
         out.append(("sweep_values", f"are delays for sweep {opts['sweep']!r} and must be >= 0; "
                                     f"got {opts['sweep_values']!r}"))
+    if opts.get("objective") == "max-delay-margin" and opts["family"] == "artificial-delay":
+        out.append(("family", "the max-delay-margin objective takes family 'static' or 'dynamic'"))
     if opts["sweep"] and (n, m) != (1, 1):
         out.append(("sweep", f"the thesis sweeps need a scalar plant (a, b); got n={n}, m={m}"))
     return out

@@ -147,16 +147,22 @@ def run(problem, *, executor=None, progress: bool = False) -> ExampleResult:
     _check(problem, opts)
     plant = problem.plant
     say = (lambda msg: print(f"[{problem.name}] {msg}", flush=True)) if progress else (lambda msg: None)
-    c0 = start_controller(plant, opts["family"], order=opts["order"], biproper=opts["biproper"],
-                          gains=opts["start_gains"] or None)
     designs, artifacts, timings, sweeps = [], {}, {}, {}
     designs += _timed(timings, "thesis_designs", stages.thesis_designs, problem, opts)
+    if opts["objective"] == "max-delay-margin":
+        recs, artifacts["delay_margin"] = _timed(timings, "max_delay_margin", stages.max_delay_margin, problem, opts)
+        designs += recs
+        say(f"max delay margin: {recs[0].values['delay_margin']} ({recs[0].certificate.status.value})")
+        return ExampleResult(name=problem.name, designs=designs, facts=_facts(problem, None), artifacts=artifacts,
+                             timings=timings, problem=problem)
+    c0 = start_controller(plant, opts["family"], order=opts["order"], biproper=opts["biproper"],
+                          gains=opts["start_gains"] or None)
     if opts["design_at_delays"] and plant.tau_a + plant.tau_s > 0:
         rec, hist = _timed(timings, "design_at_delays", stages.design_at_delays, problem, opts, c0)
         designs.append(rec)
         artifacts.setdefault("histories", {})["design"] = hist
         say(f"design at delays: abscissa {rec.values['spectral_abscissa']} ({rec.certificate.status.value})")
-    if opts["max_delay"]:
+    if opts["max_delay"] and opts["objective"] == "max-known-delay":
         recs, artifacts["max_delay"] = _timed(timings, "max_delay", stages.max_known_delay, problem, opts, c0)
         designs += recs
         say(f"max known delay: {[r.values.get('tau_max') for r in recs]}")

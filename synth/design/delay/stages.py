@@ -23,7 +23,7 @@ from ...spectrum import rightmost_roots
 from ...systems import DelayedFeedbackPlant
 from .loops import DelayRay, certify_design, closed_loop_at, controller_of
 from .maxdelay import GAIN_BOUND, max_tolerable_delay, minimize_abscissa
-from .records import design_record
+from .records import controller_fields, design_record, plant_fields
 from .structure import free_mask
 
 __all__ = ["thesis_designs", "design_at_delays", "max_known_delay", "lmi_baseline", "compare_methods",
@@ -186,3 +186,30 @@ def _loop_of(rec: DesignRecord, plant: DelayedFeedbackPlant):
     c = controller_of(rec.family, rec.controller, n=plant.n, m=plant.m)
     d = rec.controller
     return closed_loop_at(plant, c, (d["tau_a"], d["tau_s"], d.get("tau_c", 0.0)))
+
+
+def max_delay_margin(problem, opts) -> tuple[list[DesignRecord], dict]:
+    """The ``max-delay-margin`` objective (:mod:`synth.design.objectives`): ``([record], artifact)``.
+
+    The record's certificate is the objective's own ``kind="delay-margin"``
+    certificate; ``values["delay_margin"]`` is the certified margin (total
+    loop delay), ``info["required_decay"]`` / ``info["decay_achieved"]`` the
+    decay requirement on ``[0, (1 - margin_frac) margin]`` and what was reached.
+    """
+    from ..objectives.options import run_delay_margin
+
+    keys = ("family", "order", "decay", "margin_frac", "max_gain", "max_evals", "restarts", "seed", "start_gains")
+    mo = {k: opts[k] for k in keys}
+    mo["method"] = opts["margin_search"]
+    r = run_delay_margin(problem.plant, mo)
+    plant = problem.plant
+    a = float(plant.A[0, 0]) if plant.n == 1 else None
+    info = {"role": "max-delay-margin", "method": mo["method"], "required_decay": r.decay,
+            "margin_frac": r.margin_frac, "decay_achieved": r.decay_achieved, "margin_method": r.margin_method,
+            "omega": r.omega, "start_margin": r.start_margin, "max_gain": r.max_gain,
+            "evaluations": r.evaluations, "seconds": r.seconds,
+            "fundamental_limit": 2.0 / a if a is not None and a > 0 else None}
+    rec = DesignRecord(opts["family"], "synth", {**plant_fields(plant), **controller_fields(r.controller)},
+                       {"delay_margin": r.delay_margin, "tau_total": plant.tau_a + plant.tau_s},
+                       r.certificate, info)
+    return [rec], {"history": list(r.history), "message": r.message}
