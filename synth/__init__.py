@@ -4,8 +4,11 @@ The pipeline is problem -> synthesis -> verification -> report:
 
 * :mod:`synth.systems`, :mod:`synth.controllers` -- frozen plants, controllers, closed loops;
 * :mod:`synth.spectrum` -- characteristic roots of delay systems;
-* :mod:`synth.verify` -- Lemma 2.1, delay margins, simulation (independent of design);
-* :mod:`synth.design` -- synthesis methods (LMI, CasADi, pole placement, BFGS);
+* :mod:`synth.verify` -- the certification stage (``certify_*`` -> :class:`Certificate`), Lemma 2.1,
+  delay margins, :func:`stability_windows`, :func:`analyze_delay_system`, simulation (independent of design);
+* :mod:`synth.design` -- synthesis: :func:`stabilize` (min-abscissa), :func:`max_known_delay`,
+  :func:`maximize_delay_margin`, :func:`maximize_tolerable_bound` (back-ends: LMI, CasADi,
+  Nelder-Mead, pole placement, BFGS);
 * :mod:`synth.problems`, :mod:`synth.report`, :mod:`synth.cli` -- problem files, results, the command line.
 
 Public names are re-exported here by name; heavy subpackages load on first use.
@@ -53,6 +56,26 @@ _LAZY = {
     "solve": "synth.api",
     "uncertain_plant": "synth.api",
     "delayed_plant": "synth.api",
+    # analysis and certification (synth.verify)
+    "stability_windows": "synth.verify",
+    "StabilityWindows": "synth.verify",
+    "analyze_delay_system": "synth.verify",
+    "DelayAnalysis": "synth.verify",
+    "certify_delay_loop": "synth.verify",
+    "certify_delay_margin": "synth.verify",
+    "certify_interval": "synth.verify",
+    "Certificate": "synth.verify",
+    "Status": "synth.verify",
+    "DesignRecord": "synth.records",
+    # synthesis (synth.design): one entry point per objective
+    "stabilize": "synth.design.delay.methods",
+    "StabilizationResult": "synth.design.delay.methods",
+    "max_known_delay": ("synth.design.delay.maxdelay", "max_tolerable_delay"),
+    "DelayRay": "synth.design.delay.loops",
+    "maximize_delay_margin": "synth.design.objectives",
+    "DelayMarginDesign": "synth.design.objectives",
+    "maximize_tolerable_bound": "synth.design.uncertain.tolerable",
+    "TolerableBoundResult": "synth.design.uncertain.tolerable",
 }
 
 __all__ = sorted(
@@ -71,7 +94,8 @@ def __getattr__(name: str):
         module = _LAZY[name]
     except KeyError:
         raise AttributeError(f"module 'synth' has no attribute {name!r}") from None
-    value = getattr(importlib.import_module(module), name)
+    module, attr = module if isinstance(module, tuple) else (module, name)
+    value = getattr(importlib.import_module(module), attr)
     globals()[name] = value
     return value
 

@@ -187,16 +187,20 @@ def test_bad_input_raises(kw, match):
         maximize_delay_margin(DelayedFeedbackPlant.scalar(a=1.0, b=1.0), StaticGain([[-2.0]]))
 
 
-def test_problem_file_declares_only_known_options():
-    data = tomllib.loads((ROOT / "problems" / "dm_first_order.toml").read_text())
-    syn = data["synthesis"]
+def test_problem_file_declares_only_known_options(tmp_path):
+    from synth.errors import ProblemFileError
+    from synth.problems import load_problem
+
+    path = ROOT / "problems" / "dm_first_order.toml"
+    syn = tomllib.loads(path.read_text())["synthesis"]
     assert syn["objective"] == "max-delay-margin"
-    for key, val in syn.items():
-        if key == "objective":
-            continue
-        typ = OPTIONS[key][0]
-        assert isinstance(val, typ), key
+    prob = load_problem(path)  # every key declared in synth.problems.options, values checked
+    assert prob.synthesis["objective"] == "max-delay-margin" and prob.synthesis["decay"] > 0
+    bad = tmp_path / "dm_first_order.toml"
+    bad.write_text(path.read_text().replace("start_gains = [-1.0, 0.1, 0.1, -2.0]", "start_gains = [-1.0, 0.1]"))
+    with pytest.raises(ProblemFileError, match=r"synthesis\.start_gains' must have 4 entries"):
+        load_problem(bad)
     with pytest.raises(InvalidValueError, match="start_gains has 2 entries"):
-        run_delay_margin(DelayedFeedbackPlant.scalar(a=1.0, b=1.0), {**syn, "start_gains": [-1.0, 0.1]})
+        run_delay_margin(DelayedFeedbackPlant.scalar(a=1.0, b=1.0), {"start_gains": [-1.0, 0.1]})
     with pytest.raises(InvalidValueError, match="unknown option"):
         run_delay_margin(DelayedFeedbackPlant.scalar(a=1.0, b=1.0), {"decai": 0.1})

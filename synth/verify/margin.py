@@ -129,20 +129,20 @@ def _polish(A, Ad, pairs, *, res_tol: float) -> tuple[list[tuple[float, float]],
     delta = _delta(A, Ad)
     scale = 1.0 + np.linalg.norm(A, 2) + np.linalg.norm(Ad, 2)
     out: list[tuple[float, float]] = []
-    ok = True
+    unpolished = 0  # crossings whose Newton polish failed with a large residual
     for w0, th0 in pairs:
         cp = refine_crossing(delta, w0, th0, scale=scale)
         w, th = cp.omega, cp.p
         if not (cp.converged and cp.residual <= res_tol and w > 0):
             if cp.residual > res_tol or not np.isfinite(w):
-                ok = False
+                unpolished += 1
             w, th = w0, th0
         th = th % TWO_PI
         tau = th / w
         if all(abs(tau - t) > 1e-9 * max(1.0, tau) or abs(w - o) > 1e-9 * max(1.0, w) for t, o in out):
             out.append((float(tau), float(w)))
     out.sort()
-    return out, ok
+    return out, unpolished == 0
 
 
 def _numerical_rank(M: np.ndarray, tol: float) -> int:
