@@ -2,7 +2,7 @@
 
 * no module under ``synth/`` over 450 lines, no function over 80 lines of code (docstring,
   blank and comment lines not counted);
-* ``synth.problems`` imports nothing from ``synth.design`` (loading a problem file is cheap);
+* (``synth.problems`` importing nothing from ``synth.design`` is checked in test_problems.py);
 * the comparison words ("reproduced", "differs", "beaten", "erratum") occur only under ``synth/report/``;
 * no ``verified``/``certified``/``success`` flag written as a literal ``True`` in ``synth/``.
 """
@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import ast
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -45,14 +43,6 @@ def test_module_and_function_sizes(path):
         if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
             length = _code_lines(node, text)
             assert length <= 80, f"{path.name}:{node.lineno} {node.name} has {length} lines of code > 80"
-
-
-def test_problems_import_no_design_module():
-    code = ("import sys, synth.problems as p; p.load_problems('problems'); "
-            "bad = sorted(m for m in sys.modules if m.startswith(('synth.design', 'casadi', 'cvxpy')));"
-            "print(bad); sys.exit(1 if bad else 0)")
-    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
 _WORDS = re.compile(r"\b(reproduced|differs|beaten|erratum)\b")
