@@ -6,6 +6,7 @@ downstream re-checks shapes or finiteness.
 
 from __future__ import annotations
 
+import numbers
 from typing import Any
 
 import numpy as np
@@ -15,6 +16,35 @@ from .errors import DimensionError, InvalidValueError
 __all__ = ["as_matrix", "as_scalar", "as_delay", "as_vector"]
 
 
+def _kind(value: Any) -> str | None:
+    """Why ``value`` is not a (nested sequence of) real number(s), or None if it is.
+
+    Strings (``'1.5'``), booleans and ``None`` would be converted silently by
+    ``float``/``np.array(..., dtype=float)``; they are refused instead.
+    """
+    if value is None:
+        return "None"
+    if isinstance(value, (str, bytes)):
+        return f"a string ({value!r})"
+    if isinstance(value, (bool, np.bool_)):
+        return f"a boolean ({value!r})"
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind in "USb":
+            return f"an array of {'booleans' if value.dtype.kind == 'b' else 'strings'}"
+        if value.dtype.kind != "O":
+            return None
+        value = value.tolist()
+    if isinstance(value, (list, tuple)):
+        for v in value:
+            why = _kind(v)
+            if why is not None:
+                return why
+        return None
+    if isinstance(value, numbers.Number) or np.isscalar(value):
+        return None
+    return None  # other array-likes: left to numpy's conversion
+
+
 def as_matrix(
     name: str,
     value: Any,
@@ -22,6 +52,7 @@ def as_matrix(
     rows: int | None = None,
     cols: int | None = None,
     square: bool = False,
+    nonempty: bool = False,
 ) -> np.ndarray:
     """Return ``value`` as a finite, read-only 2-D float array.
 
@@ -37,13 +68,17 @@ def as_matrix(
         Required number of rows / columns.
     square : bool
         Require a square matrix.
+    nonempty : bool
+        Require at least one row and one column.
 
     Raises
     ------
     DimensionError
-        If the array is not 2-D (after promotion), ragged, or has the wrong shape.
+        If the array is not 2-D (after promotion), ragged, empty with
+        ``nonempty``, or has the wrong shape.
     InvalidValueError
-        If an entry is NaN or infinite, or not a real number.
+        If an entry is NaN or infinite, or not a real number (strings,
+        booleans and ``None`` are refused, not converted).
 
     Examples
     --------
@@ -54,6 +89,9 @@ def as_matrix(
     ...
     synth.errors.DimensionError: matrix B has the wrong number of rows; expected 3 instead of 2
     """
+    why = _kind(value)
+    if why is not None:
+        raise InvalidValueError(f"matrix {name} must hold real numbers; got {why}")
     try:
         arr = np.array(value, dtype=float)
     except (ValueError, TypeError) as exc:
@@ -76,6 +114,8 @@ def as_matrix(
         )
     if square and arr.shape[0] != arr.shape[1]:
         raise DimensionError(f"matrix {name} must be square; got shape {arr.shape}")
+    if nonempty and arr.size == 0:
+        raise DimensionError(f"matrix {name} must have at least one row and one column; got shape {arr.shape}")
     if arr.size and not np.all(np.isfinite(arr)):
         raise InvalidValueError(f"matrix {name} contains NaN or infinite entries")
     arr.setflags(write=False)
@@ -90,6 +130,9 @@ def as_vector(name: str, value: Any, *, size: int | None = None) -> np.ndarray:
     >>> as_vector("p", [1, 2]).tolist()
     [1.0, 2.0]
     """
+    why = _kind(value)
+    if why is not None:
+        raise InvalidValueError(f"vector {name} must hold real numbers; got {why}")
     try:
         arr = np.array(value, dtype=float).reshape(-1)
     except (ValueError, TypeError) as exc:
@@ -114,6 +157,9 @@ def as_scalar(name: str, value: Any, *, positive: bool = False, nonnegative: boo
     ...
     synth.errors.InvalidValueError: a must be a finite real number; got nan
     """
+    why = _kind(value)
+    if why is not None:
+        raise InvalidValueError(f"{name} must be a finite real number; got {why}")
     try:
         out = float(value)
     except (TypeError, ValueError):
@@ -139,6 +185,9 @@ def as_delay(name: str, value: Any) -> float:
     ...
     synth.errors.InvalidValueError: delay tau_a must be finite and non-negative; got -1.0
     """
+    why = _kind(value)
+    if why is not None:
+        raise InvalidValueError(f"delay {name} must be a finite non-negative number; got {why}")
     try:
         out = float(value)
     except (TypeError, ValueError):

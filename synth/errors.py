@@ -13,6 +13,7 @@ __all__ = [
     "NotHurwitzError",
     "ProblemFileError",
     "SolverError",
+    "UncertifiedWarning",
 ]
 
 
@@ -38,3 +39,13 @@ class ProblemFileError(SynthError, ValueError):
 
 class SolverError(SynthError, RuntimeError):
     """A numerical back-end failed in a way that cannot be expressed as a result."""
+
+
+class UncertifiedWarning(UserWarning):
+    """A number was returned although its certificate could not be completed.
+
+    Raised as a warning (not an exception) by :func:`synth.spectral_abscissa`
+    when, after escalation, the argument-principle count still disagrees with
+    the roots found; the message says why.  Turn it into an error with
+    ``warnings.simplefilter("error", UncertifiedWarning)``.
+    """

@@ -22,6 +22,16 @@ __all__ = ["UncertainPlant", "DelaySystem", "DelayedFeedbackPlant", "as_state_sp
 
 #: Delays closer than this (relative to the largest delay) are merged.
 DELAY_MERGE_RTOL = 1e-12
+#: Largest accepted magnitude of a matrix entry of a :class:`DelaySystem` (beyond it
+#: determinants of ``Delta(lam)`` overflow double precision and no count can be made).
+MAX_ENTRY = 1e100
+
+
+def _check_magnitude(name: str, M: np.ndarray) -> None:
+    if M.size and float(np.max(np.abs(M))) > MAX_ENTRY:
+        raise InvalidValueError(
+            f"matrix {name} has entries of magnitude {float(np.max(np.abs(M))):.3g} > {MAX_ENTRY:.0e}; "
+            "rescale the model (time or state units)")
 
 
 def as_state_space(plant: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -77,7 +87,7 @@ class UncertainPlant:
     dB: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        A = as_matrix("A", self.A, square=True)
+        A = as_matrix("A", self.A, square=True, nonempty=True)
         n = A.shape[0]
         B = as_matrix("B", self.B, rows=n, cols=1 if np.ndim(self.B) == 1 else None)
         m = B.shape[1]
@@ -119,6 +129,7 @@ def _normalize_delay_terms(n: int, A0: np.ndarray, terms: Iterable) -> tuple[np.
         except (TypeError, ValueError):
             raise DimensionError(f"delay term {k} must be a pair (A{k}, tau{k})") from None
         Ak = as_matrix(f"A{k}", Ak, rows=n, cols=n)
+        _check_magnitude(f"A{k}", Ak)
         tau = as_delay(f"tau{k}", tau)
         if tau == 0.0:
             A0 = A0 + Ak
@@ -158,7 +169,10 @@ class DelaySystem:
     DimensionError
         Non-square ``A0`` or a term of another size.
     InvalidValueError
-        NaN/inf entries, or a negative / non-finite delay.
+        NaN/inf entries, entries beyond ``MAX_ENTRY`` = 1e100 in magnitude,
+        non-numbers (strings, booleans, None), or a negative / non-finite delay.
+    DimensionError
+        An empty (0 x 0) ``A0``.
 
     Examples
     --------
@@ -174,7 +188,8 @@ class DelaySystem:
     matrices: tuple[np.ndarray, ...]
 
     def __init__(self, A0: Any, terms: Iterable = ()) -> None:
-        A0 = as_matrix("A0", A0, square=True)
+        A0 = as_matrix("A0", A0, square=True, nonempty=True)
+        _check_magnitude("A0", A0)
         A0, taus, mats = _normalize_delay_terms(A0.shape[0], A0, terms)
         object.__setattr__(self, "A0", A0)
         object.__setattr__(self, "delays", taus)
@@ -260,7 +275,7 @@ class DelayedFeedbackPlant:
     tau_s: float = 0.0
 
     def __post_init__(self) -> None:
-        A = as_matrix("A", self.A, square=True)
+        A = as_matrix("A", self.A, square=True, nonempty=True)
         B = as_matrix("B", self.B, rows=A.shape[0], cols=1 if np.ndim(self.B) == 1 else None)
         object.__setattr__(self, "A", A)
         object.__setattr__(self, "B", B)

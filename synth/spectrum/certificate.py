@@ -57,16 +57,33 @@ class ZeroCount:
 def _phase(system: DelaySystem, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
     """Unit ``det Delta / |det Delta|``, ``|d log det Delta / d lam| = |tr(Delta^{-1} Delta')|``, all nonzero?"""
     n = system.n
-    D = lam[:, None, None] * np.eye(n) - system.A0
-    dD = np.broadcast_to(np.eye(n), D.shape).astype(complex)
-    for Ak, tk in zip(system.matrices, system.delays):
-        e = np.exp(-lam * tk)[:, None, None]
-        D = D - e * Ak
-        dD = dD + (tk * e) * Ak
     with np.errstate(all="ignore"):
-        sign, logabs = np.linalg.slogdet(D)
-        ok = bool(np.all(np.isfinite(logabs)) and np.all(np.abs(sign) > 0.5))
-        rate = np.abs(np.trace(np.linalg.solve(D, dD), axis1=1, axis2=2)) if ok else np.zeros(lam.size)
+        E = [np.exp(-lam * tk) for tk in system.delays]
+        if n <= 2:  # closed forms: det and its derivative (d log det = det' / det)
+            d = [[lam * (i == j) - system.A0[i, j] - sum(e * Ak[i, j] for e, Ak in zip(E, system.matrices))
+                  for j in range(n)] for i in range(n)]
+            dd = [[(i == j) + sum(tk * e * Ak[i, j] for e, Ak, tk in zip(E, system.matrices, system.delays))
+                   for j in range(n)] for i in range(n)]
+            if n == 1:
+                f, df = d[0][0], dd[0][0]
+            else:
+                f = d[0][0] * d[1][1] - d[0][1] * d[1][0]
+                df = dd[0][0] * d[1][1] + d[0][0] * dd[1][1] - dd[0][1] * d[1][0] - d[0][1] * dd[1][0]
+            f = np.broadcast_to(np.asarray(f, complex), lam.shape)
+            af = np.abs(f)
+            ok = bool(np.all(np.isfinite(af)) and np.all(af > 1e-300))
+            sign = f / np.where(af > 0, af, 1.0)
+            rate = np.abs(df / np.where(af > 0, f, 1.0)) if ok else np.zeros(lam.size)
+        else:
+            D = lam[:, None, None] * np.eye(n) - system.A0
+            dD = np.broadcast_to(np.eye(n), D.shape).astype(complex)
+            for Ak, tk, e in zip(system.matrices, system.delays, E):
+                D = D - e[:, None, None] * Ak
+                dD = dD + (tk * e)[:, None, None] * Ak
+            ok = bool(np.all(np.isfinite(D)))
+            sign, logabs = np.linalg.slogdet(D) if ok else (np.zeros(lam.size), np.zeros(lam.size))
+            ok = ok and bool(np.all(np.isfinite(logabs)) and np.all(np.abs(sign) > 0.5))
+            rate = np.abs(np.trace(np.linalg.solve(D, dD), axis1=1, axis2=2)) if ok else np.zeros(lam.size)
     ok = ok and bool(np.all(np.isfinite(rate)))
     return sign, rate, ok
 
@@ -81,6 +98,12 @@ def count_zeros(
     max_points: int = 20000,
 ) -> ZeroCount:
     """Count the roots of ``det Delta`` in ``(sigma, sigma_hi) x (-rho, rho)``.
+
+    ``det Delta`` is real on the real axis (real matrices), so
+    ``f(conj lam) = conj f(lam)`` and the phase change over the lower half of
+    the boundary equals that over the upper half: only the upper half
+    ``sigma_hi -> sigma_hi + i rho -> sigma + i rho -> sigma`` is sampled and
+    the count is ``[arg f] / pi`` over it.
 
     Parameters
     ----------
@@ -118,28 +141,26 @@ def count_zeros(
         raise InvalidValueError(f"rho must be positive; got {rho}")
     rect = (sigma, sigma_hi, rho)
     W, H = sigma_hi - sigma, 2.0 * rho
-    corners = np.array([sigma - 1j * rho, sigma_hi - 1j * rho, sigma_hi + 1j * rho, sigma + 1j * rho, sigma - 1j * rho])
-    lengths = np.array([W, H, W, H])
+    corners = np.array([sigma_hi + 0j, sigma_hi + 1j * rho, sigma + 1j * rho, sigma + 0j])
+    lengths = np.array([rho, W, rho])
     cum = np.concatenate([[0.0], np.cumsum(lengths)])
     P = cum[-1]
 
     def at(s: np.ndarray) -> np.ndarray:
-        k = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, 3)
+        k = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, 2)
         frac = (s - cum[k]) / lengths[k]
         return corners[k] + frac * (corners[k + 1] - corners[k])
 
     tau = system.tau_max if system.delays else 1.0
-    h = min(P / 64.0, 0.5 / max(tau, 1e-12), 0.25 * (1.0 + min(W, H)))
-    counts = [max(4, math.ceil(lengths[k] / h)) if np.isfinite(lengths[k] / h) else math.inf for k in range(4)]
+    h = min(2.0 * P / 64.0, 0.5 / max(tau, 1e-12), 0.25 * (1.0 + min(W, H)))
+    counts = [max(4, math.ceil(lengths[k] / h)) if np.isfinite(lengths[k] / h) else math.inf for k in range(3)]
     needed = sum(counts) + 1
     if needed > max_points:  # decided before allocating: huge gains can ask for ~1e15 samples
         return ZeroCount(None, rect, 0, f"initial sampling needs {needed} points > max_points={max_points}")
-    base = [np.linspace(cum[k], cum[k + 1], int(counts[k]) + 1)[:-1] for k in range(4)]
-    s = np.concatenate(base + [[P]])
+    s = np.concatenate([np.linspace(cum[k], cum[k + 1], int(counts[k]) + 1)[:-1] for k in range(3)] + [[P]])
     ph, rate, ok = _phase(system, at(s))
     if not ok:
         return ZeroCount(None, rect, s.size, "det Delta vanished or overflowed on the contour")
-    ph[-1] = ph[0]  # closed contour: same point
     min_ds = 1e-13 * (P + abs(sigma) + abs(sigma_hi))
     while True:
         # bisect where the sampled phase jumps, or where |d arg f / ds| <= |f'/f| allows a jump
@@ -159,9 +180,12 @@ def count_zeros(
         s = np.insert(s, big + 1, mid)
         ph = np.insert(ph, big + 1, pm)
         rate = np.insert(rate, big + 1, rm)
-    total = float(np.sum(np.angle(ph[1:] * ph[:-1].conj())))
-    count = int(round(total / (2.0 * math.pi)))
-    return ZeroCount(count, rect, s.size, f"argument principle: {count} roots, {s.size} boundary samples")
+    half = float(np.sum(np.angle(ph[1:] * ph[:-1].conj()))) / math.pi
+    count = int(round(half))
+    if abs(half - count) > 0.25:  # f is real at both ends: the half-turn count must be an integer
+        return ZeroCount(None, rect, s.size, f"phase over the upper half is {half:.3f} pi, not a multiple of pi")
+    return ZeroCount(count, rect, 2 * s.size - 2,
+                     f"argument principle: {count} roots, {2 * s.size - 2} boundary samples (upper half mirrored)")
 
 
 def unstable_root_count(system: DelaySystem, *, sigma: float = 0.0, max_points: int = 20000) -> ZeroCount:

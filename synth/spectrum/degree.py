@@ -28,12 +28,14 @@ Any upper bounds of the norms may be used in ``rho``; the bound stays valid.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..systems import DelaySystem
 
-__all__ = ["modulus_bound", "degree_for_modulus", "DEGREE_SLOPE", "DEGREE_OFFSET", "MIN_DEGREE"]
+__all__ = ["modulus_bound", "degree_for_modulus", "RootBounds", "root_bounds",
+           "DEGREE_SLOPE", "DEGREE_OFFSET", "MIN_DEGREE"]
 
 #: ``N = ceil(DEGREE_SLOPE * |lam| tau_max + DEGREE_OFFSET)`` resolves roots to 1e-3 relative.
 DEGREE_SLOPE = 0.55
@@ -84,3 +86,61 @@ def degree_for_modulus(radius: float, tau_max: float) -> int:
     if not math.isfinite(x) or x > 1e9:
         return 10**9
     return max(MIN_DEGREE, int(math.ceil(x)))
+
+
+def _cheap_norm(M: np.ndarray) -> float:
+    """``min(||M||_F, sqrt(||M||_1 ||M||_inf)) >= ||M||_2``."""
+    ab = np.abs(M)
+    return float(min(np.sqrt(np.sum(ab * ab)), np.sqrt(ab.sum(axis=0).max() * ab.sum(axis=1).max())))
+
+
+@dataclass(frozen=True)
+class RootBounds:
+    """Bounds on the roots in ``Re(lam) >= sigma`` from ``lam v = A0 v + sum_k A_k e^{-lam tau_k} v``.
+
+    With ``|v| = 1`` and ``S(sigma) = sum_k ||A_k|| exp(-sigma tau_k)``:
+    ``Re lam = Re v^H A0 v + ... <= mu + S`` (``mu``: largest eigenvalue of
+    ``(A0 + A0^T) / 2``), ``|Im lam| <= nu + S`` (``nu >= ||(A0 - A0^T) / 2||``)
+    and ``|lam| <= a0 + S``.  All norms are upper bounds, so the bounds hold.
+
+    Examples
+    --------
+    >>> b = root_bounds(DelaySystem([[-1.0]], [([[0.5]], 1.0)]))
+    >>> round(b.real_max(0.0), 9), b.imag_max(0.0), round(b.modulus(0.0), 6)
+    (-0.5, 0.5, 0.707107)
+    """
+
+    a0: float
+    ak: np.ndarray
+    taus: np.ndarray
+    mu: float
+    nu: float
+
+    def strength(self, sigma: float) -> float:
+        with np.errstate(over="ignore"):
+            v = float(np.sum(self.ak * np.exp(-float(sigma) * self.taus)))
+        return v if math.isfinite(v) else math.inf
+
+    def real_max(self, sigma: float) -> float:
+        return self.mu + self.strength(sigma)
+
+    def imag_max(self, sigma: float) -> float:
+        return self.nu + self.strength(sigma)
+
+    def modulus(self, sigma: float) -> float:
+        S = self.strength(sigma)
+        if not math.isfinite(S):
+            return math.inf
+        re = max(abs(float(sigma)), abs(self.mu + S))
+        return min(self.a0 + S, math.hypot(re, self.nu + S))
+
+
+def root_bounds(system: DelaySystem) -> RootBounds:
+    """The :class:`RootBounds` of ``system`` (cheap norm bounds, exact ``mu`` up to rounding)."""
+    A0 = system.A0
+    sym = 0.5 * (A0 + A0.T)
+    mu = float(sym[0, 0]) if system.n == 1 else float(np.linalg.eigvalsh(sym)[-1])
+    mu += 1e-12 * (1.0 + abs(mu))
+    ak = np.array([_cheap_norm(A) for A in system.matrices], dtype=float)
+    return RootBounds(_cheap_norm(A0), ak, np.array(system.delays, dtype=float), mu,
+                      _cheap_norm(0.5 * (A0 - A0.T)))

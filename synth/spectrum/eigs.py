@@ -2,21 +2,29 @@
 
 All characteristic roots in the region of interest ``Re(lam) >= sigma`` lie
 in the disk ``|lam| <= rho(sigma)`` (:mod:`.degree`).  For small matrices a
-dense ``eig`` returns every eigenvalue.  For large ones ARPACK's shift-invert
-mode (``scipy.sparse.linalg.eigs`` with a real shift ``s0`` near 0, one
-sparse LU of ``M - s0 I``) returns the ``k`` eigenvalues nearest ``s0``;
-``k`` is doubled (up to ``k_max``) until the farthest one found lies outside
-the disk, which proves (up to ARPACK's tolerance) that the disk is covered.
-When the disk holds more than ``k_max`` eigenvalues the covered radius is
-reported instead, and completeness then rests on the argument-principle
-count of :mod:`.certificate`.
+dense ``eig`` returns every eigenvalue.  For large ones the *upper half* of
+the region ``{Re lam >= sigma, |lam| <= rho, Im lam >= 0}`` (the matrix is
+real, so the lower half holds the conjugates) is covered by shift-invert
+Arnoldi runs (``scipy.sparse.linalg.eigs``, one sparse LU of ``M - s I`` per
+shift ``s``): a run with ``k`` eigenvalues returns every eigenvalue within
+``r = max |mu_i - s|`` of ``s``.  The region is tiled by square cells of side
+``h`` (about ``rho / 8``); a cell counts as covered when a run's disk contains
+it entirely, and shifts are placed at the centres of uncovered cells, with
+``k`` doubled (up to ``k_max``) where a disk was too small to cover its own
+cell.  The returned ``covered`` flag says whether every cell was covered;
+completeness then rests, up to ARPACK's tolerance, on the tiling, and in any
+case on the argument-principle count of :mod:`.certificate`.
 
-(A Cayley transform ``(M - a I)^{-1} (M - b I)``, which maps ``Re lam >
-sigma`` outside the unit circle, was tried: its eigenvalues cluster at
-``|mu| ~ 1`` and ARPACK converged in seconds or not at all on ``n = 20..50``.)
+(One real shift near 0, the earlier design, covered ``|lam| < 5.9`` of a disk
+``|lam| <= 63`` on a random ``n = 12`` system with three delays and missed six
+roots in ``Re > 0``.  A Cayley transform ``(M - a I)^{-1} (M - b I)`` was
+tried too: its eigenvalues cluster at ``|mu| ~ 1`` and ARPACK converged in
+seconds or not at all on ``n = 20..50``.)
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import scipy.sparse.linalg as spla
@@ -24,21 +32,86 @@ import scipy.sparse.linalg as spla
 from ..systems import DelaySystem
 from .collocation import generator_matrix, generator_size, generator_sparse
 
-__all__ = ["collocation_eigenvalues", "SPARSE_MIN_SIZE"]
+__all__ = ["collocation_eigenvalues", "SPARSE_MIN_SIZE", "DENSE_MAX_SIZE"]
 
-#: Matrix size ``n (N + 1)`` from which ``method="auto"`` uses the Arnoldi path.  Measured
-#: (``python -m synth.bench.spectrum``, one BLAS thread, shared 2-core machine): size 300
-#: (n = 20) dense 28 ms vs sparse 48 ms; size 480 (n = 30) 77 vs 63 ms; size 850 (n = 50)
-#: 345 vs 108 ms.
-SPARSE_MIN_SIZE = 400
+#: Matrix size ``n (N + 1)`` from which ``method="auto"`` uses the Arnoldi path.  Measured on
+#: the shared 2-core machine, one BLAS thread: a dense ``eigvals`` costs 0.06 / 0.35 / 0.87 /
+#: 1.3 s at size 400 / 800 / 1200 / 1500, the tiled cover 0.38 s at size 372 (n = 12, one
+#: system of ``tests/test_spectrum.py``) where the dense one took 0.07 s.
+SPARSE_MIN_SIZE = 1000
+#: Largest size for which an uncertified sparse result is retried with a dense ``eig``
+#: (size 1500: about 1.5 s on one core of the shared machine).
+DENSE_MAX_SIZE = 1500
 
 
 def _dense(system: DelaySystem, N: int) -> np.ndarray:
     return np.linalg.eigvals(generator_matrix(system, N))
 
 
+def _cells(sigma: float, radius: float, per_side: int) -> tuple[np.ndarray, float]:
+    """Centres of square cells of side ``h`` tiling ``{Re >= sigma, |z| <= radius, Im >= 0}``."""
+    lo = max(sigma, -radius)
+    h = max(radius - lo, radius) / per_side
+    xs = lo + h * (np.arange(math.ceil((radius - lo) / h)) + 0.5)
+    ys = h * (np.arange(math.ceil(radius / h)) + 0.5)
+    X, Y = np.meshgrid(xs, ys)
+    z = (X + 1j * Y).ravel()
+    # keep cells that meet the disk (nearest point of the cell within radius)
+    near = np.maximum(np.abs(z.real) - h / 2, 0) + 1j * np.maximum(np.abs(z.imag) - h / 2, 0)
+    return z[np.abs(near) <= radius], h
+
+
+def _run(Mc, s: complex, k: int, size: int) -> np.ndarray | None:
+    """The ``k`` eigenvalues of ``Mc`` nearest ``s`` (None if ARPACK failed)."""
+    for nudge in (0.0, 1e-7, 1e-4):
+        try:
+            return spla.eigs(Mc, k=k, sigma=s + nudge * (1 + abs(s)) * (0.6 + 0.8j), which="LM",
+                             return_eigenvectors=False, tol=1e-8, ncv=min(size - 1, max(2 * k + 1, 40)))
+        except (RuntimeError, spla.ArpackNoConvergence, spla.ArpackError):
+            continue
+    return None
+
+
+def _cover(system: DelaySystem, N: int, sigma: float, radius: float, k0: int, k_max: int,
+           max_runs: int) -> tuple[np.ndarray, bool, int]:
+    """Tile the upper half region with shift-invert runs (module docstring)."""
+    size = generator_size(system, N)
+    Mc = generator_sparse(system, N).astype(complex)
+    cells, h = _cells(sigma, radius, 8)
+    half = h / math.sqrt(2.0)
+    todo = np.ones(cells.size, bool)
+    kcell = np.full(cells.size, min(k0, size - 2))
+    found: list[np.ndarray] = []
+    runs = 0
+    while todo.any() and runs < max_runs:
+        i = int(np.flatnonzero(todo)[np.argmax(cells[todo].real)])
+        s = cells[i]
+        k = int(kcell[i])
+        vals = _run(Mc, s, k, size)
+        runs += 1
+        if vals is None:
+            todo[i] = False  # left uncovered: reported below
+            kcell[i] = -1
+            continue
+        found.append(vals)
+        r = float(np.max(np.abs(vals - s)))
+        hit = np.abs(cells - s) + half <= r
+        todo &= ~hit
+        kcell[hit] = 0
+        if todo[i]:  # the disk did not even cover its own cell: more eigenvalues there
+            if k >= min(k_max, size - 2):
+                todo[i] = False
+                kcell[i] = -1
+            else:
+                kcell[i] = min(2 * k, k_max, size - 2)
+    complete = not todo.any() and not np.any(kcell < 0)
+    ev = np.concatenate(found) if found else np.zeros(0, complex)
+    return ev, complete, runs
+
+
 def collocation_eigenvalues(
-    system: DelaySystem, N: int, *, sparse: bool = False, radius: float = np.inf, k0: int = 16, k_max: int = 64
+    system: DelaySystem, N: int, *, sparse: bool = False, radius: float = np.inf, sigma: float | None = None,
+    k0: int = 24, k_max: int = 96, max_runs: int = 60,
 ) -> tuple[np.ndarray, float, str]:
     """Eigenvalues of the degree-``N`` collocation matrix of ``system``.
 
@@ -48,19 +121,26 @@ def collocation_eigenvalues(
     N : int
         Collocation degree.
     sparse : bool
-        Use shift-invert Arnoldi (module docstring) instead of a dense ``eig``.
+        Use tiled shift-invert Arnoldi (module docstring) instead of a dense ``eig``.
     radius : float
-        Sparse mode: try to find every eigenvalue with ``|lam| <= radius``.
+        Sparse mode: find every eigenvalue with ``|lam| <= radius`` (and ``Re lam >= sigma``).
+    sigma : float, optional
+        Sparse mode: left edge of the region (default ``-radius``: the whole disk).
     k0, k_max : int
-        Sparse mode: initial and largest number of eigenvalues requested.
+        Sparse mode: initial and largest number of eigenvalues per shift.
+    max_runs : int
+        Sparse mode: most shift-invert runs.
 
     Returns
     -------
     eigenvalues : ndarray of complex
+        Dense: all of them.  Sparse: those found in the upper half and their
+        conjugates (up to ``1e-9`` relative duplicates from overlapping runs).
     covered : float
-        Every eigenvalue with ``|lam| < covered`` is included (``inf`` for dense).
+        Dense: ``inf``.  Sparse: ``radius`` when every cell of the region was
+        covered, else ``0.0``.
     method : str
-        ``"dense"`` or ``"sparse"`` (sparse falls back to dense on ARPACK failure).
+        ``"dense"`` or ``"sparse"`` (sparse falls back to dense when no run succeeded).
 
     Examples
     --------
@@ -68,43 +148,22 @@ def collocation_eigenvalues(
     >>> ev_d, _, _ = collocation_eigenvalues(s, 20)
     >>> ev_s, cov, how = collocation_eigenvalues(s, 20, sparse=True, radius=3.0)
     >>> inner = lambda ev: np.sort_complex(ev[np.abs(ev) < 3.0])
-    >>> how, bool(cov > 3.0), bool(np.allclose(inner(ev_d), inner(ev_s)))
+    >>> how, cov == 3.0, bool(np.allclose(inner(ev_d), inner(ev_s)))
     ('sparse', True, True)
     """
     size = generator_size(system, N)
-    if not sparse or size < 50:
+    if not sparse or size < 50 or not math.isfinite(radius):
         return _dense(system, N), np.inf, "dense"
-    M = generator_sparse(system, N)
-    s0 = _shift(system, radius)
-    kcap = min(size - 2, max(k_max, 1))
-    k = min(max(k0, 1), kcap)
-    try:
-        while True:
-            vals = spla.eigs(M, k=k, sigma=s0, which="LM", return_eigenvectors=False, tol=1e-10,
-                             ncv=min(size - 1, max(2 * k + 1, 40)))
-            far = float(np.max(np.abs(vals - s0))) - abs(s0)
-            if far > radius or k >= kcap:
-                return vals, far, "sparse"
-            k = min(2 * k, kcap)
-    except (RuntimeError, spla.ArpackNoConvergence, spla.ArpackError):
-        pass
-    return _dense(system, N), np.inf, "dense"
-
-
-def _shift(system: DelaySystem, radius: float) -> float:
-    """A real shift near 0 that is far from any characteristic root.
-
-    ``M - s0 I`` is (nearly) singular when ``s0`` is (near) a root, e.g. the
-    origin in chapter-3 loops with ``det(A0 + sum A_k) = 0``; pick among a few
-    points the one with the largest relative ``sigma_min(Delta(s0))``.
-    """
-    r = 1.0 + (radius if np.isfinite(radius) else 1.0)
-    best, val = 0.0, -1.0
-    for c in np.array([0.0, 0.05, -0.05, 0.1, -0.1]) * r:
-        sv = np.linalg.svd(system.char_matrix(c), compute_uv=False)
-        rel = sv[-1] / max(sv[0], 1e-300)
-        if rel > val:
-            best, val = float(c), rel
-        if rel > 1e-3:
-            break
-    return best
+    sig = -radius if sigma is None else max(float(sigma), -radius)
+    ev, complete, runs = _cover(system, N, sig, radius, k0, k_max, max_runs)
+    if runs and ev.size == 0:
+        return _dense(system, N), np.inf, "dense"
+    snap = np.abs(ev.imag) <= 1e-8 * (1.0 + np.abs(ev))  # real eigenvalues found in complex arithmetic
+    up = np.where(snap, ev.real + 0j, ev)
+    up = np.sort_complex(up[up.imag >= 0])
+    if up.size:  # drop duplicates of overlapping runs (neighbours after sorting)
+        keep = np.ones(up.size, bool)
+        keep[1:] = np.abs(np.diff(up)) > 1e-8 * (1.0 + np.abs(up[1:]))
+        up = up[keep]
+    out = np.concatenate([up, up[up.imag > 0].conj()])
+    return out, (float(radius) if complete else 0.0), "sparse"

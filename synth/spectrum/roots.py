@@ -4,37 +4,47 @@ Roots of ``det Delta(lam) = 0``, ``Delta(lam) = lam I - A0 - sum_k A_k
 exp(-lam tau_k)``, of ``x' = A0 x(t) + sum_k A_k x(t - tau_k)``:
 
 1. eigenvalues of the Chebyshev collocation of the infinitesimal generator
-   (:mod:`.collocation`; dense ``eig``, or shift-invert Arnoldi for large
-   matrices, :mod:`.eigs`);
-2. a region of interest ``Re(lam) >= sigma`` (``sigma`` = real part of the
-   ``count``-th rightmost estimate minus a margin, or given), which lies in the
-   disk ``|lam| <= rho(sigma)`` (:mod:`.degree`); the degree is raised until it
-   resolves that disk;
-3. Newton refinement of every estimate in the region (:mod:`.newton`), exact
-   conjugate symmetry, de-duplication;
-4. optionally (``certify=True``) an argument-principle count of the roots in
-   ``[sigma, rho] x [-rho, rho]`` (:mod:`.certificate`) compared with the number
-   of refined roots found there.
+   (:mod:`.collocation`; dense ``eig``, or shift-invert Arnoldi tiling the
+   region for large matrices, :mod:`.eigs`);
+2. a region of interest ``Re(lam) > sigma`` (``sigma`` = real part of the
+   ``count``-th rightmost estimate minus a margin, or given; moved left of
+   the last returned root if needed), which lies in a rectangle and a disk
+   ``|lam| <= rho(sigma)`` (:class:`.degree.RootBounds`); the degree is
+   raised until it resolves that disk;
+3. Newton refinement of every estimate in the region, upper-half estimates
+   folded onto ``Im >= 0`` before de-duplication, exact conjugates;
+4. with ``certify=True`` (the default) an argument-principle count of the
+   roots in the rectangle, compared with the number of distinct refined
+   roots found there (:mod:`.search` states what ``certified`` means);
+5. when that fails, escalation: a dense ``eig`` instead of Arnoldi (up to
+   size ``DENSE_MAX_SIZE``) or more Arnoldi runs, a 1.5x larger degree (up
+   to ``max_degree``), and a slightly shifted region when a root sat on the
+   contour.  The result says what was tried.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InvalidValueError
+from ..errors import InvalidValueError, UncertifiedWarning
 from ..systems import DelaySystem
-from .certificate import count_zeros
-from .degree import DEGREE_OFFSET, DEGREE_SLOPE, degree_for_modulus
-from .eigs import SPARSE_MIN_SIZE, collocation_eigenvalues
-from .newton import refine_roots, relative_residuals, spectral_norm_bounds
+from .collocation import generator_size
+from .degree import root_bounds
+from .eigs import DENSE_MAX_SIZE
+from .newton import relative_residuals, spectral_norm_bounds
+from .search import Attempt, attempt
 
-__all__ = ["RootsResult", "rightmost_roots", "spectral_abscissa"]
+__all__ = ["RootsResult", "rightmost_roots", "spectral_abscissa", "MAX_DEGREE", "MAX_SCALE"]
 
 #: Default maximal collocation degree.
 MAX_DEGREE = 160
+#: Largest accepted ``tau_max (||A0|| + sum ||A_k||)``: beyond it the roots of the region
+#: need collocation degrees (~0.55 x this) far out of reach.
+MAX_SCALE = 1e5
 
 
 @dataclass(frozen=True)
@@ -55,23 +65,27 @@ class RootsResult:
     converged : bool
         Every returned root Newton-converged with a small residual.
     certified : bool
-        The argument principle counted exactly as many roots in the region of
-        interest as were found there (always False with ``certify=False``).
+        Every returned root converged with residual ``<= residual_tol``, and
+        the argument principle counted, in ``Re(lam) > sigma`` (left of the
+        last returned root), exactly as many roots as distinct ones were
+        found there: no root right of the last returned one was skipped.
+        Always False with ``certify=False``.
     message : str
-        What was checked, and what was not.
+        What was checked, what was escalated, and what was not.
     root_converged : ndarray of bool
         Per root: Newton converged and residual below ``residual_tol``.
     sigma : float
-        Region of interest ``Re(lam) >= sigma`` (``-inf`` for an ODE).
+        Counted region ``Re(lam) > sigma`` (``-inf`` for an ODE).
     radius : float
         ``rho(sigma)``: every root of the region has ``|lam| <= radius``.
     zero_count : int or None
-        Argument-principle count in ``[sigma, sigma_hi] x [-rho, rho]``
-        (None if not computed or not resolved).
+        Argument-principle count in the region (None if not computed or not resolved).
     found_in_region : int
         Distinct converged roots found with ``Re(lam) > sigma``.
     method : str
         ``"dense"``, ``"sparse"`` or ``"ode"``.
+    attempts : int
+        Passes made (1 unless escalated).
     """
 
     system: DelaySystem
@@ -87,6 +101,7 @@ class RootsResult:
     zero_count: int | None = None
     found_in_region: int = 0
     method: str = "dense"
+    attempts: int = 1
 
     @property
     def abscissa(self) -> float:
@@ -94,47 +109,86 @@ class RootsResult:
         return float(self.roots[0].real) if self.roots.size else -np.inf
 
 
-def _check_int(name: str, value, lo: int) -> int:
+def _check_int(name: str, value, lo: int, hi: int | None = None) -> int:
+    rng = f">= {lo}" if hi is None else f">= {lo} and <= {hi}"
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise InvalidValueError(f"{name} must be an integer >= {lo}; got {value!r}")
-    if value < lo:
-        raise InvalidValueError(f"{name} must be an integer >= {lo}; got {value}")
+        raise InvalidValueError(f"{name} must be an integer {rng}; got {value!r}")
+    if value < lo or (hi is not None and value > hi):
+        raise InvalidValueError(f"{name} must be an integer {rng}; got {value}")
     return int(value)
 
 
-def _check_pos(name: str, value) -> float:
+def _check_real(name: str, value, positive: bool = False) -> float:
+    what = "a positive finite number" if positive else "a finite real number"
+    if isinstance(value, (bool, np.bool_, str, bytes)) or value is None:
+        raise InvalidValueError(f"{name} must be {what}; got {value!r}")
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise InvalidValueError(f"{name} must be a positive finite number; got {value!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise InvalidValueError(f"{name} must be a positive finite number; got {value!r}")
+        raise InvalidValueError(f"{name} must be {what}; got {value!r}") from None
+    if not math.isfinite(v) or (positive and v <= 0):
+        raise InvalidValueError(f"{name} must be {what}; got {value!r}")
     return v
 
 
-def _sort(z: np.ndarray) -> np.ndarray:
-    return np.lexsort((-z.imag, -z.real))
-
-
-def _dedup(z: np.ndarray, tol: float) -> np.ndarray:
-    """Indices of ``z`` keeping the first of each cluster closer than ``tol*max(1,|z|)``."""
-    keep: list[int] = []
-    for i in range(z.size):
-        zi = z[i]
-        if all(abs(zi - z[j]) > tol * max(1.0, abs(zi)) for j in keep):
-            keep.append(i)
-    return np.array(keep, dtype=int)
+def _check_scale(system: DelaySystem, norms) -> None:
+    a0, ak = norms
+    scale = system.tau_max * (a0 + float(np.sum(ak)))
+    if not scale <= MAX_SCALE:
+        k = int(np.argmax(system.delays))
+        raise InvalidValueError(
+            f"system: tau_max * (||A0|| + sum ||A_k||) = {scale:.3g} exceeds {MAX_SCALE:.0e} (delay tau{k + 1} = "
+            f"{system.delays[k]:.3g}); the roots of interest would need a collocation degree of about "
+            f"{0.55 * scale:.2g}. Rescale time or the matrices")
 
 
 def _ode_result(system: DelaySystem, count: int) -> RootsResult:
     ev = np.linalg.eigvals(system.A0)
     ev = np.where(np.abs(ev.imag) == 0, ev.real + 0j, ev)
-    ev = ev[_sort(ev)][:count]
+    ev = ev[np.lexsort((-ev.imag, -ev.real))][:count]
     res = relative_residuals(system, ev)
     return RootsResult(
         system, ev, res, 0, True, True, "no delays: eigenvalues of A0 (exact, all roots)",
         np.ones(ev.size, bool), -math.inf, math.inf, int(system.n), int(ev.size), "ode",
     )
+
+
+def _result(system: DelaySystem, att: Attempt, count: int, certify: bool, history: list[str]) -> RootsResult:
+    out, conv, notes = att.roots[:count], att.ok[:count], list(att.notes)
+    if not certify:
+        notes.append("not certified (certify=False)")
+    if out.size < count:
+        notes.append(f"only {out.size} roots returned (count={count}): no more near the region")
+    all_ok = bool(conv.all()) and out.size > 0
+    if not all_ok:
+        notes.append(f"{int(np.sum(~conv))} of {out.size} roots did not converge")
+    head = (f"{att.how} collocation N={att.degree}, region Re > {att.sig:.6g} (|lam| <= {att.rho:.4g}); "
+            f"{att.found} roots found there")
+    if att.certified:
+        head += f"; argument principle agrees ({att.zero_count})"
+    if history:
+        notes.append("escalated after: " + " | ".join(history))
+    return RootsResult(system, out, att.residuals[:count], att.degree, all_ok, att.certified,
+                       "; ".join([head] + notes), conv, att.sig, att.rho, att.zero_count, att.found, att.how,
+                       len(history) + 1)
+
+
+def _ladder(system: DelaySystem, att: Attempt, max_degree: int, method: str, sigma):
+    """Escalation steps after an uncertified pass: ``(label, overrides)``."""
+    steps = []
+    if att.how == "sparse":
+        if generator_size(system, att.degree) <= DENSE_MAX_SIZE:
+            steps.append(("dense eig", dict(method="dense", N=att.degree)))
+        else:
+            steps.append(("more Arnoldi runs", dict(N=att.degree, sparse_opts=dict(k0=48, k_max=192, max_runs=150))))
+    if att.degree < max_degree:
+        N2 = min(max_degree, max(att.degree + 8, math.ceil(1.5 * att.degree)))
+        dense_ok = generator_size(system, N2) <= DENSE_MAX_SIZE
+        steps.append((f"degree {N2}", dict(N=N2, fixed=True, method="dense" if dense_ok else method)))
+    if att.count_failed:
+        shift = att.sig - 0.02 * (1.0 + abs(att.sig))
+        steps.append((f"region Re > {shift:.4g}", dict(sigma=shift if sigma is None else min(sigma, shift))))
+    return steps
 
 
 def rightmost_roots(
@@ -160,23 +214,27 @@ def rightmost_roots(
     ----------
     system : DelaySystem
     count : int
-        Number of roots returned (conjugates count separately), ``>= 1``.
+        Number of roots returned (conjugates count separately), ``1 <= count
+        <= n (max_degree + 1)``.
     degree : int, optional
-        Fixed collocation degree ``N >= 2``; default: chosen from the bound
-        ``rho(sigma)`` (:func:`synth.spectrum.degree.degree_for_modulus`).
+        Fixed collocation degree ``N >= 2`` (no escalation); default: chosen
+        from the bound ``rho(sigma)`` and raised when the certificate fails.
     sigma : float, optional
-        Region of interest ``Re(lam) >= sigma``.  Default: real part of the
-        ``count``-th rightmost estimate minus ``margin``.
+        Region of interest ``Re(lam) > sigma``.  Default: real part of the
+        ``count``-th rightmost estimate minus ``margin``.  Moved left when the
+        last returned root would lie outside it.
     margin : float, optional
         Default ``0.1 (1 + |Re lam_count|)``.
     certify : bool
-        Count the roots in the region by the argument principle (default True).
+        Count the roots in the region by the argument principle and escalate
+        when the count disagrees (default True).  ``certify=False`` is the fast
+        path for optimizer inner loops: one pass, ``certified`` is False and
+        the roots are *not* proven complete.
     max_degree : int
-        Cap on the automatically chosen degree; hitting it clears ``certified``.
+        Cap on the degree; hitting it clears ``certified``.
     method : {"auto", "dense", "sparse"}
-        Dense ``eig`` of the collocation matrix, or shift-invert Arnoldi
-        (``scipy.sparse.linalg.eigs``); "auto" switches to sparse for matrices
-        of size ``>= SPARSE_MIN_SIZE``.
+        Dense ``eig`` of the collocation matrix, or tiled shift-invert Arnoldi;
+        "auto" switches to sparse for matrices of size ``>= SPARSE_MIN_SIZE``.
     tol : float
         Newton step tolerance (relative).
     residual_tol : float
@@ -192,8 +250,10 @@ def rightmost_roots(
     Raises
     ------
     InvalidValueError
-        ``system`` not a DelaySystem, ``count < 1``, a bad ``degree``,
-        ``max_degree``, ``sigma``, ``margin`` or ``method``.
+        ``system`` not a DelaySystem, a bad ``count``, ``degree``,
+        ``max_degree``, ``sigma``, ``margin``, ``method``, ``tol``,
+        ``residual_tol``, ``max_points`` or ``certify``, or a system whose
+        ``tau_max`` times its matrix norms exceeds ``MAX_SCALE``.
 
     Examples
     --------
@@ -208,141 +268,59 @@ def rightmost_roots(
     """
     if not isinstance(system, DelaySystem):
         raise InvalidValueError(f"system must be a DelaySystem; got {type(system).__name__}")
-    count = _check_int("count", count, 1)
+    max_degree = _check_int("max_degree", max_degree, 2, 10**5)
+    count = _check_int("count", count, 1, system.n * (max_degree + 1))
     if degree is not None:
-        degree = _check_int("degree", degree, 2)
-    max_degree = _check_int("max_degree", max_degree, 2)
+        degree = _check_int("degree", degree, 2, 10**5)
     if sigma is not None:
-        try:
-            sigma = float(sigma)
-        except (TypeError, ValueError):
-            raise InvalidValueError(f"sigma must be a finite real number; got {sigma!r}") from None
-        if not math.isfinite(sigma):
-            raise InvalidValueError(f"sigma must be a finite real number; got {sigma!r}")
+        sigma = _check_real("sigma", sigma)
     if margin is not None:
-        margin = _check_pos("margin", margin)
-    if method not in ("auto", "dense", "sparse"):
+        margin = _check_real("margin", margin, positive=True)
+    if not isinstance(method, str) or method not in ("auto", "dense", "sparse"):
         raise InvalidValueError(f"method must be 'auto', 'dense' or 'sparse'; got {method!r}")
-    tol = _check_pos("tol", tol)
-    residual_tol = _check_pos("residual_tol", residual_tol)
+    if not isinstance(certify, (bool, np.bool_)):
+        raise InvalidValueError(f"certify must be True or False; got {certify!r}")
+    tol = _check_real("tol", tol, positive=True)
+    residual_tol = _check_real("residual_tol", residual_tol, positive=True)
+    max_points = _check_int("max_points", max_points, 16)
     if not system.delays:
         return _ode_result(system, count)
-
-    n, T = system.n, system.tau_max
-    a0, ak = spectral_norm_bounds(system)
-    taus = np.array(system.delays)
-
-    def rho_of(s: float) -> float:
-        with np.errstate(over="ignore"):
-            v = a0 + float(np.sum(ak * np.exp(-s * taus)))
-        return v if math.isfinite(v) else math.inf
-
-    fixed = degree is not None
-    if fixed:
-        N = degree
-    else:
-        N = min(max_degree, degree_for_modulus(rho_of(-0.1 if sigma is None else sigma), T))
-    need = rho_of(-0.1 if sigma is None else sigma)
-    capped = False
-    notes: list[str] = []
-    for _ in range(12):
-        use_sparse = method == "sparse" or (method == "auto" and n * (N + 1) >= SPARSE_MIN_SIZE)
-        ev, covered, how = collocation_eigenvalues(system, N, sparse=use_sparse, radius=need)
-        ev = ev[_sort(ev)]
-        if sigma is not None:
-            sig = sigma
-        else:
-            r_res = max((N - DEGREE_OFFSET) / (DEGREE_SLOPE * T), 0.0)
-            pool = ev[np.abs(ev) <= max(r_res, 1e-300)]
-            if pool.size < count:
-                pool = ev
-            ref = pool[min(count, pool.size) - 1].real if pool.size else 0.0
-            sig = ref - (margin if margin is not None else 0.1 * (1.0 + abs(ref)))
-        rho = rho_of(sig)
-        if not fixed:
-            n_req = degree_for_modulus(rho, T)
-            if n_req > N and N < max_degree:
-                N = min(n_req, max_degree)
-                need = rho
-                continue
-            capped = n_req > max_degree
-        if how == "sparse" and covered < rho and need < rho:
-            need = rho
-            continue
-        break
-    # --- refine every estimate in the region plus the `count` rightmost -----------
-    in_reg = (ev.real >= sig - 0.05 * (1.0 + abs(sig))) & (np.abs(ev) <= 1.1 * rho + 1.0)
-    if sigma is None:
-        in_reg[: count + 1] = True
-    cand = ev[in_reg & (ev.imag >= 0)]
-    lam, _, res, ok = refine_roots(system, cand, tol=tol, real_mask=cand.imag == 0, norms=(a0, ak))
-    ok = ok & (res <= residual_tol)
-    tiny = np.abs(lam.imag) <= 1e-14 * np.maximum(1.0, np.abs(lam))
-    lam = np.where(tiny, lam.real + 0j, lam)
-    # converged first, so that de-duplication keeps refined values
-    order = np.lexsort((-lam.real, ~ok))
-    lam, res, ok = lam[order], res[order], ok[order]
-    idx_ok = np.flatnonzero(ok)
-    kept_ok = idx_ok[_dedup(lam[idx_ok], 1e-8)]
-    if kept_ok.size < idx_ok.size:
-        notes.append(
-            f"{idx_ok.size - kept_ok.size} collocation estimate(s) refined onto an already found root "
-            "(a multiple root, or a missed one)"
-        )
-    keep = np.concatenate([kept_ok, np.flatnonzero(~ok)]).astype(int)
-    lam, res, ok = lam[keep], res[keep], ok[keep]
-    up = lam.imag > 0
-    lam = np.concatenate([lam, lam[up].conj()])
-    res = np.concatenate([res, res[up]])
-    ok = np.concatenate([ok, ok[up]])
-    order = _sort(lam)
-    lam, res, ok = lam[order], res[order], ok[order]
-    found = int(np.sum(ok & (lam.real > sig)))
-    if capped:
-        notes.append(f"degree capped at max_degree={max_degree} (region needs N={degree_for_modulus(rho, T)})")
-    if how == "sparse" and covered < rho:
-        notes.append(f"Arnoldi covered |lam| < {covered:.3g} of the disk |lam| <= {rho:.3g}")
-    zc = None
-    certified = False
-    if certify:
-        sig_hi = max(1.05 * rho + 1.0, sig + 1.0)
-        zr = count_zeros(system, sig, sig_hi, 1.05 * rho + 1.0, max_points=max_points)
-        zc = zr.count
-        if zc is None:
-            notes.append(f"argument principle unresolved: {zr.message}")
-        elif zc != found:
-            notes.append(f"argument principle counts {zc} roots in Re > {sig:.6g}, found {found}")
-        else:
-            # the count is the proof of completeness: notes above are then informational
-            certified = bool(np.all(ok[lam.real > sig]))
-    else:
-        notes.append("not certified (certify=False)")
-    out = lam[:count]
-    conv = ok[:count]
-    if out.size < count:
-        notes.append(f"only {out.size} roots returned (count={count}): no more near the region")
-    all_ok = bool(conv.all()) and out.size > 0
-    if not all_ok:
-        notes.append(f"{int(np.sum(~conv))} of {out.size} roots did not converge")
-    head = f"{how} collocation N={N}, region Re >= {sig:.6g} (|lam| <= {rho:.4g}); {found} roots found there"
-    if certified:
-        head += f"; argument principle agrees ({zc})"
-    msg = "; ".join([head] + notes)
-    return RootsResult(
-        system, out, res[:count], int(N), all_ok, certified, msg,
-        conv, float(sig), float(rho), zc, found, how,
-    )
+    norms = spectral_norm_bounds(system)
+    _check_scale(system, norms)
+    bounds = root_bounds(system)
+    base = dict(N=degree or 0, fixed=degree is not None, max_degree=max_degree, method=method, sigma=sigma,
+                margin=margin, tol=tol, residual_tol=residual_tol, certify=certify, max_points=max_points)
+    att = attempt(system, count, bounds, norms, **base)
+    history: list[str] = []
+    if certify and not att.certified and degree is None:
+        for label, over in _ladder(system, att, max_degree, method, sigma):
+            history.append(f"{att.how} N={att.degree}: {att.notes[-1] if att.notes else 'not certified'}")
+            att = attempt(system, count, bounds, norms, **{**base, **over})
+            history[-1] += f" -> {label}"
+            if att.certified:
+                break
+    return _result(system, att, count, certify, history)
 
 
-def spectral_abscissa(system: DelaySystem, *, certify: bool = False, **options) -> float:
+def spectral_abscissa(system: DelaySystem, *, certify: bool = True, **options) -> float:
     """Largest real part of the characteristic roots of ``system``.
 
-    The fast path of :func:`rightmost_roots` (``count=1``, no argument-principle
-    certificate unless ``certify=True``); options are passed on.  The degree
-    is still chosen from the bound ``rho(sigma)`` and the root Newton-refined;
-    if Newton failed, the value is the collocation estimate.  Use
-    :func:`rightmost_roots` to see what was checked (``converged``,
-    ``certified``, ``message``).
+    :func:`rightmost_roots` with ``count=1``.  By default (``certify=True``)
+    the value is certified: the argument principle proves that no root lies
+    right of the returned one, with the escalation of :func:`rightmost_roots`
+    when a first pass does not prove it.  If even then the count disagrees,
+    the best value found is returned with an :class:`synth.errors.UncertifiedWarning`
+    that says why (make it an error with ``warnings.simplefilter("error",
+    UncertifiedWarning)``).  ``certify=False`` is the fast path for optimizer
+    inner loops: one pass, no count, **the value is then uncertified** and
+    may miss a root (no warning).  Other options go to :func:`rightmost_roots`.
+
+    Raises
+    ------
+    InvalidValueError
+        A ``count`` option (the abscissa uses one root; call
+        :func:`rightmost_roots` for more), an unknown option, or any
+        invalid input of :func:`rightmost_roots`.
 
     Examples
     --------
@@ -350,4 +328,15 @@ def spectral_abscissa(system: DelaySystem, *, certify: bool = False, **options) 
     >>> round(spectral_abscissa(s), 6)
     -0.318132
     """
-    return rightmost_roots(system, count=1, certify=certify, **options).abscissa
+    allowed = {"degree", "sigma", "margin", "max_degree", "method", "tol", "residual_tol", "max_points"}
+    if "count" in options:
+        raise InvalidValueError("count is not an option of spectral_abscissa (it uses the rightmost root); "
+                                "call rightmost_roots(system, count=...) for several roots")
+    unknown = sorted(set(options) - allowed)
+    if unknown:
+        raise InvalidValueError(f"unknown option(s) {unknown} of spectral_abscissa; expected some of {sorted(allowed)}")
+    r = rightmost_roots(system, count=1, certify=certify, **options)
+    if certify and not r.certified:
+        warnings.warn(UncertifiedWarning(f"spectral abscissa {r.abscissa:.10g} is not certified: {r.message}"),
+                      stacklevel=2)
+    return r.abscissa

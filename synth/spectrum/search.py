@@ -1,0 +1,195 @@
+"""One pass of the rightmost-root search: degree, eigenvalues, Newton, count.
+
+:func:`attempt` runs the method of :mod:`.roots` once at a given degree and
+eigenvalue method and returns a :class:`Attempt`; :mod:`.roots` escalates
+(dense instead of sparse, larger degree, shifted region) when an attempt
+is not certified.
+
+Definitions used for ``certified``:
+
+* a returned root is *good* when Newton converged and its relative residual
+  is at most ``residual_tol``;
+* the counted region is ``Re(lam) > sig`` with ``sig`` strictly left of the
+  last returned root (it is moved left until it is);
+* certified means every returned root is good and the argument principle
+  counts, in the rectangle that contains every root of the region
+  (:class:`.degree.RootBounds`), exactly as many roots (with multiplicity)
+  as distinct good roots were found there.  Then no root right of the last
+  returned one was skipped and none is listed twice.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..systems import DelaySystem
+from .certificate import count_zeros
+from .degree import DEGREE_OFFSET, DEGREE_SLOPE, RootBounds, degree_for_modulus
+from .eigs import SPARSE_MIN_SIZE, collocation_eigenvalues
+from .newton import refine_roots
+
+__all__ = ["Attempt", "attempt", "distinct_roots"]
+
+
+@dataclass
+class Attempt:
+    """Internal result of one pass (see :class:`.roots.RootsResult` for the fields)."""
+
+    roots: np.ndarray
+    residuals: np.ndarray
+    ok: np.ndarray
+    degree: int
+    sig: float
+    rho: float
+    found: int
+    how: str
+    notes: list[str] = field(default_factory=list)
+    zero_count: int | None = None
+    certified: bool = False
+    count_failed: bool = False
+
+
+def _sort(z: np.ndarray) -> np.ndarray:
+    return np.lexsort((-z.imag, -z.real))
+
+
+def _dedup(z: np.ndarray, tol: float) -> np.ndarray:
+    """Indices of ``z`` keeping the first of each cluster closer than ``tol*max(1,|z|)``."""
+    keep: list[int] = []
+    for i in range(z.size):
+        zi = z[i]
+        if all(abs(zi - z[j]) > tol * max(1.0, abs(zi)) for j in keep):
+            keep.append(i)
+    return np.array(keep, dtype=int)
+
+
+def distinct_roots(system: DelaySystem, cand: np.ndarray, *, tol: float, residual_tol: float, norms,
+                   notes: list[str]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Refine upper-half estimates, fold them into ``Im >= 0``, de-duplicate, add conjugates.
+
+    A real system has conjugate-symmetric roots, so an estimate that Newton
+    carries onto a lower-half root is mapped to its upper-half conjugate
+    *before* de-duplication; otherwise that root would be listed twice once
+    the conjugates are appended.  Returns ``(roots, residuals, good)``, sorted.
+    """
+    lam, _, res, ok = refine_roots(system, cand, tol=tol, real_mask=cand.imag == 0, norms=norms)
+    ok = ok & (res <= residual_tol)
+    lam = np.where(lam.imag < 0, lam.conj(), lam)
+    tiny = np.abs(lam.imag) <= 1e-14 * np.maximum(1.0, np.abs(lam))
+    lam = np.where(tiny, lam.real + 0j, lam)
+    order = np.lexsort((-lam.real, ~ok))  # good ones first: de-duplication keeps refined values
+    lam, res, ok = lam[order], res[order], ok[order]
+    idx_ok = np.flatnonzero(ok)
+    kept_ok = idx_ok[_dedup(lam[idx_ok], 1e-8)]
+    if kept_ok.size < idx_ok.size:
+        notes.append(f"{idx_ok.size - kept_ok.size} collocation estimate(s) refined onto an already found root "
+                     "(a multiple root, or a missed one)")
+    keep = np.concatenate([kept_ok, np.flatnonzero(~ok)]).astype(int)
+    lam, res, ok = lam[keep], res[keep], ok[keep]
+    up = lam.imag > 0
+    lam = np.concatenate([lam, lam[up].conj()])
+    res = np.concatenate([res, res[up]])
+    ok = np.concatenate([ok, ok[up]])
+    order = _sort(lam)
+    return lam[order], res[order], ok[order]
+
+
+def _eigen_stage(system, count, bounds: RootBounds, N, fixed, max_degree, sparse_mode, sigma, margin, sparse_opts):
+    """Degree loop: eigenvalues, region ``sig`` and radius ``rho`` (module :mod:`.roots`, steps 1-2)."""
+    n, T = system.n, system.tau_max
+    guess = -0.1 if sigma is None else sigma
+    if not fixed:
+        N = min(max_degree, degree_for_modulus(bounds.modulus(guess), T))
+    capped = False
+    for _ in range(12):
+        use_sparse = sparse_mode == "sparse" or (sparse_mode == "auto" and n * (N + 1) >= SPARSE_MIN_SIZE)
+        need = bounds.modulus(guess)
+        ev, covered, how = collocation_eigenvalues(system, N, sparse=use_sparse, radius=need, sigma=guess,
+                                                   **sparse_opts)
+        ev = ev[_sort(ev)]
+        if sigma is not None:
+            sig = sigma
+        else:
+            r_res = max((N - DEGREE_OFFSET) / (DEGREE_SLOPE * T), 0.0)
+            pool = ev[np.abs(ev) <= max(r_res, 1e-300)]
+            if pool.size < count:
+                pool = ev
+            ref = pool[min(count, pool.size) - 1].real if pool.size else 0.0
+            sig = ref - (margin if margin is not None else 0.1 * (1.0 + abs(ref)))
+        rho = bounds.modulus(sig)
+        if not fixed:
+            n_req = degree_for_modulus(rho, T)
+            if n_req > N and N < max_degree:
+                N, guess = min(n_req, max_degree), sig
+                continue
+            capped = n_req > max_degree
+        if how == "sparse" and sig < guess - 1e-12 * (1.0 + abs(guess)):
+            guess = sig  # the tiled region did not reach sig: tile again
+            continue
+        break
+    return ev, N, sig, rho, how, covered, capped
+
+
+def _count(system: DelaySystem, att: Attempt, bounds: RootBounds, max_points: int) -> None:
+    """Argument-principle count in the rectangle holding every root with ``Re > sig``."""
+    sig = att.sig
+    def pad(x: float) -> float:  # strictly outside the bound
+        return x + 0.02 * abs(x) + 0.1
+
+    hi = max(pad(bounds.real_max(sig)), sig + 0.1 * (1.0 + abs(sig)))
+    height = pad(min(bounds.imag_max(sig), bounds.modulus(sig)))
+    if not (math.isfinite(hi) and math.isfinite(height)):
+        att.notes.append("argument principle not run: the root bounds overflow")
+        att.count_failed = True
+        return
+    zr = count_zeros(system, sig, hi, height, max_points=max_points)
+    att.zero_count = zr.count
+    if zr.count is None:
+        att.notes.append(f"argument principle unresolved: {zr.message}")
+        att.count_failed = True
+    elif zr.count != att.found:
+        att.notes.append(f"argument principle counts {zr.count} roots in Re > {sig:.6g}, found {att.found}")
+
+
+def attempt(system: DelaySystem, count: int, bounds: RootBounds, norms, *, N, fixed, max_degree, method, sigma,
+            margin, tol, residual_tol, certify, max_points, sparse_opts=None) -> Attempt:
+    """One pass at (initial) degree ``N`` with eigenvalue ``method``; counts when ``certify``."""
+    sparse_opts = sparse_opts or {}
+    T = system.tau_max
+    ev, N, sig, rho, how, covered, capped = _eigen_stage(
+        system, count, bounds, N, fixed, max_degree, method, sigma, margin, sparse_opts)
+    notes: list[str] = []
+    for _ in range(3):
+        in_reg = (ev.real >= sig - 0.05 * (1.0 + abs(sig))) & (np.abs(ev) <= 1.1 * rho + 1.0)
+        in_reg[: 2 * count + 1] = True
+        cand = ev[in_reg & (ev.imag >= 0)]
+        lam, res, ok = distinct_roots(system, cand, tol=tol, residual_tol=residual_tol, norms=norms, notes=notes)
+        out = lam[:count]
+        # the counted region must reach strictly left of the last returned (good) root
+        if out.size and ok[out.size - 1] and out[-1].real <= sig + 1e-3 * (1.0 + abs(sig)):
+            low = float(out[-1].real)
+            sig = low - (margin if margin is not None else 0.1 * (1.0 + abs(low)))
+            rho = bounds.modulus(sig)
+            if (not fixed and degree_for_modulus(rho, T) > N) or how == "sparse":
+                ev, N, sig, rho, how, covered, capped = _eigen_stage(
+                    system, count, bounds, N, fixed, max_degree, method, sig, margin, sparse_opts)
+            continue
+        break
+    found = int(np.sum(ok & (lam.real > sig)))
+    if capped:
+        notes.append(f"degree capped at max_degree={max_degree} (region needs N={degree_for_modulus(rho, T)})")
+    if how == "sparse" and covered < rho:
+        notes.append(f"shift-invert runs did not tile all of Re >= {sig:.3g}, |lam| <= {rho:.3g}")
+    att = Attempt(lam, res, ok, int(N), float(sig), float(rho), found, how, notes)
+    if certify:
+        _count(system, att, bounds, max_points)
+        out_ok = ok[:count]
+        inside = bool(lam[:count].size == 0 or lam[:count][-1].real > sig)
+        att.certified = (att.zero_count is not None and att.zero_count == found and bool(out_ok.all())
+                         and inside and lam.size > 0)
+        if not inside:
+            att.notes.append("the last returned root lies outside the counted region")
+    return att
