@@ -63,11 +63,14 @@ def _cells(sigma: float, radius: float, per_side: int) -> tuple[np.ndarray, floa
 
 def _run(Mc, s: complex, k: int, size: int) -> np.ndarray | None:
     """The ``k`` eigenvalues of ``Mc`` nearest ``s`` (None if ARPACK failed)."""
-    for nudge in (0.0, 1e-7, 1e-4):
+    for nudge in (1e-9, 1e-4):  # off any exact eigenvalue; larger if the LU was singular
         try:
             return spla.eigs(Mc, k=k, sigma=s + nudge * (1 + abs(s)) * (0.6 + 0.8j), which="LM",
-                             return_eigenvectors=False, tol=1e-8, ncv=min(size - 1, max(2 * k + 1, 40)))
-        except (RuntimeError, spla.ArpackNoConvergence, spla.ArpackError):
+                             return_eigenvectors=False, tol=1e-8, maxiter=max(300, 10 * k),
+                             ncv=min(size - 1, max(2 * k + 1, 40)))
+        except spla.ArpackNoConvergence:
+            return None
+        except (RuntimeError, spla.ArpackError):
             continue
     return None
 

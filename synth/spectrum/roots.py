@@ -33,7 +33,7 @@ import numpy as np
 from ..errors import InvalidValueError, UncertifiedWarning
 from ..systems import DelaySystem
 from .collocation import generator_size
-from .degree import root_bounds
+from .degree import degree_for_modulus, root_bounds
 from .eigs import DENSE_MAX_SIZE
 from .newton import relative_residuals, spectral_norm_bounds
 from .search import Attempt, attempt
@@ -173,18 +173,23 @@ def _result(system: DelaySystem, att: Attempt, count: int, certify: bool, histor
                        len(history) + 1)
 
 
-def _ladder(system: DelaySystem, att: Attempt, max_degree: int, method: str, sigma):
+def _ladder(system: DelaySystem, att: Attempt, max_degree: int, method: str, sigma, bounds):
     """Escalation steps after an uncertified pass: ``(label, overrides)``."""
     steps = []
     if att.how == "sparse":
         if generator_size(system, att.degree) <= DENSE_MAX_SIZE:
-            steps.append(("dense eig", dict(method="dense", N=att.degree)))
+            steps.append(("dense eig", dict(method="dense", N=att.degree, fixed=True)))
         else:
-            steps.append(("more Arnoldi runs", dict(N=att.degree, sparse_opts=dict(k0=48, k_max=192, max_runs=150))))
-    if att.degree < max_degree:
-        N2 = min(max_degree, max(att.degree + 8, math.ceil(1.5 * att.degree)))
-        dense_ok = generator_size(system, N2) <= DENSE_MAX_SIZE
-        steps.append((f"degree {N2}", dict(N=N2, fixed=True, method="dense" if dense_ok else method)))
+            steps.append(("more Arnoldi runs", dict(N=att.degree, fixed=True,
+                                                    sparse_opts=dict(k0=48, k_max=192, max_runs=150))))
+    degrees = [min(max_degree, max(att.degree + 8, math.ceil(1.5 * att.degree)))]
+    prior = min(max_degree, degree_for_modulus(bounds.modulus(-0.1 if sigma is None else sigma), system.tau_max))
+    if prior > degrees[0]:
+        degrees.append(prior)  # the a-priori degree of the whole region Re >= -0.1
+    for N2 in degrees:
+        if N2 > att.degree:
+            dense_ok = generator_size(system, N2) <= DENSE_MAX_SIZE
+            steps.append((f"degree {N2}", dict(N=N2, fixed=True, method="dense" if dense_ok else method)))
     if att.count_failed:
         shift = att.sig - 0.02 * (1.0 + abs(att.sig))
         steps.append((f"region Re > {shift:.4g}", dict(sigma=shift if sigma is None else min(sigma, shift))))
@@ -293,7 +298,7 @@ def rightmost_roots(
     att = attempt(system, count, bounds, norms, **base)
     history: list[str] = []
     if certify and not att.certified and degree is None:
-        for label, over in _ladder(system, att, max_degree, method, sigma):
+        for label, over in _ladder(system, att, max_degree, method, sigma, bounds):
             history.append(f"{att.how} N={att.degree}: {att.notes[-1] if att.notes else 'not certified'}")
             att = attempt(system, count, bounds, norms, **{**base, **over})
             history[-1] += f" -> {label}"

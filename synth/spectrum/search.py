@@ -31,7 +31,12 @@ from .degree import DEGREE_OFFSET, DEGREE_SLOPE, RootBounds, degree_for_modulus
 from .eigs import SPARSE_MIN_SIZE, collocation_eigenvalues
 from .newton import refine_roots
 
-__all__ = ["Attempt", "attempt", "distinct_roots"]
+__all__ = ["Attempt", "attempt", "distinct_roots", "START_SIZE", "START_DEGREE"]
+
+#: First pass: the degree is at most ``max(START_DEGREE, START_SIZE / n - 1)``; it is raised as
+#: soon as the region found needs more (a smaller a-priori degree, the count as safety net).
+START_SIZE = 400
+START_DEGREE = 12
 
 
 @dataclass
@@ -101,8 +106,9 @@ def _eigen_stage(system, count, bounds: RootBounds, N, fixed, max_degree, sparse
     """Degree loop: eigenvalues, region ``sig`` and radius ``rho`` (module :mod:`.roots`, steps 1-2)."""
     n, T = system.n, system.tau_max
     guess = -0.1 if sigma is None else sigma
-    if not fixed:
-        N = min(max_degree, degree_for_modulus(bounds.modulus(guess), T))
+    if not fixed:  # start small (a dense eig of size <= START_SIZE); the region's rho raises N below
+        N = min(max_degree, degree_for_modulus(bounds.modulus(guess), T), N or 10**9,
+                max(START_DEGREE, START_SIZE // n - 1))
     capped = False
     for _ in range(12):
         use_sparse = sparse_mode == "sparse" or (sparse_mode == "auto" and n * (N + 1) >= SPARSE_MIN_SIZE)
