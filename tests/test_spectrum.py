@@ -263,3 +263,57 @@ def test_converged_flag_consistent_with_per_root_flags():
         r = rightmost_roots(s, count=6, **kwargs)
         assert r.converged == bool(r.root_converged.all() and r.roots.size > 0)
         assert np.all(r.residuals[r.root_converged] < 1e-9)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(count=10**6), "count must be an integer >= 1 and <= 161"),
+        (dict(sigma="1.5"), "sigma must be a finite real number; got '1.5'"),
+        (dict(sigma=True), "sigma must be a finite real number; got True"),
+        (dict(margin=None, tol=None), "tol must be a positive finite number; got None"),
+        (dict(certify="yes"), "certify must be True or False"),
+        (dict(max_points=True), "max_points must be an integer"),
+    ],
+)
+def test_bad_inputs_of_issue8_raise(kwargs, match):
+    with pytest.raises(InvalidValueError, match=match):
+        rightmost_roots(DelaySystem([[0.0]], [([[-1.0]], 1.0)]), **kwargs)
+
+
+def test_huge_delay_and_count_keyword_raise_value_errors():
+    s = DelaySystem([[-1.0]], [([[0.5]], 1e12)])
+    with pytest.raises(InvalidValueError, match="tau_max .* exceeds 1e\\+05 \\(delay tau1 = 1e\\+12\\)"):
+        spectral_abscissa(s)
+    with pytest.raises(InvalidValueError, match="count is not an option of spectral_abscissa"):
+        spectral_abscissa(thesis_loop(), count=3)
+    with pytest.raises(InvalidValueError, match="unknown option"):
+        spectral_abscissa(thesis_loop(), degre=3)
+    assert issubclass(InvalidValueError, ValueError)
+
+
+def test_default_abscissa_warns_when_it_cannot_certify():
+    import warnings
+
+    from synth.errors import UncertifiedWarning
+
+    # x' = -x(t - 1) - 8 x(t - 0.1): roots far out need N ~ 20; a cap of 3 leaves them unresolved
+    s = DelaySystem([[0.0]], [([[-1.0]], 1.0), ([[-8.0]], 0.1)])
+    with pytest.warns(UncertifiedWarning, match="not certified"):
+        spectral_abscissa(s, max_degree=3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        spectral_abscissa(s, max_degree=3, certify=False)  # the documented fast path: no count, no warning
+        spectral_abscissa(s)  # certified with the default cap
+
+
+def test_upper_estimate_converging_to_lower_root_is_not_listed_twice():
+    from synth.spectrum.search import distinct_roots
+
+    s = DelaySystem([[0.0]], [([[-1.0]], 1.0)])
+    lower = np.conj(lambert_roots(0.0, -1.0, 1.0)[0])  # -0.318 - 1.337j
+    # an upper-half start that Newton carries onto the lower root, next to the upper root itself
+    cand = np.array([-0.3181 + 1.3372j, lower + 0.01j])
+    notes = []
+    z, res, ok = distinct_roots(s, cand, tol=1e-13, residual_tol=1e-9, norms=(0.0, np.array([1.0])), notes=notes)
+    assert ok.all() and z.size == 2 and z[0] == np.conj(z[1]), z

@@ -97,3 +97,33 @@ def test_as_state_space_accepts_python_control():
 def test_public_names_resolve():
     for name in synth.__all__:
         assert getattr(synth, name) is not None
+
+
+@pytest.mark.parametrize(
+    "A0, terms, exc, match",
+    [
+        (np.zeros((0, 0)), [], DimensionError, "A0 must have at least one row"),
+        ([["1.5"]], [], InvalidValueError, "A0 must hold real numbers; got a string"),
+        ("1.5", [], InvalidValueError, "A0 must hold real numbers; got a string"),
+        ([[True]], [], InvalidValueError, "A0 must hold real numbers; got a boolean"),
+        (None, [], InvalidValueError, "A0 must hold real numbers; got None"),
+        ([[1.0]], [([[None]], 1.0)], InvalidValueError, "A1 must hold real numbers; got None"),
+        ([[1.0]], [([[1.0]], "1.5")], InvalidValueError, "delay tau1 must be a finite non-negative number; got a str"),
+        ([[1.0]], [([[1.0]], True)], InvalidValueError, "delay tau1 must be a finite non-negative number; got a bool"),
+        ([[1.0]], [([[1.0]], None)], InvalidValueError, "delay tau1 .* got None"),
+        ([[1e300]], [], InvalidValueError, "A0 has entries of magnitude 1e\\+300"),
+        ([[1.0]], [([[-1e300]], 1.0)], InvalidValueError, "A1 has entries of magnitude"),
+    ],
+)
+def test_delay_system_rejects_non_numbers_and_extremes(A0, terms, exc, match):
+    with pytest.raises(exc, match=match):
+        DelaySystem(A0, terms)
+
+
+def test_plants_reject_empty_and_strings():
+    with pytest.raises(DimensionError, match="matrix A must have at least one row"):
+        DelayedFeedbackPlant(A=np.zeros((0, 0)), B=np.zeros((0, 1)))
+    with pytest.raises(InvalidValueError, match="delay tau_a .* got a string"):
+        DelayedFeedbackPlant.scalar(2, 1, tau_a="0.3")
+    with pytest.raises(InvalidValueError, match="matrix A must hold real numbers; got a boolean"):
+        UncertainPlant(A=[[True]], B=[[1.0]], dB=[[1.0]])

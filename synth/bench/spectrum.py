@@ -25,7 +25,7 @@ from ..controllers import ArtificialDelayController, delay_closed_loop
 from ..spectrum import rightmost_roots, spectral_abscissa
 from ..systems import DelayedFeedbackPlant, DelaySystem
 
-__all__ = ["run", "thesis_loops", "random_system"]
+__all__ = ["run", "thesis_loops", "random_system", "peer_loops", "peer_rows", "scaling_rows"]
 
 
 def thesis_loops() -> dict[str, DelaySystem]:
@@ -58,6 +58,111 @@ def random_system(n: int, n_delays: int, seed: int = 0) -> DelaySystem:
     A0 = rng.standard_normal((n, n)) / np.sqrt(n) - 1.5 * np.eye(n)
     taus = np.linspace(0.2, 1.0, n_delays) if n_delays > 1 else [1.0]
     return DelaySystem(A0, [(0.5 * rng.standard_normal((n, n)) / np.sqrt(n * n_delays), t) for t in taus])
+
+
+def _fig311_gains() -> tuple[float, float]:
+    """Gains ``(a_c, b_c)`` minimizing the abscissa at ``tau_a = 0.348, tau_s = tau_c = 0.724`` (Nelder-Mead)."""
+    from scipy.optimize import minimize
+
+    plant = DelayedFeedbackPlant.scalar(2.0, 1.0, 0.348, 0.724)
+
+    def alpha(p):
+        loop = delay_closed_loop(plant, ArtificialDelayController.scalar(a_c=p[0], b_c=p[1], tau_c=0.724))
+        return spectral_abscissa(loop, certify=False)
+
+    best = minimize(alpha, [-5.2229, -10.4469], method="Nelder-Mead", options=dict(xatol=1e-6, fatol=1e-9))
+    return float(best.x[0]), float(best.x[1])
+
+
+def peer_loops() -> dict[str, DelaySystem]:
+    """The three thesis loops of issue 12 (Ex. 3.4: 1 delay, Ex. 3.6: 3 delays, Fig. 3.11: 2 delays)."""
+    p34 = DelayedFeedbackPlant.scalar(2.0, 1.0, 0.3565, 0.3565)
+    p36 = DelayedFeedbackPlant.scalar(2.0, 1.0, 0.3, 0.25)
+    a_c, b_c = _fig311_gains()
+    return {
+        "Ex 3.4 (1 delay)": delay_closed_loop(p34, ArtificialDelayController.scalar(-6.9719, -13.9439, 0.3565)),
+        "Ex 3.6 (3 delays)": delay_closed_loop(p36, ArtificialDelayController.scalar(-5.2229, -10.4469, 0.34)),
+        f"Fig 3.11 (2 delays, a_c={a_c:.4f}, b_c={b_c:.4f})": delay_closed_loop(
+            DelayedFeedbackPlant.scalar(2.0, 1.0, 0.348, 0.724), ArtificialDelayController.scalar(a_c, b_c, 0.724)),
+    }
+
+
+def _tds(s: DelaySystem):
+    import tdscontrol
+
+    return tdscontrol.tds([np.asfortranarray(s.A0)] + [np.asfortranarray(M) for M in s.matrices],
+                          [0.0] + list(s.delays))
+
+
+def peer_rows(repeats: int = 5, quick: bool = False) -> list[dict]:
+    """Default (certified) ``spectral_abscissa`` against ``tdscontrol.roots`` side by side.
+
+    ``tdscontrol.roots(tds, r)`` returns the roots in ``Re >= r``; it is given
+    ``r = alpha_ref - 0.5`` (it is told where to look: favourable to it) and,
+    for the thesis loops, also ``r = -1``.  The reference ``alpha_ref`` is a
+    fixed high degree (``3 x`` the default, at least 100) of synth's own
+    collocation with Newton.  Without tdscontrol installed the peer columns
+    are None and the row says so.
+    """
+    try:
+        import tdscontrol  # noqa: F401
+        from importlib.metadata import version
+
+        peer = f"tdscontrol {version('tdscontrol')}"
+    except ImportError:
+        peer = None
+    cases = dict(peer_loops())
+    sizes = ((2, 1), (6, 2), (10, 3)) if quick else tuple((n, k) for n in (2, 4, 6, 8, 10) for k in (1, 2, 3))
+    for n, k in sizes:
+        cases[f"random n={n}, {k} delays"] = random_system(n, k, seed=7)
+    budget = 0.01 if quick else 0.05
+    rows = []
+    for name, s in cases.items():
+        rr = rightmost_roots(s, count=1)
+        ref = rightmost_roots(s, count=1, degree=max(100, 3 * rr.degree), certify=False).abscissa
+        t_syn, a_syn = _per_call(lambda: spectral_abscissa(s), repeats, budget)
+        row = {"case": name, "method": "spectral_abscissa (certified)", "n": s.n, "delays": len(s.delays),
+               "times": t_syn, "certified": rr.certified, "abscissa": a_syn,
+               "rel_err": abs(a_syn - ref) / max(abs(ref), 1e-300), "peer": peer or "tdscontrol not installed"}
+        if peer:
+            T = _tds(s)
+            for label, r in (("r=alpha-0.5", ref - 0.5), ("r=-1", -1.0)):
+                if label == "r=-1" and not name.startswith(("Ex", "Fig")):
+                    continue
+                import tdscontrol
+
+                t_p, z = _per_call(lambda: np.asarray(tdscontrol.roots(T, r)), repeats, budget)
+                a_p = float(np.max(z.real)) if z.size else float("nan")
+                row[f"tds {label} median_s"] = float(np.median(t_p))
+                row[f"tds {label} rel_err"] = abs(a_p - ref) / max(abs(ref), 1e-300)
+                row[f"ratio synth/tds {label}"] = float(np.median(t_syn) / np.median(t_p))
+        rows.append(row)
+    return rows
+
+
+def scaling_rows(repeats: int = 1, quick: bool = False) -> list[dict]:
+    """Certified ``spectral_abscissa`` cost for ``n = 2..100`` and ``1..5`` delays (random_system)."""
+    rows = []
+    ns = (2, 10, 50) if quick else (2, 5, 10, 20, 50, 100)
+    ks = (1, 3) if quick else (1, 2, 3, 4, 5)
+    for n in ns:
+        for k in ks:
+            s = random_system(n, k)
+            t0 = time.perf_counter()
+            rr = rightmost_roots(s, count=1)
+            first = time.perf_counter() - t0
+            times = [first] + [_timed(lambda: rightmost_roots(s, count=1)) for _ in range(max(0, repeats - 1))]
+            rows.append({"case": f"scaling n={n}, {k} delays", "method": "rightmost_roots count=1 (certified)",
+                         "n": n, "delays": k, "times": times, "degree": rr.degree, "size": n * (rr.degree + 1),
+                         "used": rr.method, "certified": rr.certified, "attempts": rr.attempts,
+                         "abscissa": rr.abscissa})
+    return rows
+
+
+def _timed(fn) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
 
 
 #: Scalar ``x' = a x + b x(t - tau)`` cases checked against Lambert W.
@@ -154,6 +259,8 @@ def run(repeats: int = 5, quick: bool = False) -> list[dict]:
             "times": times, "degree": out.degree, "abscissa": out.abscissa, "certified": out.certified,
             "max_rel_error": float(np.max(np.abs(out.roots - exact) / np.abs(exact))),
         })
+    rows += peer_rows(repeats, quick)
+    rows += scaling_rows(1 if quick else min(repeats, 3), quick)
     threads = os.environ.get("OPENBLAS_NUM_THREADS", os.environ.get("OMP_NUM_THREADS", "default"))
     for row in rows:
         row["blas_threads"] = threads
@@ -162,6 +269,12 @@ def run(repeats: int = 5, quick: bool = False) -> list[dict]:
 
 def main() -> None:  # pragma: no cover - printing only
     rows = run()
+    for r in rows:
+        if "peer" in r:
+            ratios = {k: round(v, 3) for k, v in r.items() if k.startswith("ratio")}
+            print(f"{r['case']:52s} synth {1e3 * float(np.median(r['times'])):8.3f} ms rel.err {r['rel_err']:.1e} "
+                  f"certified={r['certified']} {ratios or r['peer']}")
+    rows = [r for r in rows if "peer" not in r]
     print(f"{'case':28s} {'method':24s} {'median [ms]':>11s} {'N':>4s} {'size':>6s}  abscissa      extra")
     for r in rows:
         med = 1e3 * float(np.median(r["times"]))

@@ -173,13 +173,20 @@ def count_zeros(
             return ZeroCount(None, rect, s.size, f"phase not resolved within max_points={max_points}")
         if np.any(ds[big] < min_ds):
             return ZeroCount(None, rect, s.size, "a root lies on (or extremely near) the contour")
-        mid = 0.5 * (s[big] + s[big + 1])
+        # split each flagged segment into as many parts as its phase budget asks (1..16 new points)
+        need = np.maximum(np.abs(d[big]), ds[big] * np.maximum(rate[1:], rate[:-1])[big]) / max_phase_step
+        parts = np.clip(np.ceil(need), 2, 17).astype(int)
+        if s.size + int(np.sum(parts - 1)) > max_points:
+            return ZeroCount(None, rect, s.size, f"phase not resolved within max_points={max_points}")
+        seg = np.repeat(big, parts - 1)
+        frac = np.concatenate([np.arange(1, p) / p for p in parts])
+        mid = s[seg] + frac * ds[seg]
         pm, rm, ok = _phase(system, at(mid))
         if not ok:
             return ZeroCount(None, rect, s.size, "det Delta vanished or overflowed on the contour")
-        s = np.insert(s, big + 1, mid)
-        ph = np.insert(ph, big + 1, pm)
-        rate = np.insert(rate, big + 1, rm)
+        s = np.insert(s, seg + 1, mid)
+        ph = np.insert(ph, seg + 1, pm)
+        rate = np.insert(rate, seg + 1, rm)
     half = float(np.sum(np.angle(ph[1:] * ph[:-1].conj()))) / math.pi
     count = int(round(half))
     if abs(half - count) > 0.25:  # f is real at both ends: the half-turn count must be an integer
