@@ -317,3 +317,12 @@ def test_upper_estimate_converging_to_lower_root_is_not_listed_twice():
     notes = []
     z, res, ok = distinct_roots(s, cand, tol=1e-13, residual_tol=1e-9, norms=(0.0, np.array([1.0])), notes=notes)
     assert ok.all() and z.size == 2 and z[0] == np.conj(z[1]), z
+
+
+def test_region_is_moved_left_of_the_last_returned_root():
+    # only one pair lies right of sigma = -1; the other four returned roots must be counted too
+    exact = lambert_roots(0.0, -1.0, 1.0)[:6]
+    r = rightmost_roots(DelaySystem([[0.0]], [([[-1.0]], 1.0)]), count=6, sigma=-1.0)
+    assert r.certified and r.sigma < r.roots[-1].real, r.message
+    assert r.zero_count == r.found_in_region >= 6
+    assert_allclose(r.roots, exact, rtol=1e-10)

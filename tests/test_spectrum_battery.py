@@ -168,3 +168,26 @@ def test_battery_full(block):
         warned += check_abscissa(s) == "warned"
         check_certified_roots(s)
     assert warned <= 2, f"{warned} of 54 default calls could not be certified"
+
+
+def test_sparse_tiling_alone_finds_the_far_root():
+    # the eigenvalue stage by itself (no count, no escalation): the tiles must reach 3.34 + 17.6j
+    from synth.spectrum.eigs import collocation_eigenvalues
+
+    n = 12
+    A0 = np.diag([-0.2] * 11 + [0.0])
+    A1 = np.zeros((n, n))
+    A1[-1, -1] = -25.0
+    A2 = np.zeros((n, n))
+    A2[:11, :11] = -0.3 * np.eye(11) + 0.05 * np.random.default_rng(0).standard_normal((11, 11))
+    s = DelaySystem(A0, [(A1, 0.1), (A2, 3.0)])
+    ev, covered, how = collocation_eigenvalues(s, 52, sparse=True, radius=27.0, sigma=-0.18)
+    assert how == "sparse" and covered == 27.0
+    assert np.min(np.abs(ev - (3.34081424 + 17.58536083j))) < 1e-3
+
+
+def test_escalation_certifies_what_the_first_pass_could_not():
+    s = random_system(1)  # first pass (dense N = 17) refines two estimates onto one root
+    r = rightmost_roots(s, count=6)
+    assert r.attempts > 1 and r.certified, r.message
+    assert check_certified_roots(s)
