@@ -143,7 +143,7 @@ def peer_rows(repeats: int = 5, quick: bool = False) -> list[dict]:
 def scaling_rows(repeats: int = 1, quick: bool = False) -> list[dict]:
     """Certified ``spectral_abscissa`` cost for ``n = 2..100`` and ``1..5`` delays (random_system)."""
     rows = []
-    ns = (2, 10, 50) if quick else (2, 5, 10, 20, 50, 100)
+    ns = (2, 10) if quick else (2, 5, 10, 20, 50, 100)
     ks = (1, 3) if quick else (1, 2, 3, 4, 5)
     for n in ns:
         for k in ks:

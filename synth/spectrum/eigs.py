@@ -37,11 +37,12 @@ __all__ = ["collocation_eigenvalues", "SPARSE_MIN_SIZE", "DENSE_MAX_SIZE"]
 #: Matrix size ``n (N + 1)`` from which ``method="auto"`` uses the Arnoldi path.  Measured on
 #: the shared 2-core machine, one BLAS thread: a dense ``eigvals`` costs 0.06 / 0.35 / 0.87 /
 #: 1.3 s at size 400 / 800 / 1200 / 1500, the tiled cover 0.38 s at size 372 (n = 12, one
-#: system of ``tests/test_spectrum.py``) where the dense one took 0.07 s.
-SPARSE_MIN_SIZE = 1000
+#: system of ``tests/test_spectrum.py``) where the dense one took 0.07 s; at n = 100 with three
+#: delays (size 2100) the certified call took 105 s on the tiled cover and 20 s dense (loaded machine).
+SPARSE_MIN_SIZE = 2500
 #: Largest size for which an uncertified sparse result is retried with a dense ``eig``
-#: (size 1500: about 1.5 s on one core of the shared machine).
-DENSE_MAX_SIZE = 1500
+#: (size 1500: about 1.3 s on one core of the shared machine, size 3000 about 8x that).
+DENSE_MAX_SIZE = 3000
 
 
 def _dense(system: DelaySystem, N: int) -> np.ndarray:

@@ -107,8 +107,9 @@ def _eigen_stage(system, count, bounds: RootBounds, N, fixed, max_degree, sparse
     n, T = system.n, system.tau_max
     guess = -0.1 if sigma is None else sigma
     if not fixed:  # start small (a dense eig of size <= START_SIZE); the region's rho raises N below
-        N = min(max_degree, degree_for_modulus(bounds.modulus(guess), T), N or 10**9,
-                max(START_DEGREE, START_SIZE // n - 1))
+        N = min(max_degree, degree_for_modulus(bounds.modulus(guess), T), N or 10**9)
+        if n * (START_DEGREE + 1) < START_SIZE:  # large n: one eig at the a-priori degree is cheaper than two
+            N = min(N, max(START_DEGREE, START_SIZE // n - 1))
     capped = False
     for _ in range(12):
         use_sparse = sparse_mode == "sparse" or (sparse_mode == "auto" and n * (N + 1) >= SPARSE_MIN_SIZE)
