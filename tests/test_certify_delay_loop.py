@@ -73,14 +73,14 @@ def test_missed_rightmost_pair_is_caught(monkeypatch):
 
 
 def test_bad_inputs():
-    with pytest.raises(DimensionError, match="0x0"):
+    with pytest.raises(DimensionError, match="A0 must have at least one row"):  # rejected when built
         certify_delay_loop(DelaySystem(np.zeros((0, 0))))
     with pytest.raises(InvalidValueError, match="decay"):
         certify_delay_loop(DelaySystem([[-1.0]]), decay=-1.0)
     with pytest.raises(InvalidValueError, match="system must be"):
         certify_delay_loop(np.eye(2))
-    huge = certify_delay_loop(DelaySystem([[1e200]], [([[1e200]], 1.0)]))
-    assert huge.status is Status.FAILED and "too large" in huge.message
+    with pytest.raises(InvalidValueError, match="A0 has entries of magnitude"):  # rejected when built
+        certify_delay_loop(DelaySystem([[1e200]], [([[1e200]], 1.0)]))
 
 
 def test_ray_success_needs_a_check():

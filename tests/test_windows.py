@@ -126,7 +126,7 @@ def test_singular_and_bad_inputs():
     assert ode.windows == ((0.0, 3.0),) and ode.method == "ode"
     with pytest.raises(InvalidValueError, match="s_max"):
         stability_windows(DelaySystem([[-1.0]]), 0.0)
-    with pytest.raises(DimensionError, match="0x0"):
+    with pytest.raises(DimensionError, match="A0 must have at least one row"):  # rejected when built
         stability_windows(DelaySystem(np.zeros((0, 0))), 1.0)
     with pytest.raises(InvalidValueError, match="DelaySystem"):
         stability_windows(np.eye(1), 1.0)
