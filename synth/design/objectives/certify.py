@@ -20,8 +20,11 @@ A design with margin ``tau_bar`` (first imaginary-axis crossing in loop delay
 
 The grids of 2 and 3 are a necessary check, not a proof between grid points;
 the proof of stability on ``[0, tau_bar)`` is the margin itself (1), which
-the grid corroborates independently.  ``CERTIFIED`` needs all four and the
-requirement met; ``INACCURATE`` when a count is incomplete or the
+the grid corroborates independently.  A design whose achieved decay is
+below ``MARGINAL / tau_bar`` (``decay = 0`` asked: a root parked near
+``s = 0``, a supremum approached, not a design) is *marginal* and never
+``CERTIFIED``.  ``CERTIFIED`` needs all four, the requirement met and a
+design that is not marginal; ``INACCURATE`` when a count is incomplete or the
 requirement fails (the message says which); ``FAILED`` when the loop is
 unstable at ``t = 0`` or no margin could be computed.
 """
@@ -36,7 +39,10 @@ from ...verify.certificate import Certificate, Status
 from ...verify.certify import certify_delay_loop
 from ._loop import LoopFamily, LoopMargin
 
-__all__ = ["certify_delay_margin"]
+__all__ = ["certify_delay_margin", "MARGINAL"]
+
+#: achieved decay below ``MARGINAL / tau_bar`` is a root parked at ``s = 0`` (not a design)
+MARGINAL = 1e-4
 
 
 def _scan(family, controller, ts, decay):
@@ -67,7 +73,7 @@ def certify_delay_margin(family: LoopFamily, controller, margin: LoopMargin, *, 
         ``margin_success``, ``decay``, ``margin_frac``, ``decay_end`` (=
         ``(1 - margin_frac) tau_bar``), ``decay_achieved``, ``decay_points``,
         ``decay_ok``, ``tail_points``, ``tail_ok``, ``beyond_eta``,
-        ``beyond_unstable``, ``beyond_abscissa``.
+        ``beyond_unstable``, ``beyond_abscissa``, ``marginal``.
 
     Examples
     --------
@@ -97,6 +103,11 @@ def certify_delay_margin(family: LoopFamily, controller, margin: LoopMargin, *, 
     problems = []
     if not margin.success:
         problems.append("the margin verifier did not polish every crossing")
+    marginal = achieved is not None and achieved < MARGINAL / (tau if finite and tau > 0 else 1.0)
+    figures["marginal"] = marginal
+    if marginal:
+        problems.append(f"marginal design: achieved decay {achieved:.3g} (a root parked near s = 0, a supremum "
+                        f"approached); ask for a decay rate")
     if not decay_ok:
         problems.append(f"decay requirement {decay:g} not met on [0, {end:.6g}] "
                         f"(achieved {achieved if achieved is None else round(achieved, 6)})")

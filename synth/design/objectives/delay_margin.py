@@ -15,23 +15,21 @@ at ``s -> 0`` (the constant coefficient of the characteristic polynomial
 going to 0 -- a supremum, not a design); ``decay`` is therefore a required
 argument (``0.0`` must be asked for explicitly).
 
-Method: derivative-free search (SciPy Nelder-Mead or Powell, with bounds)
-on the merit function
-
-    f(p) = -tau_bar(p)                          if the requirement holds,
-    f(p) = v(p) = max_i alpha(p, t_i) + decay   (> 0) otherwise,
-
-where the requirement is sampled at ``t_i = theta_i (1 - margin_frac)
-tau_bar(p)``, ``theta_i in {0, 1/4, 1/2, 3/4, 1}`` (uncertified abscissae;
-also with ``decay = 0``: then ``alpha(t_i) < 0`` is required, which rejects
-loops whose margin verifier misses a root passing through ``s = 0``);
-every infeasible point ranks below every feasible one, so the same search
-first reaches the feasible set and then maximises the margin.  The search
-restarts from the best point (Nelder-Mead simplices collapse on nonsmooth
-functions) and from ``restarts`` random perturbations.  The final design is
-certified independently by :func:`.certify.certify_delay_margin` (denser
-grid, root counts, crossing confirmed) -- the optimizer's numbers are never
-reported.
+Method (:mod:`._search`): derivative-free search (SciPy Nelder-Mead or
+Powell, with bounds; optionally a differential-evolution stage first) on a
+merit that ranks every infeasible point below every feasible one: for loops
+``p(s) + q(s) e^{-s d t}`` (one delay, single input: :mod:`._fast`)
+``-min(tau_bar, T / (1 - margin_frac))`` with ``T`` the first loop delay at
+which a root reaches ``Re s = -decay`` (polynomial crossing sets, about a
+millisecond); otherwise ``-tau_bar`` with the requirement sampled at five
+loop delays by (uncertified) abscissae.  Dynamic controllers also start
+from PD-family seeds (the structure of the Middleton-Miller optimum:
+``C(s) = K + L F gamma s / (s + gamma)``).  The search restarts from the
+best point (Nelder-Mead simplices collapse on nonsmooth functions) and from
+``restarts`` random perturbations.  The final design is certified
+independently by :func:`.certify.certify_delay_margin` (Chen-Gu-Nett
+margin, argument-principle root counts on a grid, crossing confirmed) --
+the optimizer's numbers are never reported.
 """
 
 from __future__ import annotations
@@ -42,25 +40,18 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.optimize import differential_evolution, minimize
 
 from ..._validate import as_scalar
 from ...controllers import ArtificialDelayController, DynamicController, StaticGain
 from ...errors import InvalidValueError
 from ...systems import DelayedFeedbackPlant
 from ...verify.certificate import Certificate, Status
-from ._loop import LoopFamily, LoopMargin, abscissa, loop_margin
+from ._loop import LoopFamily, loop_margin
+from ._search import METHODS, make_merit, pd_seeds, search
 from .certify import certify_delay_margin
 
 __all__ = ["DelayMarginDesign", "maximize_delay_margin", "METHODS"]
 
-#: search back-ends (SciPy ``minimize`` methods that take bounds and no gradient)
-#: ``"differential-evolution"``: a global stage over the whole gain box (``max_evals`` evaluations
-#: per generation bound, ``40`` generations), then Nelder-Mead from its best point
-METHODS = {"nelder-mead": "Nelder-Mead", "powell": "Powell", "differential-evolution": "Nelder-Mead"}
-_THETAS = (1.0, 0.0, 0.5, 0.25, 0.75)  # the end first: it is the usual active one
-#: the search requires ``alpha <= -(decay + SLACK (1 + decay))`` (10x the certificate's abscissa tolerance)
-SLACK = 1e-5
 
 
 @dataclass(frozen=True)
@@ -127,49 +118,6 @@ class DelayMarginDesign:
         return self.certificate.figures.get("decay_end")
 
 
-class _Merit:
-    """``f(p)`` of the module docstring, with a cache of the best feasible point."""
-
-    def __init__(self, family, controller0, decay, margin_frac, s_max, verifier):
-        self.family, self.c0 = family, controller0
-        self.decay, self.frac, self.s_max, self.verifier = decay, margin_frac, s_max, verifier
-        self.evals, self.best, self.best_p, self.history = 0, -math.inf, None, []
-        # the search asks for a little more than ``decay``: an abscissa exactly at -decay cannot be certified
-        self.target = decay + SLACK * (1.0 + decay) if decay > 0.0 else 0.0
-        self.count = 2
-
-    def margin(self, p) -> tuple[LoopMargin, Any]:
-        c = self.c0.with_parameters(p)
-        return loop_margin(self.family, c, s_max=self.s_max, method=self.verifier), c
-
-    def violation(self, c, tau) -> float:
-        """``max_i alpha(t_i) + target`` if ``>= 0`` (first violated sample, end first), else 0."""
-        end = (1.0 - self.frac) * tau
-        for th in _THETAS:
-            v = abscissa(self.family.system(c, th * end), self.count) + self.target
-            if v >= 0.0:
-                return v + 1e-12
-        return 0.0
-
-    def __call__(self, p) -> float:
-        self.evals += 1
-        try:
-            m, c = self.margin(p)
-        except (np.linalg.LinAlgError, ArithmeticError, ValueError):
-            return 1e3
-        if not m.stable_at_zero:
-            a0 = abscissa(self.family.system(c, 0.0))
-            return 1.0 + max(a0, 0.0) + self.decay
-        tau = min(m.tau, self.s_max)
-        v = self.violation(c, tau)
-        if v > 0.0:
-            return v
-        if tau > self.best:
-            self.best, self.best_p = tau, np.array(p, dtype=float)
-            self.history.append(tau)
-        return -tau
-
-
 def _check(plant, controller0, decay, margin_frac, max_gain, method, verifier):
     if not isinstance(plant, DelayedFeedbackPlant):
         raise InvalidValueError(f"plant must be a synth.DelayedFeedbackPlant; got {type(plant).__name__}")
@@ -190,29 +138,6 @@ def _check(plant, controller0, decay, margin_frac, max_gain, method, verifier):
     return decay, margin_frac, max_gain
 
 
-def _search(merit, p0, bounds, method, max_evals, restarts, rng):
-    """Restarted derivative-free search; returns the best feasible point or None."""
-    opts = {"maxfev": max_evals, "xatol": 1e-7, "fatol": 1e-9} if method == "nelder-mead" else {"maxfev": max_evals}
-    if method == "nelder-mead":
-        opts["adaptive"] = p0.size > 2
-    lo, hi = np.array([b[0] for b in bounds]), np.array([b[1] for b in bounds])
-    if method == "differential-evolution":
-        differential_evolution(merit, bounds, seed=rng, maxiter=40, popsize=12, tol=1e-8, polish=False,
-                               init="latinhypercube", x0=p0)
-        if merit.best_p is not None:
-            p0 = merit.best_p
-    span = 0.1 * (hi - lo)
-    starts = [p0] + [np.clip(p0 + span * rng.standard_normal(p0.size), lo, hi) for _ in range(restarts)]
-    for x in starts:
-        for _ in range(4):  # restart from the best point while that still improves it
-            before = merit.best
-            minimize(merit, x, method=METHODS[method], bounds=bounds, options=opts)
-            if merit.best_p is None or not merit.best > before + 1e-9 * (1.0 + abs(merit.best)):
-                break
-            x = merit.best_p
-    return merit.best_p
-
-
 def maximize_delay_margin(
     plant: DelayedFeedbackPlant,
     controller0,
@@ -227,6 +152,7 @@ def maximize_delay_margin(
     restarts: int = 1,
     seed: int = 0,
     n_decay: int = 12,
+    seeds: bool = True,
 ) -> DelayMarginDesign:
     """Controller of ``controller0``'s structure maximising the delay margin (module docstring).
 
@@ -257,6 +183,9 @@ def maximize_delay_margin(
         Evaluations per local search; random restarts; their seed.
     n_decay : int
         Certified grid points of the decay requirement.
+    seeds : bool
+        Also start from the best PD-family seeds (dynamic controllers,
+        :func:`._search.pd_seeds`); ``False``: from ``controller0`` only.
 
     Returns
     -------
@@ -286,10 +215,11 @@ def maximize_delay_margin(
     m0 = loop_margin(family, controller0, s_max=10.0 * (tau_bar_hint or 1.0), method=verifier)
     scale = tau_bar_hint or (m0.tau if 0.0 < m0.tau < math.inf else 1.0)
     s_max = 10.0 * scale
-    merit = _Merit(family, controller0, decay, margin_frac, s_max, verifier)
+    merit = make_merit(family, controller0, decay, margin_frac, s_max, verifier)
     p0 = controller0.parameters
     bounds = [(-max_gain, max_gain)] * p0.size
-    best = _search(merit, p0, bounds, method, int(max_evals), int(restarts), np.random.default_rng(seed))
+    best = search(merit, p0, bounds, method, int(max_evals), int(restarts), np.random.default_rng(seed),
+                  seeds=pd_seeds(controller0, max_gain) if seeds else ())
     controller = controller0 if best is None else controller0.with_parameters(best)
     margin = loop_margin(family, controller, s_max=s_max, method=verifier)
     cert = certify_delay_margin(family, controller, margin, decay=decay, margin_frac=margin_frac,

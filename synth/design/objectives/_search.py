@@ -1,0 +1,178 @@
+"""The search of :func:`.delay_margin.maximize_delay_margin`: merit functions, seeds, restarts.
+
+Merit (minimised; every infeasible point ranks above every feasible one):
+
+* :class:`Merit` -- any loop: ``-tau_bar`` when the decay requirement holds
+  at the sampled loop delays ``t_i = theta_i (1 - margin_frac) tau_bar``,
+  ``theta_i in {1, 0, 1/2, 1/4, 3/4}`` (uncertified abscissae), else the
+  violation ``max_i alpha(t_i) + decay > 0``;
+* :class:`FastMerit` -- loops ``p(s) + q(s) e^{-s d t}`` (:mod:`._fast`):
+  ``-min(tau_bar, T / (1 - margin_frac))`` with ``T`` the first loop delay at
+  which a root reaches ``Re s = -decay``: continuous in the parameters, no
+  spectra, no sampling (about 1 ms instead of 10 ms to 1 s an evaluation).
+
+Seeds (:func:`pd_seeds`, dynamic controllers): the structure of the optimum
+for ``1/(s - a)`` (Middleton & Miller 2007: PD controllers approach
+``2/a``) is a PD law whose derivative is taken by the controller state,
+``z' = -gamma z + gamma F x``, ``u = K x + gamma L (F x - z)``, i.e.
+``C(s) = K + L F gamma s / (s + gamma)``: the derivative gain is bounded by
+``max_gain`` through ``gamma`` and ``Dc``.  The seeds sweep ``gamma``, the
+derivative time and the scale of ``K`` (the start's ``Dc``) along the
+dominant singular direction ``K = sigma u v^T``, ``F = v^T``, ``L ~ u``;
+the best ones start the local search.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from scipy.optimize import differential_evolution, minimize
+
+from ...controllers import DynamicController
+from ._fast import crossing_margin, decay_reach, rank_one_loop
+from ._loop import ZERO_TOL, LoopMargin, abscissa, loop_margin
+
+__all__ = ["METHODS", "SLACK", "Merit", "FastMerit", "make_merit", "pd_seeds", "search"]
+
+#: search back-ends (SciPy ``minimize`` methods that take bounds and no gradient)
+#: ``"differential-evolution"``: a global stage over the whole gain box (``40`` generations of ``12``
+#: per parameter), then Nelder-Mead from its best point
+METHODS = {"nelder-mead": "Nelder-Mead", "powell": "Powell", "differential-evolution": "Nelder-Mead"}
+_THETAS = (1.0, 0.0, 0.5, 0.25, 0.75)  # the end first: it is the usual active one
+#: the search requires ``alpha <= -(decay + SLACK (1 + decay))`` (10x the certificate's abscissa tolerance)
+SLACK = 1e-5
+
+
+class Merit:
+    """``f(p)`` of the module docstring, with a cache of the best feasible point."""
+
+    def __init__(self, family, controller0, decay, margin_frac, s_max, verifier):
+        self.family, self.c0 = family, controller0
+        self.decay, self.frac, self.s_max, self.verifier = decay, margin_frac, s_max, verifier
+        self.evals, self.best, self.best_p, self.history = 0, -math.inf, None, []
+        # the search asks for a little more than ``decay``: an abscissa exactly at -decay cannot be certified
+        self.target = decay + SLACK * (1.0 + decay) if decay > 0.0 else 0.0
+        self.count = 2
+
+    def margin(self, p) -> tuple[LoopMargin, Any]:
+        c = self.c0.with_parameters(p)
+        return loop_margin(self.family, c, s_max=self.s_max, method=self.verifier), c
+
+    def violation(self, c, tau) -> float:
+        """``max_i alpha(t_i) + target`` if ``>= 0`` (first violated sample, end first), else 0."""
+        end = (1.0 - self.frac) * tau
+        for th in _THETAS:
+            v = abscissa(self.family.system(c, th * end), self.count) + self.target
+            if v >= 0.0:
+                return v + 1e-12
+        return 0.0
+
+    def __call__(self, p) -> float:
+        self.evals += 1
+        try:
+            m, c = self.margin(p)
+        except (np.linalg.LinAlgError, ArithmeticError, ValueError):
+            return 1e3
+        if not m.stable_at_zero:
+            a0 = abscissa(self.family.system(c, 0.0))
+            return 1.0 + max(a0, 0.0) + self.decay
+        tau = min(m.tau, self.s_max)
+        v = self.violation(c, tau)
+        if v > 0.0:
+            return v
+        if tau > self.best:
+            self.best, self.best_p = tau, np.array(p, dtype=float)
+            self.history.append(tau)
+        return -tau
+
+
+
+class FastMerit(Merit):
+    """``-min(tau_bar, T / (1 - margin_frac))`` for rank-one single-delay loops (module docstring)."""
+
+    def __call__(self, p) -> float:
+        self.evals += 1
+        c = self.c0.with_parameters(p)
+        try:
+            qp = rank_one_loop(self.family.single_delay(c))
+            if qp is None:  # the structure left the rank-one class: no fast answer
+                return 1e3
+            a0 = qp.abscissa0()
+            if not a0 < -max(self.target, ZERO_TOL * (1.0 + float(np.max(np.abs(qp.p))))):
+                return 1.0 + max(a0 + self.target, 0.0)
+            tau = min(crossing_margin(qp), self.s_max)
+            if self.target > 0.0:
+                tau = min(tau, decay_reach(qp, self.target, (1.0 - self.frac) * tau) / (1.0 - self.frac))
+        except (np.linalg.LinAlgError, ArithmeticError, ValueError):
+            return 1e3
+        if tau > self.best:
+            self.best, self.best_p = tau, np.array(p, dtype=float)
+            self.history.append(tau)
+        return -tau
+
+
+def make_merit(family, controller0, decay, margin_frac, s_max, verifier) -> Merit:
+    """:class:`FastMerit` when ``controller0``'s loop is rank-one with one delay and ``verifier="exact"``."""
+    fast = verifier == "exact" and rank_one_loop(family.single_delay(controller0)) is not None
+    return (FastMerit if fast else Merit)(family, controller0, decay, margin_frac, s_max, verifier)
+
+
+def pd_seeds(controller0, max_gain: float) -> list[np.ndarray]:
+    """PD-family parameter vectors for a dynamic ``controller0`` (module docstring); ``[]`` otherwise."""
+    if not isinstance(controller0, DynamicController):
+        return []
+    K = np.asarray(controller0.Dc, dtype=float)
+    U, S, Vt = np.linalg.svd(K)
+    if S[0] == 0.0:
+        return []
+    u, v, r = U[:, 0], Vt[0], controller0.order
+    out = []
+    for gamma in (max_gain, 0.5 * max_gain, 0.25 * max_gain):
+        for td in np.linspace(0.3, 1.0, 8):  # derivative time x sigma, <= 1: |Bc|, |Cc| <= gamma
+            for scale in np.geomspace(0.3, 1.5, 9):
+                Ac = -gamma * np.eye(r)
+                Bc = np.zeros((r, K.shape[1]))
+                Cc = np.zeros((K.shape[0], r))
+                Bc[0] = gamma * math.sqrt(td) * v
+                Cc[:, 0] = -gamma * math.sqrt(td) * u
+                Dc = scale * K + gamma * td * np.outer(u, v)  # K + gamma L F with L F = td u v^T
+                c = controller0.with_parameters(np.concatenate([M.ravel() for M in (Ac, Bc, Cc, Dc)]))
+                out.append(np.clip(c.parameters, -max_gain, max_gain))
+    return out
+
+
+def _ranked(merit, candidates, keep):
+    vals = [(merit(x), i) for i, x in enumerate(candidates)]
+    return [candidates[i] for f, i in sorted(vals)[:keep] if f < 0.0] or [candidates[0]]
+
+
+def search(merit, p0, bounds, method, max_evals, restarts, rng, seeds=(), keep=3):
+    """Restarted derivative-free search; returns the best feasible point or None.
+
+    The local search starts from the ``keep`` best feasible of ``p0`` (after
+    the global stage of ``"differential-evolution"``) and ``seeds``, then
+    from ``restarts`` random perturbations of the best of them; each start is
+    restarted from the best point while that still improves it.
+    """
+    opts = {"maxfev": max_evals, "xatol": 1e-7, "fatol": 1e-9} if method == "nelder-mead" else {"maxfev": max_evals}
+    if method == "nelder-mead":
+        opts["adaptive"] = p0.size > 2
+    lo, hi = np.array([b[0] for b in bounds]), np.array([b[1] for b in bounds])
+    if method == "differential-evolution":
+        differential_evolution(merit, bounds, seed=rng, maxiter=40, popsize=12, tol=1e-8, polish=False,
+                               init="latinhypercube", x0=p0)
+        if merit.best_p is not None:
+            p0 = merit.best_p
+    starts = _ranked(merit, [np.asarray(p0, dtype=float), *seeds], keep) if len(seeds) else [p0]
+    span = 0.1 * (hi - lo)
+    starts += [np.clip(starts[0] + span * rng.standard_normal(p0.size), lo, hi) for _ in range(restarts)]
+    for x in starts:
+        for _ in range(4):
+            before = merit.best
+            minimize(merit, x, method=METHODS[method], bounds=bounds, options=opts)
+            if merit.best_p is None or not merit.best > before + 1e-9 * (1.0 + abs(merit.best)):
+                break
+            x = merit.best_p
+    return merit.best_p
