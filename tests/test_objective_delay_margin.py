@@ -5,7 +5,10 @@ Oracles written here, sharing no code with the implementation:
 * Lambert W roots of ``x' = a x + bk x(t - tau)``: ``a + W_0(bk tau e^{-a tau}) / tau``;
 * the Walton-Marshall crossing set of ``P(s) + Q(s) e^{-s tau}`` for the
   first-order loop (``|P(jw)| = |Q(jw)|`` as a quadratic in ``w^2``);
-* a brute-force scan of abscissae along the loop delay (own grid).
+* a brute-force scan of abscissae along the loop delay (own grid);
+* the first-order optimum's structure (PD-like, Middleton & Miller) is used
+  by the search's seeds only; the tests compare seeded against unseeded
+  searches and check the result with the oracles above.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from scipy.special import lambertw
 
 from synth.controllers import DynamicController, StaticGain
 from synth.design.objectives import maximize_delay_margin
+from synth.design.objectives._fast import QuasiPolynomial, crossing_margin, decay_reach, rank_one_loop
 from synth.design.objectives._loop import LoopFamily, LoopMargin, loop_margin
 from synth.design.objectives.certify import certify_delay_margin
 from synth.design.objectives.options import OPTIONS, run_delay_margin
@@ -204,3 +208,61 @@ def test_problem_file_declares_only_known_options(tmp_path):
         run_delay_margin(DelayedFeedbackPlant.scalar(a=1.0, b=1.0), {"start_gains": [-1.0, 0.1]})
     with pytest.raises(InvalidValueError, match="unknown option"):
         run_delay_margin(DelayedFeedbackPlant.scalar(a=1.0, b=1.0), {"decai": 0.1})
+
+
+@pytest.mark.parametrize("k,decay", [(-2.0, 0.5), (-1.5, 0.2), (-3.0, 0.1), (-1.2, 0.05)])
+def test_decay_reach_is_where_the_lambert_w_root_reaches_the_decay_line(k, decay):
+    a = 1.0
+    qp = rank_one_loop(LoopFamily.of(DelayedFeedbackPlant.scalar(a=a, b=1.0)).single_delay(StaticGain([[k]])))
+    tau = static_margin(a, k)
+    T = decay_reach(qp, decay, tau)
+    assert 0.0 < T < tau
+    np.testing.assert_allclose(lambert_abscissa(a, k, T), -decay, atol=1e-8)
+    ts = np.linspace(0.0, T, 200)[:-1]
+    assert max(lambert_abscissa(a, k, t) for t in ts) < -decay  # the first time, not any time
+
+
+def test_crossing_margin_of_first_order_loops_matches_walton_marshall_and_the_verifier():
+    rng = np.random.default_rng(3)
+    fam = LoopFamily.of(DelayedFeedbackPlant.scalar(a=1.0, b=1.0))
+    checked = 0
+    for _ in range(40):
+        ac, bc, cc, dc = rng.uniform(-8.0, 8.0, 4)
+        c = DynamicController([[ac]], [[bc]], [[cc]], [[dc]])
+        qp = rank_one_loop(fam.single_delay(c))
+        if not qp.abscissa0() < -1e-3:
+            continue
+        m = crossing_margin(qp)
+        np.testing.assert_allclose(m, walton_marshall_margin(1.0, c), rtol=1e-8)
+        np.testing.assert_allclose(m, loop_margin(fam, c, s_max=50.0).tau, rtol=1e-7)
+        checked += 1
+    assert checked >= 5
+
+
+def test_seeded_first_order_search_beats_the_unseeded_one_and_is_certified():
+    a, g, decay, frac = 1.0, 5.0, 0.05, 0.1
+    plant = DelayedFeedbackPlant.scalar(a=a, b=1.0)
+    c0 = DynamicController([[-1.0]], [[0.1]], [[0.1]], [[-2.0]])
+    kw = dict(decay=decay, margin_frac=frac, max_gain=g, restarts=0, max_evals=150, n_decay=6)
+    d = maximize_delay_margin(plant, c0, **kw)
+    d0 = maximize_delay_margin(plant, c0, seeds=False, **kw)
+    assert d.status is Status.CERTIFIED, d.message
+    tau = d.delay_margin
+    assert 0.65 * 2.0 / a < tau < 2.0 / a and tau > d0.delay_margin + 0.05
+    assert np.max(np.abs(d.controller.parameters)) <= g
+    np.testing.assert_allclose(tau, walton_marshall_margin(a, d.controller), rtol=1e-7)
+    alpha = scan_abscissae(plant, d.controller, np.linspace(0.0, (1 - frac) * tau, 15))
+    assert alpha.max() <= -decay + 1e-6
+    assert scan_abscissae(plant, d.controller, [1.002 * tau])[0] > 0
+
+
+def test_without_decay_the_first_order_design_is_marginal_and_not_certified():
+    plant = DelayedFeedbackPlant.scalar(a=1.0, b=1.0)
+    c0 = DynamicController([[-1.0]], [[0.1]], [[0.1]], [[-2.0]])
+    d = maximize_delay_margin(plant, c0, decay=0.0, max_gain=5.0, restarts=0, max_evals=150, n_decay=4)
+    assert d.delay_margin > 1.7  # near the supremum of the gain bound, by parking a root at 0
+    # the constant coefficient of the closed-loop characteristic polynomial goes to zero
+    A0 = LoopFamily.of(plant).system(d.controller, 0.0).A0
+    assert abs(np.linalg.det(A0)) < 1e-3
+    assert d.status is not Status.CERTIFIED and d.certificate.figures["marginal"]
+    assert "marginal" in d.message

@@ -2,18 +2,21 @@
 
 Rows (``run(repeats=...) -> list[dict]``, ``times`` in seconds):
 
-* ``dm_scalar`` -- ``x' = a x + u(t - tau)`` (``1/(s - a)`` with input delay),
-  ``a in {1, 2}``: static gain and first-order biproper controller, with
-  and without a decay requirement, for several gain bounds ``max_gain``;
-  the certified margin ``tau_bar`` beside ``1/a`` (static supremum) and
-  ``2/a`` (Middleton & Miller 2007: no finite-dimensional LTI controller
-  reaches it), as ``a tau_bar / 2``.
+* ``tradeoff`` -- ``x' = a x + u(t - tau)`` (``1/(s - a)`` with input
+  delay), ``a in {1, 2}``: the first-order biproper controller for gain
+  bounds ``max_gain in GAINS`` and required decay rates ``decay in
+  DECAYS x a``: the certified margin as ``a tau_bar / 2`` (the fraction of
+  Middleton & Miller's ``2/a``, which no finite-dimensional LTI controller
+  reaches), the decay achieved, the status (``decay = 0`` designs park a
+  root near ``s = 0``: reported *marginal*, not certified) and the time
+  (search + certificate);
+* ``seeding`` -- the same search from the same start with and without the
+  PD-family seeds, and with the differential-evolution stage;
 * ``dm_mimo`` -- a 3-state, 2-input unstable plant with input delay: static
-  and order-1 controllers.
+  and order-1 controllers (the sampled-abscissa merit: the loop is not rank one).
 
-Each dynamic search starts from the static optimum of the same row (``Dc = K``,
-``Ac = -1``, ``Bc``, ``Cc`` small).  ``python -m synth.bench.objectives``
-prints the table.  Benchmarks measure; tests check: nothing is asserted.
+``python -m synth.bench.objectives [--quick]`` prints the table.  Benchmarks
+measure; tests check: nothing is asserted.
 """
 
 from __future__ import annotations
@@ -28,8 +31,9 @@ from ..systems import DelayedFeedbackPlant
 
 __all__ = ["run", "mimo_plant"]
 
-GAINS = (5.0, 20.0, 50.0)
-QUICK_GAINS = (20.0,)
+GAINS = (2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
+DECAYS = (0.0, 0.01, 0.05)
+QUICK_GAINS = (5.0, 20.0)
 
 
 def mimo_plant() -> DelayedFeedbackPlant:
@@ -39,9 +43,9 @@ def mimo_plant() -> DelayedFeedbackPlant:
     return DelayedFeedbackPlant(A, B, tau_a=1.0)
 
 
-def _dynamic_start(K: np.ndarray) -> DynamicController:
+def _dynamic_start(K: np.ndarray, g: float = 20.0) -> DynamicController:
     m, n = K.shape
-    return DynamicController(Ac=[[-1.0]], Bc=0.1 * np.ones((1, n)), Cc=0.1 * np.ones((m, 1)), Dc=K)
+    return DynamicController(Ac=[[-min(1.0, g)]], Bc=0.1 * np.ones((1, n)), Cc=0.1 * np.ones((m, 1)), Dc=K)
 
 
 def _row(case, plant, c0, *, decay, max_gain, ref, **kw) -> dict:
@@ -56,17 +60,25 @@ def _row(case, plant, c0, *, decay, max_gain, ref, **kw) -> dict:
             "evaluations": d.evaluations, "times": [dt], "_design": d}
 
 
-def scalar_rows(a: float, gains, decays, **kw) -> list[dict]:
+def tradeoff_rows(a: float, gains, decays, **kw) -> list[dict]:
+    """First-order biproper controller on ``1/(s - a)``: one row per (gain bound, decay x a)."""
     plant = DelayedFeedbackPlant.scalar(a=a, b=1.0)
     rows = []
     for decay in decays:
         for g in gains:
-            st = _row(f"scalar a={a:g} static", plant, StaticGain([[-max(1.5 * a, a + 2 * decay + 0.1)]]),
-                      decay=decay, max_gain=g, ref=2.0 / a, **kw)
-            dyn = _row(f"scalar a={a:g} order-1", plant, _dynamic_start(st["_design"].controller.K),
-                       decay=decay, max_gain=g, ref=2.0 / a, **kw)
-            rows += [st, dyn]
+            k = -min(2.0 * a, 0.95 * g)
+            rows.append(_row(f"a={a:g} order-1", plant, _dynamic_start(np.array([[k]]), g),
+                             decay=decay * a, max_gain=g, ref=2.0 / a, **kw))
     return rows
+
+
+def seeding_rows(a: float = 1.0, g: float = 20.0, decay: float = 0.01) -> list[dict]:
+    """One search with and without seeds, and with the global stage (same start, same budget)."""
+    plant = DelayedFeedbackPlant.scalar(a=a, b=1.0)
+    c0 = _dynamic_start(np.array([[-2.0 * a]]), g)
+    return [_row(f"a={a:g} {what}", plant, c0, decay=decay, max_gain=g, ref=2.0 / a, restarts=0, max_evals=400,
+                 **kw) for what, kw in (("seeded NM", {}), ("unseeded NM", {"seeds": False}),
+                                        ("DE + NM", {"seeds": False, "method": "differential-evolution"}))]
 
 
 def mimo_rows(decay: float, max_gain: float, **kw) -> list[dict]:
@@ -79,19 +91,15 @@ def mimo_rows(decay: float, max_gain: float, **kw) -> list[dict]:
 
 
 def run(repeats: int = 1, *, quick: bool = False) -> list[dict]:
-    """One row per (plant, structure, decay, gain bound); ``repeats`` is ignored (one timed search each)."""
-    gains = QUICK_GAINS if quick else GAINS
-    kw = {"restarts": 0, "max_evals": 300} if quick else {"restarts": 1, "max_evals": 600}
+    """Trade-off, seeding and MIMO rows; ``repeats`` is ignored (one timed search each)."""
+    gains, decays = (QUICK_GAINS, (0.0, 0.05)) if quick else (GAINS, DECAYS)
+    kw = {"restarts": 0, "max_evals": 300 if quick else 400}
     rows = []
-    for a in (1.0, 2.0):
-        rows += scalar_rows(a, gains, (0.0, 0.05 * a), **kw)
-    for a in (1.0, 2.0):  # the global stage on the order-1 controller
-        plant = DelayedFeedbackPlant.scalar(a=a, b=1.0)
-        for decay in (0.0, 0.05 * a):
-            rows.append(_row(f"scalar a={a:g} order-1 DE", plant, _dynamic_start(np.array([[-1.1 * a]])),
-                             decay=decay, max_gain=20.0, ref=2.0 / a, method="differential-evolution",
-                             restarts=0, max_evals=300))
-    rows += mimo_rows(0.05, 10.0, **kw)
+    for a in (1.0,) if quick else (1.0, 2.0):
+        rows += tradeoff_rows(a, gains, decays, **kw)
+    rows += seeding_rows()
+    if not quick:
+        rows += mimo_rows(0.05, 10.0, **kw)
     for r in rows:
         r.pop("_design")
     return rows
