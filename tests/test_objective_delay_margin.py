@@ -266,3 +266,15 @@ def test_without_decay_the_first_order_design_is_marginal_and_not_certified():
     assert abs(np.linalg.det(A0)) < 1e-3
     assert d.status is not Status.CERTIFIED and d.certificate.figures["marginal"]
     assert "marginal" in d.message
+
+
+def test_decay_active_at_the_end_of_the_interval_is_met_by_the_design():
+    """Two states, one input: the decay binds near (1 - margin_frac) tau_bar, not at delay 0."""
+    plant = DelayedFeedbackPlant([[0.0, 1.0], [2.0, -1.0]], [[0.0], [1.0]], tau_a=1.0)
+    d = maximize_delay_margin(plant, StaticGain([[-6.0, -3.0]]), decay=0.2, max_gain=10.0, restarts=0,
+                              max_evals=200, n_decay=6)
+    assert d.status is Status.CERTIFIED, d.message
+    tau = d.delay_margin
+    alpha = scan_abscissae(plant, d.controller, np.linspace(0.0, 0.9 * tau, 19))
+    assert alpha.max() <= -0.2 + 1e-6 and alpha[-1] > alpha[0]  # the end is the tighter one
+    assert scan_abscissae(plant, d.controller, [1.002 * tau])[0] > 0

@@ -7,9 +7,11 @@ Merit (minimised; every infeasible point ranks above every feasible one):
   ``theta_i in {1, 0, 1/2, 1/4, 3/4}`` (uncertified abscissae), else the
   violation ``max_i alpha(t_i) + decay > 0``;
 * :class:`FastMerit` -- loops ``p(s) + q(s) e^{-s d t}`` (:mod:`._fast`):
-  ``-min(tau_bar, T / (1 - margin_frac))`` with ``T`` the first loop delay at
-  which a root reaches ``Re s = -decay``: continuous in the parameters, no
-  spectra, no sampling (about 1 ms instead of 10 ms to 1 s an evaluation).
+  ``-tau_bar`` when ``T >= (1 - margin_frac) tau_bar``, with ``T`` the first
+  loop delay at which a root reaches ``Re s = -decay``, else
+  ``-(tau_bar - PENALTY (tau_bar - T / (1 - margin_frac)))``: continuous in
+  the parameters, no spectra, no sampling (about 1 ms instead of 10 ms to
+  1 s an evaluation).
 
 Seeds (:func:`pd_seeds`, dynamic controllers): the structure of the optimum
 for ``1/(s - a)`` (Middleton & Miller 2007: PD controllers approach
@@ -43,6 +45,8 @@ METHODS = {"nelder-mead": "Nelder-Mead", "powell": "Powell", "differential-evolu
 _THETAS = (1.0, 0.0, 0.5, 0.25, 0.75)  # the end first: it is the usual active one
 #: the search requires ``alpha <= -(decay + SLACK (1 + decay))`` (10x the certificate's abscissa tolerance)
 SLACK = 1e-5
+#: :class:`FastMerit` of a design whose decay reach ``T`` falls short: ``-(tau_bar - PENALTY (tau_bar - T / (1 - frac)))``
+PENALTY = 3.0
 
 
 class Merit:
@@ -90,7 +94,7 @@ class Merit:
 
 
 class FastMerit(Merit):
-    """``-min(tau_bar, T / (1 - margin_frac))`` for rank-one single-delay loops (module docstring)."""
+    """The merit of rank-one single-delay loops from crossing sets (module docstring)."""
 
     def __call__(self, p) -> float:
         self.evals += 1
@@ -103,10 +107,14 @@ class FastMerit(Merit):
             if not a0 < -max(self.target, ZERO_TOL * (1.0 + float(np.max(np.abs(qp.p))))):
                 return 1.0 + max(a0 + self.target, 0.0)
             tau = min(crossing_margin(qp), self.s_max)
+            short = 0.0  # how much of [0, (1 - frac) tau] misses the decay, in units of tau
             if self.target > 0.0:
-                tau = min(tau, decay_reach(qp, self.target, (1.0 - self.frac) * tau) / (1.0 - self.frac))
+                reach = decay_reach(qp, self.target, (1.0 - self.frac) * tau)
+                short = max(tau - reach / (1.0 - self.frac), 0.0)
         except (np.linalg.LinAlgError, ArithmeticError, ValueError):
             return 1e3
+        if short > 0.0:  # infeasible: below every feasible design of the same margin, continuous at the boundary
+            return -(tau - PENALTY * short)
         if tau > self.best:
             self.best, self.best_p = tau, np.array(p, dtype=float)
             self.history.append(tau)
