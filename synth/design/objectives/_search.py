@@ -100,11 +100,13 @@ class FastMerit(Merit):
         self.evals += 1
         c = self.c0.with_parameters(p)
         try:
-            qp = rank_one_loop(self.family.single_delay(c))
+            single = self.family.single_delay(c)
+            qp = rank_one_loop(single)
             if qp is None:  # the structure left the rank-one class: no fast answer
                 return 1e3
             a0 = qp.abscissa0()
-            if not a0 < -max(self.target, ZERO_TOL * (1.0 + float(np.max(np.abs(qp.p))))):
+            # 10x the rule of :func:`._loop.loop_margin`, so that the design found passes it
+            if not a0 < -max(self.target, 10.0 * ZERO_TOL * (1.0 + np.linalg.norm(single[0], 2))):
                 return 1.0 + max(a0 + self.target, 0.0)
             tau = min(crossing_margin(qp), self.s_max)
             short = 0.0  # how much of [0, (1 - frac) tau] misses the decay, in units of tau
