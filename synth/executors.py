@@ -14,16 +14,101 @@ picklable top-level function for :class:`ProcessExecutor` and
   ".[dask]"``), imported only when a :class:`DaskExecutor` is made.
 
 Every executor is a context manager; ``close()`` releases its workers.
+
+:func:`blas_threads` limits the threads of the loaded OpenBLAS libraries
+(numpy's and scipy's): the matrices here are small (tens to a few hundred
+rows), and threaded BLAS on a shared 2-core machine cost 25-30x in wall time
+and CPU time per ``eigvals`` of a 322 x 322 matrix (measured: 5.2 s vs 0.20 s).
+:class:`ProcessExecutor` workers run with one BLAS thread.
 """
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from typing import Any, Callable, Iterable
+from typing import Any, Callable, Iterable, Iterator
 
 from .errors import InvalidValueError, SynthError
 
-__all__ = ["SerialExecutor", "ProcessExecutor", "DaskExecutor", "MissingDependencyError", "get_executor"]
+__all__ = ["SerialExecutor", "ProcessExecutor", "DaskExecutor", "MissingDependencyError", "get_executor",
+           "blas_threads"]
+
+_PREFIXES = ("", "scipy_")
+_SUFFIXES = ("", "64_")
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def _openblas_controls() -> list[tuple[Callable, Callable]]:
+    """``(get, set)`` thread controls of every OpenBLAS loaded in this process (Linux; else none)."""
+    import numpy.linalg  # noqa: F401  (load the libraries before looking for them)
+    import scipy.linalg  # noqa: F401
+
+    try:
+        with open("/proc/self/maps") as fh:
+            paths = {line.split()[-1] for line in fh if "openblas" in line.rsplit("/", 1)[-1].lower()}
+    except OSError:
+        return []
+    out = []
+    for path in sorted(paths):
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for pre in _PREFIXES:
+            for suf in _SUFFIXES:
+                get = getattr(lib, f"{pre}openblas_get_num_threads{suf}", None)
+                set_ = getattr(lib, f"{pre}openblas_set_num_threads{suf}", None)
+                if get is not None and set_ is not None:
+                    get.restype, set_.argtypes = ctypes.c_int, [ctypes.c_int]
+                    out.append((get, set_))
+    return out
+
+
+@contextlib.contextmanager
+def blas_threads(n: int | None = 1) -> Iterator[list[int]]:
+    """Run the block with ``n`` threads in every loaded OpenBLAS (``None``: unchanged); restored after.
+
+    Yields the thread counts seen inside the block (one per library; empty
+    when no OpenBLAS control was found, e.g. another BLAS).  Child processes
+    started inside the block inherit ``OMP_NUM_THREADS`` /
+    ``OPENBLAS_NUM_THREADS`` / ``MKL_NUM_THREADS = n``.
+
+    Examples
+    --------
+    >>> with blas_threads(1) as counts:
+    ...     all(c == 1 for c in counts)
+    True
+    """
+    if n is None:
+        yield []
+        return
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise InvalidValueError(f"blas_threads n must be a positive integer or None; got {n!r}")
+    controls = _openblas_controls()
+    before = [get() for get, _ in controls]
+    env = {k: os.environ.get(k) for k in _THREAD_VARS}
+    try:
+        for _, set_ in controls:
+            set_(n)
+        os.environ.update({k: str(n) for k in _THREAD_VARS})
+        yield [get() for get, _ in controls]
+    finally:
+        for (_, set_), k in zip(controls, before):
+            set_(k)
+        for k, v in env.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _one_blas_thread() -> None:
+    """Worker initializer: one BLAS thread for the worker's lifetime."""
+    os.environ.update({k: "1" for k in _THREAD_VARS})
+    for _, set_ in _openblas_controls():
+        set_(1)
 
 
 class MissingDependencyError(SynthError, ImportError):
@@ -102,7 +187,7 @@ class SerialExecutor:
 
 
 class ProcessExecutor(SerialExecutor):
-    """Local processes (``concurrent.futures.ProcessPoolExecutor``).
+    """Local processes (``concurrent.futures.ProcessPoolExecutor``), one BLAS thread each.
 
     Parameters
     ----------
@@ -119,7 +204,7 @@ class ProcessExecutor(SerialExecutor):
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
             raise InvalidValueError(f"workers must be a positive integer; got {workers!r}")
         self.workers = workers
-        self._pool = ProcessPoolExecutor(max_workers=self.workers)
+        self._pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_one_blas_thread)
 
     def map(self, fn, items, *, progress: bool = False, desc: str | None = None) -> list:
         """``fn`` over ``items`` in the pool; results in input order."""

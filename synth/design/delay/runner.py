@@ -46,6 +46,7 @@ from typing import Any
 import numpy as np
 
 from ...errors import InvalidValueError
+from ...executors import blas_threads
 from ...problems.options import OPTIONS
 from ..base import ExampleResult
 from . import stages
@@ -141,7 +142,17 @@ def run(problem, *, executor=None, progress: bool = False) -> ExampleResult:
     ------
     InvalidValueError
         An invalid option value (the message names the ``synthesis.`` field).
+
+    Notes
+    -----
+    Runs with one BLAS thread (:func:`synth.executors.blas_threads`): the
+    matrices are small and threaded BLAS on a shared machine is many times slower.
     """
+    with blas_threads(1):
+        return _run(problem, executor, progress)
+
+
+def _run(problem, executor, progress: bool) -> ExampleResult:
     opts = {name: o.default for name, o in OPTIONS["delay"].items()}
     opts.update(problem.synthesis)
     _check(problem, opts)

@@ -20,6 +20,7 @@ from typing import Any
 from ..._json import to_jsonable
 from ...controllers import DynamicController, StaticGain, uncertain_closed_loop
 from ...errors import InvalidValueError
+from ...executors import blas_threads
 from ...problems.options import validate_options
 from ...records import DesignRecord
 from ...verify.certificate import Certificate, Status
@@ -152,7 +153,17 @@ def run(problem, *, executor=None, progress: bool = False) -> ExampleResult:
     ExampleResult
         ``designs`` (records with certificates), ``facts``, ``artifacts``
         (search histories), ``timings``.
+
+    Notes
+    -----
+    Runs with one BLAS thread (:func:`synth.executors.blas_threads`): the
+    matrices are small and threaded BLAS on a shared machine is many times slower.
     """
+    with blas_threads(1):
+        return _run(problem, executor, progress)
+
+
+def _run(problem, executor, progress: bool) -> ExampleResult:
     o = _options(problem)
     plant = problem.plant
     say = print if progress else (lambda *a, **k: None)
