@@ -7,7 +7,8 @@ import sys
 import pytest
 
 from synth.errors import InvalidValueError
-from synth.executors import DaskExecutor, MissingDependencyError, ProcessExecutor, SerialExecutor, get_executor
+from synth.executors import (DaskExecutor, MissingDependencyError, ProcessExecutor, SerialExecutor, _openblas_controls,
+                             blas_threads, get_executor)
 
 SEEDS = list(range(6))
 
@@ -73,3 +74,37 @@ def test_missing_dask_gives_clear_error(monkeypatch):
         DaskExecutor()
     with pytest.raises(ImportError):
         get_executor(scheduler="local")
+
+
+def _blas_counts(_=None) -> list[int]:
+    """Thread counts of every loaded OpenBLAS (top level: picklable for the pool)."""
+    return [get() for get, _set in _openblas_controls()]
+
+
+def test_blas_threads_sets_and_restores():
+    before = _blas_counts()
+    if not before:
+        pytest.skip("no OpenBLAS thread control in this build")
+    with blas_threads(2):  # a known outer state, whatever the environment set
+        with blas_threads(1) as inside:
+            assert inside == [1] * len(before) == _blas_counts()
+        assert _blas_counts() == [2] * len(before)  # the outer state came back
+    assert _blas_counts() == before
+    with blas_threads(None) as untouched:
+        assert untouched == [] and _blas_counts() == before
+
+
+def test_process_workers_run_one_blas_thread():
+    if not _blas_counts():
+        pytest.skip("no OpenBLAS thread control in this build")
+    with blas_threads(2):  # a forked worker inherits 2 unless its initializer pins it
+        with ProcessExecutor(2) as ex:
+            counts = ex.map(_blas_counts, range(4))
+    assert all(c and set(c) == {1} for c in counts)
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, True])
+def test_blas_threads_bad_count(bad):
+    with pytest.raises(InvalidValueError, match=r"blas_threads n must be a positive integer or None"):
+        with blas_threads(bad):
+            pass
