@@ -24,6 +24,7 @@ import numpy as np
 
 from ...controllers import ArtificialDelayController, DynamicController, StaticGain
 from ...errors import InvalidValueError
+from ...executors import blas_threads
 from ...records import DesignRecord
 from ...systems import DelayedFeedbackPlant
 from .loops import FAMILIES, DelayRay
@@ -178,11 +179,12 @@ def fig3_14_items(tau_c_values, *, tau_s: float = 0.25, a: float = 2.0, b: float
 
 
 def run_items(items, executor=None) -> list[DesignRecord]:
-    """``executor.map(run_point, items)`` (serial if ``executor`` is None)."""
+    """``executor.map(run_point, items)`` (serial if ``executor`` is None), with one BLAS thread here."""
     items = list(items)
-    if executor is None:
-        return [run_point(it) for it in items]
-    return list(executor.map(run_point, items))
+    with blas_threads(1):
+        if executor is None:
+            return [run_point(it) for it in items]
+        return list(executor.map(run_point, items))
 
 
 #: ``synth sweep`` grids when none is given: the swept key and its values
