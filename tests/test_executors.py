@@ -85,10 +85,11 @@ def test_blas_threads_sets_and_restores():
     before = _blas_counts()
     if not before:
         pytest.skip("no OpenBLAS thread control in this build")
-    with blas_threads(2):  # a known outer state, whatever the environment set
+    with blas_threads(2) as outer:  # a known outer state (a single-threaded build stays at 1)
+        assert 2 in outer
         with blas_threads(1) as inside:
             assert inside == [1] * len(before) == _blas_counts()
-        assert _blas_counts() == [2] * len(before)  # the outer state came back
+        assert _blas_counts() == outer  # the outer state came back
     assert _blas_counts() == before
     with blas_threads(None) as untouched:
         assert untouched == [] and _blas_counts() == before
