@@ -24,8 +24,8 @@ from scipy.special import lambertw
 from synth.controllers import DynamicController, StaticGain
 from synth.design.objectives import maximize_delay_margin
 from synth.design.objectives._fast import QuasiPolynomial, crossing_margin, decay_reach, rank_one_loop
-from synth.design.objectives._loop import LoopFamily, LoopMargin, loop_margin
-from synth.design.objectives.certify import certify_delay_margin
+from synth.verify.loop_family import LoopFamily, LoopMargin, loop_margin
+from synth.verify.margin_design import certify_margin_design
 from synth.design.objectives.options import OPTIONS, run_delay_margin
 from synth.errors import InvalidValueError
 from synth.spectrum import rightmost_roots
@@ -136,10 +136,10 @@ def test_the_certificate_rejects_a_wrong_margin():
     k = StaticGain([[-2.1]])
     true = loop_margin(fam, k, s_max=5.0)
     kw = dict(decay=0.0, margin_frac=0.1, s_max=5.0, n_decay=3, n_tail=3)
-    assert certify_delay_margin(fam, k, true, **kw).status is Status.CERTIFIED
+    assert certify_margin_design(fam, k, true, **kw).status is Status.CERTIFIED
     for factor, what in ((1.2, "not certified stable"), (0.8, "crossing is not confirmed")):
         wrong = LoopMargin(factor * true.tau, true.omega, "exact", True, True)
-        c = certify_delay_margin(fam, k, wrong, **kw)
+        c = certify_margin_design(fam, k, wrong, **kw)
         assert c.status is Status.INACCURATE and what in c.message
 
 
@@ -147,7 +147,7 @@ def test_a_root_parked_exactly_at_zero_is_not_stable():
     fam = LoopFamily.of(DelayedFeedbackPlant.scalar(a=1.0, b=1.0))
     m = loop_margin(fam, StaticGain([[-1.0]]), s_max=5.0)  # a + bk = 0: s = 0 is a root at every delay
     assert not m.stable_at_zero and m.tau == 0.0
-    c = certify_delay_margin(fam, StaticGain([[-1.0]]), m, decay=0.0, margin_frac=0.1, s_max=5.0)
+    c = certify_margin_design(fam, StaticGain([[-1.0]]), m, decay=0.0, margin_frac=0.1, s_max=5.0)
     assert c.status is Status.FAILED
     # within rounding of s = 0 is not stable either (a root at -1e-12 for every delay is no design)
     assert not loop_margin(fam, StaticGain([[-1.0 - 1e-12]]), s_max=5.0).stable_at_zero

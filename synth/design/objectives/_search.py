@@ -34,7 +34,7 @@ from scipy.optimize import differential_evolution, minimize
 
 from ...controllers import DynamicController
 from ._fast import crossing_margin, decay_reach, rank_one_loop
-from ._loop import ZERO_TOL, LoopMargin, abscissa, loop_margin
+from ...verify.loop_family import ZERO_TOL, LoopMargin, abscissa, loop_margin
 
 __all__ = ["METHODS", "SLACK", "Merit", "FastMerit", "make_merit", "pd_seeds", "search"]
 

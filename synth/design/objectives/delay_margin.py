@@ -27,7 +27,7 @@ from PD-family seeds (the structure of the Middleton-Miller optimum:
 ``C(s) = K + L F gamma s / (s + gamma)``).  The search restarts from the
 best point (Nelder-Mead simplices collapse on nonsmooth functions) and from
 ``restarts`` random perturbations.  The final design is certified
-independently by :func:`.certify.certify_delay_margin` (Chen-Gu-Nett
+independently by :func:`synth.verify.margin_design.certify_margin_design` (Chen-Gu-Nett
 margin, argument-principle root counts on a grid, crossing confirmed) --
 the optimizer's numbers are never reported.
 """
@@ -46,9 +46,9 @@ from ...controllers import ArtificialDelayController, DynamicController, StaticG
 from ...errors import InvalidValueError
 from ...systems import DelayedFeedbackPlant
 from ...verify.certificate import Certificate, Status
-from ._loop import LoopFamily, loop_margin
+from ...verify.loop_family import LoopFamily, loop_margin
 from ._search import METHODS, make_merit, pd_seeds, search
-from .certify import certify_delay_margin
+from ...verify.margin_design import certify_margin_design
 
 __all__ = ["DelayMarginDesign", "maximize_delay_margin", "METHODS"]
 
@@ -222,7 +222,7 @@ def maximize_delay_margin(
                   seeds=pd_seeds(controller0, max_gain) if seeds else ())
     controller = controller0 if best is None else controller0.with_parameters(best)
     margin = loop_margin(family, controller, s_max=s_max, method=verifier)
-    cert = certify_delay_margin(family, controller, margin, decay=decay, margin_frac=margin_frac,
+    cert = certify_margin_design(family, controller, margin, decay=decay, margin_frac=margin_frac,
                                 s_max=s_max, n_decay=n_decay)
     found = "no design met the requirement; returning controller0" if best is None else "best design certified"
     return DelayMarginDesign(

@@ -1,7 +1,7 @@
 """Certificate of a delay-margin design: the margin, the crossing, and the decay requirement.
 
 A design with margin ``tau_bar`` (first imaginary-axis crossing in loop delay
-``t``, :func:`._loop.loop_margin`) and the *decay requirement*
+``t``, :func:`.loop_family.loop_margin`) and the *decay requirement*
 
     alpha(t) <= -decay   for every t in [0, (1 - margin_frac) tau_bar]
 
@@ -35,11 +35,11 @@ import math
 
 import numpy as np
 
-from ...verify.certificate import Certificate, Status
-from ...verify.certify import certify_delay_loop
-from ._loop import LoopFamily, LoopMargin
+from .certificate import Certificate, Status
+from .certify import certify_delay_loop
+from .loop_family import LoopFamily, LoopMargin
 
-__all__ = ["certify_delay_margin", "MARGINAL"]
+__all__ = ["certify_margin_design", "MARGINAL"]
 
 #: achieved decay below ``MARGINAL / tau_bar`` is a root parked at ``s = 0`` (not a design)
 MARGINAL = 1e-4
@@ -61,7 +61,7 @@ def _beyond(family, controller, tau):
     return False, eta, c
 
 
-def certify_delay_margin(family: LoopFamily, controller, margin: LoopMargin, *, decay: float,
+def certify_margin_design(family: LoopFamily, controller, margin: LoopMargin, *, decay: float,
                          margin_frac: float, s_max: float, n_decay: int = 12, n_tail: int = 4) -> Certificate:
     """Certify ``margin`` of ``controller`` and the decay requirement (module docstring).
 
@@ -79,10 +79,10 @@ def certify_delay_margin(family: LoopFamily, controller, margin: LoopMargin, *, 
     --------
     >>> from synth.controllers import StaticGain
     >>> from synth.systems import DelayedFeedbackPlant
-    >>> from ._loop import loop_margin
+    >>> from .loop_family import loop_margin
     >>> fam = LoopFamily.of(DelayedFeedbackPlant.scalar(a=2.0, b=1.0))
     >>> k = StaticGain([[-2.1]])
-    >>> c = certify_delay_margin(fam, k, loop_margin(fam, k, s_max=5.0), decay=0.0, margin_frac=0.1,
+    >>> c = certify_margin_design(fam, k, loop_margin(fam, k, s_max=5.0), decay=0.0, margin_frac=0.1,
     ...                          s_max=5.0, n_decay=3, n_tail=2)
     >>> c.status.value, round(c.value, 4), c.figures["beyond_unstable"]
     ('certified', 0.4839, True)

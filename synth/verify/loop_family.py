@@ -21,12 +21,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...controllers import delay_closed_loop
-from ...errors import NotHurwitzError
-from ...spectrum import rightmost_roots
-from ...systems import DelayedFeedbackPlant, DelaySystem
-from ...verify.margin import DelayMarginResult, delay_margin
-from ...verify.ray import ray_delay_margin
+from ..controllers import delay_closed_loop
+from ..errors import NotHurwitzError
+from ..spectrum import rightmost_roots
+from ..systems import DelayedFeedbackPlant, DelaySystem
+from .margin import DelayMarginResult, delay_margin
+from .ray import ray_delay_margin
 
 __all__ = ["LoopFamily", "LoopMargin", "loop_margin", "abscissa", "ZERO_TOL"]
 
