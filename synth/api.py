@@ -2,7 +2,10 @@
 
 * :func:`solve` -- problem (object or TOML path) -> certified
   :class:`~synth.design.base.ExampleResult`, dispatched by ``problem.kind``
-  to ``synth/design/<chapter>/runner.py``.
+  to ``synth/design/<chapter>/runner.py`` (``kind = "dde"``: :func:`analyze`).
+* :func:`analyze` -- a ``kind = "dde"`` problem (a bare delay system) ->
+  :func:`synth.verify.analyze_delay_system` packed as an ``ExampleResult``
+  (no designs; the fact ``analysis``).
 * :func:`uncertain_plant` -- ``x' = (A + r dA) x + (B + r dB) u`` from NumPy
   arrays or a python-control ``StateSpace``.
 * :func:`delayed_plant` -- ``x' = A x + B u(t - tau_a)`` measured as
@@ -34,10 +37,10 @@ from typing import Any
 import numpy as np
 
 from . import problems as _problems
-from .errors import InvalidValueError
+from .errors import InvalidValueError, ProblemFileError
 from .systems import DelayedFeedbackPlant, UncertainPlant, as_state_space
 
-__all__ = ["solve", "uncertain_plant", "delayed_plant", "result_failed", "uncertified_points"]
+__all__ = ["solve", "analyze", "uncertain_plant", "delayed_plant", "result_failed", "uncertified_points"]
 
 
 def _as_problem(problem_or_path: Any):
@@ -87,10 +90,59 @@ def solve(problem_or_path: Any, *, method: str | None = None, executor: Any = No
     synth.errors.InvalidValueError: problem must be a synth.Problem or the path of a TOML problem file; got int
     """
     problem = _as_problem(problem_or_path)
+    if problem.kind == "dde":
+        if method is not None:
+            raise ProblemFileError(f"{problem.path or problem.name}: kind 'dde' is an analysis; "
+                                             f"it has no synthesis.method to override")
+        return analyze(problem, progress=progress)
     if method is not None:
         problem = _problems.with_options(problem, method=method)
     runner = _problems.runner_for(problem.kind)
     return runner.run(problem, executor=executor, progress=progress)
+
+
+def analyze(problem_or_path: Any, *, progress: bool = False):
+    """Analyse the delay system of a ``kind = "dde"`` problem: roots, abscissa, margin, windows.
+
+    Runs :func:`synth.verify.analyze_delay_system` with the problem's
+    ``synthesis.s_max`` and ``synthesis.count``.
+
+    Returns
+    -------
+    ExampleResult
+        No designs; ``facts["analysis"]`` is the analysis as JSON (three
+        certificates: abscissa, delay margin along the ray, stability
+        windows); ``artifacts["analysis"]`` the :class:`~synth.verify.DelayAnalysis`.
+
+    Raises
+    ------
+    ProblemFileError
+        The problem is not of kind ``"dde"``.
+
+    Examples
+    --------
+    >>> from synth.problems import problem_from_dict
+    >>> p = problem_from_dict({"name": "d", "kind": "dde", "system": {"A0": [[2.0]],
+    ...                        "delays": [{"tau": 0.3, "A": [[-2.1]]}]}})
+    >>> a = analyze(p).facts["analysis"]
+    >>> a["abscissa"]["status"], round(a["delay_margin"]["value"] * 0.3, 4), a["stability_windows"]["windows"][0][0]
+    ('certified', 0.4839, 0.0)
+    """
+    import time
+
+    from .design.base import ExampleResult
+    from .verify import analyze_delay_system
+
+    problem = _as_problem(problem_or_path)
+    system = problem.system  # raises for other kinds
+    t0 = time.perf_counter()
+    res = analyze_delay_system(system, s_max=problem.synthesis["s_max"], count=problem.synthesis["count"])
+    seconds = time.perf_counter() - t0
+    if progress:
+        print(f"[{problem.name}] analysis: {len(res.windows.windows)} stability window(s) ({seconds:.1f} s)",
+              flush=True)
+    return ExampleResult(name=problem.name, designs=[], facts={"analysis": res.to_json()},
+                         artifacts={"analysis": res}, timings={"analysis": seconds}, problem=problem)
 
 
 def result_failed(result: Any) -> bool:
@@ -109,6 +161,10 @@ def result_failed(result: Any) -> bool:
     >>> result_failed(ExampleResult("x", designs=[DesignRecord("static", "thesis")]))
     True
     """
+    if getattr(result.problem, "kind", None) == "dde":  # an analysis: failed unless every certificate decided
+        from .report.front import analysis_ok
+
+        return not analysis_ok(result.facts["analysis"])
     synth_designs = [d for d in result.designs if d.source == "synth"]
     return not synth_designs or not all(d.verified for d in synth_designs)
 

@@ -8,6 +8,7 @@ import subprocess
 import sys
 import types
 
+import numpy as np
 import pytest
 
 from synth import cli
@@ -304,29 +305,47 @@ def test_options_lists_every_declared_option(capsys):
     assert code == 1 and "kind must be one of" in one_line_error(err)
 
 
-def test_analyze_prints_certificates_and_json(monkeypatch, tmp_path, capsys):
-    import synth.problems
+DDE_SCALAR = """
+name = "dde1"
+title = "x' = 2 x - 2.1 x(t - 0.3 s)"
+kind = "dde"
 
-    class Result:
-        def to_json(self):
-            return {"spectral_abscissa": -0.5, "delay_margin": None, "delay_margin_infinite": 1, "s_max": 4.0,
-                    "roots": [{"re": -0.5, "im": 1.0}],
-                    "windows": [{"lo": 0.0, "hi": 1.2, "certificate": {"kind": "w", "status": "certified",
-                                                                       "message": "ends certified"}}]}
+[system]
+A0 = [[2.0]]
 
-    problem = types.SimpleNamespace(kind="dde", name="dde1", title="T", system=object(), synthesis={"s_max": 4.0})
-    monkeypatch.setattr(synth.problems, "load_problem", lambda path: problem)
-    mod = types.ModuleType("synth.verify.windows")
-    mod.analyze_delay_system = lambda system, *, s_max, count=6: Result()
-    monkeypatch.setitem(sys.modules, "synth.verify.windows", mod)
+[[system.delays]]
+tau = 0.3
+A = [[-2.1]]
+
+[synthesis]
+s_max = 4.0
+count = 4
+"""
+
+
+def test_analyze_prints_certificates_and_json(tmp_path, capsys):
+    from scipy.special import lambertw
+
+    (tmp_path / "dde1.toml").write_text(DDE_SCALAR)
     code, out, err = run(["analyze", tmp_path / "dde1.toml"], capsys)
     assert code == 0, err
-    assert "delay margin: ∞" in out and "(0, 1.2)  [certified]" in out and "status: ok" in out
+    # oracles: Lambert W for the rightmost root; the closed-form margin arccos(-a/b) / sqrt(b^2 - a^2)
+    lam = 2.0 + lambertw(-2.1 * 0.3 * np.exp(-2.0 * 0.3)) / 0.3
+    margin = np.arccos(2.0 / 2.1) / np.sqrt(2.1 ** 2 - 2.0 ** 2)
+    assert f"spectral abscissa at s = 1: {lam.real:.6g} [certified" in out
+    assert f"s* = {margin / 0.3:.6g} [certified" in out and f"  (0, {margin / 0.3:.6g})" in out
+    assert "status: ok" in out
     code, out, _ = run(["analyze", tmp_path / "dde1.toml", "--json"], capsys)
-    assert code == 0 and json.loads(out)["windows"][0]["hi"] == 1.2
-    problem.kind = "delay"
-    code, _, err = run(["analyze", tmp_path / "dde1.toml"], capsys)
+    doc = json.loads(out)
+    assert code == 0 and doc["stability_windows"]["windows"][0][1] == pytest.approx(margin / 0.3, rel=1e-8)
+    assert doc["delay_margin"]["status"] == "certified"
+    delay = tmp_path / "d.toml"
+    delay.write_text('name = "d"\nkind = "delay"\n[plant]\na = 2.0\nb = 1.0\n')
+    code, _, err = run(["analyze", delay], capsys)
     assert code == 1 and "must be 'dde'" in one_line_error(err)
+    (tmp_path / "bad.toml").write_text(DDE_SCALAR.replace("tau = 0.3", "tau = -0.3").replace('"dde1"', '"bad"'))
+    code, _, err = run(["analyze", tmp_path / "bad.toml"], capsys)
+    assert code == 1 and "bad.toml: field 'system.delays[1].tau' must be a finite positive number" in err
 
 
 def test_progress_lines_without_a_terminal(capsys):

@@ -123,13 +123,17 @@ def test_chapter2_like_with_like_and_errata():
     recs = [_unc("best-static", -1.0, 1.0), _unc("quadratic", -0.9974, 0.9974),
             _unc("thesis-printed", -math.inf, 0.2408, 1, equation="(2.32)"),
             _unc("dynamic", -1.70, 1.6953, 1), _unc("dynamic", -1.70, 1.6953, 2)]
-    facts = {"algorithm21": {"applies": False, "conditions": {"1": True, "2_a4_eq_1": False}},
-             "remark21_bound": {"signed": -1.0}, "static_limit": {"value": 1.0, "exact": True},
+    # the runner's fact shapes (synth.design.uncertain.facts): Example 2.1's coefficients
+    facts = {"algorithm21": {"applies": False, "applies_except_a4": True,
+                             "conditions": {"1_trace_eq_det": True, "2_a4_eq_1": False},
+                             "coefficients": {"a1": 1.0, "a2": -1.0, "a3": 1.0, "a4": 2.0, "b1": -1.0, "b2": -2.0}},
+             "remark21_bound": {"value": 1.0}, "static_limit": {"supremum": 1.0, "exact": True},
              "order_limits": {"1": 3.0, "2": 5.0}}
     rows = compare("uncertain", th, recs, facts=facts)
     status = {r.item: r.status for r in rows}
     assert status["Algorithm 2.1 (method of contradiction) applies"] == "erratum"
-    assert status["Remark 2.1 static bound (formula)"] == "erratum"
+    remark = by_item(rows, "Remark 2.1")[0]
+    assert remark.status == "erratum" and remark.synth_value == -1.0  # the printed formula, signed
     assert status["static feedback: largest symmetric bound |r| < R"] == "reproduced"
     quad = by_item(rows, "quadratic")[0]
     assert quad.status == "result" and quad.thesis_value is None  # the thesis ran no LMI
@@ -151,7 +155,7 @@ def test_comparison_json_round_trip_with_infinity():
 
 
 def test_a_test_point_at_an_interval_end_is_never_reproduced():
-    th = {"test_points": [{"controller": "static", "r": -1.0, "stable": False, "ref": "Fig. 2.1"}]}
+    th = {"static_test_points": [-1.0, 1.5], "figures": ["Fig. 2.1"]}   # the text: all stable but the last
     row = compare("uncertain", th, [_unc("best-static", -1.0, 1.0)])[0]
     assert row.marginal and row.status == "differs" and "end" in row.evidence
 

@@ -10,9 +10,12 @@ key              type    notes
 ===============  ======  ====================================================
 ``name``         str     required; equals the file stem
 ``title``        str     optional (default: ``name``)
-``kind``         str     required; ``"uncertain"`` or ``"delay"``
+``kind``         str     required; ``"uncertain"``, ``"delay"`` or ``"dde"``
 ``[plant]``      table   uncertain: ``A``, ``B``, optional ``dA``, ``dB``;
                          delay: ``a``, ``b`` (numbers) or ``A``, ``B``
+``[system]``     table   dde only (instead of ``[plant]``): ``A0`` and
+                         ``[[system.delays]]`` entries ``tau``, ``A``:
+                         ``x' = A0 x + sum_k A_k x(t - tau_k)``
 ``[delays]``     table   delay only: ``tau_a``, ``tau_s``, ``tau_c`` >= 0
 ``[synthesis]``  table   keys declared in :data:`synth.problems.options.OPTIONS`
 ``[thesis]``     table   optional; keys declared in :mod:`synth.problems.thesis`
@@ -37,15 +40,15 @@ import numpy as np
 
 from .._validate import as_delay, as_matrix
 from ..errors import ProblemFileError, SynthError
-from ..systems import DelayedFeedbackPlant, UncertainPlant
+from ..systems import DelayedFeedbackPlant, DelaySystem, UncertainPlant
 from .options import OPTIONS, validate_options
 from .thesis import check_thesis
 
 __all__ = ["RunnerUnavailableError", "Problem", "load_problem", "load_problems", "problem_from_dict", "runner_for", "with_options"]
 
 _RUNNERS = {"uncertain": "synth.design.uncertain.runner", "delay": "synth.design.delay.runner"}
-_TOP = {"name", "title", "kind", "plant", "synthesis", "delays", "thesis"}
-_TABLES = ("plant", "synthesis", "delays", "thesis")
+_TOP = {"name", "title", "kind", "plant", "system", "synthesis", "delays", "thesis"}
+_TABLES = ("plant", "system", "synthesis", "delays", "thesis")
 
 
 class RunnerUnavailableError(SynthError, ImportError):
@@ -85,8 +88,9 @@ class Problem:
     Attributes
     ----------
     name, title, kind : str
-    plant : UncertainPlant or DelayedFeedbackPlant
-        For ``kind="delay"`` the plant carries ``tau_a`` and ``tau_s``.
+    plant : UncertainPlant or DelayedFeedbackPlant or DelaySystem
+        For ``kind="delay"`` the plant carries ``tau_a`` and ``tau_s``; for
+        ``kind="dde"`` it is the delay system itself (also :attr:`system`).
     tau_c : float
         Artificial controller delay (``kind="delay"``; 0 otherwise).
     synthesis : Mapping
@@ -105,6 +109,20 @@ class Problem:
     synthesis: Mapping[str, Any] = field(default_factory=dict)
     thesis: Mapping[str, Any] = field(default_factory=dict)
     path: Path | None = None
+
+    @property
+    def system(self) -> DelaySystem:
+        """The delay system of a ``kind = "dde"`` problem.
+
+        Raises
+        ------
+        ProblemFileError
+            The problem is of another kind.
+        """
+        if self.kind != "dde":
+            raise ProblemFileError(f"{self.path or self.name}: kind {self.kind!r} has no [system]; "
+                                   f"only kind = 'dde' problems are bare delay systems")
+        return self.plant
 
 
 def _where(path, key):
@@ -154,7 +172,38 @@ def _matrix(where, key: str, value: Any, *, rows: int | None = None, cols: int |
         raise ProblemFileError(f"{where}: {exc}") from None
 
 
+def _system(where, data: Mapping) -> DelaySystem:
+    """``[system]``: ``A0`` and ``[[system.delays]]`` (``tau``, ``A``) of a ``kind = "dde"`` problem."""
+    for key in ("plant", "delays"):
+        if key in data:
+            raise ProblemFileError(f"{where}: [{key}] is not allowed for kind = 'dde'; use [system]")
+    if "system" not in data:
+        raise ProblemFileError(f"{where}: missing field(s) ['system'] for kind = 'dde'")
+    sys_t = data["system"]
+    _check_keys(where, "system", sys_t, {"A0", "delays"}, {"A0", "delays"})
+    A0 = _matrix(where, "system.A0", sys_t["A0"], square=True)
+    terms = sys_t["delays"]
+    if not isinstance(terms, list) or not terms or not all(isinstance(t, Mapping) for t in terms):
+        raise ProblemFileError(f"{_where(where, 'system.delays')} must be a non-empty array of tables "
+                               f"[[system.delays]] with tau and A; got {terms!r}")
+    out = []
+    for i, t in enumerate(terms, start=1):
+        label = f"system.delays[{i}]"
+        _check_keys(where, label, t, {"tau", "A"}, {"tau", "A"})
+        tau = t["tau"]
+        if not _is_number(tau) or not math.isfinite(tau) or tau <= 0:
+            raise ProblemFileError(f"{_where(where, label + '.tau')} must be a finite positive number; got {tau!r}")
+        out.append((_matrix(where, f"{label}.A", t["A"], rows=A0.shape[0], cols=A0.shape[0]), float(tau)))
+    return DelaySystem(A0, out)
+
+
 def _plant(where, kind: str, data: Mapping):
+    if kind == "dde":
+        return _system(where, data), 0.0
+    if "system" in data:
+        raise ProblemFileError(f"{where}: [system] is only allowed for kind = 'dde'; use [plant]")
+    if "plant" not in data:
+        raise ProblemFileError(f"{where}: missing field(s) ['plant'] in [top level]")
     plant_t = data["plant"]
     if kind == "uncertain":
         _check_keys(where, "plant", plant_t, {"A", "B", "dA", "dB"}, {"A", "B"})
@@ -216,7 +265,7 @@ def problem_from_dict(data: Mapping, path: Path | None = None) -> Problem:
     where = path or "<problem>"
     if not isinstance(data, Mapping):
         raise ProblemFileError(f"{where}: a problem must be a table of fields")
-    _check_keys(where, "top level", data, _TOP, {"name", "kind", "plant"})
+    _check_keys(where, "top level", data, _TOP, {"name", "kind"})
     for key in ("name", "title", "kind"):
         if key in data and not isinstance(data[key], str):
             raise ProblemFileError(f"{_where(where, key)} must be a string; got {data[key]!r}")
@@ -238,8 +287,11 @@ def problem_from_dict(data: Mapping, path: Path | None = None) -> Problem:
         raise
     except ValueError as exc:
         raise ProblemFileError(f"{where}: {exc}") from None
-    thesis = check_thesis(where, kind, data.get("thesis", {}), plant.n, plant.m)
-    synthesis = validate_options(where, kind, data.get("synthesis", {}), plant.n, plant.m)
+    m = getattr(plant, "m", 0)
+    if kind == "dde" and "thesis" in data:
+        raise ProblemFileError(f"{where}: [thesis] is not allowed for kind = 'dde' (an analysis has no thesis claims)")
+    thesis = check_thesis(where, kind, data["thesis"], plant.n, m) if "thesis" in data else {}
+    synthesis = validate_options(where, kind, data.get("synthesis", {}), plant.n, m)
     return Problem(
         name=name,
         title=data.get("title", name),

@@ -14,6 +14,8 @@ Objectives
   the largest symmetric Lemma 2.1 interval ``|r| < R`` (or the longest
   interval with ``symmetric = false``) for static, quadratic and dynamic
   designs.
+* ``kind = "dde"`` has no objective: ``synth analyze`` (and ``synth
+  reproduce``) analyse the bare delay system (``s_max``, ``count``).
 * ``kind = "delay"``: ``"min-abscissa"`` (minimize the spectral abscissa at
   the file's ``[delays]``), ``"max-known-delay"`` (the largest delay along
   ``ray`` at which the structure is stabilizable with re-tuned gains, the
@@ -269,8 +271,13 @@ _DELAY = dict([
     _o("seed", int, 0, "seed of every random restart", minimum=0),
 ])
 
-#: ``OPTIONS[kind][name] -> Option``, ``kind`` in ``"uncertain"``, ``"delay"``.
-OPTIONS: dict[str, dict[str, Option]] = {"uncertain": _UNCERTAIN, "delay": _DELAY}
+_DDE = dict([
+    _o("s_max", float, 4.0, "end of the ray: the delays tau_k are scaled by s in [0, s_max]", **_POSITIVE),
+    _o("count", int, 6, "rightmost roots printed (and counted by the abscissa certificate)", minimum=1),
+])
+
+#: ``OPTIONS[kind][name] -> Option``, ``kind`` in ``"uncertain"``, ``"delay"``, ``"dde"`` (analysis only).
+OPTIONS: dict[str, dict[str, Option]] = {"uncertain": _UNCERTAIN, "delay": _DELAY, "dde": _DDE}
 KINDS = tuple(OPTIONS)
 
 
@@ -350,10 +357,10 @@ def _uncertain_relations(opts: dict, n: int, m: int, given=frozenset()) -> list[
 
 
 _RELATIONS: dict[str, Callable[..., list[tuple[str, str]]]] = {
-    "uncertain": _uncertain_relations, "delay": _delay_relations,
+    "uncertain": _uncertain_relations, "delay": _delay_relations, "dde": _uncertain_relations,
 }
 #: options the relations of each kind read (skipped when a kind's declarations lack them)
-_RELATION_KEYS = {"uncertain": set(), "delay": {"family", "order", "biproper", "start_gains", "t_start", "t_upper", "sweep",
+_RELATION_KEYS = {"uncertain": set(), "dde": set(), "delay": {"family", "order", "biproper", "start_gains", "t_start", "t_upper", "sweep",
                                                       "sweep_values"}}
 
 

@@ -32,21 +32,24 @@ def _k(name, typ, help, **kw) -> tuple[str, Option]:
 
 
 _DESIGNS = _k("designs", list, "[[thesis.designs]]: the thesis's printed controllers (see THESIS_DESIGN)")
+_REF = _k("ref", str, "where the example is in the thesis, e.g. 'Ex. 2.1' (prefix of the report's 'where' column)")
 
 THESIS: dict[str, dict[str, Option]] = {
     "uncertain": dict([
+        _REF,
         _k("equation", str, "equation number of the plant in the thesis, e.g. '(2.16)'"),
         _k("static_limit", float, "the thesis's static-feedback limit: stabilizable by u = K x only for |r| < it",
            **_NONNEG),
         _k("algorithm21_applies", bool, "the thesis says Algorithm 2.1 (the method of contradiction) applies"),
-        _k("remark21_bound", float, "static bound stated by Remark 2.1"),
-        _k("static_test_points", list, "values of r simulated in the thesis's static-gain figure", items=float),
-        _k("dynamic_test_points", list, "values of r simulated in the thesis's dynamic-controller figure",
-           items=float),
+        _k("static_test_points", list, "values of r simulated in the thesis's static-gain figure; the text calls "
+                                       "every one stable except the last", items=float),
+        _k("dynamic_test_points", list, "values of r simulated with the printed controller; the text calls every "
+                                        "one stable", items=float),
         _k("figures", list, "the thesis's figures of this example, e.g. ['Fig. 2.1']", items=str),
         _DESIGNS,
     ]),
     "delay": dict([
+        _REF,
         _k("max_delay", float, "largest tolerable delay (ray parameter) stated by the thesis", **_NONNEG),
         _k("max_delay_sup", float, "supremum of the stabilizable delays (not attained), e.g. 1/a for static",
            **_NONNEG),
@@ -56,8 +59,10 @@ THESIS: dict[str, dict[str, Option]] = {
         _k("tau_total_caption", float, "total loop delay as stated in a figure caption", **_NONNEG),
         _k("fig3_14_peak_tau_c", float, "tau_c at which the largest tolerable tau_a of Fig. 3.14 peaks",
            **_NONNEG),
-        _k("stable_at_delays", bool, "the thesis claims the structure is stabilizable at the file's [delays] "
-                                     "(default true)"),
+        _k("enhancement_pct", float, "stated enhancement of the total tolerable delay over the static 1/a, in % "
+                                     "('nearly 40 % enhancement'; matched to its last significant digit)", **_NONNEG),
+        _k("ratio_to_static", float, "stated ratio of the total tolerable delay to the static supremum 1/a "
+                                     "('almost twice')", **_NONNEG),
         _DESIGNS,
         _k("sweep_points", list, "[[thesis.sweep_points]]: values read off the thesis's sweep figures "
                                  "(see THESIS_SWEEP_POINT)"),
@@ -99,7 +104,10 @@ THESIS_SWEEP_POINT: dict[str, Option] = dict([
     _k("variable", str, "the swept quantity ('a', 'tau_a', 'tau_c')"),
     _k("value", float, "value of the swept quantity (required)"),
     _k("tau_max", float, "largest tolerable delay read off the figure or text (required)", **_NONNEG),
-    _k("tol", float, "reading accuracy of tau_max", **_NONNEG),
+    _k("quantity", str, "what the text calls tau_max: 'tau' (the plotted per-delay value, default) or "
+                        "'tau_total' (the text says tau_total; checked against tau_a + tau_s)",
+       choices=("tau", "tau_total")),
+    _k("decimals", int, "printed decimals of tau_max when they differ from its TOML digits", minimum=0),
     _k("source", str, "where the value comes from (text quote or figure)"),
 ])
 

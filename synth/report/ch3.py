@@ -1,21 +1,13 @@
 """Chapter-3 report section: ``render(result, outdir) -> (markdown, figures)``.
 
-Per example: the thesis-vs-synth table, the certified designs with both
-notions of tolerable delay labelled apart, root plots (start / intermediate /
-final, thesis Figs. 3.4-3.6), convergence histories of the back-ends (Figs.
-3.7, 3.12, 3.15), a time-domain simulation (Figs. 3.8, 3.13, 3.16) and the
-sweeps (Figs. 3.10, 3.11, 3.14) with the thesis's *text-stated* values
-overlaid (nothing is digitized from the thesis's figures).  Nothing is
-recomputed here: root plots and simulations are drawn from artifacts the
-runner cached (documented keys)::
-
-    artifacts["roots"]      = {"start" | "during" | "final": [[re, im], ...], "method": str}
-    artifacts["simulation"] = {"t": [...], "x": [[x, x_c1, ...], ...], "growth_rate": float,
-                               "rightmost": [re, im], "t_final": float}
-    artifacts["methods"]    = [{"method", "iterations", "seconds", "abscissa", "error",
-                                "history", "rightmost"}, ...]
-
-A missing artifact leaves its figure out and says so in the text.
+Per example: the thesis-vs-synth table (only with a ``[thesis]`` table), the
+results of each objective the runner ran (``min-abscissa``,
+``max-known-delay``, ``max-delay-margin``, ``lmi``), the certified designs
+with both notions of tolerable delay labelled apart, the back-ends compared
+at the file's delays, and the figures of :mod:`.ch3_figures` (drawn from the
+runner's cached artifacts; nothing is recomputed here).  Wall-clock seconds
+are not shown: they go to ``timings.json``, so that the report is a
+function of the inputs.
 """
 
 from __future__ import annotations
@@ -23,170 +15,142 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from .compare import compare
+from . import ch3_figures as F
+from .compare import MARGINAL_DECAY, compare
 from .fmt import num, table as _table
 
-__all__ = ["render"]
+__all__ = ["render", "objective_lines"]
 
-DPI = 100
 _DM = "delay margin (gains fixed, every loop delay in [0, margin]; notion ii)"
 _TM = "maximal tolerable delay (known delay, gains re-tuned; notion i)"
 
 
 def _fmt(x: Any) -> str:
+    if isinstance(x, list):
+        return "[" + ", ".join(_fmt(v) for v in x) + "]"
     return num(x, 4)
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, plt, outdir: Path, name: str) -> str:
-    fig.tight_layout()
-    fig.savefig(outdir / name, dpi=DPI, metadata={"Software": None})
-    plt.close(fig)
-    return name
+def _gains(c: dict) -> str:
+    if "k" in c:
+        return f"K = {_fmt(c['k'])}"
+    if "a_c" in c:
+        return f"a_c = {_fmt(c['a_c'])}, b_c = {_fmt(c['b_c'])}"
+    return ", ".join(f"{k} = {_fmt(c[k])}" for k in ("Ac", "Bc", "Cc", "Dc") if k in c)
 
 
-def _roots_figure(result, outdir: Path) -> tuple[str | None, str]:
-    """Rightmost roots at the start, during and at the end of the best back-end's run (Figs. 3.4-3.6)."""
-    art = result.artifacts.get("roots")
-    if not art:
-        return None, "Root plot (thesis Figs. 3.4-3.6): not drawn, the runner cached no `artifacts['roots']`."
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for label, mk in (("start", "x"), ("during", "+"), ("final", "o")):
-        R = np.asarray(art.get(label) or [], dtype=float).reshape(-1, 2)
-        if len(R):
-            ax.plot(R[:, 0], R[:, 1], mk, label=f"{label} ({len(R)} roots)", mfc="none")
-    ax.axvline(0, color="k", lw=0.8)
-    ax.set_xlabel("Re λ [1/s]")
-    ax.set_ylabel("Im λ [rad/s]")
-    ax.set_title(f"thesis Figs. 3.4-3.6: rightmost roots, {art.get('method', 'synth')} run")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    return _save(fig, plt, outdir, f"{result.name}_roots.png"), ""
+def _total(rec) -> float:
+    return float(rec.controller.get("tau_a", 0.0)) + float(rec.controller.get("tau_s", 0.0))
 
 
-def _history_figure(result, outdir: Path) -> str | None:
-    rows = [r for r in result.artifacts.get("methods", []) if r.get("history")]
-    if not rows:
-        return None
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for r in rows:
-        h = np.asarray(r["history"], dtype=float)
-        if r.get("rightmost"):
-            R = np.asarray(r["rightmost"], dtype=float)
-            ln = ax.plot(R[:, 0], label=f"{r['method']} (rightmost)")
-            ax.plot(R[:, 1:], ls=":", color=ln[0].get_color())
-        else:
-            ax.plot(h, label=f"{r['method']} (best per start)")
-    ax.axhline(0, color="k", lw=0.8)
-    ax.set_xlabel("iteration (one accepted step of the method)")
-    ax.set_ylabel("Re λ of rightmost roots [1/s]")
-    ax.set_title(f"thesis {_FIGS.get(result.name, {}).get('convergence', '')}: convergence at the file's delays")
-    ax.set_yscale("symlog", linthresh=1e-3)
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    return _save(fig, plt, outdir, f"{result.name}_convergence.png")
+def _cert(rec) -> str:
+    return rec.certificate.status.value if rec.certificate is not None else "none"
 
 
-_FIGS = {"ex3_4": {"convergence": "Fig. 3.7", "simulation": "Fig. 3.8"},
-         "ex3_5": {"convergence": "Fig. 3.12", "simulation": "Fig. 3.13"},
-         "ex3_6": {"convergence": "Fig. 3.15", "simulation": "Fig. 3.16"}}
+def _by(result, role):
+    return [d for d in result.designs if d.info.get("role") == role]
 
 
-def _simulation_figure(result, outdir: Path) -> tuple[str | None, str]:
-    """The cached simulation of the main design (Figs. 3.8, 3.13, 3.16); the title states the certified abscissa."""
-    sim = result.artifacts.get("simulation")
-    if not sim:
-        return None, "Simulation: not drawn, the runner cached no `artifacts['simulation']`."
-    t, x = np.asarray(sim["t"], dtype=float), np.asarray(sim["x"], dtype=float).reshape(len(sim["t"]), -1)
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    for i in range(x.shape[1]):
-        ax.plot(t, x[:, i], label="x (plant)" if i == 0 else f"x_c{i} (controller)")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("state (constant unit history)")
-    ref = _FIGS.get(result.name, {}).get("simulation", "")
-    ax.set_title(f"thesis {ref}: simulation of the main synth design".strip())
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    name = _save(fig, plt, outdir, f"{result.name}_simulation.png")
-    text = f"Simulation (fitted growth rate {num(sim.get('growth_rate'), 3)} over {num(t[-1])} s)."
-    lam = sim.get("rightmost")
-    if lam is not None and lam[0] < 0 and abs(lam[0]) * t[-1] < 1.0:
-        text += (f" The certified rightmost root {num(lam[0], 3)}{lam[1]:+.3e}j decays over 1/|Re| = "
-                 f"{num(1 / abs(lam[0]))} s, longer than the horizon: the fit cannot see it, and the simulation is "
-                 f"no evidence either way; the certificate is the spectral abscissa.")
-    return name, text
+def _min_abscissa(result) -> list[str]:
+    out = []
+    for d in _by(result, "min-abscissa"):
+        if d.info.get("comparison"):
+            continue
+        a = d.values.get("spectral_abscissa")
+        marg = " -- marginal: a decay rate near zero" if a is not None and abs(a) < MARGINAL_DECAY else ""
+        out.append(f"- **min-abscissa** ({d.info.get('method')}): {d.family} controller at τa = "
+                   f"{num(d.controller.get('tau_a'))}, τs = {num(d.controller.get('tau_s'))}, τc = "
+                   f"{num(d.controller.get('tau_c'))}: certified spectral abscissa {num(a, 4)} ({_cert(d)}){marg}; "
+                   f"{_gains(d.controller)}.")
+    return out
 
 
-_SWEEP_AXES = {"fig3_10": ("a [1/s]", "largest τ = τa = τs = τc [s]", "Fig. 3.10"),
-               "fig3_11": ("τa [s]", "largest τs = τc [s]", "Fig. 3.11"),
-               "fig3_14": ("τc [s]", "largest τa [s] (τs fixed)", "Fig. 3.14")}
+def _max_known(result) -> list[str]:
+    out = []
+    for d in _by(result, "max-known-delay"):
+        dec = d.info.get("required_decay") or 0.0
+        crit = f"abscissa ≤ -{num(dec)}" if dec else "abscissa < 0"
+        fb = (f"; largest gains needed the fallback gain bound {num(d.info.get('gain_bound'), 3)}"
+              if d.info.get("gain_fallback") else "")
+        out.append(f"- **max-known-delay** ({crit}, gain bound {num(d.info.get('gain_bound'), 3)}): the search ends "
+                   f"at ray parameter t = {num(d.values.get('tau_max'))} (total loop delay τa + τs = "
+                   f"{num(_total(d))}) and failed at {num(d.info.get('t_fail'))}; the design there has abscissa "
+                   f"{num(d.values.get('spectral_abscissa'), 3)}, certificate **{_cert(d)}**; "
+                   f"{_gains(d.controller)}{fb}.")
+    return out
 
 
-def _series(pts, family=None):
-    """Sweep values, certified τ_max (NaN = gap) and the values with no certified design."""
-    P = sorted((p for p in pts if family is None or p.family == family), key=lambda p: p.info["sweep_value"])
-    x = np.array([float(p.info["sweep_value"]) for p in P])
-    y = np.array([p.values.get("tau_max") if p.verified and p.values.get("tau_max") is not None else np.nan
-                  for p in P], dtype=float)
-    return x, y, x[np.isnan(y)]
+def _max_margin(result) -> list[str]:
+    out = []
+    sup = (result.facts.get("static_supremum") or {}).get("supremum_total_delay")
+    for d in _by(result, "max-delay-margin"):
+        m, lim = d.values.get("delay_margin"), d.info.get("fundamental_limit")
+        pct = f" = {100 * m / lim:.1f} % of the supremum 2/a = {num(lim)} over all LTI controllers" \
+            if m and lim else ""
+        st = f"; static feedback cannot exceed 1/a = {num(sup)}" if sup else ""
+        out.append(f"- **max-delay-margin** ({d.info.get('method')}, parameters bounded by "
+                   f"{num(d.info.get('max_gain'))}): certified delay margin {num(m, 5)} ({_cert(d)}){pct}{st}. "
+                   f"Required decay: abscissa ≤ -{num(d.info.get('required_decay'))} for every loop delay in "
+                   f"[0, {num((1 - (d.info.get('margin_frac') or 0)) * (m or 0), 4)}], reached "
+                   f"{num(d.info.get('decay_achieved'), 4)}; the search started at margin "
+                   f"{num(d.info.get('start_margin'), 4)}; {_gains(d.controller)}.")
+    return out
 
 
-def _sweep_figure(result, name: str, pts: list, outdir: Path) -> str:
-    """τ_max along the sweep; uncertified points are gaps marked at the bottom; thesis text values as stars."""
-    plt = _plt()
-    xl, yl, ref = _SWEEP_AXES.get(name, ("value", "largest delay", name))
-    thesis = [dict(t) for t in ((result.problem.thesis or {}).get("sweep_points", []) if result.problem else [])]
-    fig, ax = plt.subplots(figsize=(6, 4))
-    fams = sorted({p.family for p in pts})
-    for fam, mk in zip(fams, ("o", "s", "^")):
-        x, y, miss = _series(pts, fam)
-        ax.plot(x, y, mk + "-", label=f"synth {fam}: largest certified delay (notion i)")
-        if len(miss):
-            ax.plot(miss, np.zeros(len(miss)), "rx", ms=8, label=f"synth {fam}: no certified design (gap)")
-    if name == "fig3_10":
-        aa = np.linspace(min(p.info["sweep_value"] for p in pts), max(p.info["sweep_value"] for p in pts), 100)
-        ax.plot(aa, 1 / (2 * aa), "k:", label="static feedback supremum 1/(2a) per delay")
-    for t in thesis:
-        ax.plot(t["value"], t["tau_max"], "k*", ms=11, label=f"thesis ({t.get('family')}, value stated in text)")
-    peak = (result.problem.thesis or {}).get("fig3_14_peak_tau_c") if result.problem and name == "fig3_14" else None
-    if peak:
-        ax.axvline(peak, color="gray", ls="-.", label=f"thesis: peak near τc = {peak} (no value stated)")
-    ax.set_xlabel(xl)
-    ax.set_ylabel(yl)
-    ax.set_ylim(bottom=0)
-    ax.grid(alpha=0.3)
-    handles, labels = ax.get_legend_handles_labels()
-    seen = {}
-    for h, lab in zip(handles, labels):
-        seen.setdefault(lab, h)
-    ax.legend(seen.values(), seen.keys(), fontsize=7)
-    ax.set_title(f"thesis {ref}: certified points (text values as stars; nothing digitized)", fontsize=9)
-    return _save(fig, plt, outdir, f"{result.name}_{name}.png")
+def _lmi(result) -> list[str]:
+    out = []
+    fact = result.facts.get("lmi_delay") or {}
+    for d in _by(result, "lmi"):
+        out.append(f"- **LMI baseline** ({d.info.get('method')}): a static gain certified at delay "
+                   f"{num(d.values.get('tau_max'))} (abscissa {num(d.values.get('spectral_abscissa'), 3)}, "
+                   f"{_cert(d)}); the exact static supremum is {num(fact.get('exact_limit'))}.")
+    return out
+
+
+def objective_lines(result) -> list[str]:
+    """One line per objective result of the runner (no comparison: synth's numbers and certificates)."""
+    return _min_abscissa(result) + _max_known(result) + _max_margin(result) + _lmi(result)
 
 
 def _design_rows(result) -> list:
     rows = []
     for d in result.designs:
-        c, v = d.controller, d.values
-        gains = f"k={_fmt(c.get('k'))}" if "k" in c else f"a_c={_fmt(c.get('a_c'))}, b_c={_fmt(c.get('b_c'))}"
-        cert = d.certificate.status.value if d.certificate is not None else "none"
-        rows.append([d.source, d.family, d.info.get("reading", d.info.get("role", "")), gains, c.get("tau_a"),
-                     c.get("tau_s"), c.get("tau_c"), v.get("spectral_abscissa"), v.get("delay_margin"),
-                     v.get("delay_margin_scaled"), cert])
+        v = d.values
+        rows.append([d.source, d.family, d.info.get("reading", d.info.get("role", "")), _gains(d.controller),
+                     d.controller.get("tau_a"), d.controller.get("tau_s"), d.controller.get("tau_c"),
+                     v.get("spectral_abscissa"), v.get("delay_margin"), v.get("delay_margin_scaled"), _cert(d)])
     return rows
+
+
+def _backend_rows(result) -> list:
+    hist = result.artifacts.get("histories") or {}
+    return [[k, h.get("method"), h.get("iterations"), h.get("status"), h.get("certified_abscissa"),
+             (h.get("certificate") or {}).get("status")] for k, h in sorted(hist.items()) if k != "design"]
+
+
+def _sweep_table(pts) -> str:
+    return _table(["value", "family", "certificate", "τ_max", "failed at", "gains", "abscissa", "margin (τc held)",
+                   "margin (τc scaled)"],
+                  [[p.info.get("sweep_value"), p.family, _cert(p), p.values.get("tau_max"), p.info.get("t_fail"),
+                    _gains(p.controller), p.values.get("spectral_abscissa"), p.values.get("delay_margin"),
+                    p.values.get("delay_margin_scaled")]
+                   for p in sorted(pts, key=lambda p: (p.family, p.info.get("sweep_value", 0)))])
+
+
+def _figures(result, outdir: Path) -> tuple[list[str], list[str]]:
+    figs, md = [], []
+    for fn in (F.roots_figure, F.history_figure, F.search_figure, F.simulation_figure, F.margin_figure):
+        f, text = fn(result, outdir)
+        if f:
+            figs.append(f)
+            md += [f"![{f}]({f})", ""]
+        if text:
+            md += [text, ""]
+    for name, pts in result.sweeps.items():
+        f = F.sweep_figure(result, name, pts, outdir)
+        figs.append(f)
+        md += [f"![{f}]({f})", "", _sweep_table(pts), ""]
+    return figs, md
 
 
 def render(result, outdir: Path) -> tuple[str, list[str]]:
@@ -220,38 +184,21 @@ def render(result, outdir: Path) -> tuple[str, list[str]]:
         md += ["**Thesis vs synth** (statuses: `synth.report.compare`)", "",
                _table(["where", "item", "thesis", "synth", "status", "evidence"],
                       [[c.ref, c.item, c.thesis, c.synth, c.label, c.evidence] for c in rows]), ""]
+    else:
+        md += ["No `[thesis]` table: synth's results only (no comparison rows).", ""]
+    lines = objective_lines(result)
+    if lines:
+        md += ["**Results by objective** (certified numbers; the certificate of each design is in the table "
+               "below)", ""] + lines + [""]
     if result.designs:
         md += ["**Designs** (certificate: argument-principle root counts of the closed loop)", "",
                _table(["source", "family", "reading / role", "gains", "τa", "τs", "τc", "abscissa",
                        "margin (τc held)", "margin (τc scaled)", "certificate"], _design_rows(result)), ""]
-    methods = result.artifacts.get("methods", [])
-    if methods:
-        md += ["**Back-ends at the file's delays** (same start; an iteration is one accepted step of the method; "
-               "seconds are wall-clock on a shared 2-core machine)", "",
-               _table(["method", "iterations", "seconds", "certified abscissa", "error"],
-                      [[m.get("method"), m.get("iterations"), m.get("seconds"), m.get("abscissa"), m.get("error")]
-                       for m in methods]), ""]
-    figs = []
-    for fn in (_roots_figure, _simulation_figure):
-        f, text = fn(result, outdir)
-        if f:
-            figs.append(f)
-            md += [f"![{f}]({f})", ""]
-        if text:
-            md += [text, ""]
-    f = _history_figure(result, outdir)
-    if f:
-        figs.append(f)
-        md += [f"![{f}]({f})", ""]
-    for name, pts in result.sweeps.items():
-        f = _sweep_figure(result, name, pts, outdir)
-        figs.append(f)
-        md += [f"![{f}]({f})", "",
-               _table(["value", "family", "certificate", "τ_max", "failed at", "a_c", "b_c", "k", "abscissa",
-                       "margin (τc held)", "margin (τc scaled)"],
-                      [[p.info.get("sweep_value"), p.family,
-                        p.certificate.status.value if p.certificate else "none", p.values.get("tau_max"),
-                        p.info.get("t_fail"), p.controller.get("a_c"), p.controller.get("b_c"), p.controller.get("k"),
-                        p.values.get("spectral_abscissa"), p.values.get("delay_margin"),
-                        p.values.get("delay_margin_scaled")] for p in pts]), ""]
-    return "\n".join(md), figs
+    backends = _backend_rows(result)
+    if backends:
+        md += ["**Back-ends at the file's delays** (same start; an iteration is one accepted step of the "
+               "back-end; wall-clock seconds are in `timings.json`)", "",
+               _table(["back-end", "method", "iterations", "stop", "certified abscissa", "certificate"], backends),
+               ""]
+    figs, fig_md = _figures(result, outdir)
+    return "\n".join(md + fig_md), figs

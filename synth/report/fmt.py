@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from typing import Any, Iterable
 
-__all__ = ["num", "interval", "cell", "table", "json_number", "NA", "INF"]
+__all__ = ["num", "interval", "cell", "table", "json_number", "json_numbers", "NA", "INF"]
 
 NA = "—"
 INF = "∞"
@@ -77,3 +77,26 @@ def json_number(out: dict, key: str, value: Any) -> dict:
     else:
         out[key] = value
     return out
+
+
+def json_numbers(obj: Any) -> Any:
+    """``obj`` as plain JSON, every infinite float written as ``null`` plus ``<key>_infinite = +-1``.
+
+    Examples
+    --------
+    >>> json_numbers({"margin": float("inf"), "roots": [[-1.0, 2.0]]})
+    {'margin': None, 'margin_infinite': 1, 'roots': [[-1.0, 2.0]]}
+    """
+    from .._json import to_jsonable
+
+    if isinstance(obj, dict):
+        out: dict = {}
+        for k, v in obj.items():
+            if isinstance(v, float) and math.isinf(v):
+                json_number(out, str(k), v)
+            else:
+                out[str(k)] = json_numbers(v)
+        return out
+    if isinstance(obj, (list, tuple)):
+        return [json_numbers(v) for v in obj]
+    return to_jsonable(obj)

@@ -4,17 +4,17 @@ Everything here renders declarations or results computed elsewhere:
 ``synth options`` reads the option declarations that validate problem files
 (:data:`synth.problems.options.OPTIONS` when present, else each runner's
 ``OPTIONS``), ``synth analyze`` calls
-:func:`synth.verify.windows.analyze_delay_system`.
+:func:`synth.api.analyze` (:func:`synth.verify.analyze_delay_system`).
 """
 
 from __future__ import annotations
 
-import importlib
 from typing import Any
 
-from .fmt import num, table
+from .fmt import json_numbers, num, table
 
-__all__ = ["summary_text", "option_rows", "options_text", "analyze_problem", "sweep_points", "KINDS"]
+__all__ = ["summary_text", "option_rows", "options_text", "analyze_problem", "analysis_lines", "analysis_ok",
+           "margin_absent", "sweep_points", "KINDS"]
 
 KINDS = ("uncertain", "delay", "dde")
 
@@ -100,63 +100,59 @@ def options_text(kind: str | None = None) -> str:
     return "\n\n".join(parts)
 
 
-def _analysis_lines(doc: dict) -> list[str]:
-    lines = []
-    roots = doc.get("roots") or doc.get("rightmost_roots") or []
-    if roots:
-        lines.append("rightmost roots: " + ", ".join(
-            f"{num(r['re'], 6)}{'+' if r['im'] >= 0 else '-'}{num(abs(r['im']), 6)}j" if isinstance(r, dict)
-            else num(r) for r in roots))
-    for key in ("spectral_abscissa", "delay_margin"):
-        if key in doc:
-            v = doc[key]
-            flag = doc.get(f"{key}_infinite")
-            lines.append(f"{key.replace('_', ' ')}: {num(flag * float('inf')) if flag else num(v)}")
-    wins = doc.get("windows")
-    if wins is not None:
-        lines.append(f"stability windows of the delay scale s in [0, {num(doc.get('s_max'))}]: "
-                     + ("none" if not wins else ""))
-        for w in wins:
-            lo, hi = w.get("lo", w.get("s_lo")), w.get("hi", w.get("s_hi"))
-            lines.append(f"  ({num(lo)}, {num(hi)})" + (f"  [{w['certificate']['status']}]"
-                                                     if isinstance(w.get("certificate"), dict) else ""))
-    for key, cert in doc.items():
-        if isinstance(cert, dict) and {"kind", "status", "message"} <= set(cert):
-            lines.append(f"certificate {key}: {cert['status']} ({cert['message']})")
+def margin_absent(cert: dict) -> bool:
+    """The delay-margin certificate says "unstable at s = 0": there is no margin (a finding, not a failure)."""
+    return cert.get("status") == "failed" and (cert.get("figures") or {}).get("zero_delay_abscissa", -1.0) >= 0
+
+
+def analysis_ok(doc: dict) -> bool:
+    """Every certificate of an analysis certified (a margin absent because unstable at ``s = 0`` counts as decided)."""
+    certs = [doc["abscissa"], doc["stability_windows"]["certificate"]]
+    return all(c["status"] == "certified" for c in certs) and (
+        doc["delay_margin"]["status"] == "certified" or margin_absent(doc["delay_margin"]))
+
+
+def _root(z) -> str:
+    re_, im = z
+    return f"{num(re_, 6)}{'+' if im >= 0 else '-'}{num(abs(im), 6)}j"
+
+
+def _margin_text(cert: dict) -> str:
+    if margin_absent(cert):
+        return (f"none: unstable at s = 0 (abscissa of A0 + sum A_k = "
+                f"{num(cert['figures']['zero_delay_abscissa'], 4)}) [decided]")
+    val = num(float("inf")) if cert.get("value_infinite") else num(cert.get("value"))
+    return f"s* = {val} [{cert['status']}: {cert['message']}]"
+
+
+def analysis_lines(doc: dict) -> list[str]:
+    """Text of :meth:`synth.verify.DelayAnalysis.to_json`: roots, abscissa, margin, windows, certificates."""
+    a, w = doc["abscissa"], doc["stability_windows"]
+    lines = [f"delays tau_k = {', '.join(num(t) for t in doc['delays'])} (s = 1); the ray scales them by s",
+             "rightmost roots at s = 1: " + ", ".join(_root(z) for z in doc["roots"]),
+             f"spectral abscissa at s = 1: {num(a['value'], 6)} [{a['status']}: {a['message']}]",
+             f"delay margin along the ray: {_margin_text(doc['delay_margin'])}",
+             f"stability windows of s in [0, {num(w['s_max'])}] ({w['method']}; "
+             f"[{w['certificate']['status']}: {w['certificate']['message']}]):"]
+    lines += [f"  ({num(lo)}, {num(hi)})" for lo, hi in w["windows"]] or ["  none"]
+    lines.append("crossings (s, omega, direction: +1 a pair enters Re > 0 as s grows, -1 leaves):")
+    lines += [f"  s = {num(c['s'])}, omega = {num(c['omega'])}, direction {c['direction']:+d}, "
+              f"residual {num(c['residual'], 2)}" for c in w["crossings"]] or ["  none"]
     return lines
 
 
 def analyze_problem(path) -> tuple[str, dict, bool]:
     """Analyse the delay system of a problem file of kind ``"dde"``; return (text, JSON, all certified)."""
+    from ..api import analyze
     from ..errors import ProblemFileError
     from ..problems import load_problem
 
     problem = load_problem(path)
     if problem.kind != "dde":
         raise ProblemFileError(f"{path}: field 'kind' must be 'dde' for synth analyze; got {problem.kind!r}")
-    try:
-        windows = importlib.import_module("synth.verify.windows")
-    except ModuleNotFoundError as exc:
-        if exc.name != "synth.verify.windows":
-            raise
-        raise ProblemFileError("synth analyze needs synth.verify.windows, which this synth does not have yet") from None
-    opts = dict(problem.synthesis)
-    result = windows.analyze_delay_system(problem.system, s_max=float(opts.get("s_max", 4.0)),
-                                          count=int(opts.get("count", 6)))
-    doc = {"name": problem.name, "title": problem.title, **result.to_json()}
-    certs = [v for v in _walk_certificates(doc)]
-    ok = bool(certs) and all(c == "certified" for c in certs)
-    text = "\n".join([f"{problem.name}: {problem.title} (kind dde)"] + _analysis_lines(doc)
-                     + [f"status: {'ok (every certificate certified)' if ok else 'NOT CERTIFIED (see above)'}"])
+    result = analyze(problem)
+    doc = {"name": problem.name, "title": problem.title, **json_numbers(result.facts["analysis"])}
+    ok = analysis_ok(doc)
+    text = "\n".join([f"{problem.name}: {problem.title} (kind dde)"] + analysis_lines(doc)
+                     + [f"status: {'ok (every certificate decided)' if ok else 'NOT CERTIFIED (see above)'}"])
     return text, doc, ok
-
-
-def _walk_certificates(obj):
-    if isinstance(obj, dict):
-        if {"kind", "status", "message"} <= set(obj):
-            yield obj["status"]
-        for v in obj.values():
-            yield from _walk_certificates(v)
-    elif isinstance(obj, list):
-        for v in obj:
-            yield from _walk_certificates(v)

@@ -21,7 +21,7 @@ from typing import Any, Iterable, Mapping
 __all__ = ["RENDERERS", "render_section", "summary_table", "assemble", "write_report"]
 
 #: problem kind -> module with ``render(result, outdir)``
-RENDERERS = {"uncertain": "synth.report.ch2", "delay": "synth.report.ch3"}
+RENDERERS = {"uncertain": "synth.report.ch2", "delay": "synth.report.ch3", "dde": "synth.report.dde"}
 
 
 

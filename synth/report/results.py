@@ -192,6 +192,7 @@ def _delays(problem: Any) -> dict:
 def example_entry(result: Any, problem: Any = None) -> dict:
     """The results.json entry of one :class:`~synth.design.base.ExampleResult` (comparisons included)."""
     from .compare import compare
+    from .fmt import json_numbers
 
     problem = problem if problem is not None else result.problem
     kind = getattr(problem, "kind", None)
@@ -202,7 +203,7 @@ def example_entry(result: Any, problem: Any = None) -> dict:
         "kind": kind,
         "designs": [record_json(d) for d in result.designs],
         "sweeps": {k: [record_json(p) for p in v] for k, v in result.sweeps.items()},
-        "facts": dict(result.facts),
+        "facts": json_numbers(dict(result.facts)),
         "comparisons": [c.to_json() for c in rows],
     })
 

@@ -81,30 +81,58 @@ def _beaten_with_decay(status, main, robust, claim) -> tuple[str, bool, str]:
     return P.DIFFERS, True, why
 
 
-def _max_delay(th, recs) -> list:
+def _main_of(recs: list):
+    """The record a row stands on: the certified one with the largest delay, else the first (uncertified)."""
+    cert = [r for r in recs if r.verified and r.values.get("tau_max") is not None]
+    return max(cert, key=lambda r: r.values["tau_max"]) if cert else (recs[0] if recs else None)
+
+
+def _others(main, recs) -> str:
+    """Evidence about the records a row does not stand on (the gain-bound fallback's larger-gain searches)."""
+    rest = [r for r in recs if r is not main]
+    return "".join(f"; with gain bound {num(r.info.get('gain_bound'), 3)} the search reached {num(r.values.get('tau_max'))}"
+                   f" but that design is {r.certificate.status.value if r.certificate else 'uncertified'}"
+                   for r in rest)
+
+
+def _sup_row(th, main, lo, hi, ev, facts) -> P.Comparison:
+    """A claim "nothing stabilizes beyond sup": erratum if synth certified a design beyond it."""
+    sup = th["max_delay_sup"]
+    proof = facts.get("static_supremum") if main.family == "static" else None
+    if lo is not None and lo > sup * (1 + P.EXACT_RTOL):
+        st, why = P.ERRATUM, f"; synth certified a design at {num(lo)} > {num(sup)}"
+    elif proof:
+        st, why = P.REPRODUCED, (f"; proven: static feedback stabilizes iff {proof.get('criterion')}, so "
+                                 f"{num(proof.get('supremum_total_delay'))} is the supremum (not attained)")
+    else:
+        st = P.REPRODUCED if lo is not None and P.round_agrees(lo, sup) else P.DIFFERS
+        why = "; consistent (no certified design beyond it) but not proven for this structure"
+    return P.Comparison("maximal delay", "supremum of stabilizable delays (nothing stabilizes beyond it)",
+                        f"sup = {num(sup)}", num(lo), P.gate(st, main),
+                        ev + why + "; the gains grow without bound as it is approached",
+                        thesis_value=sup, synth_value=lo)
+
+
+def _max_delay(th, recs, facts) -> list:
     out = []
-    mains, robusts = _role(recs, "max-known-delay"), _role(recs, "max-known-delay", decay=True)
-    for main in mains:
+    main, rob = _main_of(_role(recs, "max-known-delay")), _main_of(_role(recs, "max-known-delay", decay=True))
+    if main is not None:
         lo, hi = _bracket(main)
-        robust = robusts[0] if robusts else None
-        ev = f"certified at {num(lo)} (abscissa {num(_alpha(main), 3)}), search failed at {num(hi)}"
+        ev = (f"certified at {num(lo)} (abscissa {num(_alpha(main), 3)}, gain bound "
+              f"{num(main.info.get('gain_bound'), 3)}), search failed at {num(hi)}"
+              + _others(main, _role(recs, "max-known-delay")))
         if "max_delay" in th:
             claim = th["max_delay"]
-            st, marg, why = _beaten_with_decay(P.bracket_status(lo, hi, claim), main, robust, claim)
+            st, marg, why = _beaten_with_decay(P.bracket_status(lo, hi, claim), main, rob, claim)
             out.append(P.Comparison("maximal delay", "largest delay along the ray at which the structure is "
                                     "stabilizable (gains re-tuned, notion i)", num(claim), num(lo),
                                     P.gate(st, main), ev + why, marginal=marg, thesis_value=claim, synth_value=lo))
         if "max_delay_sup" in th:
-            sup = th["max_delay_sup"]
-            out.append(P.Comparison("maximal delay", "supremum of stabilizable delays (not attained)",
-                                    f"sup = {num(sup)}", num(lo),
-                                    P.gate(P.bracket_status(lo, hi, sup, exact=True), main),
-                                    ev + "; a supremum: the gains grow without bound as it is approached",
-                                    thesis_value=sup, synth_value=lo))
+            out.append(_sup_row(th, main, lo, hi, ev, facts))
         if not ("max_delay" in th or "max_delay_sup" in th):
             out.append(P.Comparison("maximal delay", "largest stabilizable delay along the ray (notion i)", "—",
                                     num(lo), P.gate(P.RESULT, main), ev, synth_value=lo))
-    for rob in robusts:
+    if rob is not None:
         lo, hi = _bracket(rob)
         out.append(P.Comparison("maximal delay", f"largest delay with abscissa ≤ -{num(rob.info['required_decay'])}",
                                 "— (the thesis requires abscissa < 0 only)", num(lo), P.gate(P.RESULT, rob),
@@ -115,6 +143,8 @@ def _max_delay(th, recs) -> list:
 def _results(recs, facts) -> list:
     out = []
     for rec in _role(recs, "min-abscissa"):
+        if rec.info.get("comparison"):
+            continue   # the back-ends compared from the same start: a table of the section, not a result row
         a = _alpha(rec)
         out.append(P.Comparison("file's delays", f"{rec.family} controller minimizing the abscissa", "—",
                                 f"abscissa {num(a, 4)}", P.gate(P.RESULT, rec), "certified spectral abscissa",
@@ -125,7 +155,7 @@ def _results(recs, facts) -> list:
                                 "— (the thesis has no such design)", num(m), P.gate(P.RESULT, rec),
                                 "certified delay margin, gains fixed", synth_value=m))
     sup = facts.get("static_supremum")
-    sup_v = sup.get("value") if isinstance(sup, Mapping) else sup
+    sup_v = sup.get("supremum_total_delay") if isinstance(sup, Mapping) else sup
     for rec in _role(recs, "lmi"):
         h = rec.values.get("tau_max")
         ref = f"; exact static supremum 1/a = {num(sup_v)}" if sup_v is not None else ""
@@ -215,33 +245,43 @@ def _fig3_14(th, sweeps) -> list:
 
 
 def _sentences(th, recs, facts) -> list:
+    """The quantitative sentences ('nearly 40 % enhancement', 'almost twice'), from synth's maximal delay."""
     out = []
-    mains, robusts = _role(recs, "max-known-delay"), _role(recs, "max-known-delay", decay=True)
-    if not mains:
-        return out
-    a = float(mains[0].controller.get("a", 0) or 0)
+    main, rob = _main_of(_role(recs, "max-known-delay")), _main_of(_role(recs, "max-known-delay", decay=True))
+    a = float(main.controller.get("a", 0) or 0) if main is not None else 0.0
     if a <= 0:
         return out
-    tot = lambda r: float(r.controller.get("tau_a", 0)) + float(r.controller.get("tau_s", 0))  # noqa: E731
     for key, what, f in (("enhancement_pct", "enhancement of the total tolerable delay over static 1/a (%)",
-                          lambda r: 100.0 * (tot(r) * a - 1.0)),
-                         ("ratio_to_static", "total tolerable delay / static supremum 1/a", lambda r: tot(r) * a)):
+                          lambda r: 100.0 * (_total(r) * a - 1.0)),
+                         ("ratio_to_static", "total tolerable delay / static supremum 1/a", lambda r: _total(r) * a)):
         if key not in th:
             continue
-        v = f(mains[0])
-        rob = f"; with abscissa ≤ -{num(robusts[0].info['required_decay'])}: {num(f(robusts[0]), 4)}" if robusts else ""
+        v = f(main)
+        extra = f"; with abscissa ≤ -{num(rob.info['required_decay'])}: {num(f(rob), 4)}" if rob is not None else ""
         st = P.compare_values(v, th[key])
-        if robusts and P.compare_values(f(robusts[0]), th[key]) != P.REPRODUCED and st == P.REPRODUCED:
-            st = P.DIFFERS
-        out.append(P.Comparison("text", what, f"≈ {num(th[key])}", num(v, 4), P.gate(st, mains[0]),
-                                f"from synth's certified maximal delay (total {num(tot(mains[0]))}){rob}; "
+        if rob is not None and st == P.REPRODUCED and P.compare_values(f(rob), th[key]) != P.REPRODUCED:
+            st, extra = P.DIFFERS, extra + " (no longer the stated figure with the decay requirement)"
+        out.append(P.Comparison("text", what, f"≈ {num(th[key])}", num(v, 4), P.gate(st, main),
+                                f"from synth's certified maximal delay (total loop delay {num(_total(main))}){extra}; "
                                 f"the stated figure is matched to its last significant digit",
                                 thesis_value=th[key], synth_value=v))
     return out
 
 
+def _total(r) -> float:
+    return float(r.controller.get("tau_a", 0)) + float(r.controller.get("tau_s", 0))
+
+
+def _with_ref(ref: str, rows: list) -> list:
+    """Prefix every row's ``ref`` with the example's place in the thesis (``[thesis] ref``)."""
+    from dataclasses import replace
+
+    return [replace(c, ref=f"{ref}, {c.ref}" if c.ref else ref) for c in rows] if ref else rows
+
+
 def rows(th: Mapping[str, Any], recs: list, sweeps: Mapping[str, list], facts: Mapping[str, Any],
          delays: Mapping[str, float]) -> list:
-    """All rows of one chapter-3 example."""
-    return (_printed(th, recs) + _max_delay(th, recs) + _sentences(th, recs, facts) + _totals(th, delays)
-            + _sweep_points(th, sweeps) + _fig3_14(th, sweeps) + _results(recs, facts))
+    """All rows of one chapter-3 example (``ref`` prefixed with ``[thesis] ref``)."""
+    return _with_ref(str(th.get("ref", "")),
+                     _printed(th, recs) + _max_delay(th, recs, facts) + _sentences(th, recs, facts) + _totals(th, delays)
+                     + _sweep_points(th, sweeps) + _fig3_14(th, sweeps) + _results(recs, facts))

@@ -1,13 +1,16 @@
 """Comparison rows of a chapter-2 (uncertain plant) example; statuses decided by :mod:`.compare`.
 
-Reads the ``[thesis]`` keys ``static_limit``, ``algorithm21_applies``,
-``designs`` (printed controllers with ``equation``, ``order``, ``r_min``,
-``r_max``), ``test_points`` (``[{controller, r, stable, ref}]``) or the
-shorter ``static_test_points`` / ``dynamic_test_points`` (the thesis's
-texts call every listed point stable except the last static one), and
-``figures``; the records by ``info["role"]`` (``thesis-printed``,
-``best-static``, ``quadratic``, ``dynamic``); the facts ``algorithm21``,
-``remark21_bound``, ``static_limit``, ``order_limits``.
+Reads the ``[thesis]`` keys ``ref``, ``static_limit``,
+``algorithm21_applies``, ``designs`` (printed controllers with ``equation``,
+``order``, ``r_min``, ``r_max``), ``static_test_points`` /
+``dynamic_test_points`` (the thesis's texts call every listed point stable
+except the last static one) and ``figures``; the records by
+``info["role"]`` (``thesis-printed``, ``best-static``, ``quadratic``,
+``dynamic``); the facts ``algorithm21`` (``applies``, ``applies_except_a4``,
+``conditions``, ``coefficients``), ``static_limit`` (``supremum``,
+``exact``) and ``order_limits`` (``{"1": bound}``).  Remark 2.1's bound is
+evaluated *as printed* (signed) on the fact's coefficients: the runner's
+``remark21_bound`` fact is its absolute value.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ from typing import Any, Mapping
 from . import compare as P
 from .fmt import interval, num
 
-__all__ = ["rows"]
+__all__ = ["rows", "remark21_signed"]
 
 
 def _role(recs, role):
@@ -55,11 +58,25 @@ def _algorithm21(th, facts, ref) -> list:
                          f"conditions evaluated on the thesis's own plant{extra}")]
 
 
+def remark21_signed(coefficients: Mapping[str, float]) -> float | None:
+    """Remark 2.1's bound as printed, ``(b1 (a4 - 1) - a2 b2) / (1 + a4)`` (no absolute value).
+
+    Examples
+    --------
+    >>> remark21_signed({"a1": 1, "a2": -1, "a3": 1, "a4": 2, "b1": -1, "b2": -2})  # Example 2.1
+    -1.0
+    """
+    c = coefficients
+    if not c or c.get("a4") == -1:
+        return None
+    return (c["b1"] * (c["a4"] - 1) - c["a2"] * c["b2"]) / (1 + c["a4"])
+
+
 def _remark21(th, facts, ref) -> list:
-    fact = facts.get("remark21_bound")
-    if fact is None or "algorithm21_applies" not in th:
+    fact = facts.get("algorithm21")
+    if not isinstance(fact, Mapping) or "algorithm21_applies" not in th:
         return []
-    signed = fact.get("signed", fact.get("value")) if isinstance(fact, Mapping) else fact
+    signed = remark21_signed(fact.get("coefficients") or {})
     limit = _fact_value(facts.get("static_limit"))
     if signed is None:
         return []
@@ -128,8 +145,6 @@ def _printed(th, recs, ref) -> list:
 
 
 def _test_points(th) -> list[dict]:
-    if "test_points" in th:
-        return [dict(t) for t in th["test_points"]]
     figs = list(th.get("figures", []))
     out = []
     static = list(th.get("static_test_points", []))

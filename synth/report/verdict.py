@@ -29,8 +29,10 @@ def _recs(doc, name, role=None, decay=None):
 
 
 def _first(doc, name, role, decay=False):
-    got = _recs(doc, name, role, decay)
-    return got[0] if got else None
+    """The certified record of ``role`` with the largest ``tau_max`` (else the first certified one), or None."""
+    got = [d for d in _recs(doc, name, role, decay) if d.get("verified") and not d.get("comparison")]
+    timed = [d for d in got if d.get("tau_max") is not None]
+    return max(timed, key=lambda d: d["tau_max"]) if timed else (got[0] if got else None)
 
 
 def _ch2(doc) -> list[str]:
@@ -48,7 +50,7 @@ def _ch2(doc) -> list[str]:
         limits = {int(k): v for k, v in (e.get("facts", {}).get("order_limits") or {}).items()}
         parts = []
         if st is not None:
-            lp = lim.get("value") if isinstance(lim, Mapping) else lim
+            lp = lim.get("supremum") if isinstance(lim, Mapping) else lim
             proof = (" (proven: no static gain exceeds it, LP on the characteristic coefficients)"
                      if isinstance(lim, Mapping) and lim.get("exact") else
                      f" (LP bound {num(lp)} is only a necessary condition here)" if lp is not None else "")
@@ -69,26 +71,31 @@ def _total(d: Mapping) -> float:
     return float(d.get("tau_a", 0) or 0) + float(d.get("tau_s", 0) or 0)
 
 
+def _margin_phrase(v) -> str:
+    return "0 (unstable already at zero loop delay)" if v == 0 else num(v, 4)
+
+
 def _ch3(doc) -> list[str]:
     out = []
     s = _first(doc, "ex3_1", "max-known-delay")
     if s is not None:
-        out.append(f"- **Static feedback, known delay**: stabilizable for τ < 1/a = {num(1 / s['a'])} only "
-                   f"(certified up to {num(s['tau_max'])}, failure at {num(s.get('t_fail'))}; a supremum, "
+        out.append(f"- **Static feedback, known delay**: stabilizable iff τ < 1/a = {num(1 / s['a'])} (proven; "
+                   f"synth certifies up to {num(s['tau_max'])}, failure at {num(s.get('t_fail'))}; a supremum, "
                    f"not attained).")
     dyn = [(n, _first(doc, n, "max-known-delay")) for n in ("ex3_2", "ex3_3")]
     dyn = [(n, d) for n, d in dyn if d is not None]
     if dyn:
-        out.append("- **Conventional dynamic controller (3.6), known delay**: total loop delay "
-                   + ", ".join(f"{num(_total(d), 4)} ({n})" for n, d in dyn)
-                   + " -- nothing beyond 1/a; the gains grow without bound as it is approached "
-                   + "(|b_c| = " + ", ".join(num(abs(d.get('b_c', 0)), 3) for _, d in dyn) + ").")
+        out.append("- **Conventional dynamic controller (3.6), known delay**: certified total loop delay "
+                   + ", ".join(f"{num(_total(d), 4)} ({n}, |b_c| = {num(abs(d.get('b_c', 0)), 3)})" for n, d in dyn)
+                   + " -- nothing beyond 1/a; the gains grow without bound as 1/a is approached (larger gains "
+                     "reach closer but can no longer be certified).")
     m, r = _first(doc, "ex3_4", "max-known-delay"), _first(doc, "ex3_4", "max-known-delay", decay=True)
     if m is not None:
         a = float(m["a"])
         txt = (f"- **Artificial-delay controller (3.11), equal delays**: per-leg delay from 1/(2a) = {num(0.5 / a)} "
-               f"(static) to {num(m['tau_max'], 4)} = {num(m['tau_max'] * a, 4)}/a, i.e. a total loop delay "
-               f"τa + τs = {num(_total(m), 4)} (abscissa {num(m.get('spectral_abscissa'), 2)})")
+               f"(static) to {num(m['tau_max'], 4)} = {num(m['tau_max'] * a, 4)}/a, a total loop delay "
+               f"τa + τs = {num(_total(m), 4)} = {num(_total(m) * a, 4)}/a, with abscissa "
+               f"{num(m.get('spectral_abscissa'), 2)}")
         if r is not None:
             txt += (f"; with abscissa ≤ -{num(r['required_decay'])}: {num(r['tau_max'], 4)} per leg "
                     f"(total {num(_total(r), 4)})")
@@ -96,15 +103,25 @@ def _ch3(doc) -> list[str]:
     m5, r5 = _first(doc, "ex3_5", "max-known-delay"), _first(doc, "ex3_5", "max-known-delay", decay=True)
     if m5 is not None:
         txt = (f"- **Unequal delays (τc = τs)**: at τa = {num(m5['tau_a'])} synth certifies τs up to "
-               f"{num(m5['tau_s'], 4)} (total {num(_total(m5), 4)}) but only with abscissa "
+               f"{num(m5['tau_s'], 4)} (total {num(_total(m5), 4)}) with abscissa "
                f"{num(m5.get('spectral_abscissa'), 2)}")
         if r5 is not None:
             txt += f"; with abscissa ≤ -{num(r5['required_decay'])} τs reaches {num(r5['tau_s'], 4)}"
         out.append(txt + ".")
     if m is not None:
-        out.append(f"- **The other delay notion (delay margin: gains fixed, every delay in [0, τ̄])**: the ex3_4 "
-                   f"design at its maximal delay has margin {num(m.get('delay_margin'))} with τc held at its design "
-                   f"value and {num(m.get('delay_margin_scaled'), 4)} (total) when τc is scaled with the loop delays.")
+        out.append(f"- **The other delay notion (delay margin: gains fixed, every loop delay in [0, τ̄])**: the "
+                   f"ex3_4 design at its maximal delay has margin {_margin_phrase(m.get('delay_margin'))} with τc "
+                   f"held at its design value, and {_margin_phrase(m.get('delay_margin_scaled'))} (total loop "
+                   f"delay) when τc is scaled with the loop delays: it is tuned to one delay, not to an unknown one.")
+    dm = _first(doc, "dm_first_order", "max-delay-margin", decay=None)
+    if dm is not None and dm.get("fundamental_limit"):
+        lim = dm["fundamental_limit"]
+        out.append(f"- **Designed for an unknown delay (max-delay-margin, 1/(s − a), a = {num(dm['a'])})**: a "
+                   f"first-order biproper controller with |parameters| ≤ {num(dm.get('max_gain'))} is certified "
+                   f"stable for every loop delay in [0, {num(dm['delay_margin'], 4)}) = "
+                   f"{100 * dm['delay_margin'] / lim:.1f} % of the supremum 2/a = {num(lim)} over all LTI "
+                   f"controllers, with abscissa ≤ -{num(dm.get('required_decay'))} on [0, "
+                   f"{num((1 - dm.get('margin_frac', 0)) * dm['delay_margin'], 4)}].")
     return out
 
 

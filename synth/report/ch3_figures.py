@@ -1,0 +1,243 @@
+"""Figures of the chapter-3 sections, drawn from the runner's cached artifacts (nothing recomputed).
+
+Artifacts read (``synth/design/delay/runner.py`` documents them):
+
+* ``histories["design"]["stage_roots"]`` -- rightmost roots at the start, a
+  third of the way and at the end of the design run (thesis Figs. 3.4-3.6);
+* ``histories[key]["rightmost"]`` -- the three rightmost real parts per
+  iteration of each back-end (Figs. 3.7, 3.12, 3.15);
+* ``simulation`` -- ``t``, ``x``, ``design_index`` (Figs. 3.8, 3.13, 3.16),
+  titled with the *certified* abscissa of that design;
+* ``max_delay["searches"][i]["evaluations"]`` -- the maximal-delay search
+  (certified abscissa per ray parameter; Fig. 3.9 shows its failure point);
+* ``delay_margin["history"]`` -- the delay-margin objective's best margin per
+  evaluation, beside the limits 1/a (static) and 2/a (any LTI controller);
+* sweep points (``result.sweeps``) -- Figs. 3.10, 3.11, 3.14.
+
+Every function returns ``(file name or None, text)``; a missing artifact
+leaves its figure out and the text says so.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .fmt import num
+
+__all__ = ["FIGS", "roots_figure", "history_figure", "simulation_figure", "search_figure", "margin_figure",
+           "sweep_figure"]
+
+DPI = 100
+#: thesis figures reproduced by each example's sections
+FIGS = {"ex3_4": {"roots": "Figs. 3.4-3.6", "convergence": "Fig. 3.7", "simulation": "Fig. 3.8", "search": "Fig. 3.9"},
+        "ex3_5": {"convergence": "Fig. 3.12", "simulation": "Fig. 3.13"},
+        "ex3_6": {"convergence": "Fig. 3.15", "simulation": "Fig. 3.16"}}
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, plt, outdir: Path, name: str) -> str:
+    fig.tight_layout()
+    fig.savefig(outdir / name, dpi=DPI, metadata={"Software": None})
+    plt.close(fig)
+    return name
+
+
+def _ref(result, key: str, fallback: str = "no thesis figure") -> str:
+    ref = FIGS.get(result.name, {}).get(key)
+    return f"thesis {ref}" if ref else fallback
+
+
+def roots_figure(result, outdir: Path) -> tuple[str | None, str]:
+    """Rightmost roots at the start, during and at the end of the design run (Figs. 3.4-3.6)."""
+    hist = (result.artifacts.get("histories") or {}).get("design")
+    stages = (hist or {}).get("stage_roots") or {}
+    if not stages:
+        return None, ""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for label, mk, ms in (("start", "x", 8), ("during", "+", 10), ("final", "o", 6)):
+        R = np.asarray(stages.get(label) or [], dtype=float).reshape(-1, 2)
+        if len(R):
+            ax.plot(R[:, 0], R[:, 1], mk, ms=ms, mfc="none", label=f"{label} of the run ({len(R)} rightmost roots)")
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_xlabel("Re λ [1/s]")
+    ax.set_ylabel("Im λ [rad/s]")
+    ax.set_title(f"{result.name} ({_ref(result, 'roots')}): roots of the {hist.get('method')} design run", fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, plt, outdir, f"{result.name}_roots.png"), ""
+
+
+def history_figure(result, outdir: Path) -> tuple[str | None, str]:
+    """Three rightmost real parts per iteration of every back-end from the same start (Figs. 3.7, 3.12, 3.15)."""
+    hist = {k: h for k, h in (result.artifacts.get("histories") or {}).items() if h.get("rightmost")}
+    if len(hist) < 2:
+        return None, ""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    styles = ["-", "--", "-.", ":"]
+    for i, (key, h) in enumerate(sorted(hist.items())):
+        if key == "design":
+            continue
+        R = np.asarray(h["rightmost"], dtype=float)
+        R = R.reshape(len(R), -1)
+        ln = ax.plot(np.arange(len(R)), R[:, 0], ls=styles[i % 4], lw=1.4, label=f"{key}: rightmost")[0]
+        if R.shape[1] > 1:
+            ax.plot(np.arange(len(R)), R[:, 1:], ls=styles[i % 4], lw=0.6, color=ln.get_color())
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set_xlabel("iteration (one accepted step of the back-end)")
+    ax.set_ylabel("Re λ of the 3 rightmost roots [1/s] (symlog)")
+    ax.set_yscale("symlog", linthresh=1e-3)
+    ax.set_title(f"{result.name} ({_ref(result, 'convergence')}): convergence at the file's delays, same start",
+                 fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    return _save(fig, plt, outdir, f"{result.name}_convergence.png"), ""
+
+
+def simulation_figure(result, outdir: Path) -> tuple[str | None, str]:
+    """The runner's simulation of its main design, titled with that design's certified abscissa."""
+    sim = result.artifacts.get("simulation")
+    if not sim:
+        return None, ""
+    if not sim.get("success", True) or "t" not in sim:
+        return None, f"Simulation: the integrator gave up ({sim.get('error', 'no trace')}); no figure."
+    rec = result.designs[sim["design_index"]]
+    alpha = rec.values.get("spectral_abscissa")
+    t = np.asarray(sim["t"], dtype=float)
+    x = np.asarray(sim["x"], dtype=float).reshape(len(t), -1)
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.5, 3.6))
+    for i in range(x.shape[1]):
+        ax.plot(t, x[:, i], lw=1.1, label="x (plant)" if i == 0 else f"x_c{i} (controller)")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("state (unit constant history)")
+    taus = ", ".join(f"{k[4:]} = {num(rec.controller.get(k), 4)}" for k in ("tau_a", "tau_s", "tau_c"))
+    slow = (f"; decays by e only every {num(1 / abs(alpha), 2)} s" if alpha is not None and alpha < 0
+            and abs(alpha) * t[-1] < 3.0 else "")
+    ax.set_title(f"{result.name} ({_ref(result, 'simulation')}): {rec.info.get('role')} design, τ {taus}\n"
+                 f"certified abscissa {num(alpha, 3)}{slow}", fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    name = _save(fig, plt, outdir, f"{result.name}_simulation.png")
+    text = (f"Simulation ({sim.get('backend')}) of the {rec.info.get('role')} design over {num(t[-1])} s; the "
+            f"certificate is its spectral abscissa {num(alpha, 4)}.")
+    rate = sim.get("growth_rate")
+    if alpha is not None and alpha < 0 and abs(alpha) * t[-1] < 3.0:
+        text += (f" A decay rate of {num(abs(alpha), 3)} 1/s takes 1/|α| = {num(1 / abs(alpha), 3)} s per factor e, "
+                 f"longer than a third of the horizon: the trace cannot show convergence, and the growth rate "
+                 f"fitted to it ({num(rate, 3)}) is no evidence either way.")
+    elif rate is not None:
+        text += f" Growth rate fitted to the trace: {num(rate, 3)} 1/s."
+    return name, text
+
+
+def search_figure(result, outdir: Path) -> tuple[str | None, str]:
+    """Certified abscissa of the best design found at each ray parameter of the maximal-delay search."""
+    arts = [(k, result.artifacts.get(k)) for k in ("max_delay", "max_delay_robust")]
+    arts = [(k, a) for k, a in arts if a and a.get("searches")]
+    if not arts:
+        return None, ""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.5, 3.8))
+    for key, art in arts:
+        for s in art["searches"]:
+            ev = sorted(s.get("evaluations") or [], key=lambda e: e["t"])
+            if not ev:
+                continue
+            tt = np.array([e["t"] for e in ev])
+            aa = np.array([np.nan if e["abscissa"] is None else e["abscissa"] for e in ev], dtype=float)
+            dec = art.get("required_decay") or 0.0
+            lab = f"gain bound {num(s['gain_bound'], 2)}" + (f", decay {num(dec)} required" if dec else "")
+            ln = ax.plot(tt, aa, "o-", ms=3, lw=0.8, label=lab)[0]
+            if s.get("t_fail") is not None:
+                ax.axvline(s["t_fail"], color=ln.get_color(), ls=":", lw=0.8)
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set_yscale("symlog", linthresh=1e-4)
+    ax.set_xlabel("ray parameter t (delays = base + t · direction) [s]")
+    ax.set_ylabel("best abscissa found at t [1/s] (symlog)")
+    ax.set_title(f"{result.name} ({_ref(result, 'search', 'no thesis figure')}): maximal-delay search "
+                 f"(dotted: first failure)", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    return _save(fig, plt, outdir, f"{result.name}_search.png"), ""
+
+
+def margin_figure(result, outdir: Path) -> tuple[str | None, str]:
+    """Best certified-candidate margin per evaluation of the max-delay-margin search, beside 1/a and 2/a."""
+    art = result.artifacts.get("delay_margin") or {}
+    hist = [h for h in art.get("history") or [] if h is not None]
+    if not hist:
+        return None, ""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.5, 3.8))
+    ax.plot(np.arange(1, len(hist) + 1), hist, "-", lw=1.2, label="synth: best margin so far (search merit)")
+    lim = result.artifacts.get("fundamental_limit")
+    sup = (result.facts.get("static_supremum") or {}).get("supremum_total_delay")
+    if lim:
+        ax.axhline(lim, color="k", ls="--", lw=0.9, label=f"2/a = {num(lim)}: any LTI controller (not attained)")
+    if sup:
+        ax.axhline(sup, color="gray", ls=":", lw=0.9, label=f"1/a = {num(sup)}: static feedback (not attained)")
+    ax.set_xlabel("accepted improvement of the search")
+    ax.set_ylabel("delay margin (total loop delay) [s]")
+    ax.set_ylim(bottom=0)
+    ax.set_title(f"{result.name}: max-delay-margin search (no thesis figure)", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    return _save(fig, plt, outdir, f"{result.name}_margin.png"), ""
+
+
+_SWEEP_AXES = {"fig3_10": ("a [1/s]", "largest per-delay τ = τa = τs = τc [s]", "Fig. 3.10"),
+               "fig3_11": ("τa [s]", "largest τs = τc [s]", "Fig. 3.11"),
+               "fig3_14": ("τc [s]", "largest τa [s] (τs fixed)", "Fig. 3.14")}
+
+
+def _series(pts, family):
+    P = sorted((p for p in pts if p.family == family), key=lambda p: p.info["sweep_value"])
+    x = np.array([float(p.info["sweep_value"]) for p in P])
+    y = np.array([p.values.get("tau_max") if p.verified and p.values.get("tau_max") is not None else np.nan
+                  for p in P], dtype=float)
+    return x, y, x[np.isnan(y)]
+
+
+def sweep_figure(result, name: str, pts: list, outdir: Path) -> str:
+    """τ_max along the sweep; uncertified points are gaps marked on the axis; thesis text values as stars."""
+    plt = _plt()
+    xl, yl, ref = _SWEEP_AXES.get(name, ("value", "largest delay", name))
+    th = (result.problem.thesis or {}) if result.problem else {}
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    for fam, mk in zip(sorted({p.family for p in pts}), ("o", "s", "^")):
+        x, y, miss = _series(pts, fam)
+        ax.plot(x, y, mk + "-", ms=4, label=f"synth {fam}: largest certified delay")
+        if len(miss):
+            ax.plot(miss, np.zeros(len(miss)), "rx", ms=9, clip_on=False, label=f"synth {fam}: no certified design")
+    if name == "fig3_10":
+        vals = [float(p.info["sweep_value"]) for p in pts]
+        aa = np.linspace(min(vals), max(vals), 100)
+        ax.plot(aa, 1 / (2 * aa), "k:", label="static supremum 1/(2a) per delay (not attained)")
+    for t in th.get("sweep_points", []):
+        ax.plot(t["value"], t["tau_max"], "k*", ms=11, label="thesis: value stated in the text")
+    if name == "fig3_14" and th.get("fig3_14_peak_tau_c"):
+        ax.axvline(th["fig3_14_peak_tau_c"], color="gray", ls="-.",
+                   label=f"thesis: peak near τc = {th['fig3_14_peak_tau_c']} (text)")
+    ax.set_xlabel(xl)
+    ax.set_ylabel(yl)
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    seen: dict = {}
+    for h, lab in zip(*ax.get_legend_handles_labels()):
+        seen.setdefault(lab, h)
+    ax.legend(seen.values(), seen.keys(), fontsize=7)
+    ax.set_title(f"{result.name} (thesis {ref}): certified sweep points (thesis values from the text, not digitized)",
+                 fontsize=9)
+    return _save(fig, plt, outdir, f"{result.name}_{name}.png")
