@@ -355,3 +355,29 @@ def test_progress_lines_without_a_terminal(capsys):
     lines = capsys.readouterr().err.strip().splitlines()
     assert [line.split(" (")[0] for line in lines] == ["work: 1/2 done", "work: 2/2 done"]
     assert all(line.endswith(" s)") for line in lines)
+
+
+@pytest.mark.slow   # ~4 s CPU, 15 s wall on the shared machine (root counts on 7 pieces)
+def test_analyze_finds_the_windows_of_a_system_unstable_without_delay(capsys):
+    """problems/dde_window.toml: x'' - 0.05 x' + 4 x - 0.5 x(t - s) = 0 against its crossings in closed form.
+
+    At lambda = j w the characteristic equation gives 0.5 e^{-j w s} = (4 - w^2) - 0.05 j w: the modulus fixes
+    w (a quadratic in w^2) and the phase every crossing s = (2 pi k - arg) / w -- no root finder involved.
+    """
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "problems" / "dde_window.toml"
+    code, out, err = run(["analyze", path, "--json"], capsys)
+    assert code == 0, err
+    doc = json.loads(out)
+    u = np.roots([1.0, -8.0 + 0.05 ** 2, 16.0 - 0.25])            # w^2
+    crossings = []
+    for w in np.sqrt(u):
+        phase = -np.angle((4.0 - w ** 2) - 0.05j * w)              # w s = phase + 2 pi k
+        crossings += [(phase % (2 * np.pi) + 2 * np.pi * k) / w for k in range(4)]
+    crossings = sorted(s for s in crossings if 0 < s <= 8.0)
+    ends = [e for w in doc["stability_windows"]["windows"] for e in w]
+    assert len(ends) == 6 and ends[0] > 0                        # three windows, none starting at 0
+    assert np.allclose(ends, crossings, rtol=1e-8)
+    assert doc["stability_windows"]["certificate"]["status"] == "certified"
+    assert doc["delay_margin"]["figures"]["zero_delay_abscissa"] > 0  # unstable at s = 0: no margin

@@ -330,6 +330,9 @@ def check_value_ok(opt) -> bool:
     ('[[thesis.designs]]\nfamily = "static"\n', r"missing field\(s\) \['k'\] in \[thesis\.designs\[1\]\]"),
     ('[[thesis.designs]]\nfamily = "static"\nk = -2.1\nkk = 1.0\n', r"unknown field\(s\) \['kk'\] in \[thesis\.designs\[1\]\]"),
     ('[[thesis.sweep_points]]\nfamily = "static"\nvalue = 1.0\n', r"missing field\(s\) \['tau_max'\]"),
+    ('[[thesis.sweep_points]]\nfamily = "static"\nvalue = 1.0\ntau_max = 0.5\nquantity = "total"\n',
+     r"field 'thesis\.sweep_points\[1\]\.quantity' must be one of"),
+    ("[thesis]\nremark21_bound = 1.0\n", r"unknown field\(s\) \['remark21_bound'\]"),   # the thesis states no number
 ])
 def test_thesis_keys_declared(tmp_path, thesis, match):
     with pytest.raises(ProblemFileError, match=match) as info:
@@ -345,3 +348,54 @@ def test_thesis_design_must_fit_the_plant():
     bad["designs"][0].update(Bc=[[1.0]], Dc=[[1.0, 2.0]])
     with pytest.raises(ProblemFileError, match=r"thesis\.designs\[1\] is not a valid controller"):
         problem_from_dict(_uncertain(thesis=bad))
+
+
+def test_every_thesis_key_the_report_reads_is_declared():
+    """The report's row builders read [thesis] keys by name; each must be declared (with a meaning)."""
+    import re
+
+    from synth.problems.thesis import THESIS, THESIS_SWEEP_POINT
+
+    src = "".join((ROOT / "synth" / "report" / f).read_text() for f in ("rows_uncertain.py", "rows_delay.py",
+                                                                       "ch2.py", "ch3.py", "ch3_figures.py"))
+    read = set(re.findall(r'\bth(?:esis)?\.get\("(\w+)"', src)) | set(re.findall(r'\bth\["(\w+)"\]', src))
+    read |= set(re.findall(r'"(\w+)" (?:not )?in th\b', src))
+    declared = set(THESIS["uncertain"]) | set(THESIS["delay"])
+    assert read and read <= declared, sorted(read - declared)
+    delay_src = (ROOT / "synth" / "report" / "rows_delay.py").read_text()   # t = one [[thesis.sweep_points]]
+    point_keys = set(re.findall(r'\bt\.get\("(\w+)"', delay_src)) | set(re.findall(r'\bt\["(\w+)"\]', delay_src))
+    assert point_keys <= set(THESIS_SWEEP_POINT), sorted(point_keys - set(THESIS_SWEEP_POINT))
+    assert all(o.help for kind in THESIS.values() for o in kind.values())
+
+
+DDE = {"name": "w", "kind": "dde", "system": {"A0": [[0.0, 1.0], [-4.0, 0.05]],
+                                              "delays": [{"tau": 1.0, "A": [[0.0, 0.0], [0.5, 0.0]]}]}}
+
+
+def test_dde_problem_is_a_delay_system():
+    p = problem_from_dict(DDE)
+    assert isinstance(p.system, synth.DelaySystem) and p.system is p.plant and p.system.delays == (1.0,)
+    assert_allclose(p.system.matrices[0], [[0.0, 0.0], [0.5, 0.0]], rtol=0, atol=0)
+    assert dict(p.synthesis) == {"s_max": 4.0, "count": 6} and dict(p.thesis) == {}
+    with pytest.raises(ProblemFileError, match="kind 'uncertain' has no \\[system\\]"):
+        problem_from_dict(_uncertain()).system
+
+
+@pytest.mark.parametrize("change, match", [
+    ({"plant": {"a": 1.0, "b": 1.0}}, r"\[plant\] is not allowed for kind = 'dde'"),
+    ({"system": None}, r"missing field\(s\) \['system'\]"),
+    ({"system": {"A0": [[1.0]], "delays": []}}, r"field 'system\.delays' must be a non-empty array"),
+    ({"system": {"A0": [[1.0]], "delays": [{"tau": 0.0, "A": [[1.0]]}]}},
+     r"field 'system\.delays\[1\]\.tau' must be a finite positive number; got 0\.0"),
+    ({"system": {"A0": [[1.0]], "delays": [{"tau": 1.0, "A": [[1.0, 2.0]]}]}}, r"system\.delays\[1\]\.A"),
+    ({"system": {"A0": [[1.0]], "delays": [{"tau": 1.0, "A": [[1.0]], "B": 1}]}},
+     r"unknown field\(s\) \['B'\] in \[system\.delays\[1\]\]"),
+    ({"thesis": {"max_delay": 1.0}}, r"\[thesis\] is not allowed for kind = 'dde'"),
+    ({"synthesis": {"s_max": -1.0}}, r"field 'synthesis\.s_max' must be > 0"),
+])
+def test_dde_errors_name_the_field(change, match):
+    d = {**DDE, **change}
+    if d.get("system") is None:
+        d.pop("system")
+    with pytest.raises(ProblemFileError, match=match):
+        problem_from_dict(d)

@@ -61,6 +61,8 @@ THESIS: dict[str, dict[str, Option]] = {
            **_NONNEG),
         _k("enhancement_pct", float, "stated enhancement of the total tolerable delay over the static 1/a, in % "
                                      "('nearly 40 % enhancement'; matched to its last significant digit)", **_NONNEG),
+        _k("cpp_iterations", int, "iterations of Algorithm 3.1 (continuous pole placement) stated by the text "
+                                  "at the file's [delays] ('near about 64 iterations')", minimum=1),
         _k("ratio_to_static", float, "stated ratio of the total tolerable delay to the static supremum 1/a "
                                      "('almost twice')", **_NONNEG),
         _DESIGNS,

@@ -43,8 +43,7 @@ COVERAGE: list[tuple[str, list[tuple[str, str]], str]] = [
     ("Example 3.2 (dynamic (3.6), Case I, τ = 0.5)", [("ex3_2", "")], ""),
     ("Example 3.3 (dynamic (3.6), Case II, τ = 0.25)", [("ex3_3", "")], ""),
     ("Example 3.4 (artificial delay, τ = 0.3565, τ_total = 0.7130)", [("ex3_4", "printed gains"), ("ex3_4", "maximal")], ""),
-    ("'nearly 40 % enhancement' (Sec. 3.3.4)", [("ex3_4", "enhancement")],
-     "pending: needs [thesis] enhancement_pct = 40 in problems/ex3_4.toml; the verdict states the measured ratio"),
+    ("'nearly 40 % enhancement' (Sec. 3.3.4)", [("ex3_4", "enhancement")], ""),
     ("Remark 3.1 (eigenvalues of A_d)", [], "out of scope: a qualitative explanation, not a result"),
     ("Algorithm 3.1 (continuous pole placement)", [("ex3_4", None)],
      "implemented as back-end 'cpp'; compared with the other back-ends in the ex3_4/ex3_5/ex3_6 sections"),
@@ -55,16 +54,19 @@ COVERAGE: list[tuple[str, list[tuple[str, str]], str]] = [
     ("Fig. 3.9 (divergence at τ = 0.3566)", [("ex3_4", "maximal delay")], "the failure point of the maximal-delay search"),
     ("Fig. 3.10 (τ_max vs a)", [("ex3_4", "fig3_10")], ""),
     ("Fig. 3.11 (τa vs τs)", [("ex3_5", "fig3_11")], ""),
-    ("τc = τa gives the same plot as τc = τs (Sec. 3.5.2)", [("ex3_5", "symmetry")],
-     "not yet checked: needs a sweep with τc = τa from the chapter-3 runner"),
+    ("τc = τa gives the same plot as τc = τs (Sec. 3.5.2)", [],
+     "not checked: the chapter-3 runner has no sweep with τc = τa yet (fig3_11 holds τc = τs)"),
+    ("Problems beyond the thesis (issue 10)", [("dm_first_order", None), ("mimo_input_delay", None),
+                                              ("unc_ab_3x2", None), ("dde_window", None)],
+     "results-only sections (no [thesis] table): delay margin against 2/a, a MIMO input-delay plant, "
+     "uncertainty in A and B, stability windows of a system unstable without delay"),
     ("τ_total 1.0640 (text) vs 1.0720 (captions)", [("ex3_5", "stated total")], ""),
-    ("'almost twice' the static delay (Sec. 3.5.2, conclusions)", [("ex3_5", "static supremum")],
-     "pending: needs [thesis] ratio_to_static = 2 in problems/ex3_5.toml; the verdict states the measured totals"),
-    ("Figs. 3.12, 3.13 ('near about 64 iterations', simulation)", [("ex3_5", None)],
-     _FIG + " ex3_5 (back-end table: iterations per method)"),
+    ("'almost twice' the static delay (Sec. 3.5.2, conclusions)", [("ex3_5", "static supremum")], ""),
+    ("Figs. 3.12, 3.13 ('near about 64 iterations', simulation)", [("ex3_5", "iterations")],
+     _FIG + " ex3_5 (convergence of every back-end, simulation)"),
     ("Fig. 3.14 (τa vs τc, peak near τc = 0.49)", [("ex3_6", "Fig. 3.14")], ""),
     ("Example 3.6, Figs. 3.15, 3.16 ('after an iteration of 70', gains [-10.4469 -5.2229])",
-     [("ex3_6", "printed gains")], ""),
+     [("ex3_6", "printed gains"), ("ex3_6", "iterations")], _FIG + " ex3_6 (convergence, simulation)"),
     ("Appendix A.1 (FST delay margin)", [("ex3_1", "delay margin")], ""),
     ("Appendix C (gain conventions C.1-C.3)", [("ex3_4", "printed gains"), ("ex3_6", "printed gains")], ""),
 ]
@@ -77,9 +79,6 @@ TEXT_ERRATA = [
      "equal-delay system; the equation is that of (3.31)", "equation numbers as printed"),
     ("Example 3.6, text before Fig. 3.15", "'τ_d = 0.25': no τ_d is defined; τ_s is meant",
      "Example 3.6 and Appendix C.3 use τ_s (0.25 in the text, 0.2565 in the code)"),
-    ("Fig. 3.10 text", "'the maximum tolerable delay (τ_total) ... is 0.7130, when a is 1': τ_total at a = 1 "
-     "would be about 1.43; 0.7130 is the per-delay τ plotted in Fig. 3.10",
-     "the ex3_4 fig3_10 row: certified per-delay τ at a = 1"),
 ]
 
 

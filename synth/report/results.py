@@ -40,7 +40,7 @@ from .._json import to_jsonable as to_jsonable  # re-exported: synth.report.to_j
 
 __all__ = [
     "SCHEMA_PATH", "ResultsSchemaError", "to_jsonable", "machine_info", "git_commit", "inputs_commit",
-    "results_current", "record_json", "record_from_json", "example_entry", "timings_entry", "build_results",
+    "results_current", "record_json", "record_from_json", "example_entry", "strip_volatile", "timings_entry", "build_results",
     "build_timings", "merge_results", "validate_results", "validate_example", "write_results", "write_timings",
     "read_results", "WrittenResults", "INPUTS", "VOLATILE_INFO",
 ]
@@ -163,7 +163,7 @@ def record_json(record: Any) -> dict:
     """
     from .fmt import json_number
 
-    out = {k: v for k, v in record.to_json().items() if k not in VOLATILE_INFO}
+    out = strip_volatile(record.to_json())
     for key, val in record.values.items():
         json_number(out, key, to_jsonable(val) if not isinstance(val, (int, float)) else val)
     return to_jsonable(out)
@@ -203,9 +203,24 @@ def example_entry(result: Any, problem: Any = None) -> dict:
         "kind": kind,
         "designs": [record_json(d) for d in result.designs],
         "sweeps": {k: [record_json(p) for p in v] for k, v in result.sweeps.items()},
-        "facts": json_numbers(dict(result.facts)),
+        "facts": json_numbers(strip_volatile(dict(result.facts))),
         "comparisons": [c.to_json() for c in rows],
     })
+
+
+def strip_volatile(obj: Any) -> Any:
+    """``obj`` without the :data:`VOLATILE_INFO` keys at any depth (wall-clock seconds vary between runs).
+
+    Examples
+    --------
+    >>> strip_volatile({"lmi_delay": {"h": 0.4997, "seconds": 3.6}, "xs": [{"seconds": 1, "t": 2}]})
+    {'lmi_delay': {'h': 0.4997}, 'xs': [{'t': 2}]}
+    """
+    if isinstance(obj, Mapping):
+        return {k: strip_volatile(v) for k, v in obj.items() if k not in VOLATILE_INFO}
+    if isinstance(obj, (list, tuple)):
+        return [strip_volatile(v) for v in obj]
+    return obj
 
 
 def timings_entry(result: Any) -> dict:

@@ -6,8 +6,9 @@ along the file's ray), ``max_delay_sup`` (an exact supremum, not attained),
 ``tau_total`` / ``tau_total_text`` / ``tau_total_caption`` (stated totals,
 checked against the file's delays), ``sweep_points`` (``family``, ``value``,
 ``tau_max``, optional ``quantity = "tau_total"``, ``decimals``, ``source``),
-``fig3_14_peak_tau_c``, ``enhancement_pct`` and ``ratio_to_static`` (the
-quantitative sentences "nearly 40 % enhancement", "almost twice"); the
+``fig3_14_peak_tau_c``, ``cpp_iterations``, ``enhancement_pct`` and
+``ratio_to_static`` (the quantitative sentences "nearly 40 % enhancement",
+"almost twice"), ``ref``; the
 records by ``info["role"]`` (``thesis-printed``, ``min-abscissa``,
 ``max-known-delay`` with optional ``info["required_decay"]``,
 ``max-delay-margin``, ``lmi``); sweep points' ``values["tau_max"]``,
@@ -272,6 +273,23 @@ def _total(r) -> float:
     return float(r.controller.get("tau_a", 0)) + float(r.controller.get("tau_s", 0))
 
 
+def _iterations(th, recs) -> list:
+    """Algorithm 3.1's stated iteration count against synth's ``cpp`` back-end from the same kind of start."""
+    claim = th.get("cpp_iterations")
+    cpp = [r for r in recs if r.info.get("role") == "min-abscissa" and r.info.get("method") == "cpp"]
+    if claim is None or not cpp:
+        return []
+    rec = cpp[0]
+    it = rec.info.get("iterations")
+    a = _alpha(rec)
+    st = P.compare_values(it, claim) if a is not None and a < 0 else P.DIFFERS
+    return [P.Comparison("Algorithm 3.1", "iterations of continuous pole placement until the rightmost roots are "
+                         "in the left half-plane (at the file's delays)", f"≈ {claim}", str(it), P.gate(st, rec),
+                         f"synth's cpp back-end from K = start_gains, certified abscissa {num(a, 3)}; the thesis's "
+                         f"step rule and start are not printed, so iteration counts compare algorithms only loosely",
+                         thesis_value=float(claim), synth_value=None if it is None else float(it))]
+
+
 def _with_ref(ref: str, rows: list) -> list:
     """Prefix every row's ``ref`` with the example's place in the thesis (``[thesis] ref``)."""
     from dataclasses import replace
@@ -284,4 +302,5 @@ def rows(th: Mapping[str, Any], recs: list, sweeps: Mapping[str, list], facts: M
     """All rows of one chapter-3 example (``ref`` prefixed with ``[thesis] ref``)."""
     return _with_ref(str(th.get("ref", "")),
                      _printed(th, recs) + _max_delay(th, recs, facts) + _sentences(th, recs, facts) + _totals(th, delays)
-                     + _sweep_points(th, sweeps) + _fig3_14(th, sweeps) + _results(recs, facts))
+                     + _iterations(th, recs) + _sweep_points(th, sweeps) + _fig3_14(th, sweeps)
+                     + _results(recs, facts))
