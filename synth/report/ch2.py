@@ -23,7 +23,7 @@ from .compare import compare
 from .fmt import interval, num
 from .fmt import table as _table
 
-__all__ = ["render", "abscissa_curve"]
+__all__ = ["render", "abscissa_curve", "objective_lines"]
 
 DPI = 100
 _FIGS = {"ex2_1": ("Fig. 2.1", "Fig. 2.2"), "ex2_2": ("Fig. 2.3", "Fig. 2.4"), "ex2_3": ("Fig. 2.5", "Fig. 2.6")}
@@ -95,9 +95,10 @@ def _abscissa_figure(result, outdir: Path) -> str:
     ax.set_yscale("symlog", linthresh=0.1)
     ax.set_xlabel("uncertain parameter r (dimensionless)")
     ax.set_ylabel("spectral abscissa max Re λ(M0 + r M1) [1/s]")
-    figs = _FIGS.get(result.name, ("", ""))
-    ax.set_title(f"{result.name}: stability interval of each design (| = certified interval ends; "
-                 f"thesis {' and '.join(f for f in figs if f)} as intervals)", fontsize=8)
+    figs = [f for f in _FIGS.get(result.name, ()) if f]
+    ref = f"the intervals behind thesis {' and '.join(figs)}" if figs else "no thesis figure"
+    ax.set_title(f"{result.name}: max Re λ(M0 + r M1) of each design; | = certified interval ends ({ref})",
+                 fontsize=8)
     ax.legend(fontsize=7, loc="best")
     return _save(fig, plt, outdir, f"{result.name}_abscissa.png")
 
@@ -162,6 +163,39 @@ def _simulation_figure(result, outdir: Path, t_final: float = 20.0) -> tuple[str
     return _save(fig, plt, outdir, f"{result.name}_simulations.png"), rows
 
 
+def _best(result, role, order=None):
+    recs = [d for d in result.designs if d.info.get("role") == role and d.verified
+            and (order is None or d.controller.get("order") == order)]
+    return max(recs, key=lambda d: d.values.get("symmetric_bound") or 0.0) if recs else None
+
+
+def objective_lines(result) -> list[str]:
+    """Best certified bound per structure, beside the LP limits of the facts (no thesis comparison)."""
+    facts, out = result.facts, []
+    lim = facts.get("static_limit") or {}
+    st = _best(result, "best-static")
+    if st is not None:
+        proof = (f"; no static gain exceeds {num(lim.get('supremum'))} (LP on the characteristic coefficients, "
+                 f"{'exact' if lim.get('exact') else 'a necessary condition only'} here)" if lim else "")
+        out.append(f"- static gain: |r| < {num(st.values.get('symmetric_bound'))}, interval "
+                   f"{interval(st.values.get('r_min'), st.values.get('r_max'))}{proof}.")
+    q = _best(result, "quadratic")
+    if q is not None:
+        out.append(f"- quadratic stability (one Lyapunov matrix, LMI): R = {num(q.values.get('quadratic_R'))}.")
+    limits = facts.get("order_limits") or {}
+    orders = sorted({d.controller.get("order") for d in result.designs if d.info.get("role") == "dynamic"})
+    for o in orders:
+        d = _best(result, "dynamic", o)
+        if d is None:
+            out.append(f"- dynamic order {o}: no certified design.")
+            continue
+        b, lo = d.values.get("symmetric_bound"), limits.get(str(o))
+        gap = f" (LP limit for any order-{o} controller {num(lo)}: {100 * b / lo:.1f} % of it)" if lo and b else ""
+        out.append(f"- dynamic order {o}: |r| < {num(b)}{gap}, largest |entry| "
+                   f"{num(d.info.get('max_abs_entry'), 4)}: a supremum approached with growing gains.")
+    return out
+
+
 def render(result, outdir: Path) -> tuple[str, list[str]]:
     """Markdown section and figures of one chapter-2 example.
 
@@ -186,6 +220,10 @@ def render(result, outdir: Path) -> tuple[str, list[str]]:
         md += ["**Thesis vs synth** (statuses: `synth.report.compare`)", "",
                _table(["where", "item", "thesis", "synth", "status", "evidence"],
                       [[c.ref, c.item, c.thesis, c.synth, c.label, c.evidence] for c in rows]), ""]
+    else:
+        md += ["No `[thesis]` table: synth's results only (no comparison rows).", ""]
+    md += ["**Results of the max-uncertainty objective** (largest symmetric Lemma 2.1 interval |r| < R; "
+           "certified)", ""] + objective_lines(result) + [""]
     md += ["**Designs** (Lemma 2.1 interval of the closed loop; certificate: eigenvalues just inside and outside "
            "each end)", "",
            _table(["family", "role", "order", "interval", "symmetric", "max |entry|", "certificate"],

@@ -112,13 +112,19 @@ def objective_lines(result) -> list[str]:
     return _min_abscissa(result) + _max_known(result) + _max_margin(result) + _lmi(result)
 
 
+def _margin(v) -> Any:
+    """A delay margin cell: 0 means the loop is unstable already at zero loop delay."""
+    return "0 (unstable at zero loop delay)" if v == 0 else v
+
+
 def _design_rows(result) -> list:
     rows = []
     for d in result.designs:
         v = d.values
         rows.append([d.source, d.family, d.info.get("reading", d.info.get("role", "")), _gains(d.controller),
                      d.controller.get("tau_a"), d.controller.get("tau_s"), d.controller.get("tau_c"),
-                     v.get("spectral_abscissa"), v.get("delay_margin"), v.get("delay_margin_scaled"), _cert(d)])
+                     v.get("spectral_abscissa"), _margin(v.get("delay_margin")), _margin(v.get("delay_margin_scaled")),
+                     _cert(d)])
     return rows
 
 
@@ -132,8 +138,8 @@ def _sweep_table(pts) -> str:
     return _table(["value", "family", "certificate", "τ_max", "failed at", "gains", "abscissa", "margin (τc held)",
                    "margin (τc scaled)"],
                   [[p.info.get("sweep_value"), p.family, _cert(p), p.values.get("tau_max"), p.info.get("t_fail"),
-                    _gains(p.controller), p.values.get("spectral_abscissa"), p.values.get("delay_margin"),
-                    p.values.get("delay_margin_scaled")]
+                    _gains(p.controller), p.values.get("spectral_abscissa"), _margin(p.values.get("delay_margin")),
+                    _margin(p.values.get("delay_margin_scaled"))]
                    for p in sorted(pts, key=lambda p: (p.family, p.info.get("sweep_value", 0)))])
 
 

@@ -179,16 +179,20 @@ def margin_figure(result, outdir: Path) -> tuple[str | None, str]:
     hist = [h for h in art.get("history") or [] if h is not None]
     if not hist:
         return None, ""
+    recs = [d for d in result.designs if d.info.get("role") == "max-delay-margin"]
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.5, 3.8))
-    ax.plot(np.arange(1, len(hist) + 1), hist, "-", lw=1.2, label="synth: best margin so far (search merit)")
-    lim = result.artifacts.get("fundamental_limit")
+    ax.plot(np.arange(1, len(hist) + 1), hist, "-", lw=1.2, label="synth: margin of the best feasible point so far")
+    if recs and recs[0].values.get("delay_margin") is not None:
+        ax.plot([len(hist)], [recs[0].values["delay_margin"]], "o", color="tab:red",
+                label=f"certified margin of the final design: {num(recs[0].values['delay_margin'], 4)}")
+    lim = result.artifacts.get("fundamental_limit") or (recs[0].info.get("fundamental_limit") if recs else None)
     sup = (result.facts.get("static_supremum") or {}).get("supremum_total_delay")
     if lim:
         ax.axhline(lim, color="k", ls="--", lw=0.9, label=f"2/a = {num(lim)}: any LTI controller (not attained)")
     if sup:
         ax.axhline(sup, color="gray", ls=":", lw=0.9, label=f"1/a = {num(sup)}: static feedback (not attained)")
-    ax.set_xlabel("accepted improvement of the search")
+    ax.set_xlabel("improvement of the best feasible point (search history entry)")
     ax.set_ylabel("delay margin (total loop delay) [s]")
     ax.set_ylim(bottom=0)
     ax.set_title(f"{result.name}: max-delay-margin search (no thesis figure)", fontsize=9)

@@ -179,14 +179,26 @@ def assemble(doc: Mapping, sections: Mapping[str, str]) -> str:
     return "\n".join(parts) + "\n"
 
 
+def _image_links(markdown: str) -> list[str]:
+    import re
+
+    return re.findall(r"!\[[^\]]*\]\(([^)]+)\)", markdown)
+
+
 def write_report(doc: Mapping, results: Iterable[Any], report_dir: str | Path) -> Path:
     """Render the sections of ``results``, reuse cached ones, write ``README.md``."""
     report_dir = Path(report_dir)
     cache = report_dir / "sections"
     cache.mkdir(parents=True, exist_ok=True)
     for result in results:
-        body, _ = render_section(result, report_dir)
-        (cache / f"{result.name}.md").write_text(body)
+        old = cache / f"{result.name}.md"
+        before = set(_image_links(old.read_text())) if old.exists() else set()
+        body, figures = render_section(result, report_dir)
+        for stale in before - set(figures):   # a figure this example no longer draws is not left behind
+            path = report_dir / stale
+            if path.suffix == ".png" and path.parent.resolve() == (report_dir / "figures").resolve():
+                path.unlink(missing_ok=True)
+        old.write_text(body)
     sections = {}
     for name in doc.get("examples", {}):
         f = cache / f"{name}.md"

@@ -90,8 +90,15 @@ def _main_of(recs: list):
 
 def _others(main, recs) -> str:
     """Evidence about the records a row does not stand on (the gain-bound fallback's larger-gain searches)."""
-    rest = [r for r in recs if r is not main]
-    return "".join(f"; with gain bound {num(r.info.get('gain_bound'), 3)} the search reached {num(r.values.get('tau_max'))}"
+    rest, seen = [], {(main.values.get("tau_max"), _alpha(main))}
+    for r in recs:
+        key = (r.values.get("tau_max"), _alpha(r))
+        if r is not main and key not in seen:
+            seen.add(key)
+            rest.append(r)
+    same = len(recs) - 1 - len(rest)
+    note = f"; the fallback gain bounds ended at the same design ({same} more record(s))" if same > 0 else ""
+    return note + "".join(f"; with gain bound {num(r.info.get('gain_bound'), 3)} the search reached {num(r.values.get('tau_max'))}"
                    f" but that design is {r.certificate.status.value if r.certificate else 'uncertified'}"
                    for r in rest)
 
@@ -119,7 +126,8 @@ def _max_delay(th, recs, facts) -> list:
     main, rob = _main_of(_role(recs, "max-known-delay")), _main_of(_role(recs, "max-known-delay", decay=True))
     if main is not None:
         lo, hi = _bracket(main)
-        ev = (f"certified at {num(lo)} (abscissa {num(_alpha(main), 3)}, gain bound "
+        how = "certified at" if main.verified else "reached (not certified)"
+        ev = (f"{how} {num(lo)} (abscissa {num(_alpha(main), 3)}, gain bound "
               f"{num(main.info.get('gain_bound'), 3)}), search failed at {num(hi)}"
               + _others(main, _role(recs, "max-known-delay")))
         if "max_delay" in th:
@@ -257,13 +265,20 @@ def _sentences(th, recs, facts) -> list:
                          ("ratio_to_static", "total tolerable delay / static supremum 1/a", lambda r: _total(r) * a)):
         if key not in th:
             continue
-        v = f(main)
+        base = main
+        if not main.verified and rob is not None and rob.verified:
+            base = rob   # the bare-stability design could not be certified: the decay design stands for it
+        v = f(base)
         extra = f"; with abscissa ≤ -{num(rob.info['required_decay'])}: {num(f(rob), 4)}" if rob is not None else ""
+        if base is rob:
+            extra = (f"; the abscissa < 0 design (total {num(_total(main))}, abscissa {num(_alpha(main), 2)}) is "
+                     f"{main.certificate.status.value if main.certificate else 'uncertified'}: the row uses the "
+                     f"certified design with abscissa ≤ -{num(rob.info['required_decay'])}")
         st = P.compare_values(v, th[key])
-        if rob is not None and st == P.REPRODUCED and P.compare_values(f(rob), th[key]) != P.REPRODUCED:
+        if rob is not None and base is main and st == P.REPRODUCED and P.compare_values(f(rob), th[key]) != P.REPRODUCED:
             st, extra = P.DIFFERS, extra + " (no longer the stated figure with the decay requirement)"
-        out.append(P.Comparison("text", what, f"≈ {num(th[key])}", num(v, 4), P.gate(st, main),
-                                f"from synth's certified maximal delay (total loop delay {num(_total(main))}){extra}; "
+        out.append(P.Comparison("text", what, f"≈ {num(th[key])}", num(v, 4), P.gate(st, base),
+                                f"from synth's certified maximal delay (total loop delay {num(_total(base))}){extra}; "
                                 f"the stated figure is matched to its last significant digit",
                                 thesis_value=th[key], synth_value=v))
     return out
