@@ -275,3 +275,57 @@ def test_reproduce_twice_gives_identical_files(fake_runner, fake_renderers, writ
         assert not first or now == first
         first = now
     capsys.readouterr()
+
+
+def _ch3_result(thesis=None):
+    """A chapter-3 result with artifacts of the shapes the runner documents (synth/design/delay/runner.py)."""
+    plant = types.SimpleNamespace(tau_a=0.3565, tau_s=0.3565, n=1, m=1)
+    problem = types.SimpleNamespace(kind="delay", title="T", plant=plant, tau_c=0.3565, thesis=thesis or {})
+    slow = DesignRecord("artificial-delay", "synth", {"a": 2.0, "b": 1.0, "a_c": -6.6, "b_c": -13.2, "tau_a": 0.3565,
+                                                      "tau_s": 0.3565, "tau_c": 0.3565},
+                        {"spectral_abscissa": -4.1e-4, "delay_margin": 0.0, "delay_margin_scaled": 0.7131},
+                        Certificate("delay-loop", Status.CERTIFIED, -4.1e-4, "counts", {}),
+                        {"role": "min-abscissa", "method": "nelder-mead", "seconds": 12.3})
+    hist = {"method": "bfgs", "rightmost": [[1.0, -1.0, -2.0], [0.1, -0.5, -2.0], [-4e-4, -4e-4, -3.0]],
+            "iterations": 3, "status": "CONVERGED", "certified_abscissa": -4e-4, "seconds": 9.9,
+            "certificate": {"status": "certified"},
+            "stage_roots": {"start": [[1.0, 0.0]], "during": [[0.1, 2.0]], "final": [[-4e-4, 0.0]]}}
+    t = np.linspace(0.0, 15.0, 31)
+    artifacts = {"histories": {"design": hist, "bfgs": hist, "cpp": {**hist, "method": "cpp", "iterations": 7}},
+                 "design_roots": [[[-4e-4, 0.0]]],
+                 "simulation": {"design_index": 0, "t": t.tolist(), "x": np.c_[1 + t, -2 * t].tolist(),
+                                "growth_rate": 0.1, "backend": "jitcdde", "success": True, "t_final": 15.0},
+                 "max_delay": {"required_decay": 0.0, "searches": [
+                     {"gain_bound": 1e5, "t_fail": 0.3566, "evaluations": [{"t": 0.3, "abscissa": -0.01},
+                                                                         {"t": 0.3566, "abscissa": 2e-4}]}]},
+                 "fundamental_limit": 1.0}
+    return ExampleResult("ex3_4", designs=[slow], artifacts=artifacts, timings={"x": 1.0}, problem=problem)
+
+
+def test_ch3_section_draws_the_runner_artifacts(tmp_path):
+    from synth.report import ch3
+
+    body, figs = ch3.render(_ch3_result(), tmp_path)
+    assert figs == ["ex3_4_roots.png", "ex3_4_convergence.png", "ex3_4_search.png", "ex3_4_simulation.png"]
+    assert all((tmp_path / f).stat().st_size > 1000 for f in figs)
+    assert "No `[thesis]` table" in body and "Thesis vs synth" not in body         # results only
+    assert "**min-abscissa** (nelder-mead)" in body and "-0.00041" in body
+    assert "1/|α| = 2.44e+03 s" in body and "no evidence either way" in body        # the slow decay is named
+    assert "0 (unstable at zero loop delay)" in body
+    assert "| bfgs | bfgs | 3 | CONVERGED |" in body and "| cpp | cpp | 7 |" in body
+    assert "12.3" not in body and "9.9" not in body                               # no wall-clock seconds
+    again, _ = ch3.render(_ch3_result(), tmp_path / "again")
+    assert again == body
+    assert all((tmp_path / f).read_bytes() == (tmp_path / "again" / f).read_bytes() for f in figs)
+
+
+def test_dde_section_lists_the_windows(tmp_path):
+    from synth.api import analyze
+    from synth.problems import problem_from_dict
+    from synth.report import dde
+
+    p = problem_from_dict({"name": "d", "kind": "dde", "title": "scalar", "system": {
+        "A0": [[2.0]], "delays": [{"tau": 0.3, "A": [[-2.1]]}]}})
+    body, figs = dde.render(analyze(p), tmp_path)
+    s_star = np.arccos(2.0 / 2.1) / np.sqrt(2.1 ** 2 - 2.0 ** 2) / 0.3       # closed-form margin / tau
+    assert f"| (0, {s_star:.6g}) |" in body and figs == ["d_windows.png"] and "every certificate decided" in body

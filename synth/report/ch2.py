@@ -181,7 +181,12 @@ def objective_lines(result) -> list[str]:
                    f"{interval(st.values.get('r_min'), st.values.get('r_max'))}{proof}.")
     q = _best(result, "quadratic")
     if q is not None:
-        out.append(f"- quadratic stability (one Lyapunov matrix, LMI): R = {num(q.values.get('quadratic_R'))}.")
+        qs, ss = q.values.get("symmetric_bound"), st.values.get("symmetric_bound") if st is not None else None
+        beats = (f" Its gain's own Lemma 2.1 interval ({interval(q.values.get('r_min'), q.values.get('r_max'))}, "
+                 f"largest |entry| {num(q.info.get('max_abs_entry'), 4)}) is wider than the best-static search's: "
+                 f"that search (entries bounded by the option k_max) is not optimal here."
+                 if qs is not None and ss is not None and qs > ss * (1 + 1e-6) else "")
+        out.append(f"- quadratic stability (one Lyapunov matrix, LMI): R = {num(q.values.get('quadratic_R'))}.{beats}")
     limits = facts.get("order_limits") or {}
     orders = sorted({d.controller.get("order") for d in result.designs if d.info.get("role") == "dynamic"})
     for o in orders:

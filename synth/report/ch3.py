@@ -72,6 +72,10 @@ def _max_known(result) -> list[str]:
         crit = f"abscissa ≤ -{num(dec)}" if dec else "abscissa < 0"
         fb = (f"; largest gains needed the fallback gain bound {num(d.info.get('gain_bound'), 3)}"
               if d.info.get("gain_fallback") else "")
+        dm = d.values.get("delay_margin")
+        if dm is not None and dm < _total(d) * (1 - 1e-6):
+            fb += (f". Its delay margin is {num(dm, 4)} < {num(_total(d), 4)}: stable at its design delay but not "
+                   f"at every smaller one (a stability window away from zero delay)")
         out.append(f"- **max-known-delay** ({crit}, gain bound {num(d.info.get('gain_bound'), 3)}): the search ends "
                    f"at ray parameter t = {num(d.values.get('tau_max'))} (total loop delay τa + τs = "
                    f"{num(_total(d))}) and failed at {num(d.info.get('t_fail'))}; the design there has abscissa "

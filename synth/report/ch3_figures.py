@@ -231,6 +231,12 @@ def sweep_figure(result, name: str, pts: list, outdir: Path) -> str:
         ax.plot(aa, 1 / (2 * aa), "k:", label="static supremum 1/(2a) per delay (not attained)")
     for t in th.get("sweep_points", []):
         ax.plot(t["value"], t["tau_max"], "k*", ms=11, label="thesis: value stated in the text")
+    if name == "fig3_14":
+        from .rows_delay import procedure_reading
+
+        P = sorted((p for p in pts if p.verified), key=lambda p: p.info["sweep_value"])
+        ax.plot([p.info["sweep_value"] for p in P], [procedure_reading(p) for p in P], "v--", ms=4, lw=0.9,
+                color="tab:purple", label="synth, thesis procedure: window connected to τa ≈ 0")
     if name == "fig3_14" and th.get("fig3_14_peak_tau_c"):
         ax.axvline(th["fig3_14_peak_tau_c"], color="gray", ls="-.",
                    label=f"thesis: peak near τc = {th['fig3_14_peak_tau_c']} (text)")

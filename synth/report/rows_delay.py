@@ -23,7 +23,7 @@ from typing import Any, Mapping
 from . import compare as P
 from .fmt import num
 
-__all__ = ["rows"]
+__all__ = ["rows", "procedure_reading", "PROCEDURE_START"]
 
 
 def _role(recs, role, decay=False):
@@ -228,6 +228,31 @@ def _peak(values: list[float], heights: list[float | None]) -> tuple[float | Non
     return xs[i], xs[i - 1] if i > 0 else xs[i], xs[i + 1] if i + 1 < len(xs) else xs[i]
 
 
+#: the Fig. 3.14 sweep searches start at tau_a = 0.05 (``synth.design.delay.sweeps.fig3_14_items``): a window
+#: starting there (or below) is the one the thesis's procedure finds, "start small, increase until failure"
+PROCEDURE_START = 0.05
+
+
+def procedure_reading(point) -> float | None:
+    """Tolerable τa of a Fig. 3.14 sweep point under the thesis's procedure (the window connected to τa ≈ 0).
+
+    ``info["windows"]`` lists ``(first stable, last certified, first failure)`` per window; when the
+    first window starts above :data:`PROCEDURE_START` the procedure fails at once (0.0); ``None`` when the
+    point has no certified design at all.
+
+    Examples
+    --------
+    >>> from synth.records import DesignRecord
+    >>> pt = lambda w: DesignRecord("artificial-delay", "synth", {}, {"tau_max": 0.7}, None, {"windows": w})
+    >>> procedure_reading(pt([[0.6, 0.7, 0.71]])), procedure_reading(pt([[0.0125, 0.02, 0.021], [0.5, 0.7, 0.71]]))
+    (0.0, 0.02)
+    """
+    wins = sorted(point.info.get("windows") or [], key=lambda w: w[0])
+    if not wins:
+        return point.values.get("tau_max")
+    return float(wins[0][1]) if wins[0][0] <= PROCEDURE_START * (1 + 1e-9) else 0.0
+
+
 def _fig3_14(th, sweeps) -> list:
     claim = th.get("fig3_14_peak_tau_c")
     pts = sorted(sweeps.get("fig3_14", []), key=lambda p: float(p.info.get("sweep_value", 0)))
@@ -235,21 +260,28 @@ def _fig3_14(th, sweeps) -> list:
         return []
     xs = [float(p.info["sweep_value"]) for p in pts]
     cert = [p.values.get("tau_max") if p.verified else None for p in pts]
-    first = []
-    for p, h in zip(pts, cert):
-        wins = sorted(p.info.get("windows") or [], key=lambda w: w[0])
-        first.append(None if h is None else (wins[0][1] if wins else h))
+    first = [procedure_reading(p) if h is not None else None for p, h in zip(pts, cert)]
     out = []
-    for reading, hs in (("windows reading (largest certified delay)", cert),
-                        ("thesis procedure (start small, increase until failure)", first)):
+    for reading, hs, how in (
+            ("windows reading (largest certified delay)", cert, "the largest certified τa, in any window"),
+            ("thesis procedure (start small, increase until failure)", first,
+             f"the window that starts at τa ≤ {num(PROCEDURE_START)}; 0 where the first window starts higher")):
         x, left, right = _peak(xs, hs)
         st = P.REPRODUCED if x is not None and left <= claim <= right else P.DIFFERS
         gaps = [num(v) for v, h in zip(xs, hs) if h is None]
         out.append(P.Comparison("Fig. 3.14", f"τc at which the tolerable τa peaks, {reading}", f"≈ {num(claim)}",
                                 num(x), P.gate(st, pts[0]) if x is not None else "failed",
-                                f"peak resolved to [{num(left)}, {num(right)}] by the grid"
-                                + (f"; no certified design at τc = {', '.join(gaps)}" if gaps else ""),
+                                f"{how}; peak resolved to [{num(left)}, {num(right)}] by the grid"
+                                + (f"; no certified design at τc = {', '.join(gaps)} (the search found no "
+                                   f"stabilizing gains)" if gaps else ""),
                                 thesis_value=claim, synth_value=x))
+    hits = [i for i, c in enumerate(out) if c.status == P.REPRODUCED]
+    if len(hits) == 1:   # say which reading the thesis used
+        from dataclasses import replace
+
+        c = out[hits[0]]
+        out[hits[0]] = replace(c, evidence=c.evidence + "; the thesis's peak matches this reading only: it is "
+                                                         "the reading the thesis used")
     return out
 
 
