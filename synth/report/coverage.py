@@ -16,7 +16,7 @@ from typing import Any, Mapping
 
 from .fmt import table
 
-__all__ = ["COVERAGE", "TEXT_ERRATA", "coverage_table", "errata_section"]
+__all__ = ["COVERAGE", "TEXT_ERRATA", "ARITHMETIC", "coverage_table", "errata_section"]
 
 _FIG = "figure in the section"
 #: (thesis item, [(example, needle), ...], sentence when no row matches / what else covers it)
@@ -82,6 +82,27 @@ TEXT_ERRATA = [
 ]
 
 
+#: entries of the thesis's printed closed-loop matrices that do not follow from its printed controller:
+#: (where, entry, [(coefficient, printed number), ...] summed, printed result)
+ARITHMETIC = [
+    ("Example 2.1, (2.26)", "M0[2,2] = a22 + b2 k2 with (2.16) and (2.25)", [(1.0, 2.0), (-2.0, 51.1517)], -100.3033),
+    ("Example 2.2, (2.30)", "M0[2,1] = a21 + b2 k1 with (2.28) and (2.29)", [(1.0, 1.0), (2.0, 25.0799)], 51.1597),
+    ("Example 2.2, (2.30)", "M0[2,3] = b2 k3 with (2.28) and (2.29)", [(2.0, 5.9040)], 11.8081),
+]
+
+
+def _arithmetic_rows() -> list[list[str]]:
+    rows = []
+    for where, what, terms, printed in ARITHMETIC:
+        value = sum(c * x for c, x in terms)
+        if abs(value - printed) > 1e-9:
+            expr = " + ".join(f"{c:g}·{x:g}" if c != 1.0 else f"{x:g}" for c, x in terms)
+            rows.append(["text", where, f"{what}: printed {printed!r}",
+                         f"{expr} = {value:.4f}: the printed closed loop does not follow from the printed controller "
+                         f"in the last digit (consistent with a closed loop computed from unrounded gains)"])
+    return rows
+
+
 def _rows_for(doc: Mapping[str, Any], needles) -> list[dict]:
     out = []
     for name, needle in needles:
@@ -114,7 +135,7 @@ def errata_section(doc: Mapping[str, Any]) -> str:
             if c["status"] == "erratum":
                 rows.append([name, c["ref"] or "—", f"{c['item']}: thesis {c['thesis']}, computed {c['synth']}",
                              c["evidence"]])
-    rows += [["text", where, what, ev] for where, what, ev in TEXT_ERRATA]
+    rows += [["text", where, what, ev] for where, what, ev in TEXT_ERRATA] + _arithmetic_rows()
     return ("Places where the thesis's own statement is wrong. Computed errata rest on a certified computation "
             "with the thesis's own printed numbers; text errata quote the text.\n\n"
             + table(["example", "where", "what", "evidence"], rows))
