@@ -329,3 +329,12 @@ def test_dde_section_lists_the_windows(tmp_path):
     body, figs = dde.render(analyze(p), tmp_path)
     s_star = np.arccos(2.0 / 2.1) / np.sqrt(2.1 ** 2 - 2.0 ** 2) / 0.3       # closed-form margin / tau
     assert f"| (0, {s_star:.6g}) |" in body and figs == ["d_windows.png"] and "every certificate decided" in body
+
+
+def test_results_hold_no_wall_clock_and_flag_infinity_in_facts():
+    res = ExampleResult("ex3_1", designs=[REC3], facts={"lmi_delay": {"h": 0.4997, "seconds": 3.6},
+                                                        "analysis": {"margin": np.inf, "roots": [[-1.0, 2.0]]}},
+                        problem=types.SimpleNamespace(kind="delay", title="T", thesis={}))
+    entry = example_entry(res)
+    assert entry["facts"]["lmi_delay"] == {"h": 0.4997}
+    assert entry["facts"]["analysis"] == {"margin": None, "margin_infinite": 1, "roots": [[-1.0, 2.0]]}

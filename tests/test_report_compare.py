@@ -176,3 +176,20 @@ def test_coverage_names_every_thesis_figure_example_algorithm_and_remark():
                   "Remark 3.2", "Lemma 2.1", "40 %", "almost twice", "canonical form", "τc = τa", "iteration"]:
         assert thing in text, thing
     assert all(note or needles for _, needles, note in COVERAGE)  # each item: rows, or a sentence why not
+
+
+def test_supremum_claims_and_the_record_a_row_stands_on():
+    def rec(family, tau, status=Status.CERTIFIED, bound=1e5):
+        return DesignRecord(family, "synth", {"a": 2.0, "b": 1.0, "tau_a": tau, "tau_s": 0.0}, {"tau_max": tau,
+                            "spectral_abscissa": -1e-3}, cert(-1e-3, status),
+                            {"role": "max-known-delay", "t_fail": tau + 1e-3, "gain_bound": bound})
+    th = {"max_delay_sup": 0.5}
+    fact = {"static_supremum": {"supremum_total_delay": 0.5, "criterion": "a (tau_a + tau_s) < 1"}}
+    row = compare("delay", th, [rec("static", 0.49997)], facts=fact)[0]
+    assert row.status == "reproduced" and "proven" in row.evidence
+    # a design certified beyond a claimed supremum refutes it
+    assert compare("delay", th, [rec("dynamic", 0.52)])[0].status == "erratum"
+    # the gain-bound fallback: the row stands on the certified record, the larger uncertified one is named
+    rows = compare("delay", th, [rec("dynamic", 0.49965, Status.INACCURATE), rec("dynamic", 0.4977, bound=1e3)])
+    assert rows[0].status == "reproduced" and rows[0].synth_value == 0.4977
+    assert "not proven" in rows[0].evidence and "reached 0.49965 but that design is inaccurate" in rows[0].evidence
