@@ -32,6 +32,11 @@ def _cell(d: dict, key: str) -> str:
 def summary_text(name: str, entry: dict, timings: dict, failed: bool) -> str:
     """The ``synth solve`` summary of one results.json entry."""
     lines = [f"{name}: {entry.get('title')} (kind {entry.get('kind')})"]
+    if entry.get("kind") == "dde":
+        lines += analysis_lines(entry["facts"]["analysis"])
+        lines.append("status: ok (every certificate decided)" if not failed else "status: FAILED (a certificate is "
+                     "not decided)")
+        return "\n".join(lines)
     cols = ["family", "source", "role", "method", "order", "r_min", "r_max", "k", "a_c", "b_c", "tau_a", "tau_s",
             "tau_c", "spectral_abscissa", "delay_margin", "verified"]
     designs = entry["designs"]
