@@ -40,7 +40,8 @@ from . import problems as _problems
 from .errors import InvalidValueError, ProblemFileError
 from .systems import DelayedFeedbackPlant, UncertainPlant, as_state_space
 
-__all__ = ["solve", "analyze", "uncertain_plant", "delayed_plant", "result_failed", "uncertified_points"]
+__all__ = ["solve", "analyze", "uncertain_plant", "delayed_plant", "result_failed", "uncertified_designs",
+           "uncertified_points"]
 
 
 def _as_problem(problem_or_path: Any):
@@ -148,11 +149,13 @@ def analyze(problem_or_path: Any, *, progress: bool = False):
 def result_failed(result: Any) -> bool:
     """Whether an ExampleResult reports a failure.
 
-    A result failed when it holds no design from synth, or when a synth
-    design is not verified (its certificate is missing or not
-    ``CERTIFIED``).  Sweep points that could not be certified are findings
-    of the sweep, counted by :func:`uncertified_points`, not failures of the
-    example.
+    A result failed when it holds no design from synth, or when one of its
+    objectives (the synth records of one ``info["role"]``) has no verified
+    design (certificate missing or not ``CERTIFIED``).  An uncertified record
+    beside a certified one of the same role -- e.g. the larger-gain search of
+    the gain-bound fallback, or the bare-stability maximal delay next to the
+    certified one with a required decay -- is a finding, counted by
+    :func:`uncertified_designs`; so are sweep points (:func:`uncertified_points`).
 
     Examples
     --------
@@ -165,8 +168,16 @@ def result_failed(result: Any) -> bool:
         from .report.front import analysis_ok
 
         return not analysis_ok(result.facts["analysis"])
-    synth_designs = [d for d in result.designs if d.source == "synth"]
-    return not synth_designs or not all(d.verified for d in synth_designs)
+    roles: dict = {}
+    for d in result.designs:
+        if d.source == "synth":
+            roles.setdefault(d.info.get("role"), []).append(d.verified)
+    return not roles or not all(any(v) for v in roles.values())
+
+
+def uncertified_designs(result: Any) -> int:
+    """Synth designs kept without a ``CERTIFIED`` certificate (findings beside a certified design of their role)."""
+    return sum(1 for d in result.designs if d.source == "synth" and not d.verified)
 
 
 def uncertified_points(result: Any) -> dict[str, int]:

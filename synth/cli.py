@@ -151,7 +151,7 @@ def _cmd_solve(args) -> int:
 
 
 def _cmd_reproduce(args, command: str) -> int:
-    from .api import result_failed, solve, uncertified_points
+    from .api import result_failed, solve, uncertified_designs, uncertified_points
     from .executors import get_executor
     from .problems import load_problems
     from .report.markdown import write_report
@@ -186,6 +186,8 @@ def _cmd_reproduce(args, command: str) -> int:
             if result_failed(result):
                 failed.append(problem.name)
             notes = "".join(f"; sweep {k}: {v} point(s) not certified" for k, v in uncertified_points(result).items())
+            if uncertified_designs(result) and not result_failed(result):
+                notes += f"; {uncertified_designs(result)} uncertified design(s) kept as findings (see the report)"
             print(f"{tag}: {'FAILED' if result_failed(result) else 'ok'} in {time.perf_counter() - t0:.1f} s "
                   f"(total {time.perf_counter() - t_all:.1f} s){notes}", file=sys.stderr, flush=True)
     new = build_results(entries, command=command, commit=inputs_commit(Path(args.problems).resolve()))

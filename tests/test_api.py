@@ -8,7 +8,7 @@ from numpy.testing import assert_allclose
 from scipy.special import lambertw
 
 import synth
-from synth.api import delayed_plant, result_failed, solve, uncertain_plant, uncertified_points
+from synth.api import delayed_plant, result_failed, solve, uncertain_plant, uncertified_designs, uncertified_points
 from synth.design.base import ExampleResult
 from synth.errors import InvalidValueError, ProblemFileError
 
@@ -75,8 +75,13 @@ def test_result_failed_rules():
     assert not result_failed(ExampleResult("x", designs=[ok]))
     assert result_failed(ExampleResult("x", designs=[]))
     assert result_failed(ExampleResult("x", designs=[DesignRecord("static", "synth")]))  # no certificate
-    for st in (Status.INACCURATE, Status.FAILED):
-        assert result_failed(ExampleResult("x", designs=[ok, DesignRecord("static", "synth", certificate=cert(st))]))
+    for st in (Status.INACCURATE, Status.FAILED):   # an objective (role) without a certified design
+        bad = DesignRecord("static", "synth", certificate=cert(st), info={"role": "max-known-delay"})
+        assert result_failed(ExampleResult("x", designs=[ok, bad]))
+        # beside a certified design of the same role it is a finding (the gain-bound fallback), not a failure
+        good = DesignRecord("static", "synth", certificate=cert(Status.CERTIFIED), info={"role": "max-known-delay"})
+        assert not result_failed(ExampleResult("x", designs=[ok, bad, good]))
+        assert uncertified_designs(ExampleResult("x", designs=[ok, bad, good])) == 1
     swept = ExampleResult("x", designs=[ok], sweeps={"s": [DesignRecord("static", "synth", certificate=cert(Status.FAILED)),
                                                           ok]})
     assert not result_failed(swept) and uncertified_points(swept) == {"s": 1}

@@ -97,7 +97,7 @@ def _abscissa_figure(result, outdir: Path) -> str:
     ax.set_ylabel("spectral abscissa max Re λ(M0 + r M1) [1/s]")
     figs = [f for f in _FIGS.get(result.name, ()) if f]
     ref = f"the intervals behind thesis {' and '.join(figs)}" if figs else "no thesis figure"
-    ax.set_title(f"{result.name}: max Re λ(M0 + r M1) of each design; | = certified interval ends ({ref})",
+    ax.set_title(f"{result.name}: max Re λ(M0 + r M1) of each design; | = certified interval ends\n({ref})",
                  fontsize=8)
     ax.legend(fontsize=7, loc="best")
     return _save(fig, plt, outdir, f"{result.name}_abscissa.png")

@@ -49,15 +49,19 @@ def _ch2(doc) -> list[str]:
                 dyn[o] = max(dyn.get(o, 0.0), d.get("symmetric_bound") or 0.0)
         limits = {int(k): v for k, v in (e.get("facts", {}).get("order_limits") or {}).items()}
         parts = []
+        q = _first(doc, name, "quadratic")
+        if q is not None and (st is None or (q.get("symmetric_bound") or 0) > (st.get("symmetric_bound") or 0)):
+            st = q   # the LMI's static gain tolerates more than the best-static search found
         if st is not None:
             lp = lim.get("supremum") if isinstance(lim, Mapping) else lim
             proof = (" (proven: no static gain exceeds it, LP on the characteristic coefficients)"
                      if isinstance(lim, Mapping) and lim.get("exact") else
                      f" (LP bound {num(lp)} is only a necessary condition here)" if lp is not None else "")
-            parts.append(f"static feedback tolerates |r| < {num(st.get('symmetric_bound'))}{proof}")
+            who = " (the LMI's gain)" if st.get("role") == "quadratic" else ""
+            parts.append(f"static feedback tolerates |r| < {num(st.get('symmetric_bound'))}{who}{proof}")
         if dyn:
             parts.append("dynamic feedback reaches " + ", ".join(
-                f"{num(v, 4)} at order {o}" + (f" (of at most {num(limits[o], 4)})" if o in limits else "")
+                f"{num(v, 4)} at order {o}" + (f" (of at most {num(limits[o], 4)})" if limits.get(o) is not None else "")
                 for o, v in sorted(dyn.items())))
         if parts:
             out.append(f"- **{name}**: " + "; ".join(parts) + ".")
