@@ -6,8 +6,9 @@ along the file's ray), ``max_delay_sup`` (an exact supremum, not attained),
 ``tau_total`` / ``tau_total_text`` / ``tau_total_caption`` (stated totals,
 checked against the file's delays), ``sweep_points`` (``family``, ``value``,
 ``tau_max``, optional ``quantity = "tau_total"``, ``decimals``, ``source``),
-``fig3_14_peak_tau_c``, ``enhancement_pct`` and ``ratio_to_static`` (the
-quantitative sentences "nearly 40 % enhancement", "almost twice"); the
+``fig3_14_peak_tau_c``, ``cpp_iterations``, ``enhancement_pct`` and
+``ratio_to_static`` (the quantitative sentences "nearly 40 % enhancement",
+"almost twice"), ``ref``; the
 records by ``info["role"]`` (``thesis-printed``, ``min-abscissa``,
 ``max-known-delay`` with optional ``info["required_decay"]``,
 ``max-delay-margin``, ``lmi``); sweep points' ``values["tau_max"]``,
@@ -22,7 +23,7 @@ from typing import Any, Mapping
 from . import compare as P
 from .fmt import num
 
-__all__ = ["rows"]
+__all__ = ["rows", "procedure_reading", "PROCEDURE_START"]
 
 
 def _role(recs, role, decay=False):
@@ -81,30 +82,66 @@ def _beaten_with_decay(status, main, robust, claim) -> tuple[str, bool, str]:
     return P.DIFFERS, True, why
 
 
-def _max_delay(th, recs) -> list:
+def _main_of(recs: list):
+    """The record a row stands on: the certified one with the largest delay, else the first (uncertified)."""
+    cert = [r for r in recs if r.verified and r.values.get("tau_max") is not None]
+    return max(cert, key=lambda r: r.values["tau_max"]) if cert else (recs[0] if recs else None)
+
+
+def _others(main, recs) -> str:
+    """Evidence about the records a row does not stand on (the gain-bound fallback's larger-gain searches)."""
+    rest, seen = [], {(main.values.get("tau_max"), _alpha(main))}
+    for r in recs:
+        key = (r.values.get("tau_max"), _alpha(r))
+        if r is not main and key not in seen:
+            seen.add(key)
+            rest.append(r)
+    same = len(recs) - 1 - len(rest)
+    note = f"; the fallback gain bounds ended at the same design ({same} more record(s))" if same > 0 else ""
+    return note + "".join(f"; with gain bound {num(r.info.get('gain_bound'), 3)} the search reached {num(r.values.get('tau_max'))}"
+                   f" but that design is {r.certificate.status.value if r.certificate else 'uncertified'}"
+                   for r in rest)
+
+
+def _sup_row(th, main, lo, hi, ev, facts) -> P.Comparison:
+    """A claim "nothing stabilizes beyond sup": erratum if synth certified a design beyond it."""
+    sup = th["max_delay_sup"]
+    proof = facts.get("static_supremum") if main.family == "static" else None
+    if lo is not None and lo > sup * (1 + P.EXACT_RTOL):
+        st, why = P.ERRATUM, f"; synth certified a design at {num(lo)} > {num(sup)}"
+    elif proof:
+        st, why = P.REPRODUCED, (f"; proven: static feedback stabilizes iff {proof.get('criterion')}, so "
+                                 f"{num(proof.get('supremum_total_delay'))} is the supremum (not attained)")
+    else:
+        st = P.REPRODUCED if lo is not None and P.round_agrees(lo, sup) else P.DIFFERS
+        why = "; consistent (no certified design beyond it) but not proven for this structure"
+    return P.Comparison("maximal delay", "supremum of stabilizable delays (nothing stabilizes beyond it)",
+                        f"sup = {num(sup)}", num(lo), P.gate(st, main),
+                        ev + why + "; the gains grow without bound as it is approached",
+                        thesis_value=sup, synth_value=lo)
+
+
+def _max_delay(th, recs, facts) -> list:
     out = []
-    mains, robusts = _role(recs, "max-known-delay"), _role(recs, "max-known-delay", decay=True)
-    for main in mains:
+    main, rob = _main_of(_role(recs, "max-known-delay")), _main_of(_role(recs, "max-known-delay", decay=True))
+    if main is not None:
         lo, hi = _bracket(main)
-        robust = robusts[0] if robusts else None
-        ev = f"certified at {num(lo)} (abscissa {num(_alpha(main), 3)}), search failed at {num(hi)}"
+        how = "certified at" if main.verified else "reached (not certified)"
+        ev = (f"{how} {num(lo)} (abscissa {num(_alpha(main), 3)}, gain bound "
+              f"{num(main.info.get('gain_bound'), 3)}), search failed at {num(hi)}"
+              + _others(main, _role(recs, "max-known-delay")))
         if "max_delay" in th:
             claim = th["max_delay"]
-            st, marg, why = _beaten_with_decay(P.bracket_status(lo, hi, claim), main, robust, claim)
+            st, marg, why = _beaten_with_decay(P.bracket_status(lo, hi, claim), main, rob, claim)
             out.append(P.Comparison("maximal delay", "largest delay along the ray at which the structure is "
                                     "stabilizable (gains re-tuned, notion i)", num(claim), num(lo),
                                     P.gate(st, main), ev + why, marginal=marg, thesis_value=claim, synth_value=lo))
         if "max_delay_sup" in th:
-            sup = th["max_delay_sup"]
-            out.append(P.Comparison("maximal delay", "supremum of stabilizable delays (not attained)",
-                                    f"sup = {num(sup)}", num(lo),
-                                    P.gate(P.bracket_status(lo, hi, sup, exact=True), main),
-                                    ev + "; a supremum: the gains grow without bound as it is approached",
-                                    thesis_value=sup, synth_value=lo))
+            out.append(_sup_row(th, main, lo, hi, ev, facts))
         if not ("max_delay" in th or "max_delay_sup" in th):
             out.append(P.Comparison("maximal delay", "largest stabilizable delay along the ray (notion i)", "—",
                                     num(lo), P.gate(P.RESULT, main), ev, synth_value=lo))
-    for rob in robusts:
+    if rob is not None:
         lo, hi = _bracket(rob)
         out.append(P.Comparison("maximal delay", f"largest delay with abscissa ≤ -{num(rob.info['required_decay'])}",
                                 "— (the thesis requires abscissa < 0 only)", num(lo), P.gate(P.RESULT, rob),
@@ -115,6 +152,8 @@ def _max_delay(th, recs) -> list:
 def _results(recs, facts) -> list:
     out = []
     for rec in _role(recs, "min-abscissa"):
+        if rec.info.get("comparison"):
+            continue   # the back-ends compared from the same start: a table of the section, not a result row
         a = _alpha(rec)
         out.append(P.Comparison("file's delays", f"{rec.family} controller minimizing the abscissa", "—",
                                 f"abscissa {num(a, 4)}", P.gate(P.RESULT, rec), "certified spectral abscissa",
@@ -125,7 +164,7 @@ def _results(recs, facts) -> list:
                                 "— (the thesis has no such design)", num(m), P.gate(P.RESULT, rec),
                                 "certified delay margin, gains fixed", synth_value=m))
     sup = facts.get("static_supremum")
-    sup_v = sup.get("value") if isinstance(sup, Mapping) else sup
+    sup_v = sup.get("supremum_total_delay") if isinstance(sup, Mapping) else sup
     for rec in _role(recs, "lmi"):
         h = rec.values.get("tau_max")
         ref = f"; exact static supremum 1/a = {num(sup_v)}" if sup_v is not None else ""
@@ -189,6 +228,31 @@ def _peak(values: list[float], heights: list[float | None]) -> tuple[float | Non
     return xs[i], xs[i - 1] if i > 0 else xs[i], xs[i + 1] if i + 1 < len(xs) else xs[i]
 
 
+#: the Fig. 3.14 sweep searches start at tau_a = 0.05 (``synth.design.delay.sweeps.fig3_14_items``): a window
+#: starting there (or below) is the one the thesis's procedure finds, "start small, increase until failure"
+PROCEDURE_START = 0.05
+
+
+def procedure_reading(point) -> float | None:
+    """Tolerable τa of a Fig. 3.14 sweep point under the thesis's procedure (the window connected to τa ≈ 0).
+
+    ``info["windows"]`` lists ``(first stable, last certified, first failure)`` per window; when the
+    first window starts above :data:`PROCEDURE_START` the procedure fails at once (0.0); ``None`` when the
+    point has no certified design at all.
+
+    Examples
+    --------
+    >>> from synth.records import DesignRecord
+    >>> pt = lambda w: DesignRecord("artificial-delay", "synth", {}, {"tau_max": 0.7}, None, {"windows": w})
+    >>> procedure_reading(pt([[0.6, 0.7, 0.71]])), procedure_reading(pt([[0.0125, 0.02, 0.021], [0.5, 0.7, 0.71]]))
+    (0.0, 0.02)
+    """
+    wins = sorted(point.info.get("windows") or [], key=lambda w: w[0])
+    if not wins:
+        return point.values.get("tau_max")
+    return float(wins[0][1]) if wins[0][0] <= PROCEDURE_START * (1 + 1e-9) else 0.0
+
+
 def _fig3_14(th, sweeps) -> list:
     claim = th.get("fig3_14_peak_tau_c")
     pts = sorted(sweeps.get("fig3_14", []), key=lambda p: float(p.info.get("sweep_value", 0)))
@@ -196,52 +260,94 @@ def _fig3_14(th, sweeps) -> list:
         return []
     xs = [float(p.info["sweep_value"]) for p in pts]
     cert = [p.values.get("tau_max") if p.verified else None for p in pts]
-    first = []
-    for p, h in zip(pts, cert):
-        wins = sorted(p.info.get("windows") or [], key=lambda w: w[0])
-        first.append(None if h is None else (wins[0][1] if wins else h))
+    first = [procedure_reading(p) if h is not None else None for p, h in zip(pts, cert)]
     out = []
-    for reading, hs in (("windows reading (largest certified delay)", cert),
-                        ("thesis procedure (start small, increase until failure)", first)):
+    for reading, hs, how in (
+            ("windows reading (largest certified delay)", cert, "the largest certified τa, in any window"),
+            ("thesis procedure (start small, increase until failure)", first,
+             f"the window that starts at τa ≤ {num(PROCEDURE_START)}; 0 where the first window starts higher")):
         x, left, right = _peak(xs, hs)
         st = P.REPRODUCED if x is not None and left <= claim <= right else P.DIFFERS
         gaps = [num(v) for v, h in zip(xs, hs) if h is None]
         out.append(P.Comparison("Fig. 3.14", f"τc at which the tolerable τa peaks, {reading}", f"≈ {num(claim)}",
                                 num(x), P.gate(st, pts[0]) if x is not None else "failed",
-                                f"peak resolved to [{num(left)}, {num(right)}] by the grid"
-                                + (f"; no certified design at τc = {', '.join(gaps)}" if gaps else ""),
+                                f"{how}; peak resolved to [{num(left)}, {num(right)}] by the grid"
+                                + (f"; no certified design at τc = {', '.join(gaps)} (the search found no "
+                                   f"stabilizing gains)" if gaps else ""),
                                 thesis_value=claim, synth_value=x))
+    hits = [i for i, c in enumerate(out) if c.status == P.REPRODUCED]
+    if len(hits) == 1:   # say which reading the thesis used
+        from dataclasses import replace
+
+        c = out[hits[0]]
+        out[hits[0]] = replace(c, evidence=c.evidence + "; the thesis's peak matches this reading only: it is "
+                                                         "the reading the thesis used")
     return out
 
 
 def _sentences(th, recs, facts) -> list:
+    """The quantitative sentences ('nearly 40 % enhancement', 'almost twice'), from synth's maximal delay."""
     out = []
-    mains, robusts = _role(recs, "max-known-delay"), _role(recs, "max-known-delay", decay=True)
-    if not mains:
-        return out
-    a = float(mains[0].controller.get("a", 0) or 0)
+    main, rob = _main_of(_role(recs, "max-known-delay")), _main_of(_role(recs, "max-known-delay", decay=True))
+    a = float(main.controller.get("a", 0) or 0) if main is not None else 0.0
     if a <= 0:
         return out
-    tot = lambda r: float(r.controller.get("tau_a", 0)) + float(r.controller.get("tau_s", 0))  # noqa: E731
     for key, what, f in (("enhancement_pct", "enhancement of the total tolerable delay over static 1/a (%)",
-                          lambda r: 100.0 * (tot(r) * a - 1.0)),
-                         ("ratio_to_static", "total tolerable delay / static supremum 1/a", lambda r: tot(r) * a)):
+                          lambda r: 100.0 * (_total(r) * a - 1.0)),
+                         ("ratio_to_static", "total tolerable delay / static supremum 1/a", lambda r: _total(r) * a)):
         if key not in th:
             continue
-        v = f(mains[0])
-        rob = f"; with abscissa ≤ -{num(robusts[0].info['required_decay'])}: {num(f(robusts[0]), 4)}" if robusts else ""
+        base = main
+        if not main.verified and rob is not None and rob.verified:
+            base = rob   # the bare-stability design could not be certified: the decay design stands for it
+        v = f(base)
+        extra = f"; with abscissa ≤ -{num(rob.info['required_decay'])}: {num(f(rob), 4)}" if rob is not None else ""
+        if base is rob:
+            extra = (f"; the abscissa < 0 design (total {num(_total(main))}, abscissa {num(_alpha(main), 2)}) is "
+                     f"{main.certificate.status.value if main.certificate else 'uncertified'}: the row uses the "
+                     f"certified design with abscissa ≤ -{num(rob.info['required_decay'])}")
         st = P.compare_values(v, th[key])
-        if robusts and P.compare_values(f(robusts[0]), th[key]) != P.REPRODUCED and st == P.REPRODUCED:
-            st = P.DIFFERS
-        out.append(P.Comparison("text", what, f"≈ {num(th[key])}", num(v, 4), P.gate(st, mains[0]),
-                                f"from synth's certified maximal delay (total {num(tot(mains[0]))}){rob}; "
+        if rob is not None and base is main and st == P.REPRODUCED and P.compare_values(f(rob), th[key]) != P.REPRODUCED:
+            st, extra = P.DIFFERS, extra + " (no longer the stated figure with the decay requirement)"
+        out.append(P.Comparison("text", what, f"≈ {num(th[key])}", num(v, 4), P.gate(st, base),
+                                f"from synth's certified maximal delay (total loop delay {num(_total(base))}){extra}; "
                                 f"the stated figure is matched to its last significant digit",
                                 thesis_value=th[key], synth_value=v))
     return out
 
 
+def _total(r) -> float:
+    return float(r.controller.get("tau_a", 0)) + float(r.controller.get("tau_s", 0))
+
+
+def _iterations(th, recs) -> list:
+    """Algorithm 3.1's stated iteration count against synth's ``cpp`` back-end from the same kind of start."""
+    claim = th.get("cpp_iterations")
+    cpp = [r for r in recs if r.info.get("role") == "min-abscissa" and r.info.get("method") == "cpp"]
+    if claim is None or not cpp:
+        return []
+    rec = cpp[0]
+    it = rec.info.get("iterations")
+    a = _alpha(rec)
+    st = P.compare_values(it, claim) if a is not None and a < 0 else P.DIFFERS
+    return [P.Comparison("Algorithm 3.1", "iterations of continuous pole placement until the rightmost roots are "
+                         "in the left half-plane (at the file's delays)", f"≈ {claim}", str(it), P.gate(st, rec),
+                         f"synth's cpp back-end from K = start_gains, certified abscissa {num(a, 3)}; the thesis's "
+                         f"step rule and start are not printed, so iteration counts compare algorithms only loosely",
+                         thesis_value=float(claim), synth_value=None if it is None else float(it))]
+
+
+def _with_ref(ref: str, rows: list) -> list:
+    """Prefix every row's ``ref`` with the example's place in the thesis (``[thesis] ref``)."""
+    from dataclasses import replace
+
+    return [replace(c, ref=f"{ref}, {c.ref}" if c.ref else ref) for c in rows] if ref else rows
+
+
 def rows(th: Mapping[str, Any], recs: list, sweeps: Mapping[str, list], facts: Mapping[str, Any],
          delays: Mapping[str, float]) -> list:
-    """All rows of one chapter-3 example."""
-    return (_printed(th, recs) + _max_delay(th, recs) + _sentences(th, recs, facts) + _totals(th, delays)
-            + _sweep_points(th, sweeps) + _fig3_14(th, sweeps) + _results(recs, facts))
+    """All rows of one chapter-3 example (``ref`` prefixed with ``[thesis] ref``)."""
+    return _with_ref(str(th.get("ref", "")),
+                     _printed(th, recs) + _max_delay(th, recs, facts) + _sentences(th, recs, facts) + _totals(th, delays)
+                     + _iterations(th, recs) + _sweep_points(th, sweeps) + _fig3_14(th, sweeps)
+                     + _results(recs, facts))
