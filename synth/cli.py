@@ -27,7 +27,6 @@ import inspect
 import json
 import shlex
 import sys
-import time
 import traceback
 from pathlib import Path
 from typing import Any, Sequence
@@ -148,65 +147,6 @@ def _cmd_solve(args) -> int:
     else:
         print(_summary(result, entry, failed))
     return EXIT_FAILED if failed else EXIT_OK
-
-
-def _cmd_reproduce(args, command: str) -> int:
-    from .api import result_failed, solve, uncertified_designs, uncertified_points
-    from .executors import get_executor
-    from .problems import load_problems
-    from .report.markdown import write_report
-    from .report.results import build_results, build_timings, example_entry, inputs_commit, merge_results, \
-        read_results, timings_entry, validate_example, write_results, write_timings
-
-    out = Path(args.out)
-    problems = load_problems(args.problems, only=args.only)  # every file validated before anything runs
-    old = read_results(out / "results.json") if args.only else None
-    old_t = json.loads((out / "timings.json").read_text()) if args.only and (out / "timings.json").exists() else None
-    entries, times, results, failed, crashed = {}, {}, [], [], {}
-    t_all = time.perf_counter()
-    with get_executor(args.workers, args.scheduler) as ex:
-        for i, problem in enumerate(problems, start=1):
-            tag = f"[{i}/{len(problems)}] {problem.name}"
-            print(f"{tag}: {problem.title} ...", file=sys.stderr, flush=True)
-            t0 = time.perf_counter()
-            try:
-                result = solve(problem, executor=ex, progress=_progress(args))
-                entry = example_entry(result, problem)
-                validate_example(problem.name, entry)  # a schema violation is a bug of this example
-            except Exception as exc:  # one broken example must not discard the others' hours of work
-                if args.debug:
-                    traceback.print_exc()
-                crashed[problem.name] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
-                print(f"{tag}: CRASHED after {time.perf_counter() - t0:.1f} s ({crashed[problem.name]})",
-                      file=sys.stderr, flush=True)
-                continue
-            entries[problem.name] = entry
-            times[problem.name] = {**timings_entry(result), "wall": time.perf_counter() - t0}
-            results.append(result)
-            if result_failed(result):
-                failed.append(problem.name)
-            notes = "".join(f"; sweep {k}: {v} point(s) not certified" for k, v in uncertified_points(result).items())
-            if uncertified_designs(result) and not result_failed(result):
-                notes += f"; {uncertified_designs(result)} uncertified design(s) kept as findings (see the report)"
-            print(f"{tag}: {'FAILED' if result_failed(result) else 'ok'} in {time.perf_counter() - t0:.1f} s "
-                  f"(total {time.perf_counter() - t_all:.1f} s){notes}", file=sys.stderr, flush=True)
-    new = build_results(entries, command=command, commit=inputs_commit(Path(args.problems).resolve()))
-    if crashed:
-        new["crashed"] = crashed
-    doc = merge_results(old, new)  # an example that crashed now keeps no stale entry from an earlier run
-    written = write_results(doc, out)
-    timings = write_timings(build_timings(times, command=command, old=old_t), out)
-    report = write_report(doc, results, out)
-    print(f"wrote {written.results}, {written.schema}, {timings}, {report} and figures under {out / 'figures'}")
-    if crashed:
-        names = ", ".join(f"{k} ({v})" for k, v in crashed.items())
-        print(f"synth: internal error: {len(crashed)} example(s) crashed: {names}"
-              + ("" if args.debug else " (run with --debug for the traceback)"), file=sys.stderr)
-        return EXIT_INTERNAL
-    if failed:
-        _err(f"synthesis or verification failed for {failed}; see {report}")
-        return EXIT_FAILED
-    return EXIT_OK
 
 
 def _cmd_sweep(args) -> int:
@@ -391,7 +331,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "solve":
             return _cmd_solve(args)
         if args.command == "reproduce":
-            return _cmd_reproduce(args, command)
+            from .reproduce import cmd_reproduce
+
+            return cmd_reproduce(args, command)
         if args.command == "sweep":
             return _cmd_sweep(args)
         if args.command == "options":

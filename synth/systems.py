@@ -10,7 +10,7 @@ All are validated once in ``__post_init__`` and are immutable afterwards.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Iterable
 
 import numpy as np

@@ -41,7 +41,6 @@ The ``[synthesis]`` keys are declared in :mod:`synth.problems.options`
 from __future__ import annotations
 
 import time
-from typing import Any
 
 import numpy as np
 

@@ -370,7 +370,6 @@ def design_dynamic(plant, order: int, *, starts: int = 6, seed: int = 0, mode: s
         raise InvalidValueError(f"n_points must be an integer >= 2; got {n_points!r}")
     t0 = time.perf_counter()
     npar = _template(plant, order).parameters.size
-    tpl = _template(plant, order)
     p0s = []
     for c in initial:
         if isinstance(c, StaticGain):           # u = K x as a dynamic controller with a decoupled mode
