@@ -187,7 +187,11 @@ def test_sparse_tiling_alone_finds_the_far_root():
 
 
 def test_escalation_certifies_what_the_first_pass_could_not():
-    s = random_system(1)  # first pass (dense N = 17) refines two estimates onto one root
+    # lean first pass (dense N = 17 for a disk asking N = 26) finds 8 of the 10 roots the count sees
+    s = random_system(72)
     r = rightmost_roots(s, count=6)
     assert r.attempts > 1 and r.certified, r.message
+    assert "argument principle counts 10" in r.message and "found 8" in r.message
     assert check_certified_roots(s)
+    # formerly the escalating case (the full-degree pass refined two estimates onto one root)
+    assert check_certified_roots(random_system(1))

@@ -58,28 +58,31 @@ def _phase(system: DelaySystem, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray
     """Unit ``det Delta / |det Delta|``, ``|d log det Delta / d lam| = |tr(Delta^{-1} Delta')|``, all nonzero?"""
     n = system.n
     with np.errstate(all="ignore"):
-        E = [np.exp(-lam * tk) for tk in system.delays]
-        if n <= 2:  # closed forms: det and its derivative (d log det = det' / det)
-            d = [[lam * (i == j) - system.A0[i, j] - sum(e * Ak[i, j] for e, Ak in zip(E, system.matrices))
-                  for j in range(n)] for i in range(n)]
-            dd = [[(i == j) + sum(tk * e * Ak[i, j] for e, Ak, tk in zip(E, system.matrices, system.delays))
-                   for j in range(n)] for i in range(n)]
+        if n <= 2:  # closed forms on entry vectors (one product per matrix, not one per entry)
+            taus = np.asarray(system.delays, dtype=float)
+            Ek = np.exp(-lam[:, None] * taus)  # (m, K)
+            mats = np.asarray(system.matrices).reshape(len(taus), n * n)
+            S = Ek @ mats  # entries of sum_k A_k e^{-lam tau_k}
+            Sd = (Ek * taus) @ mats  # entries of sum_k tau_k A_k e^{-lam tau_k}
+            a = system.A0.reshape(-1)
             if n == 1:
-                f, df = d[0][0], dd[0][0]
+                f, df = lam - a[0] - S[:, 0], 1.0 + Sd[:, 0]
             else:
-                f = d[0][0] * d[1][1] - d[0][1] * d[1][0]
-                df = dd[0][0] * d[1][1] + d[0][0] * dd[1][1] - dd[0][1] * d[1][0] - d[0][1] * dd[1][0]
-            f = np.broadcast_to(np.asarray(f, complex), lam.shape)
+                d00, d01, d10, d11 = lam - a[0] - S[:, 0], -a[1] - S[:, 1], -a[2] - S[:, 2], lam - a[3] - S[:, 3]
+                e00, e11 = 1.0 + Sd[:, 0], 1.0 + Sd[:, 3]
+                f = d00 * d11 - d01 * d10
+                df = e00 * d11 + d00 * e11 - Sd[:, 1] * d10 - d01 * Sd[:, 2]
             af = np.abs(f)
-            ok = bool(np.all(np.isfinite(af)) and np.all(af > 1e-300))
+            ok = bool(np.all(af > 1e-300) and np.all(np.isfinite(af)))
             sign = f / np.where(af > 0, af, 1.0)
             rate = np.abs(df / np.where(af > 0, f, 1.0)) if ok else np.zeros(lam.size)
         else:
-            D = lam[:, None, None] * np.eye(n) - system.A0
-            dD = np.broadcast_to(np.eye(n), D.shape).astype(complex)
-            for Ak, tk, e in zip(system.matrices, system.delays, E):
-                D = D - e[:, None, None] * Ak
-                dD = dD + (tk * e)[:, None, None] * Ak
+            taus = np.asarray(system.delays, dtype=float)
+            Ek = np.exp(-lam[:, None] * taus)
+            mats = np.asarray(system.matrices).reshape(len(taus), n * n)
+            eye = np.eye(n)
+            D = lam[:, None, None] * eye - system.A0 - (Ek @ mats).reshape(-1, n, n)
+            dD = eye + ((Ek * taus) @ mats).reshape(-1, n, n)
             ok = bool(np.all(np.isfinite(D)))
             sign, logabs = np.linalg.slogdet(D) if ok else (np.zeros(lam.size), np.zeros(lam.size))
             ok = ok and bool(np.all(np.isfinite(logabs)) and np.all(np.abs(sign) > 0.5))
@@ -152,7 +155,7 @@ def count_zeros(
         return corners[k] + frac * (corners[k + 1] - corners[k])
 
     tau = system.tau_max if system.delays else 1.0
-    h = min(2.0 * P / 64.0, 0.5 / max(tau, 1e-12), 0.25 * (1.0 + min(W, H)))
+    h = min(2.0 * P / 64.0, 0.5 / max(tau, 1e-12), 0.25 * (1.0 + min(W, H))) / (3.0 if system.n <= 2 else 2.0 if system.n <= 8 else 1.0)
     counts = [max(4, math.ceil(lengths[k] / h)) if np.isfinite(lengths[k] / h) else math.inf for k in range(3)]
     needed = sum(counts) + 1
     if needed > max_points:  # decided before allocating: huge gains can ask for ~1e15 samples

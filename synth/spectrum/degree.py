@@ -117,8 +117,12 @@ class RootBounds:
     nu: float
 
     def strength(self, sigma: float) -> float:
-        with np.errstate(over="ignore"):
-            v = float(np.sum(self.ak * np.exp(-float(sigma) * self.taus)))
+        s, v = float(sigma), 0.0
+        for a, t in zip(self.ak.tolist(), self.taus.tolist()):  # scalar math: called in hot loops
+            x = -s * t
+            if x > 700.0:
+                return math.inf
+            v += a * math.exp(x)
         return v if math.isfinite(v) else math.inf
 
     def real_max(self, sigma: float) -> float:
@@ -139,7 +143,11 @@ def root_bounds(system: DelaySystem) -> RootBounds:
     """The :class:`RootBounds` of ``system`` (cheap norm bounds, exact ``mu`` up to rounding)."""
     A0 = system.A0
     sym = 0.5 * (A0 + A0.T)
-    mu = float(sym[0, 0]) if system.n == 1 else float(np.linalg.eigvalsh(sym)[-1])
+    if system.n <= 2:  # closed form of the largest eigenvalue of a symmetric 1x1 / 2x2
+        a, d = float(sym[0, 0]), float(sym[-1, -1])
+        mu = a if system.n == 1 else 0.5 * (a + d) + math.hypot(0.5 * (a - d), float(sym[0, 1]))
+    else:
+        mu = float(np.linalg.eigvalsh(sym)[-1])
     mu += 1e-12 * (1.0 + abs(mu))
     ak = np.array([_cheap_norm(A) for A in system.matrices], dtype=float)
     return RootBounds(_cheap_norm(A0), ak, np.array(system.delays, dtype=float), mu,

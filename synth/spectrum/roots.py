@@ -182,17 +182,20 @@ def _ladder(system: DelaySystem, att: Attempt, max_degree: int, method: str, sig
         else:
             steps.append(("more Arnoldi runs", dict(N=att.degree, fixed=True,
                                                     sparse_opts=dict(k0=48, k_max=192, max_runs=150))))
-    degrees = [min(max_degree, max(att.degree + 8, math.ceil(1.5 * att.degree)))]
+    full = min(max_degree, degree_for_modulus(att.rho, system.tau_max))
+    degrees = [full] if full > att.degree else []  # a lean first pass: the degree of the whole disk
+    degrees.append(min(max_degree, max(max(degrees + [att.degree]) + 8, math.ceil(1.5 * max(degrees + [att.degree])))))
     prior = min(max_degree, degree_for_modulus(bounds.modulus(-0.1 if sigma is None else sigma), system.tau_max))
     if prior > degrees[0]:
         degrees.append(prior)  # the a-priori degree of the whole region Re >= -0.1
-    for N2 in degrees:
+    for N2 in sorted(set(degrees)):
         if N2 > att.degree:
             dense_ok = generator_size(system, N2) <= DENSE_MAX_SIZE
             steps.append((f"degree {N2}", dict(N=N2, fixed=True, method="dense" if dense_ok else method)))
     if att.count_failed:
         shift = att.sig - 0.02 * (1.0 + abs(att.sig))
-        steps.append((f"region Re > {shift:.4g}", dict(sigma=shift if sigma is None else min(sigma, shift))))
+        steps.append((f"region Re > {shift:.4g}", dict(sigma=shift if sigma is None else min(sigma, shift),
+                                                       lean=False)))
     return steps
 
 
@@ -294,7 +297,8 @@ def rightmost_roots(
     _check_scale(system, norms)
     bounds = root_bounds(system)
     base = dict(N=degree or 0, fixed=degree is not None, max_degree=max_degree, method=method, sigma=sigma,
-                margin=margin, tol=tol, residual_tol=residual_tol, certify=certify, max_points=max_points)
+                margin=margin, tol=tol, residual_tol=residual_tol, certify=certify, max_points=max_points,
+                lean=certify and degree is None)
     att = attempt(system, count, bounds, norms, **base)
     history: list[str] = []
     if certify and not att.certified and degree is None:

@@ -37,6 +37,15 @@ __all__ = ["Attempt", "attempt", "distinct_roots", "START_SIZE", "START_DEGREE"]
 #: soon as the region found needs more (a smaller a-priori degree, the count as safety net).
 START_SIZE = 400
 START_DEGREE = 12
+#: Certified first pass ("lean"): the degree resolves the disk ``|lam| <= LEAN_FRACTION * rho(sig)``
+#: instead of the whole ``|lam| <= rho(sig)``; the argument-principle count is the safety net,
+#: and an uncertified lean pass escalates to the full degree (:func:`.roots._ladder`).
+LEAN_FRACTION = 0.5
+
+
+def target_degree(rho: float, tau_max: float, lean: bool) -> int:
+    """Degree asked for the region of radius ``rho`` (``LEAN_FRACTION * rho`` when ``lean``)."""
+    return degree_for_modulus(LEAN_FRACTION * rho if lean else rho, tau_max)
 
 
 @dataclass
@@ -84,7 +93,14 @@ def distinct_roots(system: DelaySystem, cand: np.ndarray, *, tol: float, residua
     ok = ok & (res <= residual_tol)
     lam = np.where(lam.imag < 0, lam.conj(), lam)
     tiny = np.abs(lam.imag) <= 1e-14 * np.maximum(1.0, np.abs(lam))
-    lam = np.where(tiny, lam.real + 0j, lam)
+    # a "pair" closer to its own conjugate than the de-duplication tolerance is one (multiple) real
+    # root seen twice: keep it once, so that the count can disagree (a double root split by
+    # collocation into +-3e-9j was otherwise certified as two roots)
+    merged = ok & ~tiny & (np.abs(lam.imag) <= 0.5e-8 * np.maximum(1.0, np.abs(lam)))
+    if merged.any():
+        notes.append(f"{int(merged.sum())} refined pair(s) within 1e-8 of the real axis merged "
+                     "(a multiple root, or a missed one)")
+    lam = np.where(tiny | merged, lam.real + 0j, lam)
     order = np.lexsort((-lam.real, ~ok))  # good ones first: de-duplication keeps refined values
     lam, res, ok = lam[order], res[order], ok[order]
     idx_ok = np.flatnonzero(ok)
@@ -102,12 +118,13 @@ def distinct_roots(system: DelaySystem, cand: np.ndarray, *, tol: float, residua
     return lam[order], res[order], ok[order]
 
 
-def _eigen_stage(system, count, bounds: RootBounds, N, fixed, max_degree, sparse_mode, sigma, margin, sparse_opts):
+def _eigen_stage(system, count, bounds: RootBounds, N, fixed, max_degree, sparse_mode, sigma, margin, sparse_opts,
+                 lean=False):
     """Degree loop: eigenvalues, region ``sig`` and radius ``rho`` (module :mod:`.roots`, steps 1-2)."""
     n, T = system.n, system.tau_max
     guess = -0.1 if sigma is None else sigma
     if not fixed:  # start small (a dense eig of size <= START_SIZE); the region's rho raises N below
-        N = min(max_degree, degree_for_modulus(bounds.modulus(guess), T), N or 10**9)
+        N = min(max_degree, target_degree(bounds.modulus(guess), T, lean), N or 10**9)
         if n * (START_DEGREE + 1) < START_SIZE:  # large n: one eig at the a-priori degree is cheaper than two
             N = min(N, max(START_DEGREE, START_SIZE // n - 1))
     capped = False
@@ -128,7 +145,7 @@ def _eigen_stage(system, count, bounds: RootBounds, N, fixed, max_degree, sparse
             sig = ref - (margin if margin is not None else 0.1 * (1.0 + abs(ref)))
         rho = bounds.modulus(sig)
         if not fixed:
-            n_req = degree_for_modulus(rho, T)
+            n_req = target_degree(rho, T, lean)
             if n_req > N and N < max_degree:
                 N, guess = min(n_req, max_degree), sig
                 continue
@@ -162,12 +179,16 @@ def _count(system: DelaySystem, att: Attempt, bounds: RootBounds, max_points: in
 
 
 def attempt(system: DelaySystem, count: int, bounds: RootBounds, norms, *, N, fixed, max_degree, method, sigma,
-            margin, tol, residual_tol, certify, max_points, sparse_opts=None) -> Attempt:
-    """One pass at (initial) degree ``N`` with eigenvalue ``method``; counts when ``certify``."""
+            margin, tol, residual_tol, certify, max_points, sparse_opts=None, lean=False) -> Attempt:
+    """One pass at (initial) degree ``N`` with eigenvalue ``method``; counts when ``certify``.
+
+    ``lean`` (only with ``certify``): the degree resolves ``LEAN_FRACTION`` of the region's radius.
+    """
+    lean = bool(lean and certify and not fixed)
     sparse_opts = sparse_opts or {}
     T = system.tau_max
     ev, N, sig, rho, how, covered, capped = _eigen_stage(
-        system, count, bounds, N, fixed, max_degree, method, sigma, margin, sparse_opts)
+        system, count, bounds, N, fixed, max_degree, method, sigma, margin, sparse_opts, lean)
     notes: list[str] = []
     for _ in range(3):
         in_reg = (ev.real >= sig - 0.05 * (1.0 + abs(sig))) & (np.abs(ev) <= 1.1 * rho + 1.0)
@@ -180,12 +201,14 @@ def attempt(system: DelaySystem, count: int, bounds: RootBounds, norms, *, N, fi
             low = float(out[-1].real)
             sig = low - (margin if margin is not None else 0.1 * (1.0 + abs(low)))
             rho = bounds.modulus(sig)
-            if (not fixed and degree_for_modulus(rho, T) > N) or how == "sparse":
+            if (not fixed and target_degree(rho, T, lean) > N) or how == "sparse":
                 ev, N, sig, rho, how, covered, capped = _eigen_stage(
-                    system, count, bounds, N, fixed, max_degree, method, sig, margin, sparse_opts)
+                    system, count, bounds, N, fixed, max_degree, method, sig, margin, sparse_opts, lean)
             continue
         break
     found = int(np.sum(ok & (lam.real > sig)))
+    if lean and degree_for_modulus(rho, T) > N:
+        notes.append(f"lean degree N={N} (the disk |lam| <= {rho:.4g} asks N={min(degree_for_modulus(rho, T), max_degree)})")
     if capped:
         notes.append(f"degree capped at max_degree={max_degree} (region needs N={degree_for_modulus(rho, T)})")
     if how == "sparse" and covered < rho:
