@@ -144,58 +144,55 @@ def count_zeros(
         raise InvalidValueError(f"rho must be positive; got {rho}")
     rect = (sigma, sigma_hi, rho)
     W, H = sigma_hi - sigma, 2.0 * rho
-    corners = np.array([sigma_hi + 0j, sigma_hi + 1j * rho, sigma + 1j * rho, sigma + 0j])
-    lengths = np.array([rho, W, rho])
-    cum = np.concatenate([[0.0], np.cumsum(lengths)])
-    P = cum[-1]
-
-    def at(s: np.ndarray) -> np.ndarray:
-        k = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, 2)
-        frac = (s - cum[k]) / lengths[k]
-        return corners[k] + frac * (corners[k + 1] - corners[k])
-
+    corners = (sigma_hi + 0j, sigma_hi + 1j * rho, sigma + 1j * rho, sigma + 0j)
+    lengths = (rho, W, rho)
+    P = rho + W + rho
     tau = system.tau_max if system.delays else 1.0
-    h = min(2.0 * P / 64.0, 0.5 / max(tau, 1e-12), 0.25 * (1.0 + min(W, H))) / (3.0 if system.n <= 2 else 2.0 if system.n <= 8 else 1.0)
-    counts = [max(4, math.ceil(lengths[k] / h)) if np.isfinite(lengths[k] / h) else math.inf for k in range(3)]
+    dense = 3.0 if system.n <= 2 else 2.0 if system.n <= 8 else 1.0  # cheap samples: fewer refinement rounds
+    h = min(2.0 * P / 64.0, 0.5 / max(tau, 1e-12), 0.25 * (1.0 + min(W, H))) / dense
+    counts = [max(4, math.ceil(ln / h)) if math.isfinite(ln / h) else math.inf for ln in lengths]
     needed = sum(counts) + 1
     if needed > max_points:  # decided before allocating: huge gains can ask for ~1e15 samples
         return ZeroCount(None, rect, 0, f"initial sampling needs {needed} points > max_points={max_points}")
-    s = np.concatenate([np.linspace(cum[k], cum[k + 1], int(counts[k]) + 1)[:-1] for k in range(3)] + [[P]])
-    ph, rate, ok = _phase(system, at(s))
+    # samples in order along the upper half; every corner is a sample, so each segment lies on one edge
+    z = np.concatenate([corners[k] + (corners[k + 1] - corners[k]) * (np.arange(int(counts[k])) / counts[k])
+                        for k in range(3)] + [np.array([corners[3]])])
+    ph, rate, ok = _phase(system, z)
     if not ok:
-        return ZeroCount(None, rect, s.size, "det Delta vanished or overflowed on the contour")
+        return ZeroCount(None, rect, z.size, "det Delta vanished or overflowed on the contour")
     min_ds = 1e-13 * (P + abs(sigma) + abs(sigma_hi))
     while True:
         # bisect where the sampled phase jumps, or where |d arg f / ds| <= |f'/f| allows a jump
-        d = np.angle(ph[1:] * ph[:-1].conj())
-        ds = np.diff(s)
-        big = np.flatnonzero((np.abs(d) > max_phase_step) | (ds * np.maximum(rate[1:], rate[:-1]) > max_phase_step))
+        dz = z[1:] - z[:-1]
+        ds = np.abs(dz)
+        need = np.maximum(np.abs(np.angle(ph[1:] * ph[:-1].conj())), ds * np.maximum(rate[1:], rate[:-1]))
+        need *= 1.0 / max_phase_step
+        big = np.flatnonzero(need > 1.0)
         if big.size == 0:
             break
-        if s.size + big.size > max_points:
-            return ZeroCount(None, rect, s.size, f"phase not resolved within max_points={max_points}")
+        if z.size + big.size > max_points:
+            return ZeroCount(None, rect, z.size, f"phase not resolved within max_points={max_points}")
         if np.any(ds[big] < min_ds):
-            return ZeroCount(None, rect, s.size, "a root lies on (or extremely near) the contour")
+            return ZeroCount(None, rect, z.size, "a root lies on (or extremely near) the contour")
         # split each flagged segment into as many parts as its phase budget asks (1..16 new points)
-        need = np.maximum(np.abs(d[big]), ds[big] * np.maximum(rate[1:], rate[:-1])[big]) / max_phase_step
-        parts = np.clip(np.ceil(need), 2, 17).astype(int)
-        if s.size + int(np.sum(parts - 1)) > max_points:
-            return ZeroCount(None, rect, s.size, f"phase not resolved within max_points={max_points}")
+        parts = np.clip(np.ceil(need[big]), 2, 17).astype(int)
+        if z.size + int(np.sum(parts - 1)) > max_points:
+            return ZeroCount(None, rect, z.size, f"phase not resolved within max_points={max_points}")
         seg = np.repeat(big, parts - 1)
-        frac = np.concatenate([np.arange(1, p) / p for p in parts])
-        mid = s[seg] + frac * ds[seg]
-        pm, rm, ok = _phase(system, at(mid))
+        first = np.repeat(np.cumsum(parts - 1) - (parts - 1), parts - 1)  # index of each run's first new point
+        frac = (np.arange(seg.size) - first + 1) / np.repeat(parts, parts - 1)
+        mid = z[seg] + frac * dz[seg]
+        pm, rm, ok = _phase(system, mid)
         if not ok:
-            return ZeroCount(None, rect, s.size, "det Delta vanished or overflowed on the contour")
-        s = np.insert(s, seg + 1, mid)
-        ph = np.insert(ph, seg + 1, pm)
-        rate = np.insert(rate, seg + 1, rm)
+            return ZeroCount(None, rect, z.size, "det Delta vanished or overflowed on the contour")
+        at = seg + 1
+        z, ph, rate = np.insert(z, at, mid), np.insert(ph, at, pm), np.insert(rate, at, rm)
     half = float(np.sum(np.angle(ph[1:] * ph[:-1].conj()))) / math.pi
     count = int(round(half))
     if abs(half - count) > 0.25:  # f is real at both ends: the half-turn count must be an integer
-        return ZeroCount(None, rect, s.size, f"phase over the upper half is {half:.3f} pi, not a multiple of pi")
-    return ZeroCount(count, rect, 2 * s.size - 2,
-                     f"argument principle: {count} roots, {2 * s.size - 2} boundary samples (upper half mirrored)")
+        return ZeroCount(None, rect, z.size, f"phase over the upper half is {half:.3f} pi, not a multiple of pi")
+    return ZeroCount(count, rect, 2 * z.size - 2,
+                     f"argument principle: {count} roots, {2 * z.size - 2} boundary samples (upper half mirrored)")
 
 
 def unstable_root_count(system: DelaySystem, *, sigma: float = 0.0, max_points: int = 20000) -> ZeroCount:
