@@ -209,3 +209,75 @@ def refine_root(
     """
     lam, v, res, ok = refine_roots(system, [lam0], tol=tol, maxiter=maxiter)
     return complex(lam[0]), v[0], float(res[0]), bool(ok[0])
+
+
+def _det_small(system: DelaySystem, lam: np.ndarray, a, mflat, taus):
+    """``det Delta``, its derivative and ``||Delta||_F^2`` for ``n <= 2`` (closed forms, vectorized)."""
+    E = np.exp(-lam[:, None] * taus)
+    S, Sd = E @ mflat, (E * taus) @ mflat
+    if system.n == 1:
+        d = lam - a[0] - S[:, 0]
+        return d, 1.0 + Sd[:, 0], np.abs(d) ** 2
+    d00, d01, d10, d11 = lam - a[0] - S[:, 0], -a[1] - S[:, 1], -a[2] - S[:, 2], lam - a[3] - S[:, 3]
+    f = d00 * d11 - d01 * d10
+    df = (1.0 + Sd[:, 0]) * d11 + d00 * (1.0 + Sd[:, 3]) - Sd[:, 1] * d10 - d01 * Sd[:, 2]
+    fro = np.abs(d00) ** 2 + np.abs(d01) ** 2 + np.abs(d10) ** 2 + np.abs(d11) ** 2
+    return f, df, fro
+
+
+def refine_roots_small(system: DelaySystem, lam0: np.ndarray, *, tol: float = 1e-13, maxiter: int = 30,
+                       real_mask: np.ndarray | None = None, norms=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Newton on ``det Delta`` for ``n <= 2``: ``(lam, residual, converged)`` as :func:`refine_roots`.
+
+    Same stopping rule (step below ``tol * max(1, |lam|)``) and the same
+    :func:`relative_residuals` (``sigma_min`` of the 2x2 in closed form:
+    ``sigma_min = |det| / sigma_max``, ``sigma_max^2 = (F + sqrt(F^2 - 4 |det|^2)) / 2``,
+    ``F = ||Delta||_F^2``), without the bordered systems: the fast path of the small loops.
+
+    Examples
+    --------
+    >>> s = DelaySystem([[0.0]], [([[-1.0]], 1.0)])
+    >>> lam, res, ok = refine_roots_small(s, np.array([-0.3 + 1.3j]))
+    >>> np.round(lam, 6), bool(ok[0]), bool(res[0] < 1e-14)
+    (array([-0.318132+1.337236j]), True, True)
+    """
+    lam0 = np.asarray(lam0, dtype=complex).reshape(-1)
+    if system.n > 2 or not system.delays:
+        raise ValueError("refine_roots_small needs 1 <= n <= 2 and a delay")  # internal misuse only
+    real = np.zeros(lam0.size, bool) if real_mask is None else np.asarray(real_mask, bool)
+    taus = np.asarray(system.delays, dtype=float)
+    mflat = np.asarray(system.matrices).reshape(taus.size, -1)
+    a = system.A0.reshape(-1)
+    lam, active = lam0.copy(), np.ones(lam0.size, bool)
+    ok = np.zeros(lam0.size, bool)
+    with np.errstate(all="ignore"):
+        for _ in range(maxiter):
+            f, df, _ = _det_small(system, lam[active], a, mflat, taus)
+            step = -f / df
+            new = lam[active] + step
+            new = np.where(real[active], new.real + 0j, new)
+            idx = np.flatnonzero(active)
+            bad = ~(np.isfinite(new) & np.isfinite(step))
+            lam[idx[~bad]] = new[~bad]
+            done = ~bad & (np.abs(step) <= tol * np.maximum(1.0, np.abs(new)))
+            ok[idx[done]] = True
+            active[idx[bad | done]] = False
+            if not active.any():
+                break
+        res = _residual_small(system, lam, a, mflat, taus, norms)
+        if not ok.all():  # report the better of the start and the last iterate
+            res0 = _residual_small(system, lam0, a, mflat, taus, norms)
+            back = ~ok & ~(res < res0)
+            lam, res = np.where(back, lam0, lam), np.where(back, res0, res)
+    return lam, res, ok
+
+
+def _residual_small(system, lam, a, mflat, taus, norms) -> np.ndarray:
+    f, _, fro = _det_small(system, lam, a, mflat, taus)
+    af = np.abs(f)
+    if system.n == 1:
+        smin = af
+    else:
+        smax = np.sqrt(0.5 * (fro + np.sqrt(np.maximum(fro * fro - 4.0 * af * af, 0.0))))
+        smin = np.where(smax > 0, af / np.where(smax > 0, smax, 1.0), 0.0)
+    return smin / _scale(system, lam, norms)

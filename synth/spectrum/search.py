@@ -29,7 +29,7 @@ from ..systems import DelaySystem
 from .certificate import count_zeros
 from .degree import DEGREE_OFFSET, DEGREE_SLOPE, RootBounds, degree_for_modulus
 from .eigs import SPARSE_MIN_SIZE, collocation_eigenvalues
-from .newton import refine_roots
+from .newton import refine_roots, refine_roots_small
 
 __all__ = ["Attempt", "attempt", "distinct_roots", "START_SIZE", "START_DEGREE"]
 
@@ -89,7 +89,10 @@ def distinct_roots(system: DelaySystem, cand: np.ndarray, *, tol: float, residua
     *before* de-duplication; otherwise that root would be listed twice once
     the conjugates are appended.  Returns ``(roots, residuals, good)``, sorted.
     """
-    lam, _, res, ok = refine_roots(system, cand, tol=tol, real_mask=cand.imag == 0, norms=norms)
+    if system.n <= 2:  # closed-form determinant Newton (same stopping rule and residual)
+        lam, res, ok = refine_roots_small(system, cand, tol=tol, real_mask=cand.imag == 0, norms=norms)
+    else:
+        lam, _, res, ok = refine_roots(system, cand, tol=tol, real_mask=cand.imag == 0, norms=norms)
     ok = ok & (res <= residual_tol)
     lam = np.where(lam.imag < 0, lam.conj(), lam)
     tiny = np.abs(lam.imag) <= 1e-14 * np.maximum(1.0, np.abs(lam))
