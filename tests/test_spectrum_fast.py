@@ -1,0 +1,100 @@
+"""The fast paths of synth.spectrum (issue 12) against outside oracles.
+
+Lean first degree (the count as safety net), closed-form Newton and residual
+for ``n <= 2``, and the count's complex-point sampling: each checked against
+Lambert W, an SVD, an independent winding count, or a high fixed degree.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.special import lambertw
+
+from synth import ArtificialDelayController, DelayedFeedbackPlant, DelaySystem, delay_closed_loop
+from synth.spectrum import rightmost_roots, spectral_abscissa
+from synth.spectrum.certificate import count_zeros
+from synth.spectrum.newton import refine_roots, refine_roots_small, relative_residuals
+
+
+def _loops() -> list[DelaySystem]:
+    ex34 = delay_closed_loop(DelayedFeedbackPlant.scalar(2.0, 1.0, 0.3565, 0.3565),
+                             ArtificialDelayController.scalar(a_c=-6.9719, b_c=-13.9439, tau_c=0.3565))
+    ex36 = delay_closed_loop(DelayedFeedbackPlant.scalar(2.0, 1.0, 0.3, 0.25),
+                             ArtificialDelayController.scalar(a_c=-5.2229, b_c=-10.4469, tau_c=0.34))
+    fig311 = delay_closed_loop(DelayedFeedbackPlant.scalar(2.0, 1.0, 0.348, 0.724),
+                               ArtificialDelayController.scalar(a_c=-6.590395097443169, b_c=-13.180798841694848,
+                                                                tau_c=0.724))
+    return [ex34, ex36, fig311]
+
+
+def _random(n: int, k: int, seed: int) -> DelaySystem:
+    rng = np.random.default_rng(seed)
+    A0 = rng.standard_normal((n, n)) / np.sqrt(n) - 1.2 * np.eye(n)
+    taus = rng.uniform(0.2, 1.5, k)
+    return DelaySystem(A0, [(rng.standard_normal((n, n)) / np.sqrt(n * k), float(t)) for t in taus])
+
+
+def test_small_newton_hits_lambert_w():
+    # x' = a x + b x(t - tau): roots a + W_k(b tau e^{-a tau}) / tau; starts 2% off
+    for a, b, tau in ((0.0, -1.0, 1.0), (2.0, -2.1, 0.45), (-1.0, -5.0, 0.5)):
+        s = DelaySystem([[a]], [([[b]], tau)])
+        exact = np.array([a + complex(lambertw(b * tau * np.exp(-a * tau), k)) / tau for k in range(0, 6)])
+        lam, res, ok = refine_roots_small(s, exact * (1.02 + 0.01j))
+        assert ok.all() and np.all(res < 1e-13)
+        assert np.max(np.abs(lam - exact) / np.abs(exact)) < 1e-12
+
+
+def test_small_newton_agrees_with_bordered_newton_and_svd():
+    for s in _loops() + [_random(2, k, seed) for k in (1, 2, 3) for seed in range(3)]:
+        r = rightmost_roots(s, count=4, degree=60, certify=False)
+        start = r.roots * (1 + 1e-4)
+        l1, _, _, ok1 = refine_roots(s, start)
+        l2, res2, ok2 = refine_roots_small(s, start)
+        assert ok1.all() and ok2.all()
+        # 1e-9: Fig 3.11's optimum has a near-double pair (-0.004977 +- 5e-5j), conditioned ~ 1/sqrt(eps)
+        assert np.max(np.abs(l1 - l2) / np.maximum(1.0, np.abs(l1))) < 1e-9
+        z = start + 0.3 + 0.7j  # away from roots: the closed-form sigma_min is the SVD's
+        _, res_far, _ = refine_roots_small(s, z, maxiter=0)
+        assert np.allclose(res_far, relative_residuals(s, z), rtol=1e-10, atol=0)
+
+
+def test_small_newton_reports_failure():
+    s = DelaySystem([[0.0]], [([[-1.0]], 1.0)])
+    lam, res, ok = refine_roots_small(s, np.array([-0.3 + 1.3j, 50.0 + 0j]), maxiter=2)
+    assert not ok[1] and res[1] > 1e-3  # two steps from 50: not a root, and not called one
+
+
+@pytest.mark.parametrize("idx", range(3))
+def test_thesis_loops_lean_certified_and_accurate(idx):
+    s = _loops()[idx]
+    r = rightmost_roots(s, count=1)
+    ref = rightmost_roots(s, count=1, degree=120, certify=False).abscissa
+    assert r.certified, r.message
+    assert abs(r.abscissa - ref) <= 1e-10 * abs(ref)
+    # the certified region's roots, counted independently on a fine fixed grid (numpy det, no refinement)
+    lo, hi, h = r.sigma, 25.0, 30.0
+    edge = np.concatenate([np.linspace(hi, hi + 1j * h, 40000), np.linspace(hi + 1j * h, lo + 1j * h, 40000),
+                           np.linspace(lo + 1j * h, lo, 40000)])
+    f = np.linalg.det(np.stack([s.char_matrix(z) for z in edge[::20]]))
+    f = np.concatenate([f, np.linalg.det(s.char_matrix(edge[-1]))[None]])
+    turns = np.sum(np.angle(f[1:] / f[:-1])) / np.pi
+    assert round(turns) == r.zero_count == r.found_in_region
+
+
+@pytest.mark.parametrize("n,k", [(3, 1), (5, 2), (8, 3), (10, 1)])
+def test_random_lean_matches_high_degree(n, k):
+    s = _random(n, k, 10 * n + k)
+    a = spectral_abscissa(s)
+    ref = rightmost_roots(s, count=1, degree=100, certify=False).abscissa
+    assert abs(a - ref) <= 1e-10 * max(abs(ref), 1e-3)
+
+
+def test_count_matches_lambert_w_with_roots_near_edges():
+    # x' = -x(t - 1): pairs at -0.3181 +- 1.3372j, -2.0623 +- 7.5886j, ...; edges 1e-3 from a root
+    s = DelaySystem([[0.0]], [([[-1.0]], 1.0)])
+    exact = np.array([complex(lambertw(-1.0, k)) for k in range(-20, 21)])
+    for sigma, rho in ((-0.3191, 1.3382), (-2.0613, 7.5896), (-2.0633, 7.5876), (-4.0, 40.0)):
+        expected = int(np.sum((exact.real > sigma) & (np.abs(exact.imag) < rho)))
+        zc = count_zeros(s, sigma, 3.0, rho)
+        assert zc.count == expected, (sigma, rho, zc.message)
