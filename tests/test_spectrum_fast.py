@@ -98,3 +98,26 @@ def test_count_matches_lambert_w_with_roots_near_edges():
         expected = int(np.sum((exact.real > sigma) & (np.abs(exact.imag) < rho)))
         zc = count_zeros(s, sigma, 3.0, rho)
         assert zc.count == expected, (sigma, rho, zc.message)
+
+
+def test_phase_rate_is_log_derivative_of_det():
+    # the count's safety margin |f'/f| for n <= 2 (closed forms) and n = 3 (slogdet/solve), by central differences
+    from synth.spectrum.certificate import _phase
+
+    z = np.array([0.3 + 2.0j, -1.0 + 7.5j, 2.0 + 0.1j])
+    for s in _loops() + [_random(1, 2, 1), _random(3, 2, 2)]:
+        _, rate, ok = _phase(s, z)
+        h = 1e-6
+        logdet = [np.log([np.linalg.det(s.char_matrix(x)) for x in w]) for w in (z - h, z + h)]
+        assert ok and np.allclose(rate, np.abs((logdet[1] - logdet[0]) / (2 * h)), rtol=1e-6)
+
+
+def test_fast_path_keeps_the_full_degree():
+    # certify=False has no count behind it: its degree must resolve the whole disk |lam| <= rho(sigma)
+    from synth.spectrum.degree import degree_for_modulus
+
+    for s in _loops() + [_random(4, 2, 3)]:
+        fast = rightmost_roots(s, count=1, certify=False)
+        assert fast.degree >= degree_for_modulus(fast.radius, s.tau_max)
+        lean = rightmost_roots(s, count=1)
+        assert lean.certified and lean.degree <= fast.degree
