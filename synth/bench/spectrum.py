@@ -101,16 +101,22 @@ def peer_rows(repeats: int = 5, quick: bool = False) -> list[dict]:
     ``r = alpha_ref - 0.5`` (it is told where to look: favourable to it) and,
     for the thesis loops, also ``r = -1``.  The reference ``alpha_ref`` is a
     fixed high degree (``3 x`` the default, at least 100) of synth's own
-    collocation with Newton.  Without tdscontrol installed the peer columns
-    are None and the row says so.
+    collocation with Newton.  Each repeat times synth and then the peer
+    (interleaved, so both see the same load); the ratio is of the medians, and
+    ``load`` is the 1-minute load average at the start of the row.  ``floor``
+    is a bare ``numpy.linalg.eigvals`` of the collocation matrix synth used:
+    the part of a call no Python overhead can remove.  Without tdscontrol
+    installed the peer columns are None and the row says so.
     """
     try:
-        import tdscontrol  # noqa: F401
+        import tdscontrol
         from importlib.metadata import version
 
         peer = f"tdscontrol {version('tdscontrol')}"
     except ImportError:
-        peer = None
+        tdscontrol, peer = None, None
+    from ..spectrum.collocation import generator_matrix
+
     cases = dict(peer_loops())
     sizes = ((2, 1), (6, 2), (10, 3)) if quick else tuple((n, k) for n in (2, 4, 6, 8, 10) for k in (1, 2, 3))
     for n, k in sizes:
@@ -118,26 +124,47 @@ def peer_rows(repeats: int = 5, quick: bool = False) -> list[dict]:
     budget = 0.01 if quick else 0.05
     rows = []
     for name, s in cases.items():
+        load = os.getloadavg()[0]
         rr = rightmost_roots(s, count=1)
         ref = rightmost_roots(s, count=1, degree=max(100, 3 * rr.degree), certify=False).abscissa
-        t_syn, a_syn = _per_call(lambda: spectral_abscissa(s), repeats, budget)
-        row = {"case": name, "method": "spectral_abscissa (certified)", "n": s.n, "delays": len(s.delays),
-               "times": t_syn, "certified": rr.certified, "abscissa": a_syn,
-               "rel_err": abs(a_syn - ref) / max(abs(ref), 1e-300), "peer": peer or "tdscontrol not installed"}
-        if peer:
+        M = generator_matrix(s, rr.degree)
+        fns = {"synth": lambda: spectral_abscissa(s), "floor": lambda: np.linalg.eigvals(M)}
+        if tdscontrol is not None:
             T = _tds(s)
-            for label, r in (("r=alpha-0.5", ref - 0.5), ("r=-1", -1.0)):
-                if label == "r=-1" and not name.startswith(("Ex", "Fig")):
-                    continue
-                import tdscontrol
-
-                t_p, z = _per_call(lambda: np.asarray(tdscontrol.roots(T, r)), repeats, budget)
-                a_p = float(np.max(z.real)) if z.size else float("nan")
-                row[f"tds {label} median_s"] = float(np.median(t_p))
-                row[f"tds {label} rel_err"] = abs(a_p - ref) / max(abs(ref), 1e-300)
-                row[f"ratio synth/tds {label}"] = float(np.median(t_syn) / np.median(t_p))
+            fns["tds r=alpha-0.5"] = lambda: np.asarray(tdscontrol.roots(T, ref - 0.5))
+            if name.startswith(("Ex", "Fig")):
+                fns["tds r=-1"] = lambda: np.asarray(tdscontrol.roots(T, -1.0))
+        times, outs = _interleaved(fns, repeats, budget)
+        a_syn = outs["synth"]
+        row = {"case": name, "method": "spectral_abscissa (certified)", "n": s.n, "delays": len(s.delays),
+               "times": times["synth"], "certified": rr.certified, "degree": rr.degree, "abscissa": a_syn,
+               "rel_err": abs(a_syn - ref) / max(abs(ref), 1e-300), "peer": peer or "tdscontrol not installed",
+               "load": load, "floor_median_s": float(np.median(times["floor"]))}
+        for label in [k for k in fns if k.startswith("tds")]:
+            z = outs[label]
+            a_p = float(np.max(z.real)) if z.size else float("nan")
+            row[f"{label} median_s"] = float(np.median(times[label]))
+            row[f"{label} rel_err"] = abs(a_p - ref) / max(abs(ref), 1e-300)
+            row[f"ratio synth/{label}"] = float(np.median(times["synth"]) / np.median(times[label]))
         rows.append(row)
     return rows
+
+
+def _interleaved(fns: dict, repeats: int, budget: float) -> tuple[dict, dict]:
+    """Per-call seconds of each function, the functions taking turns within every repeat."""
+    inner, outs = {}, {}
+    for key, fn in fns.items():
+        t0 = time.perf_counter()
+        outs[key] = fn()
+        inner[key] = max(1, min(200, int(budget / max(time.perf_counter() - t0, 1e-6))))
+    times = {key: [] for key in fns}
+    for _ in range(repeats):
+        for key, fn in fns.items():
+            t0 = time.perf_counter()
+            for _ in range(inner[key]):
+                fn()
+            times[key].append((time.perf_counter() - t0) / inner[key])
+    return times, outs
 
 
 def scaling_rows(repeats: int = 1, quick: bool = False) -> list[dict]:
@@ -272,8 +299,9 @@ def main() -> None:  # pragma: no cover - printing only
     for r in rows:
         if "peer" in r:
             ratios = {k: round(v, 3) for k, v in r.items() if k.startswith("ratio")}
-            print(f"{r['case']:52s} synth {1e3 * float(np.median(r['times'])):8.3f} ms rel.err {r['rel_err']:.1e} "
-                  f"certified={r['certified']} {ratios or r['peer']}")
+            print(f"{r['case']:52s} synth {1e3 * float(np.median(r['times'])):8.3f} ms (eig floor "
+                  f"{1e3 * r['floor_median_s']:.3f}) rel.err {r['rel_err']:.1e} certified={r['certified']} "
+                  f"load {r['load']:.1f} {ratios or r['peer']}")
     rows = [r for r in rows if "peer" not in r]
     print(f"{'case':28s} {'method':24s} {'median [ms]':>11s} {'N':>4s} {'size':>6s}  abscissa      extra")
     for r in rows:

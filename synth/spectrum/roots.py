@@ -10,14 +10,18 @@ exp(-lam tau_k)``, of ``x' = A0 x(t) + sum_k A_k x(t - tau_k)``:
    ``count``-th rightmost estimate minus a margin, or given; moved left of
    the last returned root if needed), which lies in a rectangle and a disk
    ``|lam| <= rho(sigma)`` (:class:`.degree.RootBounds`); the degree is
-   raised until it resolves that disk;
+   raised until it resolves that disk -- with ``certify=True``, only half of
+   it at first (a *lean* degree, :data:`.search.LEAN_FRACTION`): the count of
+   step 4 is the safety net, and an uncertified lean pass escalates to the
+   degree of the whole disk;
 3. Newton refinement of every estimate in the region, upper-half estimates
    folded onto ``Im >= 0`` before de-duplication, exact conjugates;
 4. with ``certify=True`` (the default) an argument-principle count of the
    roots in the rectangle, compared with the number of distinct refined
    roots found there (:mod:`.search` states what ``certified`` means);
 5. when that fails, escalation: a dense ``eig`` instead of Arnoldi (up to
-   size ``DENSE_MAX_SIZE``) or more Arnoldi runs, a 1.5x larger degree (up
+   size ``DENSE_MAX_SIZE``) or more Arnoldi runs, the degree of the whole
+   disk (after a lean pass), a 1.5x larger degree (up
    to ``max_degree``), and a slightly shifted region when a root sat on the
    contour.  The result says what was tried.
 """
