@@ -121,3 +121,17 @@ def test_fast_path_keeps_the_full_degree():
         assert fast.degree >= degree_for_modulus(fast.radius, s.tau_max)
         lean = rightmost_roots(s, count=1)
         assert lean.certified and lean.degree <= fast.degree
+
+
+def test_real_part_bound_holds_and_is_tight():
+    # x' = a x + b x(t - tau), b > 0: the real root x = a + b e^{-x tau} (Lambert W_0) attains the bound
+    from synth.spectrum.degree import root_bounds
+
+    for a, b, tau in ((2.0, 1.0, 0.5), (-1.0, 3.0, 0.2), (0.0, 0.5, 2.0)):
+        s = DelaySystem([[a]], [([[b]], tau)])
+        x = (a + complex(lambertw(b * tau * np.exp(-a * tau), 0)) / tau).real
+        bound = root_bounds(s).real_max(x - 1.0)
+        assert x <= bound <= x + 1e-6 * (1 + abs(x))
+    for s in _loops():  # every root right of sigma lies left of the bound
+        r = rightmost_roots(s, count=8, sigma=-3.0)
+        assert r.certified and np.all(r.roots.real <= root_bounds(s).real_max(-3.0))

@@ -126,7 +126,31 @@ class RootBounds:
         return v if math.isfinite(v) else math.inf
 
     def real_max(self, sigma: float) -> float:
-        return self.mu + self.strength(sigma)
+        """Upper bound of ``Re lam`` over the roots with ``Re lam >= sigma``.
+
+        A root with ``Re lam = x >= sigma`` has ``x <= mu + S(x)``, i.e. ``g(x) = x - mu - S(x) <= 0``
+        with ``g`` increasing: ``x <= x*`` where ``g(x*) = 0``.  ``x*`` is found by Newton from the left
+        (``g`` is concave, so the iterates stay left of ``x*``); the returned point is checked to have
+        ``g >= 0`` (hence is ``>= x*``), else the plain ``mu + S(sigma)`` is returned.
+        """
+        x0 = self.mu + self.strength(sigma)
+        if not math.isfinite(x0) or x0 <= sigma:
+            return x0
+        ak, taus = self.ak.tolist(), self.taus.tolist()
+
+        def g(x: float) -> tuple[float, float]:
+            e = [a * math.exp(min(-x * t, 700.0)) for a, t in zip(ak, taus)]
+            return x - self.mu - sum(e), 1.0 + sum(t * v for t, v in zip(taus, e))
+
+        x = x0
+        for _ in range(30):
+            gx, dg = g(x)
+            step = gx / dg
+            x -= step
+            if abs(step) <= 1e-12 * (1.0 + abs(x)):
+                break
+        ub = x + 1e-9 * (1.0 + abs(x))
+        return min(x0, ub) if math.isfinite(ub) and g(ub)[0] >= 0.0 else x0
 
     def imag_max(self, sigma: float) -> float:
         return self.nu + self.strength(sigma)
@@ -139,8 +163,12 @@ class RootBounds:
         return min(self.a0 + S, math.hypot(re, self.nu + S))
 
 
-def root_bounds(system: DelaySystem) -> RootBounds:
-    """The :class:`RootBounds` of ``system`` (cheap norm bounds, exact ``mu`` up to rounding)."""
+def root_bounds(system: DelaySystem, norms=None) -> RootBounds:
+    """The :class:`RootBounds` of ``system`` (cheap norm bounds, exact ``mu`` up to rounding).
+
+    ``norms``: ``(a0, ak)``, upper bounds of ``||A0||`` and each ``||A_k||`` already computed
+    (:func:`.newton.spectral_norm_bounds`, the same bound as here); computed when omitted.
+    """
     A0 = system.A0
     sym = 0.5 * (A0 + A0.T)
     if system.n <= 2:  # closed form of the largest eigenvalue of a symmetric 1x1 / 2x2
@@ -149,6 +177,8 @@ def root_bounds(system: DelaySystem) -> RootBounds:
     else:
         mu = float(np.linalg.eigvalsh(sym)[-1])
     mu += 1e-12 * (1.0 + abs(mu))
-    ak = np.array([_cheap_norm(A) for A in system.matrices], dtype=float)
-    return RootBounds(_cheap_norm(A0), ak, np.array(system.delays, dtype=float), mu,
-                      _cheap_norm(0.5 * (A0 - A0.T)))
+    if norms is None:
+        a0, ak = _cheap_norm(A0), np.array([_cheap_norm(A) for A in system.matrices], dtype=float)
+    else:
+        a0, ak = float(norms[0]), np.asarray(norms[1], dtype=float)
+    return RootBounds(a0, ak, np.array(system.delays, dtype=float), mu, _cheap_norm(0.5 * (A0 - A0.T)))

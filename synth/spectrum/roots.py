@@ -299,7 +299,7 @@ def rightmost_roots(
         return _ode_result(system, count)
     norms = spectral_norm_bounds(system)
     _check_scale(system, norms)
-    bounds = root_bounds(system)
+    bounds = root_bounds(system, norms)
     base = dict(N=degree or 0, fixed=degree is not None, max_degree=max_degree, method=method, sigma=sigma,
                 margin=margin, tol=tol, residual_tol=residual_tol, certify=certify, max_points=max_points,
                 lean=certify and degree is None)
