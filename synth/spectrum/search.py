@@ -81,7 +81,7 @@ def _dedup(z: np.ndarray, tol: float) -> np.ndarray:
 
 
 def distinct_roots(system: DelaySystem, cand: np.ndarray, *, tol: float, residual_tol: float, norms,
-                   notes: list[str]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                   notes: list[str], small: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Refine upper-half estimates, fold them into ``Im >= 0``, de-duplicate, add conjugates.
 
     A real system has conjugate-symmetric roots, so an estimate that Newton
@@ -89,7 +89,7 @@ def distinct_roots(system: DelaySystem, cand: np.ndarray, *, tol: float, residua
     *before* de-duplication; otherwise that root would be listed twice once
     the conjugates are appended.  Returns ``(roots, residuals, good)``, sorted.
     """
-    if system.n <= 2:  # closed-form determinant Newton (same stopping rule and residual)
+    if small and system.n <= 2:  # closed-form determinant Newton (same stopping rule and residual)
         lam, res, ok = refine_roots_small(system, cand, tol=tol, real_mask=cand.imag == 0, norms=norms)
     else:
         lam, _, res, ok = refine_roots(system, cand, tol=tol, real_mask=cand.imag == 0, norms=norms)
@@ -197,7 +197,8 @@ def attempt(system: DelaySystem, count: int, bounds: RootBounds, norms, *, N, fi
         in_reg = (ev.real >= sig - 0.05 * (1.0 + abs(sig))) & (np.abs(ev) <= 1.1 * rho + 1.0)
         in_reg[: 2 * count + 1] = True
         cand = ev[in_reg & (ev.imag >= 0)]
-        lam, res, ok = distinct_roots(system, cand, tol=tol, residual_tol=residual_tol, norms=norms, notes=notes)
+        lam, res, ok = distinct_roots(system, cand, tol=tol, residual_tol=residual_tol, norms=norms, notes=notes,
+                                      small=certify)  # the fast path keeps the bordered Newton (optimizers)
         out = lam[:count]
         # the counted region must reach strictly left of the last returned (good) root
         if out.size and ok[out.size - 1] and out[-1].real <= sig + 1e-3 * (1.0 + abs(sig)):
