@@ -51,9 +51,12 @@ def test_small_newton_agrees_with_bordered_newton_and_svd():
         start = r.roots * (1 + 1e-4)
         l1, _, _, ok1 = refine_roots(s, start)
         l2, res2, ok2 = refine_roots_small(s, start)
-        assert ok1.all() and ok2.all()
-        # 1e-9: Fig 3.11's optimum has a near-double pair (-0.004977 +- 5e-5j), conditioned ~ 1/sqrt(eps)
-        assert np.max(np.abs(l1 - l2) / np.maximum(1.0, np.abs(l1))) < 1e-9
+        # Fig 3.11's optimum has a near-double pair (-0.004977 +- 5e-5j): det-Newton may stall there
+        # (reported, and the search retries those starts with the bordered Newton); where both
+        # converge they agree to 1e-9 (that pair is conditioned ~ 1/sqrt(eps))
+        assert ok1.all() and ok2.sum() >= ok2.size - 2
+        assert np.max(np.abs(l1 - l2)[ok2] / np.maximum(1.0, np.abs(l1[ok2]))) < 1e-9
+        assert np.all(res2[~ok2] > 0) and rightmost_roots(s, count=4).certified
         z = start + 0.3 + 0.7j  # away from roots: the closed-form sigma_min is the SVD's
         _, res_far, _ = refine_roots_small(s, z, maxiter=0)
         assert np.allclose(res_far, relative_residuals(s, z), rtol=1e-10, atol=0)

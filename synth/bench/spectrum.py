@@ -175,6 +175,7 @@ def scaling_rows(repeats: int = 1, quick: bool = False) -> list[dict]:
     for n in ns:
         for k in ks:
             s = random_system(n, k)
+            load = os.getloadavg()[0]
             t0 = time.perf_counter()
             rr = rightmost_roots(s, count=1)
             first = time.perf_counter() - t0
@@ -182,7 +183,7 @@ def scaling_rows(repeats: int = 1, quick: bool = False) -> list[dict]:
             rows.append({"case": f"scaling n={n}, {k} delays", "method": "rightmost_roots count=1 (certified)",
                          "n": n, "delays": k, "times": times, "degree": rr.degree, "size": n * (rr.degree + 1),
                          "used": rr.method, "certified": rr.certified, "attempts": rr.attempts,
-                         "abscissa": rr.abscissa})
+                         "abscissa": rr.abscissa, "load": load})
     return rows
 
 

@@ -91,6 +91,10 @@ def distinct_roots(system: DelaySystem, cand: np.ndarray, *, tol: float, residua
     """
     if small and system.n <= 2:  # closed-form determinant Newton (same stopping rule and residual)
         lam, res, ok = refine_roots_small(system, cand, tol=tol, real_mask=cand.imag == 0, norms=norms)
+        if not ok.all():  # e.g. a near-double root: the bordered Newton from the same starts
+            bad = np.flatnonzero(~ok)
+            lb, _, rb, okb = refine_roots(system, cand[bad], tol=tol, real_mask=cand[bad].imag == 0, norms=norms)
+            lam[bad], res[bad], ok[bad] = lb, rb, okb
     else:
         lam, _, res, ok = refine_roots(system, cand, tol=tol, real_mask=cand.imag == 0, norms=norms)
     ok = ok & (res <= residual_tol)
