@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...controllers import ArtificialDelayController
+from ...controllers import ArtificialDelayController, StaticGain  # noqa: F401 (StaticGain: doctests)
 from ...errors import InvalidValueError
 from ...systems import DelayedFeedbackPlant
 from ...verify import delay_margin, ray_delay_margin
