@@ -19,6 +19,7 @@ from .base import Status as Status
 from .bfgs import BFGSOptions as BFGSOptions
 from .casadi_sa import CasadiOptions as CasadiOptions
 from .cpp import CPPOptions as CPPOptions
+from .hybrid import HybridOptions as HybridOptions
 from .nelder_mead import NelderMeadOptions as NelderMeadOptions
 from .registry import DEFAULT_METHOD as DEFAULT_METHOD
 from .registry import METHODS as METHODS
@@ -28,7 +29,7 @@ from .registry import stabilize as stabilize
 
 __all__ = [
     "MINIMIZE", "History", "StabilizationResult", "Status", "BFGSOptions", "CPPOptions", "CasadiOptions",
-    "NelderMeadOptions", "Backend", "stabilize", "optimize", "METHODS", "DEFAULT_METHOD", "lmi_max_delay",
+    "NelderMeadOptions", "HybridOptions", "Backend", "stabilize", "optimize", "METHODS", "DEFAULT_METHOD", "lmi_max_delay",
     "LMIDelayResult",
 ]
 

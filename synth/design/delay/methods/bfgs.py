@@ -50,6 +50,10 @@ class BFGSOptions:
         Gradient-sampling iterations.
     count : int
         Roots computed per evaluation.
+    stall_window, stall_tol : int, float
+        Stop a BFGS phase (``converged``) when the abscissa fell by less than
+        ``stall_tol (1 + |alpha|)`` over the last ``stall_window`` iterations
+        (``stall_window = 0``: never; the slow tail of BFGS on a kink).
     degree : int or None
         Collocation degree of the inner (uncertified) root computations;
         None lets :func:`synth.rightmost_roots` choose (slower).
@@ -65,6 +69,8 @@ class BFGSOptions:
     min_radius: float = 1e-7
     gs_iter: int = 40
     count: int = 6
+    stall_window: int = 0
+    stall_tol: float = 1e-3
     degree: int | None = INNER_DEGREE
 
     def __post_init__(self) -> None:
@@ -73,6 +79,8 @@ class BFGSOptions:
         for name in ("maxiter", "max_ls", "gs_iter", "count"):
             if int(getattr(self, name)) < 1:
                 raise InvalidValueError(f"BFGSOptions.{name} must be a positive integer, got {getattr(self, name)}")
+        if int(self.stall_window) < 0 or not self.stall_tol >= 0:
+            raise InvalidValueError("BFGSOptions needs stall_window >= 0 and stall_tol >= 0")
         if not (0 < self.min_radius <= self.radius):
             raise InvalidValueError("BFGSOptions needs 0 < min_radius <= radius")
 
@@ -117,9 +125,13 @@ def _bfgs_phase(f, x, ev, options, stop, rec, budget):
     H = np.eye(nq)
     status = Status.max_iterations
     it = 0
+    seen = [ev.abscissa]
+    w = int(options.stall_window)
     while it < budget:
         if stop(ev.abscissa):
             return x, ev, it, Status.target_reached
+        if w and len(seen) > w and seen[-w - 1] - seen[-1] < options.stall_tol * (1.0 + abs(seen[-1])):
+            return x, ev, it, Status.converged  # slow tail on a kink: hand over (or stop)
         g = ev.gradient
         if not np.all(np.isfinite(g)):
             return x, ev, it, Status.stalled  # multiple root: nonsmooth, hand over to sampling
@@ -145,6 +157,7 @@ def _bfgs_phase(f, x, ev, options, stop, rec, budget):
                 H = V @ H @ V.T + rho * np.outer(s, s)
         x, ev = x + s, ev_new
         rec.add(x, ev)
+        seen.append(ev.abscissa)
     return x, ev, it, status
 
 

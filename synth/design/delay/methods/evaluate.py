@@ -22,7 +22,7 @@ from ....systems import DelayedFeedbackPlant, DelaySystem
 from .base import Parameterization
 
 __all__ = ["INNER_DEGREE", "AbscissaEval", "abscissa_and_gradient", "root_sensitivities", "distinct_upper",
-           "trusted_roots", "failed_eval", "RESIDUAL_TOL"]
+           "trusted_roots", "failed_eval", "RESIDUAL_TOL", "free_derivatives"]
 
 #: Collocation degree of the optimizers' inner (uncertified) root computations.
 INNER_DEGREE = 24
@@ -103,6 +103,29 @@ def trusted_roots(rr: Any, residual_tol: float = RESIDUAL_TOL) -> tuple[np.ndarr
     return roots[good], True
 
 
+_JACOBIANS: list = []  # [(plant, par, derivs)]: the loop is affine in q, so d/dq_j does not depend on q
+
+
+def free_derivatives(plant: DelayedFeedbackPlant, par: Parameterization) -> list:
+    """``d(closed loop)/d q_j`` for the free parameters (constant: the loop is affine; cached per pair).
+
+    Examples
+    --------
+    >>> from synth import DelayedFeedbackPlant, StaticGain
+    >>> p = DelayedFeedbackPlant.scalar(1.0, 2.0, 0.5)
+    >>> par = Parameterization.build(StaticGain([[-1.0]]), None)
+    >>> free_derivatives(p, par)[0].matrices[0].tolist()
+    [[2.0]]
+    """
+    for pl, pa, d in _JACOBIANS:
+        if pl is plant and pa is par:
+            return d
+    derivs = [d for d, f in zip(delay_closed_loop_jacobian(plant, par.controller0), par.mask) if f]
+    _JACOBIANS.insert(0, (plant, par, derivs))
+    del _JACOBIANS[4:]
+    return derivs
+
+
 def abscissa_and_gradient(
     plant: DelayedFeedbackPlant,
     par: Parameterization,
@@ -139,7 +162,7 @@ def abscissa_and_gradient(
     g = np.full(q.size, np.nan)
     if gradient:
         lam = up[0] if up.size else roots[0]
-        derivs = [d for d, f in zip(delay_closed_loop_jacobian(plant, ctrl), par.mask) if f]
+        derivs = free_derivatives(plant, par)
         try:
             g = root_sensitivities(system, complex(lam), derivs).real
         except InvalidValueError:  # not a root to the sensitivity's residual tolerance: no gradient here

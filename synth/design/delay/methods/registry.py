@@ -11,6 +11,7 @@ name            options                      what it does
 ``casadi``      :class:`CasadiOptions`       epigraph NLP over tracked roots, IPOPT, trust region
 ``bfgs``        :class:`BFGSOptions`         BFGS + weak Wolfe, then gradient sampling
 ``cpp``         :class:`CPPOptions`          continuous pole placement (thesis Algorithm 3.1)
+``hybrid``      :class:`HybridOptions`       Nelder-Mead (<= 2 free parameters) or BFGS + sampling
 =============== ============================ ==========================================
 
 :func:`optimize` runs a back-end (no certificate: for inner loops such as the
@@ -35,6 +36,7 @@ from .base import MINIMIZE, MethodOutput, Parameterization, StabilizationResult,
 from .bfgs import BFGSOptions, run_bfgs
 from .casadi_sa import CasadiOptions, run_casadi
 from .cpp import CPPOptions, run_cpp
+from .hybrid import HybridOptions, run_hybrid
 from .nelder_mead import NelderMeadOptions, run_nelder_mead
 
 __all__ = ["Backend", "METHODS", "DEFAULT_METHOD", "optimize", "finish", "stabilize", "resolve_options"]
@@ -57,6 +59,8 @@ METHODS: dict[str, Backend] = {
     "casadi": Backend("casadi", CasadiOptions, run_casadi, "epigraph NLP over tracked roots (CasADi/IPOPT), trust region"),
     "bfgs": Backend("bfgs", BFGSOptions, run_bfgs, "BFGS with weak Wolfe line search, then gradient sampling"),
     "cpp": Backend("cpp", CPPOptions, run_cpp, "continuous pole placement (thesis Algorithm 3.1)"),
+    "hybrid": Backend("hybrid", HybridOptions, run_hybrid,
+                      "Nelder-Mead for <= 2 free parameters, else BFGS + gradient sampling (degree-12 inner roots)"),
 }
 
 #: The default back-end, by measurement (``python -m synth.bench.ch3_methods --repeats 1`` and
