@@ -13,7 +13,7 @@ import pytest
 
 from synth import DelayedFeedbackPlant, StaticGain
 from synth.controllers import ArtificialDelayController, DynamicController, delay_closed_loop, delay_closed_loop_jacobian
-from synth.design.delay.methods import METHODS, BFGSOptions, HybridOptions, stabilize
+from synth.design.delay.methods import PENDING, BFGSOptions, HybridOptions, stabilize
 from synth.design.delay.methods.base import Parameterization
 from synth.design.delay.methods.bfgs import run_bfgs
 from synth.design.delay.methods.evaluate import free_derivatives
@@ -22,7 +22,7 @@ from synth.spectrum import rightmost_roots
 
 
 def test_hybrid_is_registered():
-    assert METHODS["hybrid"].options is HybridOptions
+    assert PENDING["hybrid"].options is HybridOptions
 
 
 def test_hybrid_one_parameter_uses_nelder_mead_and_reaches_lambert_optimum():

@@ -51,7 +51,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..controllers import ArtificialDelayController, DynamicController, StaticGain, delay_closed_loop
-from ..design.delay.methods import DEFAULT_METHOD, METHODS, MINIMIZE, stabilize
+from ..design.delay.methods import DEFAULT_METHOD, METHODS, MINIMIZE, PENDING, stabilize
 from ..spectrum import rightmost_roots
 from ..systems import DelayedFeedbackPlant, DelaySystem
 from ..verify.certify import certify_delay_loop
@@ -162,7 +162,7 @@ def to_tdcpy(plant: DelayedFeedbackPlant, c, free) -> tuple[int, np.ndarray, np.
     --------
     >>> p = DelayedFeedbackPlant.scalar(2.0, 1.0, 0.3, 0.2)
     >>> order, K0, hK, mask = to_tdcpy(p, ArtificialDelayController.scalar(-1.0, -2.0, 0.4), None)
-    >>> order, K0.shape, hK.tolist(), K0[0, 0, 1], K0[0, 1, 0], int(mask.sum())
+    >>> order, K0.shape, hK.tolist(), float(K0[0, 0, 1]), float(K0[0, 1, 0]), int(mask.sum())
     (1, (2, 2, 2), [0.0, 0.4], -1.0, -2.0, 2)
     """
     names = set(c.parameter_names if free is None else free)
@@ -272,19 +272,27 @@ def _peer_row(pr: Problem, repeats: int) -> dict:
             "tdcpy_own_abscissa": fun, "structure_kept": kept, "start_tdcpy": start}
 
 
+def _goal(method: str, absc: dict, med: dict, peer: dict) -> dict:
+    """Issue 12's goal for one back-end: not worse than tdcpy (1e-6 relative) in <= half its time."""
+    tp = float(np.median(peer["times"]))
+    a = absc[method]
+    not_worse = bool(a <= peer["abscissa"] + 1e-6 * max(1.0, abs(a)))
+    return {f"ratio_{method}": med[method] / tp, f"goal_{method}": bool(not_worse and med[method] <= 0.5 * tp)}
+
+
 def _summary(pr: Problem, synth_rows: list[dict], peer: dict | None, start_synth: float) -> dict:
     med = {r["method"]: float(np.median(r["times"])) for r in synth_rows}
     absc = {r["method"]: r["abscissa"] for r in synth_rows}
-    d = absc[DEFAULT_METHOD]
     best = min(absc, key=lambda k: (absc[k], med[k]))
     row = {"case": pr.name, "method": f"summary (default {DEFAULT_METHOD})", "start_synth": start_synth,
-           "abscissa": d, "best_synth_method": best, "best_synth_abscissa": absc[best], "note": pr.note}
+           "abscissa": absc[DEFAULT_METHOD], "best_synth_method": best, "best_synth_abscissa": absc[best],
+           "note": pr.note}
     if peer is not None:
-        tp = float(np.median(peer["times"]))
         row |= {"start_tdcpy": peer["start_tdcpy"], "start_diff": abs(start_synth - peer["start_tdcpy"]),
-                "tdcpy_abscissa": peer["abscissa"], "time_ratio_default_over_tdcpy": med[DEFAULT_METHOD] / tp,
-                "default_not_worse": bool(d <= peer["abscissa"] + 1e-6 * max(1.0, abs(d))),
-                "goal_met": bool(d <= peer["abscissa"] + 1e-6 * max(1.0, abs(d)) and med[DEFAULT_METHOD] <= 0.5 * tp)}
+                "tdcpy_abscissa": peer["abscissa"], "tdcpy_s": float(np.median(peer["times"]))}
+        for m in dict.fromkeys((DEFAULT_METHOD, "hybrid")):
+            if m in absc:
+                row |= _goal(m, absc, med, peer)
     return row
 
 
@@ -323,29 +331,36 @@ def tdcpy_only():
     ]
 
 
-def run(repeats: int = 1, quick: bool = False, methods: tuple | None = None) -> list[dict]:
+def run(repeats: int = 1, quick: bool = False, methods: tuple | None = None, peers: bool = True,
+        only: tuple | None = None) -> list[dict]:
     """Rows per problem: one per synth back-end, one for tdcpy, one summary (side by side).
+
+    ``methods``: synth back-ends (default: all, :data:`PENDING` ones included);
+    ``peers=False`` skips tdcpy; ``only``: problem names.
 
     Examples
     --------
-    >>> rows = run(repeats=1, quick=True, methods=("nelder-mead",))
-    >>> sum(r["method"].startswith("summary") for r in rows)
-    2
+    >>> rows = run(quick=True, methods=("nelder-mead",), peers=False, only=("static a=1 b=2 tau=0.5",))
+    >>> [r["method"] for r in rows], round(rows[0]["abscissa"], 4)
+    (['nelder-mead', 'tdcpy', 'summary (default nelder-mead)'], -1.0)
     """
-    version = _tdcpy_available()
-    methods = tuple(METHODS) if methods is None else tuple(methods)
+    version = _tdcpy_available() if peers else None
+    methods = tuple(METHODS) + tuple(PENDING) if methods is None else tuple(methods)
     if DEFAULT_METHOD not in methods:
         methods = (DEFAULT_METHOD,) + methods
     rows: list[dict] = []
     for pr in problems(quick):
+        if only is not None and pr.name not in only:
+            continue
         start = rightmost_roots(delay_closed_loop(pr.plant, pr.controller0), count=1, certify=False).abscissa
         srows = _synth_rows(pr, methods, repeats)
         peer = _peer_row(pr, repeats) if version else None
         rows += [{"case": pr.name} | r for r in srows]
-        rows.append({"case": pr.name, "method": "tdcpy", "note": "tdcpy not installed"} if peer is None
+        rows.append({"case": pr.name, "method": "tdcpy", "note": "tdcpy not installed" if peers else "skipped"}
+                    if peer is None
                     else {"case": pr.name, "tdcpy_version": version} | peer)
         rows.append(_summary(pr, srows, peer, float(start)))
-    if version and not quick:
+    if version and not quick and only is None:
         rows += _tdcpy_only_rows(repeats)
     return rows
 
@@ -359,8 +374,9 @@ def table(rows: list[dict]) -> str:
         if r["method"].startswith("summary"):
             extra = (f"start {r['start_synth']:.6f}/{r.get('start_tdcpy', float('nan')):.6f} "
                      f"best {r['best_synth_method']} {r['best_synth_abscissa']:.6f} "
-                     f"tdcpy {r.get('tdcpy_abscissa', float('nan')):.6f} "
-                     f"ratio {r.get('time_ratio_default_over_tdcpy', float('nan')):.3f} goal {r.get('goal_met')}")
+                     f"tdcpy {r.get('tdcpy_abscissa', float('nan')):.6f} " + " ".join(
+                         f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {v}"
+                         for k, v in r.items() if k.startswith(("ratio_", "goal_"))))
         elif r["method"] == "tdcpy" and "entry" in r:
             extra = f"{r['entry']}, own {r['tdcpy_own_abscissa']:.6f}, structure kept {r.get('structure_kept')}"
         out.append(f"{r['case'][:46]:46s} {r['method'][:26]:26s} {med:9.3f} {r.get('abscissa', float('nan')):12.6f} "

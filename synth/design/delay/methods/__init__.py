@@ -23,13 +23,15 @@ from .hybrid import HybridOptions as HybridOptions
 from .nelder_mead import NelderMeadOptions as NelderMeadOptions
 from .registry import DEFAULT_METHOD as DEFAULT_METHOD
 from .registry import METHODS as METHODS
+from .registry import PENDING as PENDING
 from .registry import Backend as Backend
 from .registry import optimize as optimize
 from .registry import stabilize as stabilize
 
 __all__ = [
     "MINIMIZE", "History", "StabilizationResult", "Status", "BFGSOptions", "CPPOptions", "CasadiOptions",
-    "NelderMeadOptions", "HybridOptions", "Backend", "stabilize", "optimize", "METHODS", "DEFAULT_METHOD", "lmi_max_delay",
+    "NelderMeadOptions", "HybridOptions", "Backend", "stabilize", "optimize", "METHODS", "PENDING", "DEFAULT_METHOD",
+    "lmi_max_delay",
     "LMIDelayResult",
 ]
 

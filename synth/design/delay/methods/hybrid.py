@@ -51,8 +51,8 @@ class HybridOptions:
     spread : float
     nelder_mead : NelderMeadOptions
     bfgs : BFGSOptions
-        Options of the BFGS phase (degree-12 inner roots, 4 roots, 5 sampling steps,
-        stop a phase after 10 iterations gaining < 1e-3 relative).
+        Options of the BFGS phase (degree-12 inner roots, 4 roots, 60 iterations,
+        2 sampling steps, a phase ends after 8 iterations gaining < 2e-3 relative).
     polish_bfgs : BFGSOptions
         Options of the short BFGS polish after Nelder-Mead.
     """
@@ -63,7 +63,7 @@ class HybridOptions:
     spread: float = 0.3
     nelder_mead: NelderMeadOptions = dataclasses.field(default_factory=NelderMeadOptions)
     bfgs: BFGSOptions = dataclasses.field(default_factory=lambda: BFGSOptions(
-        degree=12, count=4, gs_iter=5, stall_window=10, stall_tol=1e-3))
+        degree=12, count=4, maxiter=60, gs_iter=2, stall_window=8, stall_tol=2e-3))
     polish_bfgs: BFGSOptions = dataclasses.field(
         default_factory=lambda: BFGSOptions(degree=12, maxiter=20, gs_iter=5))
 

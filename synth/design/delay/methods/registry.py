@@ -39,7 +39,7 @@ from .cpp import CPPOptions, run_cpp
 from .hybrid import HybridOptions, run_hybrid
 from .nelder_mead import NelderMeadOptions, run_nelder_mead
 
-__all__ = ["Backend", "METHODS", "DEFAULT_METHOD", "optimize", "finish", "stabilize", "resolve_options"]
+__all__ = ["Backend", "METHODS", "PENDING", "DEFAULT_METHOD", "optimize", "finish", "stabilize", "resolve_options"]
 
 
 @dataclass(frozen=True)
@@ -59,6 +59,12 @@ METHODS: dict[str, Backend] = {
     "casadi": Backend("casadi", CasadiOptions, run_casadi, "epigraph NLP over tracked roots (CasADi/IPOPT), trust region"),
     "bfgs": Backend("bfgs", BFGSOptions, run_bfgs, "BFGS with weak Wolfe line search, then gradient sampling"),
     "cpp": Backend("cpp", CPPOptions, run_cpp, "continuous pole placement (thesis Algorithm 3.1)"),
+}
+
+#: Back-ends :func:`stabilize` / :func:`optimize` accept that the problem-file options
+#: (``synth.problems.options.DELAY_METHODS``) do not declare yet; each moves into
+#: :data:`METHODS` once declared there.
+PENDING: dict[str, Backend] = {
     "hybrid": Backend("hybrid", HybridOptions, run_hybrid,
                       "Nelder-Mead for <= 2 free parameters, else BFGS + gradient sampling (degree-12 inner roots)"),
 }
@@ -76,9 +82,10 @@ DEFAULT_METHOD = "nelder-mead"
 
 def resolve_options(method: Any, options: Any) -> tuple[Backend, Any]:
     """The registry entry of ``method`` and its options object (from None, a dict or an instance)."""
-    if not isinstance(method, str) or method not in METHODS:
-        raise InvalidValueError(f"method must be one of {tuple(METHODS)}, got {method!r}")
-    be = METHODS[method]
+    table = METHODS | PENDING
+    if not isinstance(method, str) or method not in table:
+        raise InvalidValueError(f"method must be one of {tuple(table)}, got {method!r}")
+    be = table[method]
     if options is None:
         return be, be.options()
     if isinstance(options, dict):
