@@ -1,4 +1,4 @@
-"""Benchmark of the chapter-3 stabilization back-ends (CasADi/IPOPT, CPP, BFGS).
+"""Benchmark of the chapter-3 stabilization back-ends (every registered one, pending ones included).
 
 Same problems, same start, both modes (stabilize: stop at verified abscissa
 ``< 0``; minimize: smallest abscissa):
@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from ..controllers import ArtificialDelayController, StaticGain
-from ..design.delay.methods import MINIMIZE, METHODS, stabilize
+from ..design.delay.methods import MINIMIZE, METHODS, PENDING, stabilize
 from ..systems import DelayedFeedbackPlant
 
 __all__ = ["cases", "run", "table"]
@@ -54,12 +54,12 @@ def run(repeats: int = 3, quick: bool = False) -> list[dict]:
     Examples
     --------
     >>> rows = run(repeats=1, quick=True)
-    >>> sorted({r["method"] for r in rows}) == sorted(METHODS)
+    >>> sorted({r["method"] for r in rows}) == sorted([*METHODS, *PENDING])
     True
     """
     rows = []
     for name, plant, c0 in cases(quick):
-        for method in METHODS:
+        for method in (*METHODS, *PENDING):
             for mode in ("stabilize", "minimize"):
                 if quick and mode == "minimize":
                     continue
