@@ -257,13 +257,22 @@ def _synth_rows(pr: Problem, methods, repeats: int) -> list[dict]:
     return rows
 
 
-def _peer_row(pr: Problem, repeats: int) -> dict:
+def _peer_failed(exc: Exception) -> dict:
+    """A tdcpy run that raised: recorded, not fatal (the other rows still run)."""
+    return {"method": "tdcpy", "abscissa": float("nan"), "certificate": "-",
+            "note": f"tdcpy raised {type(exc).__name__}: {str(exc)[:80]}"}
+
+
+def _peer_row(pr: Problem, repeats: int) -> dict | None:
     order, K0, hK, mask = to_tdcpy(pr.plant, pr.controller0, pr.free)
     dd = _ddae(pr.plant)
     times = []
-    for _ in range(repeats):
-        K, fun, sec, entry = _tdcpy_design(dd, order, K0, hK, mask)
-        times.append(sec)
+    try:
+        for _ in range(repeats):
+            K, fun, sec, entry = _tdcpy_design(dd, order, K0, hK, mask)
+            times.append(sec)
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError, AssertionError) as exc:
+        return _peer_failed(exc)
     ctrl = from_tdcpy(pr.controller0, K)
     kept = bool(np.allclose(K[~mask], K0[~mask]))  # fixed entries untouched (structure kept)
     absc, status = _cert_row(delay_closed_loop(pr.plant, ctrl))
@@ -287,7 +296,7 @@ def _summary(pr: Problem, synth_rows: list[dict], peer: dict | None, start_synth
     row = {"case": pr.name, "method": f"summary (default {DEFAULT_METHOD})", "start_synth": start_synth,
            "abscissa": absc[DEFAULT_METHOD], "best_synth_method": best, "best_synth_abscissa": absc[best],
            "note": pr.note}
-    if peer is not None:
+    if peer is not None and "times" in peer:
         row |= {"start_tdcpy": peer["start_tdcpy"], "start_diff": abs(start_synth - peer["start_tdcpy"]),
                 "tdcpy_abscissa": peer["abscissa"], "tdcpy_s": float(np.median(peer["times"]))}
         for m in dict.fromkeys((DEFAULT_METHOD, "hybrid")):
@@ -302,9 +311,13 @@ def _tdcpy_only_rows(repeats: int) -> list[dict]:
     for name, system_of, dd, K0, hK, order in tdcpy_only():
         mask = np.ones(K0.shape, dtype=bool)
         times = []
-        for _ in range(repeats):
-            K, fun, sec, entry = _tdcpy_design(dd, order, K0, hK, mask)
-            times.append(sec)
+        try:
+            for _ in range(repeats):
+                K, fun, sec, entry = _tdcpy_design(dd, order, K0, hK, mask)
+                times.append(sec)
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError, AssertionError) as exc:
+            rows.append({"case": name} | _peer_failed(exc))
+            continue
         absc, status = _cert_row(system_of(K))
         rows.append({"case": name, "method": "tdcpy", "entry": entry, "times": times, "abscissa": absc,
                      "certificate": status, "tdcpy_own_abscissa": fun,
@@ -332,11 +345,11 @@ def tdcpy_only():
 
 
 def run(repeats: int = 1, quick: bool = False, methods: tuple | None = None, peers: bool = True,
-        only: tuple | None = None) -> list[dict]:
+        only: tuple | None = None, echo=None) -> list[dict]:
     """Rows per problem: one per synth back-end, one for tdcpy, one summary (side by side).
 
     ``methods``: synth back-ends (default: all, :data:`PENDING` ones included);
-    ``peers=False`` skips tdcpy; ``only``: problem names.
+    ``peers=False`` skips tdcpy; ``only``: problem names; ``echo(rows)`` after each problem.
 
     Examples
     --------
@@ -360,6 +373,8 @@ def run(repeats: int = 1, quick: bool = False, methods: tuple | None = None, pee
                     if peer is None
                     else {"case": pr.name, "tdcpy_version": version} | peer)
         rows.append(_summary(pr, srows, peer, float(start)))
+        if echo is not None:
+            echo(rows[-len(srows) - 2:])
     if version and not quick and only is None:
         rows += _tdcpy_only_rows(repeats)
     return rows
@@ -379,6 +394,8 @@ def table(rows: list[dict]) -> str:
                          for k, v in r.items() if k.startswith(("ratio_", "goal_"))))
         elif r["method"] == "tdcpy" and "entry" in r:
             extra = f"{r['entry']}, own {r['tdcpy_own_abscissa']:.6f}, structure kept {r.get('structure_kept')}"
+        else:
+            extra = r.get("note", "") if r["method"] == "tdcpy" else ""
         out.append(f"{r['case'][:46]:46s} {r['method'][:26]:26s} {med:9.3f} {r.get('abscissa', float('nan')):12.6f} "
                    f"{r.get('certificate', '-'):>9s}  {extra}")
     return "\n".join(out)
@@ -392,4 +409,6 @@ if __name__ == "__main__":  # pragma: no cover
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--methods", nargs="*", default=None)
     args = ap.parse_args()
-    print(table(run(repeats=args.repeats, quick=args.quick, methods=args.methods)))
+    rows = run(repeats=args.repeats, quick=args.quick, methods=args.methods,
+               echo=lambda rs: print(table(rs), flush=True))
+    print(table([r for r in rows if "case" in r and r["method"] == "tdcpy" and r["case"].endswith(("shipped, start 0.01",))]))
