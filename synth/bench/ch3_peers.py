@@ -281,18 +281,20 @@ def _peer_row(pr: Problem, repeats: int) -> dict | None:
             "tdcpy_own_abscissa": fun, "structure_kept": kept, "start_tdcpy": start}
 
 
-def _goal(method: str, absc: dict, med: dict, peer: dict) -> dict:
-    """Issue 12's goal for one back-end: not worse than tdcpy (1e-6 relative) in <= half its time."""
+def _goal(method: str, absc: dict, med: dict, peer: dict, certs: dict) -> dict:
+    """Issue 12's goal for one back-end: certified, not worse than tdcpy (1e-6 relative), <= half its time."""
     tp = float(np.median(peer["times"]))
     a = absc[method]
-    not_worse = bool(a <= peer["abscissa"] + 1e-6 * max(1.0, abs(a)))
+    not_worse = certs[method] == "certified" and bool(a <= peer["abscissa"] + 1e-6 * max(1.0, abs(a)))
     return {f"ratio_{method}": med[method] / tp, f"goal_{method}": bool(not_worse and med[method] <= 0.5 * tp)}
 
 
 def _summary(pr: Problem, synth_rows: list[dict], peer: dict | None, start_synth: float) -> dict:
     med = {r["method"]: float(np.median(r["times"])) for r in synth_rows}
     absc = {r["method"]: r["abscissa"] for r in synth_rows}
-    best = min(absc, key=lambda k: (absc[k], med[k]))
+    certs = {r["method"]: r["certificate"] for r in synth_rows}
+    ok = [k for k in absc if certs[k] == "certified"] or list(absc)
+    best = min(ok, key=lambda k: (absc[k], med[k]))  # best *certified* back-end
     row = {"case": pr.name, "method": f"summary (default {DEFAULT_METHOD})", "start_synth": start_synth,
            "abscissa": absc[DEFAULT_METHOD], "best_synth_method": best, "best_synth_abscissa": absc[best],
            "note": pr.note}
@@ -301,7 +303,7 @@ def _summary(pr: Problem, synth_rows: list[dict], peer: dict | None, start_synth
                 "tdcpy_abscissa": peer["abscissa"], "tdcpy_s": float(np.median(peer["times"]))}
         for m in dict.fromkeys((DEFAULT_METHOD, "hybrid")):
             if m in absc:
-                row |= _goal(m, absc, med, peer)
+                row |= _goal(m, absc, med, peer, certs)
     return row
 
 
