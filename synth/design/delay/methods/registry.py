@@ -11,6 +11,7 @@ name            options                      what it does
 ``casadi``      :class:`CasadiOptions`       epigraph NLP over tracked roots, IPOPT, trust region
 ``bfgs``        :class:`BFGSOptions`         BFGS + weak Wolfe, then gradient sampling
 ``cpp``         :class:`CPPOptions`          continuous pole placement (thesis Algorithm 3.1)
+``hybrid``      :class:`HybridOptions`       Nelder-Mead (<= 2 free parameters) or BFGS + sampling
 =============== ============================ ==========================================
 
 :func:`optimize` runs a back-end (no certificate: for inner loops such as the
@@ -35,9 +36,10 @@ from .base import MINIMIZE, MethodOutput, Parameterization, StabilizationResult,
 from .bfgs import BFGSOptions, run_bfgs
 from .casadi_sa import CasadiOptions, run_casadi
 from .cpp import CPPOptions, run_cpp
+from .hybrid import HybridOptions, run_hybrid
 from .nelder_mead import NelderMeadOptions, run_nelder_mead
 
-__all__ = ["Backend", "METHODS", "DEFAULT_METHOD", "optimize", "finish", "stabilize", "resolve_options"]
+__all__ = ["Backend", "METHODS", "PENDING", "DEFAULT_METHOD", "optimize", "finish", "stabilize", "resolve_options"]
 
 
 @dataclass(frozen=True)
@@ -59,6 +61,14 @@ METHODS: dict[str, Backend] = {
     "cpp": Backend("cpp", CPPOptions, run_cpp, "continuous pole placement (thesis Algorithm 3.1)"),
 }
 
+#: Back-ends :func:`stabilize` / :func:`optimize` accept that the problem-file options
+#: (``synth.problems.options.DELAY_METHODS``) do not declare yet; each moves into
+#: :data:`METHODS` once declared there.
+PENDING: dict[str, Backend] = {
+    "hybrid": Backend("hybrid", HybridOptions, run_hybrid,
+                      "Nelder-Mead for <= 2 free parameters, else BFGS + gradient sampling (degree-12 inner roots)"),
+}
+
 #: The default back-end, by measurement (``python -m synth.bench.ch3_methods --repeats 1`` and
 #: ``python -m synth.bench.ch3 --quick``, side by side in one run on a shared 2-core machine, so
 #: times are noisy): in minimize mode Nelder-Mead reached the same certified abscissa as CasADi
@@ -72,9 +82,10 @@ DEFAULT_METHOD = "nelder-mead"
 
 def resolve_options(method: Any, options: Any) -> tuple[Backend, Any]:
     """The registry entry of ``method`` and its options object (from None, a dict or an instance)."""
-    if not isinstance(method, str) or method not in METHODS:
-        raise InvalidValueError(f"method must be one of {tuple(METHODS)}, got {method!r}")
-    be = METHODS[method]
+    table = METHODS | PENDING
+    if not isinstance(method, str) or method not in table:
+        raise InvalidValueError(f"method must be one of {tuple(table)}, got {method!r}")
+    be = table[method]
     if options is None:
         return be, be.options()
     if isinstance(options, dict):
