@@ -238,10 +238,12 @@ def _sweep_from_items(sweeps, name: str, grid: dict | None, executor, progress: 
 
 def _cmd_bench(args, command: str) -> int:
     from .bench.runner import run_benchmarks, write_bench
+    from .executors import blas_threads
 
     repeats = args.repeats if args.repeats is not None else (1 if args.quick else 5)
-    report = run_benchmarks(repeats=repeats, quick=args.quick, only=args.only,
-                            echo=lambda s: print(s, file=sys.stderr, flush=True))
+    with blas_threads(1):  # both tools measured on one BLAS thread (default threads oversubscribe 2 cores)
+        report = run_benchmarks(repeats=repeats, quick=args.quick, only=args.only,
+                                echo=lambda s: print(s, file=sys.stderr, flush=True))
     md, js = write_bench(report, args.out, command=command)
     print(f"wrote {md} and {js} ({len(report.pieces)} piece(s) ok, {len(report.errors)} failed)")
     if report.errors:

@@ -21,8 +21,10 @@ from synth.errors import InvalidValueError
 from synth.spectrum import rightmost_roots
 
 
-def test_hybrid_is_registered():
-    assert PENDING["hybrid"].options is HybridOptions
+def test_hybrid_is_registered_and_the_default():
+    from synth.design.delay.methods import DEFAULT_METHOD, METHODS
+
+    assert METHODS["hybrid"].options is HybridOptions and DEFAULT_METHOD == "hybrid" and not PENDING
 
 
 def test_hybrid_one_parameter_uses_nelder_mead_and_reaches_lambert_optimum():

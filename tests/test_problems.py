@@ -235,7 +235,7 @@ def _delay_file(tmp_path, synthesis: str, thesis: str = "", plant: str = "a = 2.
     ("t_start = -0.1", r"field 'synthesis\.t_start' must be > 0; got -0\.1"),
     ("t_start = 5.0", r"field 'synthesis\.t_start' must not exceed synthesis\.t_upper"),
     ("robust_decay = -0.01", r"field 'synthesis\.robust_decay' must be >= 0"),
-    ('method = "simplex"', r"field 'synthesis\.method' must be one of \['bfgs', 'casadi', 'cpp', 'nelder-mead'\]"),
+    ('method = "simplex"', r"field 'synthesis\.method' must be one of \['bfgs', 'casadi', 'cpp', 'hybrid', 'nelder-mead'\]"),
     ('compare_methods = ["casadi", "ipopt"]', r"field 'synthesis\.compare_methods' item 2 must be one of"),
     ('objective = "fastest"', r"field 'synthesis\.objective' must be one of"),
     ('sweep = "fig3_11"', r"field 'synthesis\.sweep_values' must list the swept values"),

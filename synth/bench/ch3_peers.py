@@ -357,7 +357,7 @@ def run(repeats: int = 1, quick: bool = False, methods: tuple | None = None, pee
     --------
     >>> rows = run(quick=True, methods=("nelder-mead",), peers=False, only=("static a=1 b=2 tau=0.5",))
     >>> [r["method"] for r in rows], round(rows[0]["abscissa"], 4)
-    (['nelder-mead', 'tdcpy', 'summary (default nelder-mead)'], -1.0)
+    (['hybrid', 'nelder-mead', 'tdcpy', 'summary (default hybrid)'], -1.0)
     """
     version = _tdcpy_available() if peers else None
     methods = tuple(METHODS) + tuple(PENDING) if methods is None else tuple(methods)

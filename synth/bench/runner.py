@@ -136,6 +136,7 @@ ITERATIONS = {
     "casadi (chapter 3)": "outer trust-region iterations, one NLP solve each, per start",
     "nelder-mead": "evaluations of the spectral abscissa (function evaluations, not simplex steps)",
     "bfgs": "BFGS iterations (one line search each) plus gradient-sampling iterations",
+    "hybrid": "Nelder-Mead evaluations (<= 2 free parameters) or BFGS + gradient-sampling iterations",
     "cpp": "continuous pole placement steps (one gain update from the root sensitivities, Algorithm 3.1)",
     "LMI (chapter 2)": "conic-solver iterations summed over the bisection's SDP solves (`solves` counts the solves)",
 }

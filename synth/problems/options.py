@@ -52,7 +52,7 @@ __all__ = ["Option", "OPTIONS", "KINDS", "options_table", "check_value", "cross_
 #: CVXPY solvers of the chapter-2 quadratic-stability LMIs.
 LMI_SOLVERS = ("CLARABEL", "SCS")
 #: Back-ends of the chapter-3 design and maximal-delay search (``synth.design.delay``).
-DELAY_METHODS = ("nelder-mead", "casadi", "bfgs", "cpp")
+DELAY_METHODS = ("hybrid", "nelder-mead", "casadi", "bfgs", "cpp")
 #: Chapter-3 controller structures.
 DELAY_FAMILIES = ("static", "dynamic", "artificial-delay")
 #: Chapter-3 sweeps (``""``: none).
@@ -232,7 +232,7 @@ _DELAY = dict([
        "[0, margin])", choices=DELAY_OBJECTIVES),
     _o("family", str, "artificial-delay", "controller structure synthesized: static | dynamic | artificial-delay",
        choices=DELAY_FAMILIES),
-    _o("method", str, "nelder-mead", "back-end of the design and maximal-delay search: " + " | ".join(DELAY_METHODS),
+    _o("method", str, "hybrid", "back-end of the design and maximal-delay search: " + " | ".join(DELAY_METHODS),
        choices=DELAY_METHODS),
     _o("design_at_delays", bool, True, "minimize the spectral abscissa at the file's [delays]"),
     _o("max_delay", bool, True, "search the maximal tolerable delay (notion i) along `ray`"),

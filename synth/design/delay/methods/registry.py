@@ -59,15 +59,14 @@ METHODS: dict[str, Backend] = {
     "casadi": Backend("casadi", CasadiOptions, run_casadi, "epigraph NLP over tracked roots (CasADi/IPOPT), trust region"),
     "bfgs": Backend("bfgs", BFGSOptions, run_bfgs, "BFGS with weak Wolfe line search, then gradient sampling"),
     "cpp": Backend("cpp", CPPOptions, run_cpp, "continuous pole placement (thesis Algorithm 3.1)"),
+    "hybrid": Backend("hybrid", HybridOptions, run_hybrid,
+                      "Nelder-Mead for <= 2 free parameters, else BFGS + gradient sampling (degree-12 inner roots)"),
 }
 
 #: Back-ends :func:`stabilize` / :func:`optimize` accept that the problem-file options
 #: (``synth.problems.options.DELAY_METHODS``) do not declare yet; each moves into
 #: :data:`METHODS` once declared there.
-PENDING: dict[str, Backend] = {
-    "hybrid": Backend("hybrid", HybridOptions, run_hybrid,
-                      "Nelder-Mead for <= 2 free parameters, else BFGS + gradient sampling (degree-12 inner roots)"),
-}
+PENDING: dict[str, Backend] = {}
 
 #: The default back-end, by measurement (``python -m synth.bench.ch3_methods --repeats 1`` and
 #: ``python -m synth.bench.ch3 --quick``, side by side in one run on a shared 2-core machine, so
@@ -77,7 +76,13 @@ PENDING: dict[str, Backend] = {
 #: (BFGS 2.2 / 1.2 / 1.5 / 0.7 s; CPP stops short: -1.636 vs -1.836 at Ex. 3.6); every
 #: stabilize-mode run of every back-end certified.  In the Ex. 3.4 maximal-delay search
 #: (tol 1e-4) both found tau_max = 0.35653, Nelder-Mead in 3.1 s, CasADi in 3.4 s.
-DEFAULT_METHOD = "nelder-mead"
+#: Then ``python -m synth.bench.ch3_peers`` (12 problems: the thesis loops, MIMO plants with input
+#: delay n = 4..10, static and order-1/2 controllers, twins of tdcpy's docstring examples; every final
+#: controller certified by ``certify_delay_loop``; one run beside tdcpy 0.0.1 on a loaded machine):
+#: ``hybrid`` reached an equal or lower certified abscissa than tdcpy in at most half its time on 9 of
+#: 12 problems against 5 of 12 for Nelder-Mead, and is identical to Nelder-Mead on <= 2-parameter loops
+#: (the thesis's), so it is the default.
+DEFAULT_METHOD = "hybrid"
 
 
 def resolve_options(method: Any, options: Any) -> tuple[Backend, Any]:
