@@ -108,3 +108,19 @@ def test_short_instability_window_not_skipped():
     fam = lambda s: DelaySystem([[g(s), 2.0], [-2.0, g(s)]], [(np.zeros((2, 2)), 1.0)])
     r = ray_delay_margin(fam, s_max=50.0)
     assert_allclose([r.tau, r.omega], [0.1, 2.0], rtol=1e-9)
+
+
+def test_newton_leaving_the_family_domain_is_a_failed_refinement_not_a_crash():
+    """Regression (Ex 3.6 delay margin): Newton on (omega, s) stepped to s < 0, where the family raises."""
+    from synth.errors import InvalidValueError
+    from synth.verify._crossing import refine_crossing
+
+    def delta(lam, s):
+        if s < 0:
+            raise InvalidValueError("delay scale must be non-negative")
+        e = np.exp(-lam * s)
+        return np.array([[lam + 2 * e]]), np.array([[1 - 2 * s * e]]), np.array([[-2 * lam * e]])
+
+    cp = refine_crossing(delta, 5.0, 1e-3)  # far start: the first steps leave s >= 0
+    assert not cp.converged or cp.p >= 0
+    assert np.isfinite(cp.omega)

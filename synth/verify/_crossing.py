@@ -18,6 +18,8 @@ from typing import Callable
 
 import numpy as np
 
+from ..errors import InvalidValueError
+
 __all__ = ["CrossingPoint", "refine_crossing"]
 
 
@@ -76,7 +78,10 @@ def refine_crossing(
     c = v.copy()
     converged = False
     for _ in range(maxiter):
-        D, Dl, Dp = delta(1j * w, p)
+        try:
+            D, Dl, Dp = delta(1j * w, p)
+        except InvalidValueError:  # the iterate left the family's domain (e.g. a negative delay scale)
+            return CrossingPoint(float(omega0), float(p0), c, np.inf, False)
         F = np.concatenate([D @ v, [c.conj() @ v - 1.0]])
         Jw = np.concatenate([1j * (Dl @ v), [0.0]])
         Jp = np.concatenate([Dp @ v, [0.0]])
@@ -99,7 +104,10 @@ def refine_crossing(
         if abs(step[0]) <= tol * max(1.0, abs(w)) and abs(step[1]) <= tol * max(1.0, abs(p)):
             converged = True
             break
-    D, _, _ = delta(1j * w, p)
+    try:
+        D, _, _ = delta(1j * w, p)
+    except InvalidValueError:
+        return CrossingPoint(float(omega0), float(p0), c, np.inf, False)
     if not (np.isfinite(w) and np.isfinite(p) and np.all(np.isfinite(D))):
         return CrossingPoint(float(omega0), float(p0), v, np.inf, False)
     sv = float(np.linalg.svd(D, compute_uv=False)[-1])
