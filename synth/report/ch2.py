@@ -11,6 +11,8 @@ curves they refer to.
 """
 
 from __future__ import annotations
+from .plotting import pyplot as _plt
+from .plotting import save as _save
 
 import math
 from pathlib import Path
@@ -25,7 +27,6 @@ from .fmt import table as _table
 
 __all__ = ["render", "abscissa_curve", "objective_lines"]
 
-DPI = 100
 _FIGS = {"ex2_1": ("Fig. 2.1", "Fig. 2.2"), "ex2_2": ("Fig. 2.3", "Fig. 2.4"), "ex2_3": ("Fig. 2.5", "Fig. 2.6")}
 
 
@@ -59,22 +60,6 @@ def _label(d) -> str:
     tag = d.info.get("equation") or d.source
     fam = d.family if d.family != "dynamic" else f"dynamic n_c={d.controller.get('order')}"
     return f"{fam} ({tag})"
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, plt, outdir: Path, name: str) -> str:
-    fig.tight_layout()
-    fig.savefig(outdir / name, dpi=DPI, metadata={"Software": None})
-    plt.close(fig)
-    return name
 
 
 def _abscissa_figure(result, outdir: Path) -> str:

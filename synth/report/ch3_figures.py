@@ -19,6 +19,8 @@ leaves its figure out and the text says so.
 """
 
 from __future__ import annotations
+from .plotting import pyplot as _plt
+from .plotting import save as _save
 
 from pathlib import Path
 
@@ -29,27 +31,10 @@ from .fmt import num
 __all__ = ["FIGS", "roots_figure", "history_figure", "simulation_figure", "search_figure", "margin_figure",
            "sweep_figure"]
 
-DPI = 100
 #: thesis figures reproduced by each example's sections
 FIGS = {"ex3_4": {"roots": "Figs. 3.4-3.6", "convergence": "Fig. 3.7", "simulation": "Fig. 3.8", "search": "Fig. 3.9"},
         "ex3_5": {"convergence": "Fig. 3.12", "simulation": "Fig. 3.13"},
         "ex3_6": {"convergence": "Fig. 3.15", "simulation": "Fig. 3.16"}}
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, plt, outdir: Path, name: str) -> str:
-    fig.tight_layout()
-    fig.savefig(outdir / name, dpi=DPI, metadata={"Software": None})
-    plt.close(fig)
-    return name
 
 
 def _ref(result, key: str, fallback: str = "no thesis figure") -> str:
