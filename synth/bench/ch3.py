@@ -39,7 +39,7 @@ def max_delay_case(method: str = "nelder-mead") -> dict:
 def sweeps_case(workers: int = 2) -> dict:
     """All three sweeps of the problem files through ``workers`` processes."""
     from ..design.delay.runner import _sweep_items
-    from ..design.delay.runner import OPTIONS
+    from ..problems.options import OPTIONS
     from ..design.delay.sweeps import run_items
     from ..executors import get_executor
     from ..problems import load_problem
@@ -47,12 +47,12 @@ def sweeps_case(workers: int = 2) -> dict:
     items = []
     for name in ("ex3_4", "ex3_5", "ex3_6"):
         pr = load_problem(_ROOT / "problems" / f"{name}.toml")
-        opts = {k: d for k, (_t, d, _h) in OPTIONS.items()} | dict(pr.synthesis)
+        opts = {k: o.default for k, o in OPTIONS["delay"].items()} | dict(pr.synthesis)
         items += _sweep_items(pr, opts)
     t0 = time.perf_counter()
     with get_executor(workers) as ex:
         pts = run_items(items, ex)
-    return {"case": "sweeps fig3_10 + fig3_11 + fig3_14", "method": f"nelder-mead, {workers} processes",
+    return {"case": "sweeps fig3_10 + fig3_11 + fig3_14", "method": f"each file's method, {workers} processes",
             "seconds": time.perf_counter() - t0, "points": len(pts),
             "certified": sum(p.verified for p in pts), "goal_s": 180.0}
 

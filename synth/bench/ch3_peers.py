@@ -239,7 +239,13 @@ def _tdcpy_available() -> str | None:
 
 # --------------------------------------------------------------------------- rows
 
-def _cert_row(system: DelaySystem) -> tuple[float, str]:
+def _cert_row(build) -> tuple[float, str]:
+    """Certified abscissa and status of the loop ``build()`` makes; a loop the data model rejects
+    (e.g. gains so large that ``tau * norm > 1e5``) is a row saying so, not a crash of the benchmark."""
+    try:
+        system = build()
+    except ValueError as exc:
+        return float("nan"), f"rejected ({' '.join(str(exc).split())[:80]})"
     cert = certify_delay_loop(system)
     return (float("nan") if cert.value is None else float(cert.value)), cert.status.value
 
@@ -248,10 +254,15 @@ def _synth_rows(pr: Problem, methods, repeats: int) -> list[dict]:
     rows = []
     for method in methods:
         times, r = [], None
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            r = stabilize(pr.plant, pr.controller0, method=method, target=MINIMIZE, free=pr.free)
-            times.append(time.perf_counter() - t0)
+        try:
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                r = stabilize(pr.plant, pr.controller0, method=method, target=MINIMIZE, free=pr.free)
+                times.append(time.perf_counter() - t0)
+        except ValueError as exc:  # a back-end that raises is a finding of the benchmark, recorded as a row
+            rows.append({"method": method, "times": times, "abscissa": float("nan"), "certificate": "-",
+                         "status": "RAISED", "note": f"{type(exc).__name__}: {' '.join(str(exc).split())[:100]}"})
+            continue
         rows.append({"method": method, "times": times, "abscissa": r.abscissa,
                      "certificate": r.certificate.status.value, "status": r.status.name})
     return rows
@@ -275,7 +286,7 @@ def _peer_row(pr: Problem, repeats: int) -> dict | None:
         return _peer_failed(exc)
     ctrl = from_tdcpy(pr.controller0, K)
     kept = bool(np.allclose(K[~mask], K0[~mask]))  # fixed entries untouched (structure kept)
-    absc, status = _cert_row(delay_closed_loop(pr.plant, ctrl))
+    absc, status = _cert_row(lambda: delay_closed_loop(pr.plant, ctrl))
     start = _tdcpy_start_abscissa(dd, order, K0, hK, mask)
     return {"method": "tdcpy", "entry": entry, "times": times, "abscissa": absc, "certificate": status,
             "tdcpy_own_abscissa": fun, "structure_kept": kept, "start_tdcpy": start}
@@ -320,7 +331,7 @@ def _tdcpy_only_rows(repeats: int) -> list[dict]:
         except (ValueError, ArithmeticError, np.linalg.LinAlgError, AssertionError) as exc:
             rows.append({"case": name} | _peer_failed(exc))
             continue
-        absc, status = _cert_row(system_of(K))
+        absc, status = _cert_row(lambda: system_of(K))
         rows.append({"case": name, "method": "tdcpy", "entry": entry, "times": times, "abscissa": absc,
                      "certificate": status, "tdcpy_own_abscissa": fun,
                      "note": "synth: not representable (DelayedFeedbackPlant has no delayed state term)"})
