@@ -67,15 +67,13 @@ def _scale(sys_: DelaySystem) -> float:
     return 1.0 + float(np.linalg.norm(sys_.A0, 2)) + sum(float(np.linalg.norm(M, 2)) for M in sys_.matrices)
 
 
-def _bisect(family, lo: float, hi: float, lam_hi: complex, count: int, s_tol: float, res_tol: float):
-    """Bisection on the sign of the rightmost real part; ``(s, omega, ok, note)`` with ``ok`` checked.
+def _narrow(family, lo: float, hi: float, lam_hi: complex, count: int, steps: int, s_tol: float = 0.0):
+    """Halve ``[lo, hi]`` on the sign of the rightmost real part (``steps`` at most, or until ``s_tol``).
 
-    ``ok`` requires: every evaluation converged, the bracket reached ``s_tol``,
-    and the rightmost root at the end is a root on the axis to ``res_tol``
-    (``sigma_min(Delta(j omega; s)) / scale``).
+    Returns ``(lo, hi, lam_hi, converged)``; ``converged``: every rightmost root evaluated converged.
     """
     conv_all = True
-    for _ in range(200):
+    for _ in range(steps):
         if hi - lo <= s_tol * max(1.0, hi):
             break
         mid = 0.5 * (lo + hi)
@@ -85,6 +83,17 @@ def _bisect(family, lo: float, hi: float, lam_hi: complex, count: int, s_tol: fl
             hi, lam_hi = mid, lm
         else:
             lo = mid
+    return lo, hi, lam_hi, conv_all
+
+
+def _bisect(family, lo: float, hi: float, lam_hi: complex, count: int, s_tol: float, res_tol: float):
+    """Bisection on the sign of the rightmost real part; ``(s, omega, ok, note)`` with ``ok`` checked.
+
+    ``ok`` requires: every evaluation converged, the bracket reached ``s_tol``,
+    and the rightmost root at the end is a root on the axis to ``res_tol``
+    (``sigma_min(Delta(j omega; s)) / scale``).
+    """
+    lo, hi, lam_hi, conv_all = _narrow(family, lo, hi, lam_hi, count, 200, s_tol)
     sys_ = _system(family, hi)
     omega = abs(lam_hi.imag)
     res = float(np.linalg.svd(sys_.char_matrix(1j * omega), compute_uv=False)[-1]) / (_scale(sys_) + omega)
@@ -201,15 +210,8 @@ def ray_delay_margin(
 
     lo, hi = bracket
     lam_hi, conv_hi = _rightmost(family, hi, count)
-    conv_all = conv_hi
-    for _ in range(8):  # narrow the bracket before Newton
-        mid = 0.5 * (lo + hi)
-        lm, conv = _rightmost(family, mid, count)
-        conv_all &= conv
-        if lm.real >= 0:
-            hi, lam_hi = mid, lm
-        else:
-            lo = mid
+    lo, hi, lam_hi, conv_mid = _narrow(family, lo, hi, lam_hi, count, 8)  # narrow the bracket before Newton
+    conv_all = conv_hi and conv_mid
     omega = abs(lam_hi.imag)
     newton = False
     if omega > 0:
