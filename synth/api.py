@@ -54,7 +54,8 @@ def _as_problem(problem_or_path: Any):
     )
 
 
-def solve(problem_or_path: Any, *, method: str | None = None, executor: Any = None, progress: bool = False):
+def solve(problem_or_path: Any, *, method: str | None = None, executor: Any = None, progress: bool = False,
+          sweep: bool = True):
     """Synthesize and verify the controllers of one problem.
 
     Runs ``runner.run(problem, executor=executor, progress=progress)`` of the
@@ -71,6 +72,10 @@ def solve(problem_or_path: Any, *, method: str | None = None, executor: Any = No
         An executor from :mod:`synth.executors` (default: serial).
     progress : bool
         Show progress bars.
+    sweep : bool
+        Run the problem's sweep stage (default).  With False, a runner that has
+        one (``runner.sweep_plan``) skips it, for a caller that runs the sweep
+        points itself and attaches them with ``ExampleResult.with_sweep``.
 
     Returns
     -------
@@ -99,6 +104,8 @@ def solve(problem_or_path: Any, *, method: str | None = None, executor: Any = No
     if method is not None:
         problem = _problems.with_options(problem, method=method)
     runner = _problems.runner_for(problem.kind)
+    if not sweep and hasattr(runner, "sweep_plan"):
+        return runner.run(problem, executor=executor, progress=progress, sweep=False)
     return runner.run(problem, executor=executor, progress=progress)
 
 

@@ -2,7 +2,8 @@
 
 Examples run one after the other (the executor then runs each example's
 sweep points) or, with ``--workers N > 1`` (the default is 2 on a machine
-with 2 cores), as whole examples in N local processes, longest first.
+with 2 cores), in N local processes: each example's main stages are one job
+and each of its sweep points another, longest first by the previous run.
 """
 
 from __future__ import annotations
@@ -19,65 +20,174 @@ from .cli import EXIT_FAILED, EXIT_INTERNAL, EXIT_OK, _err, _progress
 __all__ = ["cmd_reproduce", "run_examples"]
 
 
-def _solve_one(problem, executor, progress, debug=False):
-    """``(result, entry, error, seconds)`` of one example; an exception becomes ``error`` (one line)."""
+def _solve(problem, executor, progress, debug=False, sweep=True):
+    """``(result, error, seconds)`` of one example; an exception becomes ``error`` (one line)."""
     from .api import solve
-    from .report.results import example_entry, validate_example
 
     t0 = time.perf_counter()
     try:
-        result = solve(problem, executor=executor, progress=progress)
+        result = solve(problem, executor=executor, progress=progress, sweep=sweep)
+    except Exception as exc:
+        if debug:
+            traceback.print_exc()
+        return None, _one_line(exc), time.perf_counter() - t0
+    return result, None, time.perf_counter() - t0
+
+
+def _one_line(exc: BaseException) -> str:
+    return f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+
+
+def _entry(result, problem, debug=False):
+    """``(entry, error)``: the results.json entry, validated against the schema."""
+    from .report.results import example_entry, validate_example
+
+    try:
         entry = example_entry(result, problem)
         validate_example(problem.name, entry)  # a schema violation is a bug of this example
     except Exception as exc:
         if debug:
             traceback.print_exc()
-        return None, None, f"{type(exc).__name__}: {' '.join(str(exc).split())}", time.perf_counter() - t0
-    return result, entry, None, time.perf_counter() - t0
+        return None, _one_line(exc)
+    return entry, None
 
 
-def _solve_path(path: str):
-    """Worker of a parallel reproduce: load and solve one file (a Problem itself does not pickle)."""
+def _solve_path(path: str, sweep: bool = True):
+    """Worker job: load and solve one file (a Problem itself does not pickle); ``(result, error, seconds)``."""
     import dataclasses
 
     from .problems import load_problem
 
-    result, entry, error, seconds = _solve_one(load_problem(path), None, False)
-    return (None if result is None else dataclasses.replace(result, problem=None)), entry, error, seconds
+    result, error, seconds = _solve(load_problem(path), None, False, sweep=sweep)
+    return (None if result is None else dataclasses.replace(result, problem=None)), error, seconds
+
+
+def _run_point(item):
+    """Worker job: one sweep point; ``(record, error, seconds)``."""
+    from .design.delay.sweeps import run_point
+
+    t0 = time.perf_counter()
+    try:
+        return run_point(item), None, time.perf_counter() - t0
+    except Exception as exc:
+        return None, _one_line(exc), time.perf_counter() - t0
+
+
+def _plans(problems) -> dict:
+    """``{name: (sweep name, items)}`` of the problems whose runner has a sweep stage."""
+    from .problems import runner_for
+
+    plans = {}
+    for p in problems:
+        plan_of = getattr(runner_for(p.kind), "sweep_plan", None)
+        plan = plan_of(p) if plan_of is not None else None
+        if plan is not None and plan[1]:
+            plans[p.name] = plan
+    return plans
+
+
+def _jobs(problems, plans, old_timings) -> list[tuple]:
+    """Jobs ``(estimate_s, kind, name, index)`` longest first, estimates from the previous timings.json.
+
+    An example with a sweep is one ``"example"`` job without it plus one
+    ``"point"`` job per sweep point, so the pool balances sweep points of one
+    example against whole other examples (longest-processing-time first).
+    Without a previous run: 30 s for a chapter-2 example, 5 s for others, 10 s a point.
+    """
+    old = (old_timings or {}).get("examples") or {}
+    jobs = []
+    for p in problems:
+        prev = old.get(p.name, {})
+        name, items = plans.get(p.name, ("", []))
+        pts = (prev.get("sweeps") or {}).get(name) or []
+        wall = float(prev.get("wall", 0.0)) - float((prev.get("timings") or {}).get(f"sweep_{name}", 0.0))
+        jobs.append((max(wall, 0.0) if prev else (30.0 if p.kind == "uncertain" else 5.0), "example", p.name, -1))
+        for i in range(len(items)):
+            est = pts[i].get("seconds") if i < len(pts) and isinstance(pts[i], dict) else None
+            jobs.append((float(est) if est is not None else 10.0, "point", p.name, i))
+    return sorted(jobs, key=lambda j: -j[0])
+
+
+def _parallel(problems, args, old_timings) -> dict:
+    """Run every job in ``args.workers`` local processes; ``{name: (result, entry, error, seconds)}``."""
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    from .executors import _one_blas_thread
+
+    by_name = {p.name: p for p in problems}
+    plans = _plans(problems)
+    left = {p.name: 1 + len(plans.get(p.name, ("", []))[1]) for p in problems}
+    parts = {p.name: {"records": {}, "errors": [], "seconds": 0.0, "result": None} for p in problems}
+    done, t0 = {}, time.perf_counter()
+    with ProcessPoolExecutor(max_workers=args.workers, initializer=_one_blas_thread) as pool:
+        futures = {}
+        for _, kind, name, i in _jobs(problems, plans, old_timings):
+            if kind == "example":
+                fut = pool.submit(_solve_path, str(by_name[name].path), name not in plans)
+            else:
+                fut = pool.submit(_run_point, plans[name][1][i])
+            futures[fut] = (kind, name, i)
+        for fut in as_completed(futures):
+            kind, name, i = futures[fut]
+            out, error, seconds = fut.result()
+            part = parts[name]
+            part["seconds"] += seconds
+            if error is not None:
+                part["errors"].append(error if kind == "example" else f"sweep point {i}: {error}")
+            elif kind == "example":
+                part["result"] = out
+            else:
+                part["records"][i] = out
+            left[name] -= 1
+            what = " main stages" if kind == "example" else f" sweep point {i + 1}/{len(plans[name][1])}"
+            if left[name]:
+                print(f"{name}:{what} done in {seconds:.1f} s (elapsed {time.perf_counter() - t0:.1f} s)",
+                      file=sys.stderr, flush=True)
+                continue
+            done[name] = _assemble(by_name[name], part, plans.get(name), args.debug)
+            print(f"{name}: finished ({part['seconds']:.1f} s of work; elapsed {time.perf_counter() - t0:.1f} s)",
+                  file=sys.stderr, flush=True)
+    return done
+
+
+def _assemble(problem, part, plan, debug):
+    """``(result, entry, error, seconds)`` of one example from its jobs."""
+    import dataclasses
+
+    if part["errors"]:
+        return None, None, "; ".join(part["errors"]), part["seconds"]
+    result = dataclasses.replace(part["result"], problem=problem)
+    if plan is not None:
+        result = result.with_sweep(plan[0], [part["records"][i] for i in range(len(plan[1]))])
+    entry, error = _entry(result, problem, debug)
+    return (None, None, error, part["seconds"]) if error else (result, entry, None, part["seconds"])
 
 
 def run_examples(problems, args, old_timings):
     """Yield ``(problem, result, entry, error, seconds)`` in ``problems`` order.
 
-    With ``--workers N > 1`` (and no Dask scheduler) whole examples run in N
-    local processes, longest first by the previous ``timings.json`` (one BLAS
-    thread each); otherwise they run one after the other and the executor
-    runs each example's sweep points.
+    With ``--workers N > 1`` (and no Dask scheduler) the examples run in N
+    local processes, each sweep point as a job of its own, longest job first
+    by the previous ``timings.json`` (one BLAS thread each); ``seconds`` is
+    then the example's summed work.  Otherwise the examples run one after
+    the other and the executor runs each example's sweep points.
     """
-    import dataclasses
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    from .executors import _one_blas_thread, get_executor
+    from .executors import get_executor
 
     if not (args.workers and args.workers > 1 and not args.scheduler):
         with get_executor(args.workers, args.scheduler) as ex:
             for problem in problems:
                 print(f"{problem.name}: {problem.title} ...", file=sys.stderr, flush=True)
-                yield (problem, *_solve_one(problem, ex, _progress(args), args.debug))
+                result, error, seconds = _solve(problem, ex, _progress(args), args.debug)
+                entry = None
+                if error is None:
+                    entry, error = _entry(result, problem, args.debug)
+                    result = None if error else result
+                yield problem, result, entry, error, seconds
         return
-    walls = {k: v.get("wall", 0.0) for k, v in ((old_timings or {}).get("examples") or {}).items()}
-    # longest first: the previous wall times, else examples with a sweep, then chapter 2
-    order = sorted(problems, key=lambda p: (-walls.get(p.name, 0.0), not p.synthesis.get("sweep"), p.kind != "uncertain"))
-    done = {}
-    with ProcessPoolExecutor(max_workers=args.workers, initializer=_one_blas_thread) as pool:
-        futures = {pool.submit(_solve_path, str(p.path)): p for p in order}
-        for fut in as_completed(futures):
-            p = futures[fut]
-            done[p.name] = fut.result()
-            print(f"{p.name}: finished in {done[p.name][3]:.1f} s", file=sys.stderr, flush=True)
+    done = _parallel(problems, args, old_timings)
     for problem in problems:
-        result, entry, error, seconds = done[problem.name]
-        yield problem, (None if result is None else dataclasses.replace(result, problem=problem)), entry, error, seconds
+        yield (problem, *done[problem.name])
 
 
 def cmd_reproduce(args, command: str) -> int:

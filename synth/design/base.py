@@ -14,7 +14,7 @@ records with the problem's ``[thesis]`` table under its one status policy.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from ..records import DesignRecord
@@ -58,3 +58,19 @@ class ExampleResult:
     artifacts: dict[str, Any] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     problem: Any = None
+
+    def with_sweep(self, name: str, records: list[DesignRecord]) -> "ExampleResult":
+        """A copy with ``sweeps[name] = records`` run elsewhere (see ``runner.sweep_plan``).
+
+        The stage timing ``sweep_<name>`` is the sum of the points' own
+        ``info["seconds"]`` (their CPU-side wall time, wherever they ran).
+
+        Examples
+        --------
+        >>> r = ExampleResult("demo", []).with_sweep("s", [DesignRecord("static", "synth", info={"seconds": 1.5})])
+        >>> len(r.sweeps["s"]), r.timings
+        (1, {'sweep_s': 1.5})
+        """
+        seconds = float(sum(r.info.get("seconds", 0.0) or 0.0 for r in records))
+        return replace(self, sweeps={**self.sweeps, name: list(records)},
+                       timings={**self.timings, f"sweep_{name}": seconds})

@@ -54,7 +54,7 @@ from .methods import METHODS
 from .structure import start_controller
 from .sweeps import fig3_10_items, fig3_11_items, fig3_14_items, run_items
 
-__all__ = ["SWEEPS", "run"]
+__all__ = ["SWEEPS", "run", "sweep_plan"]
 
 SWEEPS = ("", "fig3_10", "fig3_11", "fig3_14")
 
@@ -121,7 +121,42 @@ def _main(designs):
     return None
 
 
-def run(problem, *, executor=None, progress: bool = False) -> ExampleResult:
+def _options(problem) -> dict:
+    """The declared ``[synthesis]`` defaults updated by the file's values, checked."""
+    opts = {name: o.default for name, o in OPTIONS["delay"].items()}
+    opts.update(problem.synthesis)
+    _check(problem, opts)
+    return opts
+
+
+def sweep_plan(problem) -> tuple[str, list] | None:
+    """``(name, items)`` of the problem's sweep stage, or None when it has none.
+
+    The items are :class:`~.sweeps.SweepItem` (picklable; each carries its
+    seed), so a caller may run them anywhere -- e.g. ``synth reproduce`` spreads
+    them over its process pool beside other examples -- and hand the records
+    back with ``run(problem, sweep=False)`` and
+    :meth:`~synth.design.base.ExampleResult.with_sweep`; the records are then
+    those ``run(problem)`` computes itself.
+
+    Examples
+    --------
+    >>> from synth.problems import problem_from_dict
+    >>> data = {"name": "demo", "kind": "delay", "plant": {"a": 2.0, "b": 1.0},
+    ...         "synthesis": {"family": "artificial-delay", "sweep": "fig3_11", "sweep_values": [0.1, 0.2]}}
+    >>> name, items = sweep_plan(problem_from_dict(data))
+    >>> name, [it.sweep_value for it in items]
+    ('fig3_11', [0.1, 0.2])
+    >>> sweep_plan(problem_from_dict({**data, "synthesis": {"family": "static"}})) is None
+    True
+    """
+    opts = _options(problem)
+    if not opts["sweep"] or opts["objective"] == "max-delay-margin":
+        return None
+    return opts["sweep"], _sweep_items(problem, opts)
+
+
+def run(problem, *, executor=None, progress: bool = False, sweep: bool = True) -> ExampleResult:
     """Run one chapter-3 problem; every record carries its certificate.
 
     Parameters
@@ -132,6 +167,9 @@ def run(problem, *, executor=None, progress: bool = False) -> ExampleResult:
         Runs the sweep points (serial if None).
     progress : bool
         Print one line per stage.
+    sweep : bool
+        Run the sweep stage (default); with False the result has no sweeps
+        and the caller runs :func:`sweep_plan`'s items itself.
 
     Returns
     -------
@@ -148,13 +186,11 @@ def run(problem, *, executor=None, progress: bool = False) -> ExampleResult:
     matrices are small and threaded BLAS on a shared machine is many times slower.
     """
     with blas_threads(1):
-        return _run(problem, executor, progress)
+        return _run(problem, executor, progress, sweep)
 
 
-def _run(problem, executor, progress: bool) -> ExampleResult:
-    opts = {name: o.default for name, o in OPTIONS["delay"].items()}
-    opts.update(problem.synthesis)
-    _check(problem, opts)
+def _run(problem, executor, progress: bool, sweep: bool) -> ExampleResult:
+    opts = _options(problem)
     plant = problem.plant
     say = (lambda msg: print(f"[{problem.name}] {msg}", flush=True)) if progress else (lambda msg: None)
     designs, artifacts, timings, sweeps = [], {}, {}, {}
@@ -188,7 +224,7 @@ def _run(problem, executor, progress: bool) -> ExampleResult:
         recs, hist = _timed(timings, "compare_methods", stages.compare_methods, problem, opts, c0)
         designs += recs
         artifacts.setdefault("histories", {}).update(hist)
-    if opts["sweep"]:
+    if opts["sweep"] and sweep:
         sweeps[opts["sweep"]] = _timed(timings, "sweep_" + opts["sweep"], run_items, _sweep_items(problem, opts),
                                        executor)
         say(f"sweep {opts['sweep']}: {len(sweeps[opts['sweep']])} points")
