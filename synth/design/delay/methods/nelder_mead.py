@@ -23,6 +23,7 @@ from ....controllers import ArtificialDelayController, DynamicController, delay_
 from ....errors import InvalidValueError
 from ....spectrum.collocation import generator_matrix
 from ....systems import DelayedFeedbackPlant
+from .affine import AffineGenerator
 from .base import MethodOutput, Parameterization, Recorder, Status, is_minimize
 
 __all__ = ["NelderMeadOptions", "run_nelder_mead", "surface_seeds"]
@@ -99,9 +100,13 @@ class _Objective:
     def __init__(self, plant, par: Parameterization, degree: int):
         self.plant, self.par, self.degree = plant, par, degree
         self.nfev = 0
+        self.affine = AffineGenerator.build(plant, par, degree)  # None: build each loop
 
     def eigenvalues(self, q) -> np.ndarray:
-        M = generator_matrix(delay_closed_loop(self.plant, self.par.controller(q)), self.degree)
+        if self.affine is not None:
+            M = self.affine.matrix(q)
+        else:
+            M = generator_matrix(delay_closed_loop(self.plant, self.par.controller(q)), self.degree)
         ev = np.linalg.eigvals(M)
         return ev[np.argsort(-ev.real)]
 
