@@ -79,6 +79,8 @@ def _plans(problems) -> dict:
 
     plans = {}
     for p in problems:
+        if p.kind == "dde":  # an analysis (synth.api.analyze), no runner and no sweep
+            continue
         plan_of = getattr(runner_for(p.kind), "sweep_plan", None)
         plan = plan_of(p) if plan_of is not None else None
         if plan is not None and plan[1]:

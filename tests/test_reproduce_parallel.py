@@ -11,6 +11,8 @@ import pytest
 from synth.problems import load_problem
 from synth.reproduce import _jobs, _plans, run_examples
 
+ROOT = Path(__file__).resolve().parents[1]
+
 TINY = """name = "tiny"
 title = "two-point fig3_11 sweep"
 kind = "delay"
@@ -64,3 +66,10 @@ def test_parallel_records_equal_serial(tiny):
     assert pts2[0].values["tau_max"] != pts2[1].values["tau_max"]  # the order test is not vacuous
     assert json.dumps(e1, sort_keys=True) == json.dumps(e2, sort_keys=True)
     assert r2.timings["sweep_fig3_11"] == pytest.approx(sum(p.info["seconds"] for p in pts2))
+
+
+def test_plans_skip_analyses_and_sweepless_kinds():
+    problems = [load_problem(ROOT / "problems" / f) for f in ("dde_window.toml", "ex2_1.toml", "ex3_1.toml",
+                                                             "ex3_4.toml")]
+    plans = _plans(problems)
+    assert list(plans) == ["ex3_4"] and plans["ex3_4"][0] == "fig3_10"
