@@ -37,24 +37,25 @@ def max_delay_case(method: str = "nelder-mead") -> dict:
 
 
 def sweeps_case(workers: int = 2) -> dict:
-    """All three sweeps of the problem files through ``workers`` processes."""
-    from ..design.delay.runner import _sweep_items
-    from ..problems.options import OPTIONS
+    """All three sweeps of the problem files (``runner.sweep_plan``) through ``workers`` processes.
+
+    Points are submitted in reverse file order (Fig. 3.14's large ``tau_c``
+    first): its points are the longest, and a long point last leaves a worker idle.
+    """
+    from ..design.delay.runner import sweep_plan
     from ..design.delay.sweeps import run_items
     from ..executors import get_executor
     from ..problems import load_problem
 
     items = []
-    for name in ("ex3_4", "ex3_5", "ex3_6"):
-        pr = load_problem(_ROOT / "problems" / f"{name}.toml")
-        opts = {k: o.default for k, o in OPTIONS["delay"].items()} | dict(pr.synthesis)
-        items += _sweep_items(pr, opts)
+    for name in ("ex3_6", "ex3_5", "ex3_4"):
+        items += sweep_plan(load_problem(_ROOT / "problems" / f"{name}.toml"))[1][::-1]
     t0 = time.perf_counter()
     with get_executor(workers) as ex:
         pts = run_items(items, ex)
     return {"case": "sweeps fig3_10 + fig3_11 + fig3_14", "method": f"each file's method, {workers} processes",
             "seconds": time.perf_counter() - t0, "points": len(pts),
-            "certified": sum(p.verified for p in pts), "goal_s": 180.0}
+            "certified": sum(p.verified for p in pts), "goal_s": 60.0}
 
 
 def run(repeats: int = 1, quick: bool = False) -> list[dict]:
