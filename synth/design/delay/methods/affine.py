@@ -12,7 +12,7 @@ An optimizer that evaluates the abscissa thousands of times then pays one
 ``n_p``-term matrix sum and one ``eigvals`` per evaluation instead of
 building and validating a controller, a closed loop and its collocation
 matrix.  :meth:`AffineGenerator.build` checks the decomposition (same delays
-at every build point, and ``M`` at a further point reproduced to rounding)
+at every build point, and ``M`` at a further point matched to rounding)
 and returns None when it does not hold, so callers keep the general path.
 This is an inner-loop objective only: final designs are certified on the
 loop built from the controller itself.
