@@ -94,7 +94,9 @@ def _jobs(problems, plans, old_timings) -> list[tuple]:
     An example with a sweep is one ``"example"`` job without it plus one
     ``"point"`` job per sweep point, so the pool balances sweep points of one
     example against whole other examples (longest-processing-time first).
-    Without a previous run: 30 s for a chapter-2 example, 5 s for others, 10 s a point.
+    Without a previous run (a fresh clone): 30 s for a chapter-2 example, 5 s
+    for others, 15 s for a point that scans for windows and 3 s for other
+    points, the later points of a sweep (larger delays, longer searches) first.
     """
     old = (old_timings or {}).get("examples") or {}
     jobs = []
@@ -106,7 +108,8 @@ def _jobs(problems, plans, old_timings) -> list[tuple]:
         jobs.append((max(wall, 0.0) if prev else (30.0 if p.kind == "uncertain" else 5.0), "example", p.name, -1))
         for i in range(len(items)):
             est = pts[i].get("seconds") if i < len(pts) and isinstance(pts[i], dict) else None
-            jobs.append((float(est) if est is not None else 10.0, "point", p.name, i))
+            guess = (15.0 if items[i].windows_scan else 3.0) + 1e-3 * i
+            jobs.append((float(est) if est is not None else guess, "point", p.name, i))
     return sorted(jobs, key=lambda j: -j[0])
 
 
