@@ -56,7 +56,7 @@ DELAY_METHODS = ("hybrid", "nelder-mead", "casadi", "bfgs", "cpp")
 #: Chapter-3 controller structures.
 DELAY_FAMILIES = ("static", "dynamic", "artificial-delay")
 #: Chapter-3 sweeps (``""``: none).
-DELAY_SWEEPS = ("", "fig3_10", "fig3_11", "fig3_14")
+DELAY_SWEEPS = ("", "fig3_10", "fig3_11", "fig3_11_swap", "fig3_14")
 UNCERTAIN_OBJECTIVES = ("max-uncertainty",)
 DELAY_OBJECTIVES = ("min-abscissa", "max-known-delay", "max-delay-margin")
 #: Searches of the max-delay-margin objective (``synth.design.objectives``).
@@ -252,8 +252,8 @@ _DELAY = dict([
     _o("compare_methods", list, [],
        "back-ends compared at the file's [delays], e.g. ['nelder-mead', 'casadi', 'bfgs', 'cpp']",
        items=str, choices=DELAY_METHODS),
-    _o("sweep", str, "", "sweep of this example: fig3_10 | fig3_11 | fig3_14 | '' (none)", choices=DELAY_SWEEPS),
-    _o("sweep_values", list, [], "swept values: a (fig3_10), tau_a (fig3_11) or tau_c (fig3_14)", items=float),
+    _o("sweep", str, "", "sweep of this example: fig3_10 | fig3_11 | fig3_11_swap | fig3_14 | '' (none)", choices=DELAY_SWEEPS),
+    _o("sweep_values", list, [], "swept values: a (fig3_10), tau_a (fig3_11), tau_s (fig3_11_swap) or tau_c (fig3_14)", items=float),
     _o("sweep_tol", float, 1e-3, "bracket width of each sweep point", **_POSITIVE),
     _o("sweep_tau_s", float, 0.25, "fixed tau_s of fig3_14", minimum=0.0),
     _o("lmi_baseline", bool, False, "static family: also run the Lyapunov-Krasovskii LMI baseline (lmi_max_delay)"),
@@ -342,7 +342,7 @@ def _delay_relations(opts: dict, n: int, m: int, given=frozenset()) -> list[tupl
         out.append(("t_start", f"must not exceed synthesis.t_upper = {opts['t_upper']!r}; got {opts['t_start']!r}"))
     if opts["sweep"] and not opts["sweep_values"]:
         out.append(("sweep_values", f"must list the swept values when synthesis.sweep = {opts['sweep']!r}"))
-    if opts["sweep"] in ("fig3_11", "fig3_14") and any(v < 0 for v in opts["sweep_values"]):
+    if opts["sweep"] in ("fig3_11", "fig3_11_swap", "fig3_14") and any(v < 0 for v in opts["sweep_values"]):
         out.append(("sweep_values", f"are delays for sweep {opts['sweep']!r} and must be >= 0; "
                                     f"got {opts['sweep_values']!r}"))
     if opts.get("objective") == "max-delay-margin" and opts["family"] == "artificial-delay":

@@ -51,6 +51,8 @@ THESIS: dict[str, dict[str, Option]] = {
     "delay": dict([
         _REF,
         _k("max_delay", float, "largest tolerable delay (ray parameter) stated by the thesis", **_NONNEG),
+        _k("max_delay_decimals", int, "decimals printed with max_delay (0.3480: 4; TOML drops trailing zeros)",
+           minimum=0),
         _k("max_delay_sup", float, "supremum of the stabilizable delays (not attained), e.g. 1/a for static",
            **_NONNEG),
         _k("tau_total", float, "total loop delay stated by the thesis", **_NONNEG),

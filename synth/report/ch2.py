@@ -57,9 +57,24 @@ def _end(v, sign):
 
 
 def _label(d) -> str:
-    tag = d.info.get("equation") or d.source
     fam = d.family if d.family != "dynamic" else f"dynamic n_c={d.controller.get('order')}"
-    return f"{fam} ({tag})"
+    if d.source == "thesis":
+        return f"{fam}, thesis {d.info.get('equation') or 'printed'} (curve by synth)"
+    return f"{fam} (synth)"
+
+
+def _thesis_marks(ax, result, span: float) -> None:
+    """The thesis's own interval ends (printed designs, static limit) as black markers on the r axis."""
+    th = result.problem.thesis or {}
+    printed = [float(e) for d in th.get("designs", []) for e in (d.get("r_min"), d.get("r_max"))
+               if e is not None and abs(float(e)) <= span]
+    if printed:
+        ax.plot(printed, [0.0] * len(printed), "*", color="k", ms=10, mfc="none", zorder=5,
+                label="thesis: printed interval ends")
+    lim = th.get("static_limit")
+    if lim is not None and float(lim) <= span:
+        ax.plot([-float(lim), float(lim)], [0.0, 0.0], "P", color="k", ms=8, mfc="none", zorder=5,
+                label=f"thesis: static limit |r| < {num(lim)}")
 
 
 def _abscissa_figure(result, outdir: Path) -> str:
@@ -69,13 +84,17 @@ def _abscissa_figure(result, outdir: Path) -> str:
             if math.isfinite(e)]
     span = min(max([2.0] + [1.25 * e for e in ends if e < 10]), 10.0)
     r = np.linspace(-span, span, 801)
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig, ax = plt.subplots(figsize=(9.5, 4.2))
     styles = ["-", "--", "-.", ":"]
+    marks = ["o", "s", "^", "v", "D", "x", "<", ">"]
     for i, d in enumerate(result.designs):
-        ln = ax.plot(r, abscissa_curve(plant, d, r), ls=styles[i % 4], lw=1.2, label=_label(d))[0]
+        # distinct markers, offset per curve, keep curves that coincide (e.g. orders 2 and 3) distinguishable
+        ln = ax.plot(r, abscissa_curve(plant, d, r), ls=styles[i % 4], lw=1.2, marker=marks[i % len(marks)],
+                     ms=4, mfc="none", markevery=(7 * i, 60), label=_label(d))[0]
         for e in (_end(d.values.get("r_min"), -1), _end(d.values.get("r_max"), 1)):
             if math.isfinite(e) and abs(e) <= span:
-                ax.plot([e], [0.0], "|", ms=14, mew=2, color=ln.get_color())
+                ax.plot([e], [0.0], "|", ms=14, mew=2, color=ln.get_color(), zorder=6)
+    _thesis_marks(ax, result, span)
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_yscale("symlog", linthresh=0.1)
     ax.set_xlabel("uncertain parameter r (dimensionless)")
@@ -84,7 +103,8 @@ def _abscissa_figure(result, outdir: Path) -> str:
     ref = f"the intervals behind thesis {' and '.join(figs)}" if figs else "no thesis figure"
     ax.set_title(f"{result.name}: max Re λ(M0 + r M1) of each design; | = certified interval ends\n({ref})",
                  fontsize=8)
-    ax.legend(fontsize=7, loc="best")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))   # outside: it hides no curve
+    fig.tight_layout()
     return _save(fig, plt, outdir, f"{result.name}_abscissa.png")
 
 
@@ -133,9 +153,10 @@ def _simulation_figure(result, outdir: Path, t_final: float = 20.0) -> tuple[str
     for ax, (d, pts, what) in zip(axes[0], panels):
         M0, M1 = uncertain_closed_loop(result.problem.plant, _controller(d))
         lo, hi = _end(d.values.get("r_min"), -1), _end(d.values.get("r_max"), 1)
-        for r in pts:
+        for j, r in enumerate(pts):
             y = _norm_trajectory(M0 + r * M1, t)
-            ln = ax.semilogy(t, y, lw=1.1, label=f"r={r:.4g}")[0]
+            # traces that coincide (e.g. r = ±b of a symmetric loop) stay visible: own line style each
+            ln = ax.semilogy(t, y, lw=1.1 + 0.5 * (j == 0), ls=("-", "--", "-.", ":")[j % 4], label=f"r={r:.4g}")[0]
             if np.isnan(y[-1]):
                 k = int(np.argmax(np.isnan(y))) - 1
                 ax.plot(t[max(k, 0)], y[max(k, 0)], "x", color=ln.get_color())
@@ -144,7 +165,7 @@ def _simulation_figure(result, outdir: Path, t_final: float = 20.0) -> tuple[str
         ax.set_title(f"{_label(d)}\n{what}", fontsize=8)
         ax.set_xlabel("t [s]")
         ax.legend(fontsize=7)
-    axes[0][0].set_ylabel("||x(t)||, x(0) = 1/sqrt(n); x: left 1e6")
+    axes[0][0].set_ylabel("‖x(t)‖ from ‖x(0)‖ = 1 (×: above 1e6, cut)")
     return _save(fig, plt, outdir, f"{result.name}_simulations.png"), rows
 
 

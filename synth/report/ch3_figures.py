@@ -78,7 +78,12 @@ def history_figure(result, outdir: Path) -> tuple[str | None, str]:
         R = R.reshape(len(R), -1)
         ln = ax.plot(np.arange(len(R)), R[:, 0], ls=styles[i % 4], lw=1.4, label=f"{key}: rightmost")[0]
         if R.shape[1] > 1:
-            ax.plot(np.arange(len(R)), R[:, 1:], ls=styles[i % 4], lw=0.6, color=ln.get_color())
+            ax.plot(np.arange(len(R)), R[:, 1:], ls=styles[i % 4], lw=0.6, color=ln.get_color(),
+                    label=f"{key}: 2nd, 3rd rightmost (thin)")
+    it = ((result.problem.thesis or {}) if result.problem is not None else {}).get("cpp_iterations")
+    if it is not None:
+        ax.axvline(float(it), color="k", ls="-.", lw=1.0, label=f"thesis: Algorithm 3.1 converged after ≈ {it} "
+                                                                f"iterations (text; compare cpp)")
     ax.axhline(0, color="k", lw=0.8)
     ax.set_xlabel("iteration (one accepted step of the back-end)")
     ax.set_ylabel("Re λ of the 3 rightmost roots [1/s] (symlog)")
@@ -88,6 +93,13 @@ def history_figure(result, outdir: Path) -> tuple[str | None, str]:
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     return _save(fig, plt, outdir, f"{result.name}_convergence.png"), ""
+
+
+def _state_label(i: int, n: int) -> str:
+    """Legend of column ``i`` of a closed-loop trace: the plant's ``n`` states first, then the controller's."""
+    if i < n:
+        return "x (plant)" if n == 1 else f"x{i + 1} (plant)"
+    return f"x_c{i - n + 1} (controller)"
 
 
 def simulation_figure(result, outdir: Path) -> tuple[str | None, str]:
@@ -103,14 +115,16 @@ def simulation_figure(result, outdir: Path) -> tuple[str | None, str]:
     x = np.asarray(sim["x"], dtype=float).reshape(len(t), -1)
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.5, 3.6))
+    n = result.problem.plant.n if result.problem is not None else 1
     for i in range(x.shape[1]):
-        ax.plot(t, x[:, i], lw=1.1, label="x (plant)" if i == 0 else f"x_c{i} (controller)")
+        ax.plot(t, x[:, i], lw=1.1, ls=("-", "--", "-.", ":")[i % 4], label=_state_label(i, n))
     ax.set_xlabel("t [s]")
     ax.set_ylabel("state (unit constant history)")
-    taus = ", ".join(f"{k[4:]} = {num(rec.controller.get(k), 4)}" for k in ("tau_a", "tau_s", "tau_c"))
-    slow = (f"; decays by e only every {num(1 / abs(alpha), 2)} s" if alpha is not None and alpha < 0
-            and abs(alpha) * t[-1] < 3.0 else "")
-    ax.set_title(f"{result.name} ({_ref(result, 'simulation')}): {rec.info.get('role')} design, τ {taus}\n"
+    keys = ("tau_a", "tau_s", "tau_c") if rec.family == "artificial-delay" else ("tau_a", "tau_s")
+    taus = ", ".join(f"τ{k[4:]} = {num(rec.controller.get(k), 4)}" for k in keys)
+    slow = (f"; decays by e only every {num(1 / abs(alpha), 2)} s: slower than this {num(t[-1])} s trace, "
+            f"which cannot show the decay" if alpha is not None and alpha < 0 and abs(alpha) * t[-1] < 3.0 else "")
+    ax.set_title(f"{result.name} ({_ref(result, 'simulation')}): {rec.info.get('role')} design, {taus}\n"
                  f"certified abscissa {num(alpha, 3)}{slow}", fontsize=9)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
@@ -135,6 +149,7 @@ def search_figure(result, outdir: Path) -> tuple[str | None, str]:
         return None, ""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.5, 3.8))
+    marks, styles, k = ["o", "s", "^", "v", "D"], ["-", "--", "-.", ":"], 0
     for key, art in arts:
         for s in art["searches"]:
             ev = sorted(s.get("evaluations") or [], key=lambda e: e["t"])
@@ -144,9 +159,15 @@ def search_figure(result, outdir: Path) -> tuple[str | None, str]:
             aa = np.array([np.nan if e["abscissa"] is None else e["abscissa"] for e in ev], dtype=float)
             dec = art.get("required_decay") or 0.0
             lab = f"gain bound {num(s['gain_bound'], 2)}" + (f", decay {num(dec)} required" if dec else "")
-            ln = ax.plot(tt, aa, "o-", ms=3, lw=0.8, label=lab)[0]
+            # searches that retrace each other (gain-bound fallbacks) get their own marker, size and line style
+            ln = ax.plot(tt, aa, marker=marks[k % 5], ls=styles[k % 4], ms=7 - 1.5 * (k % 3), mfc="none", lw=0.8,
+                         label=lab)[0]
+            k += 1
             if s.get("t_fail") is not None:
                 ax.axvline(s["t_fail"], color=ln.get_color(), ls=":", lw=0.8)
+            if dec:
+                ax.axhline(-dec, color=ln.get_color(), ls="--", lw=0.7, label=f"required abscissa -{num(dec)}")
+    _thesis_delay(ax, result)
     ax.axhline(0, color="k", lw=0.8)
     ax.set_yscale("symlog", linthresh=1e-4)
     ax.set_xlabel("ray parameter t (delays = base + t · direction) [s]")
@@ -156,6 +177,16 @@ def search_figure(result, outdir: Path) -> tuple[str | None, str]:
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     return _save(fig, plt, outdir, f"{result.name}_search.png"), ""
+
+
+def _thesis_delay(ax, result) -> None:
+    """The thesis's own maximal delay along the file's ray (``max_delay`` / ``max_delay_sup``), if stated."""
+    th = (result.problem.thesis or {}) if result.problem is not None else {}
+    for key, what, ls, lw in (("max_delay", "thesis: largest delay stated", "-.", 1.0),
+                              ("max_delay_sup", "thesis: supremum stated", (0, (1, 3)), 2.2)):
+        if th.get(key) is not None:   # the two may coincide (ex3_2): a thin dash-dot over a thick dotted line
+            ax.axvline(float(th[key]), color="k" if key == "max_delay" else "gray", ls=ls, lw=lw,
+                       label=f"{what} ({num(th[key])})", zorder=3 if key == "max_delay" else 2)
 
 
 def margin_figure(result, outdir: Path) -> tuple[str | None, str]:
@@ -186,8 +217,12 @@ def margin_figure(result, outdir: Path) -> tuple[str | None, str]:
     return _save(fig, plt, outdir, f"{result.name}_margin.png"), ""
 
 
-_SWEEP_AXES = {"fig3_10": ("a [1/s]", "largest per-delay τ = τa = τs = τc [s]", "Fig. 3.10"),
-               "fig3_11": ("τa [s]", "largest τs = τc [s]", "Fig. 3.11"),
+#: sweep -> (x label, y label, thesis figure and how this plot relates to it)
+_SWEEP_AXES = {"fig3_10": ("a [1/s]", "largest per-delay τ = τa = τs (= τc, artificial delay) [s]", "Fig. 3.10"),
+               "fig3_11": ("τa [s]", "largest τs = τc [s]",
+                           "Fig. 3.11, transposed: its caption plots the largest τa against τs"),
+               "fig3_11_swap": ("τs [s]", "largest τa = τc [s]",
+                                "Fig. 3.11 with τc = τa; = ex3_5's fig3_11, see summary"),
                "fig3_14": ("τc [s]", "largest τa [s] (τs fixed)", "Fig. 3.14")}
 
 
@@ -207,7 +242,9 @@ def sweep_figure(result, name: str, pts: list, outdir: Path) -> str:
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
     for fam, mk in zip(sorted({p.family for p in pts}), ("o", "s", "^")):
         x, y, miss = _series(pts, fam)
-        ax.plot(x, y, mk + "-", ms=4, label=f"synth {fam}: largest certified delay")
+        # a sparse sweep is drawn as points only: a line would invent the curve between them
+        ax.plot(x, y, marker=mk, ls="-" if len(x) >= 5 else "none", ms=4 if len(x) >= 5 else 7,
+                label=f"synth {fam}: largest certified delay")
         if len(miss):
             ax.plot(miss, np.zeros(len(miss)), "rx", ms=9, clip_on=False, label=f"synth {fam}: no certified design")
     if name == "fig3_10":
@@ -233,6 +270,6 @@ def sweep_figure(result, name: str, pts: list, outdir: Path) -> str:
     for h, lab in zip(*ax.get_legend_handles_labels()):
         seen.setdefault(lab, h)
     ax.legend(seen.values(), seen.keys(), fontsize=7)
-    ax.set_title(f"{result.name} (thesis {ref}): certified sweep points (thesis values from the text, not digitized)",
-                 fontsize=9)
+    ax.set_title(f"{result.name} (thesis {ref}):\ncertified sweep points (thesis values from the text, not "
+                 f"digitized)", fontsize=9)
     return _save(fig, plt, outdir, f"{result.name}_{name}.png")

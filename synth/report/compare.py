@@ -14,7 +14,9 @@ functions of this module).  A row's ``status`` is one of
     ``[last certified, first failed]``; an exact analytic claim (``|r| < 1``,
     ``tau < 1/a``) agrees within the relative accuracy ``EXACT_RTOL`` of the
     optimizers and bisections (1e-4: every search bracket in ``problems/``
-    is at most that wide).
+    is at most that wide); a claim that two computed curves coincide (the
+    τc = τa symmetry of Sec. 3.5.2) holds at a point when the two certified
+    brackets overlap (:func:`same_boundary`).
 ``beaten``
     like with like (same structure, same controller order, same criterion)
     synth's certified value is better than the thesis's by more than that
@@ -64,6 +66,7 @@ from .fmt import json_number
 __all__ = [
     "REPRODUCED", "BEATEN", "DIFFERS", "ERRATUM", "RESULT", "STATUSES", "ROUNDING", "EXACT_RTOL",
     "MARGINAL_DECAY", "END_RTOL", "Comparison", "unit", "round_agrees", "compare_values", "bracket_status",
+    "same_boundary",
     "gate", "is_marginal", "compare", "compare_entry",
 ]
 
@@ -203,6 +206,28 @@ def bracket_status(lo: float | None, hi: float | None, claim: float, *, exact: b
     if claim + half >= lo and claim - half <= top:
         return REPRODUCED
     return BEATEN if claim + half < lo else DIFFERS
+
+
+def same_boundary(first: tuple, second: tuple) -> str:
+    """Status of a claim that two searches find the same boundary: their certified brackets overlap.
+
+    ``first`` and ``second`` are ``(last certified, first failed)`` brackets
+    (``None`` failure: the search never failed).  ``reproduced`` when the two
+    intervals intersect -- the two maxima agree to within the searches' own
+    resolution -- else ``differs``; ``differs`` also when either has no
+    certified value.
+
+    Examples
+    --------
+    >>> same_boundary((0.5663, 0.5671), (0.5665, 0.5672)), same_boundary((0.56, 0.57), (0.58, 0.59))
+    ('reproduced', 'differs')
+    """
+    (lo1, hi1), (lo2, hi2) = first, second
+    if lo1 is None or lo2 is None:
+        return DIFFERS
+    hi1 = math.inf if hi1 is None else hi1
+    hi2 = math.inf if hi2 is None else hi2
+    return REPRODUCED if max(lo1, lo2) <= min(hi1, hi2) else DIFFERS
 
 
 def is_marginal(abscissa: float | None) -> bool:

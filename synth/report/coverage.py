@@ -14,11 +14,14 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
+from .crosscheck import cross_rows, reading_evidence, rows_of
 from .fmt import table
 
 __all__ = ["COVERAGE", "TEXT_ERRATA", "ARITHMETIC", "coverage_table", "errata_section"]
 
 _FIG = "figure in the section"
+#: placeholder evidence of a text erratum, replaced by computed numbers (:func:`.crosscheck.reading_evidence`)
+READING = "the sentences as printed"
 #: (thesis item, [(example, needle), ...], sentence when no row matches / what else covers it)
 COVERAGE: list[tuple[str, list[tuple[str, str]], str]] = [
     ("Algorithm 2.1 (conditions of the method of contradiction)", [("ex2_1", "Algorithm 2.1"), ("ex2_2", "Algorithm 2.1")], ""),
@@ -53,14 +56,23 @@ COVERAGE: list[tuple[str, list[tuple[str, str]], str]] = [
     ("Fig. 3.8 (simulation at τ_total = 0.7130)", [("ex3_4", None)], _FIG + " ex3_4 (simulation)"),
     ("Fig. 3.9 (divergence at τ = 0.3566)", [("ex3_4", "maximal delay")], "the failure point of the maximal-delay search"),
     ("Fig. 3.10 (τ_max vs a)", [("ex3_4", "fig3_10")], ""),
-    ("Fig. 3.11 (τa vs τs)", [("ex3_5", "fig3_11")], ""),
-    ("τc = τa gives the same plot as τc = τs (Sec. 3.5.2)", [],
-     "not checked: the chapter-3 runner has no sweep with τc = τa yet (fig3_11 holds τc = τs)"),
+    ("Fig. 3.11 (τa vs τs)", [("ex3_5", "fig3_11"), ("ex3_5_swap", "maximal delay")],
+     "ex3_5's figure plots the largest τs (τc = τs) against τa; the caption ('Variation of τa w.r.t. τs') and "
+     "the text ('maximum tolerable τa w.r.t. variation of τs') name the largest τa against τs (τc = τs), whose "
+     "one stated point (τs = 0.7240 → τa = 0.3480) ex3_5_swap checks; by the τc = τa symmetry below, ex3_5's "
+     "curve is also the caption's plot with τc = τa (see errata: the text's 'tolerability of τs ... when τa is "
+     "0.3480')"),
+    ("τc = τa gives the same plot as τc = τs (Sec. 3.5.2)", [("ex3_5_swap", "τc = τa")],
+     "point by point: ex3_5_swap's fig3_11_swap (largest τa, τc = τa, per τs) against ex3_5's fig3_11 (largest "
+     "τs, τc = τs, per τa); the characteristic function depends on τa + τs and τc only, so the claim is exact "
+     "and the rows test the maximal-delay search"),
     ("Problems beyond the thesis (issue 10)", [("dm_first_order", None), ("mimo_input_delay", None),
                                               ("unc_ab_3x2", None), ("dde_window", None)],
      "results-only sections (no [thesis] table): delay margin against 2/a, a MIMO input-delay plant, "
      "uncertainty in A and B, stability windows of a system unstable without delay"),
-    ("τ_total 1.0640 (text) vs 1.0720 (captions)", [("ex3_5", "stated total")], ""),
+    ("τ_total 1.0640 (text) vs 1.0720 (captions)", [("ex3_5", "stated total")],
+     "the text states 1.0640 twice (before Fig. 3.11 and after Fig. 3.12); both captions (Figs. 3.12, 3.13) say "
+     "1.0720 = 0.3480 + 0.7240"),
     ("'almost twice' the static delay (Sec. 3.5.2, conclusions)", [("ex3_5", "static supremum")], ""),
     ("Figs. 3.12, 3.13 ('near about 64 iterations', simulation)", [("ex3_5", "iterations")],
      _FIG + " ex3_5 (convergence of every back-end, simulation)"),
@@ -77,6 +89,9 @@ TEXT_ERRATA = [
      "contradicts itself at r = 1", "the sentence as printed; synth's best static gain has r = 1 at its interval end"),
     ("Sec. 3.5.3, before (3.32)", "'The characteristics equation of the closed loop system (3.17)' refers to the "
      "equal-delay system; the equation is that of (3.31)", "equation numbers as printed"),
+    ("Sec. 3.5.2, text before Fig. 3.11", "'the maximum tolerability of τs has been enhanced to 0.7240 when τa "
+     "is equal to 0.3480' maximizes τs, while the sentence before it ('maximum tolerable τa w.r.t. variation of "
+     "τs') and the caption ('Variation of τa w.r.t. τs') maximize τa", READING),
     ("Example 3.6, text before Fig. 3.15", "'τ_d = 0.25': no τ_d is defined; τ_s is meant",
      "Example 3.6 and Appendix C.3 use τ_s (0.25 in the text, 0.2565 in the code)"),
 ]
@@ -103,10 +118,10 @@ def _arithmetic_rows() -> list[list[str]]:
     return rows
 
 
-def _rows_for(doc: Mapping[str, Any], needles) -> list[dict]:
+def _rows_for(doc: Mapping[str, Any], needles, cross) -> list[dict]:
     out = []
     for name, needle in needles:
-        for c in doc.get("examples", {}).get(name, {}).get("comparisons", []):
+        for c in rows_of(doc, name, cross):
             if needle is not None and (needle in c.get("ref", "") or needle in c.get("item", "")):
                 out.append(c)
     return out
@@ -114,9 +129,9 @@ def _rows_for(doc: Mapping[str, Any], needles) -> list[dict]:
 
 def coverage_table(doc: Mapping[str, Any]) -> str:
     """Thesis item -> statuses of its rows (counts), or the sentence saying why none."""
-    rows = []
+    rows, cross = [], cross_rows(doc)
     for item, needles, note in COVERAGE:
-        found = _rows_for(doc, needles)
+        found = _rows_for(doc, needles, cross)
         counts: dict[str, int] = {}
         for c in found:
             key = c["status"] + (" (marginal)" if c.get("marginal") else "")
@@ -129,13 +144,15 @@ def coverage_table(doc: Mapping[str, Any]) -> str:
 
 def errata_section(doc: Mapping[str, Any]) -> str:
     """Every erratum: computed ones (status ``erratum``, with their evidence) and the text errata."""
-    rows = []
-    for name, e in doc.get("examples", {}).items():
-        for c in e.get("comparisons", []):
+    rows, cross = [], cross_rows(doc)
+    for name in doc.get("examples", {}):
+        for c in rows_of(doc, name, cross):
             if c["status"] == "erratum":
                 rows.append([name, c["ref"] or "—", f"{c['item']}: thesis {c['thesis']}, computed {c['synth']}",
                              c["evidence"]])
-    rows += [["text", where, what, ev] for where, what, ev in TEXT_ERRATA] + _arithmetic_rows()
+    reading = reading_evidence(doc)
+    rows += [["text", where, what, f"{ev}; {reading}" if ev is READING and reading else ev]
+             for where, what, ev in TEXT_ERRATA] + _arithmetic_rows()
     return ("Places where the thesis's own statement is wrong. Computed errata rest on a certified computation "
             "with the thesis's own printed numbers; text errata quote the text.\n\n"
             + table(["example", "where", "what", "evidence"], rows))

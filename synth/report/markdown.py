@@ -108,6 +108,9 @@ def status_rule() -> str:
         f"tolerance, and still better with a required decay rate (abscissa ≤ -{P.MARGINAL_DECAY:g}); otherwise "
         f"**differs**, and the evidence says the gain is marginal.",
         "- **differs**: synth's certified value disagrees and the thesis's statement is not shown wrong by it.",
+        "- a claim that two computed curves coincide (the τc = τa symmetry) is **reproduced** at a point when the "
+        "two certified brackets overlap; such cross-example rows are computed from results.json "
+        "(`synth/report/crosscheck.py`).",
         "- **erratum**: the thesis's own statement is wrong -- a certified computation on its own printed numbers "
         "contradicts it, or its numbers do not add up.",
         "- **result**: no thesis claim; synth's result only.",
@@ -122,10 +125,12 @@ def status_rule() -> str:
 
 def summary_table(doc: Mapping) -> str:
     """Thesis claim vs synth for every comparison row of every example, with the status counts."""
-    rows = []
+    from .crosscheck import cross_rows, rows_of
+
+    rows, cross = [], cross_rows(doc)
     counts: dict[str, int] = {}
-    for name, entry in doc.get("examples", {}).items():
-        comps = entry.get("comparisons", [])
+    for name in doc.get("examples", {}):
+        comps = rows_of(doc, name, cross)
         if not comps:
             rows.append([name, "—", "(no [thesis] table: results only)", "—", "—", "—", "—"])
         for c in comps:

@@ -2,7 +2,7 @@
 
 Reads the ``[thesis]`` keys ``designs`` (printed gains with ``reading``,
 optional ``delay_margin``), ``max_delay`` (the thesis's searched maximum
-along the file's ray), ``max_delay_sup`` (an exact supremum, not attained),
+along the file's ray; ``max_delay_decimals`` its printed decimals), ``max_delay_sup`` (an exact supremum, not attained),
 ``tau_total`` / ``tau_total_text`` / ``tau_total_caption`` (stated totals,
 checked against the file's delays), ``sweep_points`` (``family``, ``value``,
 ``tau_max``, optional ``quantity = "tau_total"``, ``decimals``, ``source``),
@@ -132,9 +132,11 @@ def _max_delay(th, recs, facts) -> list:
               + _others(main, _role(recs, "max-known-delay")))
         if "max_delay" in th:
             claim = th["max_delay"]
-            st, marg, why = _beaten_with_decay(P.bracket_status(lo, hi, claim), main, rob, claim)
+            dec = th.get("max_delay_decimals")
+            st, marg, why = _beaten_with_decay(P.bracket_status(lo, hi, claim, decimals=dec), main, rob, claim)
             out.append(P.Comparison("maximal delay", "largest delay along the ray at which the structure is "
-                                    "stabilizable (gains re-tuned, notion i)", num(claim), num(lo),
+                                    "stabilizable (gains re-tuned, notion i)",
+                                    num(claim) if dec is None else f"{claim:.{dec}f}", num(lo),
                                     P.gate(st, main), ev + why, marginal=marg, thesis_value=claim, synth_value=lo))
         if "max_delay_sup" in th:
             out.append(_sup_row(th, main, lo, hi, ev, facts))

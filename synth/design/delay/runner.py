@@ -52,11 +52,17 @@ from . import stages
 from .loops import FAMILIES, DelayRay
 from .methods import METHODS
 from .structure import start_controller
-from .sweeps import fig3_10_items, fig3_11_items, fig3_14_items, run_items
+from .sweeps import (
+    fig3_10_items,
+    fig3_11_items,
+    fig3_11_swap_items,
+    fig3_14_items,
+    run_items,
+)
 
 __all__ = ["SWEEPS", "run"]
 
-SWEEPS = ("", "fig3_10", "fig3_11", "fig3_14")
+SWEEPS = ("", "fig3_10", "fig3_11", "fig3_11_swap", "fig3_14")
 
 def _check(problem, opts) -> None:
     allowed = {"family": FAMILIES, "method": tuple(METHODS), "sweep": SWEEPS}
@@ -90,6 +96,8 @@ def _sweep_items(problem, opts):
         return fig3_10_items(vals, b=b, **kw)
     if name == "fig3_11":
         return fig3_11_items(vals, a=a, b=b, **kw)
+    if name == "fig3_11_swap":
+        return fig3_11_swap_items(vals, a=a, b=b, **kw)
     return fig3_14_items(vals, tau_s=opts["sweep_tau_s"], a=a, b=b, **kw)
 
 

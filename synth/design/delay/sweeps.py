@@ -4,6 +4,9 @@
   ``tau_a = tau_s = t`` and the artificial-delay controller on
   ``tau_a = tau_s = tau_c = t``;
 * Fig. 3.11 -- largest ``tau_s`` (``tau_c = tau_s``) for each ``tau_a``;
+* ``fig3_11_swap`` -- largest ``tau_a`` (``tau_c = tau_a``) for each ``tau_s``
+  (the thesis's claim "one may choose tau_c = tau_a and the plot ... would be
+  the same", Sec. 3.5.2);
 * Fig. 3.14 -- largest ``tau_a`` for each ``tau_c`` at fixed ``tau_s``.
 
 Each point is one :class:`SweepItem` processed by the top-level function
@@ -32,7 +35,8 @@ from .maxdelay import max_tolerable_delay
 from .methods import DEFAULT_METHOD, METHODS
 from .records import design_record
 
-__all__ = ["SweepItem", "SweepResult", "run_point", "fig3_10_items", "fig3_11_items", "fig3_14_items",
+__all__ = ["SweepItem", "SweepResult", "run_point", "fig3_10_items", "fig3_11_items", "fig3_11_swap_items",
+           "fig3_14_items",
            "run_items", "run_sweep", "FAMILIES", "DEFAULT_GRIDS"]
 
 
@@ -163,6 +167,28 @@ def fig3_11_items(tau_a_values, *, a: float = 2.0, b: float = 1.0, tol: float = 
             for i, ta in enumerate(tau_a_values)]
 
 
+def fig3_11_swap_items(tau_s_values, *, a: float = 2.0, b: float = 1.0, tol: float = 1e-3,
+                       method: str = DEFAULT_METHOD, seed: int = 0) -> list[SweepItem]:
+    """Fig. 3.11 with the roles swapped: for each ``tau_s``, the largest ``tau_a`` with ``tau_c = tau_a``.
+
+    The closed loop's characteristic function
+    ``(s - a)(s - a_c e^{-s tau_c}) - b b_c e^{-s (tau_a + tau_s)}`` is
+    unchanged when ``tau_a`` and ``tau_s`` are swapped and ``tau_c`` follows,
+    so point ``v`` of this sweep must equal point ``tau_a = v`` of
+    :func:`fig3_11_items` up to the search tolerance: an oracle for the whole
+    maximal-delay search.  Seeds follow :func:`fig3_11_items` (``seed + i``).
+
+    Examples
+    --------
+    >>> it = fig3_11_swap_items([0.3])[0]
+    >>> it.sweep, it.base, it.direction
+    ('fig3_11_swap', (0.0, 0.3, 0.0), (1.0, 0.0, 1.0))
+    """
+    return [SweepItem("fig3_11_swap", float(ts), "artificial-delay", a, b, (0.0, float(ts), 0.0), (1.0, 0.0, 1.0),
+                      t_start=0.05, tol=tol, method=method, seed=seed + i)
+            for i, ts in enumerate(tau_s_values)]
+
+
 def fig3_14_items(tau_c_values, *, tau_s: float = 0.25, a: float = 2.0, b: float = 1.0, tol: float = 1e-3,
                   method: str = DEFAULT_METHOD, seed: int = 0, windows_scan: bool = True) -> list[SweepItem]:
     """Fig. 3.14: for each ``tau_c``, the largest ``tau_a`` at fixed ``tau_s``.
@@ -191,6 +217,7 @@ def run_items(items, executor=None) -> list[DesignRecord]:
 DEFAULT_GRIDS = {
     "fig3_10": ("a", [1.0, 1.5, 2.0, 2.5, 3.0, 3.5]),
     "fig3_11": ("tau_a", [0.0, 0.1, 0.2, 0.25, 0.3, 0.33, 0.348, 0.36, 0.4]),
+    "fig3_11_swap": ("tau_s", [0.0, 0.1, 0.2, 0.25, 0.3, 0.33, 0.348, 0.36, 0.4]),
     "fig3_14": ("tau_c", [0.1, 0.2, 0.3, 0.34, 0.4, 0.45, 0.49, 0.55, 0.6, 0.7, 0.8, 1.0]),
 }
 
@@ -230,7 +257,8 @@ def run_sweep(name: str, *, grid: dict | None = None, executor=None, progress: b
     grid = dict(grid or {})
     values = [float(v) for v in np.ravel(grid.pop(key, values))]
     fixed = {k: (float(np.ravel(v)[0]) if k != "method" else v) for k, v in grid.items()}
-    builders = {"fig3_10": fig3_10_items, "fig3_11": fig3_11_items, "fig3_14": fig3_14_items}
+    builders = {"fig3_10": fig3_10_items, "fig3_11": fig3_11_items, "fig3_11_swap": fig3_11_swap_items,
+                "fig3_14": fig3_14_items}
     try:
         items = builders[name](values, **fixed)
     except TypeError as exc:
