@@ -142,6 +142,10 @@ def _panels(result):
     return panels
 
 
+#: lower end of the simulation axes: below it a decaying trace leaves the axis (the title says so)
+FLOOR = 1e-9
+
+
 def _simulation_figure(result, outdir: Path, t_final: float = 20.0) -> tuple[str | None, list[list]]:
     panels = _panels(result)
     if not panels:
@@ -162,6 +166,11 @@ def _simulation_figure(result, outdir: Path, t_final: float = 20.0) -> tuple[str
                 ax.plot(t[max(k, 0)], y[max(k, 0)], "x", color=ln.get_color())
             verdict = "stable" if lo < r < hi else "unstable"
             rows.append([_label(d), r, verdict, interval(lo, hi)])
+        lo_y = min((ln.get_ydata()[np.isfinite(ln.get_ydata())].min() for ln in ax.get_lines()
+                    if np.isfinite(ln.get_ydata()).any()), default=1.0)
+        if lo_y < FLOOR:   # a fast decay would stretch the axis over dozens of decades: it leaves the axis instead
+            ax.set_ylim(bottom=FLOOR)
+            what += f"; axis cut at {FLOOR:g}"
         ax.set_title(f"{_label(d)}\n{what}", fontsize=8)
         ax.set_xlabel("t [s]")
         ax.legend(fontsize=7)

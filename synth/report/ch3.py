@@ -160,6 +160,10 @@ def _figures(result, outdir: Path) -> tuple[list[str], list[str]]:
         f = F.sweep_figure(result, name, pts, outdir)
         figs.append(f)
         md += [f"![{f}]({f})", "", _sweep_table(pts), ""]
+        if name == "fig3_11_swap":
+            md += ["Each point must equal the ex3_5 fig3_11 point at the same value (the closed loop depends on "
+                   "τa + τs and τc only): the point-by-point rows 'τc = τa symmetry' are built across examples "
+                   "from results.json and listed in the summary table.", ""]
     return figs, md
 
 

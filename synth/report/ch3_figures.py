@@ -69,7 +69,7 @@ def history_figure(result, outdir: Path) -> tuple[str | None, str]:
     if len(hist) < 2:
         return None, ""
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig, ax = plt.subplots(figsize=(9.5, 4.2))
     styles = ["-", "--", "-.", ":"]
     for i, (key, h) in enumerate(sorted(hist.items())):
         if key == "design":
@@ -77,9 +77,9 @@ def history_figure(result, outdir: Path) -> tuple[str | None, str]:
         R = np.asarray(h["rightmost"], dtype=float)
         R = R.reshape(len(R), -1)
         ln = ax.plot(np.arange(len(R)), R[:, 0], ls=styles[i % 4], lw=1.4, label=f"{key}: rightmost")[0]
-        if R.shape[1] > 1:
-            ax.plot(np.arange(len(R)), R[:, 1:], ls=styles[i % 4], lw=0.6, color=ln.get_color(),
-                    label=f"{key}: 2nd, 3rd rightmost (thin)")
+        for j in range(1, R.shape[1]):
+            ax.plot(np.arange(len(R)), R[:, j], ls=styles[i % 4], lw=0.6, color=ln.get_color(),
+                    label=f"{key}: next rightmost (thin)" if j == 1 else None)
     it = ((result.problem.thesis or {}) if result.problem is not None else {}).get("cpp_iterations")
     if it is not None:
         ax.axvline(float(it), color="k", ls="-.", lw=1.0, label=f"thesis: Algorithm 3.1 converged after ≈ {it} "
@@ -90,7 +90,7 @@ def history_figure(result, outdir: Path) -> tuple[str | None, str]:
     ax.set_yscale("symlog", linthresh=1e-3)
     ax.set_title(f"{result.name} ({_ref(result, 'convergence')}): convergence at the file's delays, same start",
                  fontsize=9)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))   # outside: it hides no curve
     ax.grid(alpha=0.3)
     return _save(fig, plt, outdir, f"{result.name}_convergence.png"), ""
 
@@ -122,8 +122,8 @@ def simulation_figure(result, outdir: Path) -> tuple[str | None, str]:
     ax.set_ylabel("state (unit constant history)")
     keys = ("tau_a", "tau_s", "tau_c") if rec.family == "artificial-delay" else ("tau_a", "tau_s")
     taus = ", ".join(f"τ{k[4:]} = {num(rec.controller.get(k), 4)}" for k in keys)
-    slow = (f"; decays by e only every {num(1 / abs(alpha), 2)} s: slower than this {num(t[-1])} s trace, "
-            f"which cannot show the decay" if alpha is not None and alpha < 0 and abs(alpha) * t[-1] < 3.0 else "")
+    slow = (f":\ndecays by e only every {num(1 / abs(alpha), 2)} s, longer than this {num(t[-1])} s trace "
+            f"(it cannot show the decay)" if alpha is not None and alpha < 0 and abs(alpha) * t[-1] < 3.0 else "")
     ax.set_title(f"{result.name} ({_ref(result, 'simulation')}): {rec.info.get('role')} design, {taus}\n"
                  f"certified abscissa {num(alpha, 3)}{slow}", fontsize=9)
     ax.legend(fontsize=8)
@@ -218,7 +218,7 @@ def margin_figure(result, outdir: Path) -> tuple[str | None, str]:
 
 
 #: sweep -> (x label, y label, thesis figure and how this plot relates to it)
-_SWEEP_AXES = {"fig3_10": ("a [1/s]", "largest per-delay τ = τa = τs (= τc, artificial delay) [s]", "Fig. 3.10"),
+_SWEEP_AXES = {"fig3_10": ("a [1/s]", "largest per-delay τ = τa = τs (= τc) [s]", "Fig. 3.10"),
                "fig3_11": ("τa [s]", "largest τs = τc [s]",
                            "Fig. 3.11, transposed: its caption plots the largest τa against τs"),
                "fig3_11_swap": ("τs [s]", "largest τa = τc [s]",
@@ -251,8 +251,11 @@ def sweep_figure(result, name: str, pts: list, outdir: Path) -> str:
         vals = [float(p.info["sweep_value"]) for p in pts]
         aa = np.linspace(min(vals), max(vals), 100)
         ax.plot(aa, 1 / (2 * aa), "k:", label="static supremum 1/(2a) per delay (not attained)")
-    for t in th.get("sweep_points", []):
-        ax.plot(t["value"], t["tau_max"], "k*", ms=11, label="thesis: value stated in the text")
+    stated = th.get("sweep_points", [])
+    for t in stated:
+        var = {"tau_a": "τa", "tau_s": "τs", "tau_c": "τc"}.get(t.get("variable"), t.get("variable", "x"))
+        ax.plot(t["value"], t["tau_max"], "k*", ms=11, label=f"thesis (text): {var} = {num(t['value'])} → "
+                f"{num(t['tau_max'])}" if len(stated) <= 2 else "thesis: values stated in the text (thesis vs synth table)")
     if name == "fig3_14":
         from .rows_delay import procedure_reading
 
