@@ -69,6 +69,9 @@ def test_reading_erratum_is_derived_from_the_two_searches():
                "ex3_5": [_mk(0.845, 0.348, 0.845, "inaccurate"), _mk(0.639, 0.348, 0.639, decay=0.01)]}
     text = reading_evidence(doc_with([], [], designs))
     assert "0.3487 (certified" in text and "0.845 (inaccurate" in text and "0.639 (certified" in text
+    assert "in its fig3_11 sweep" not in text
+    with_sweep = reading_evidence(doc_with([], [pt(0.348, 0.8449, 0.8457)], designs))
+    assert "(0.8449 (certified, abscissa —) in its fig3_11 sweep)" in with_sweep
     assert "0.0007 s from the curve the caption names" in text
     assert text.endswith("it is a point of the caption's curve")
     line = next(ln for ln in errata_section(doc_with([], [], designs)).splitlines() if "before Fig. 3.11" in ln)

@@ -119,10 +119,14 @@ def reading_evidence(doc: Mapping) -> str:
     if swap is None or main is None:
         return ""
     ta, ts = STATED_PAIR
+    sweep = [p for p in _points(doc, "ex3_5", "fig3_11") if abs(float(p.get("sweep_value", -1)) - ta) < 1e-9
+             and (p.get("certificate") or {}).get("status") == "certified" and p.get("tau_max") is not None]
     d_caption = abs(swap["tau_max"] - ta)
-    d_sentence = min(abs(r["tau_max"] - ts) for r in (main, rob) if r is not None)
+    d_sentence = min(abs(r["tau_max"] - ts) for r in [main, rob] + sweep if r is not None)
     text = (f"computed: the largest τa at τs = τc = {num(swap.get('tau_s'))} is {_tag(swap)} (ex3_5_swap); the "
             f"largest τs = τc at τa = {num(main.get('tau_a'))} is {_tag(main)}")
+    if sweep:
+        text += f" ({_tag(sweep[0])} in its fig3_11 sweep)"
     if rob is not None:
         text += f", and {_tag(rob)} with abscissa ≤ -{num(rob.get('required_decay'))}"
     text += (f" (ex3_5). The stated pair is {num(d_caption, 2)} s from the curve the caption names (largest τa "
