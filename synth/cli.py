@@ -4,7 +4,7 @@
 
     synth solve PROBLEM.toml [--method M] [--json] [--workers N] [--scheduler ADDR]
     synth reproduce [--only NAME ...] [--workers N] [--scheduler ADDR] [--problems DIR] [--out DIR]
-    synth sweep fig3_10|fig3_11|fig3_14 [--grid KEY=START:STOP:NUM | KEY=V1,V2,...] [--workers N] [--json]
+    synth sweep fig3_10|fig3_11|fig3_11_swap|fig3_14 [--grid KEY=START:STOP:NUM | KEY=V1,V2,...] [--workers N] [--json]
     synth bench [--quick] [--repeats N] [--only PIECE ...] [--out DIR]
     synth options [KIND]
     synth analyze PROBLEM.toml [--json]
@@ -39,7 +39,7 @@ __all__ = ["main", "parse_grid", "EXIT_OK", "EXIT_INPUT", "EXIT_FAILED", "EXIT_U
 
 EXIT_OK, EXIT_INPUT, EXIT_FAILED, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 64, 70, 130
 
-SWEEPS = ("fig3_10", "fig3_11", "fig3_14")
+SWEEPS = ("fig3_10", "fig3_11", "fig3_11_swap", "fig3_14")
 GRID_KEYS = ("a", "tau_a", "tau_s", "tau_c")
 
 
@@ -214,6 +214,7 @@ def _cmd_analyze(args) -> int:
 DEFAULT_GRIDS = {
     "fig3_10": ("a", np.linspace(1.0, 3.5, 11).tolist()),   # thesis Fig. 3.10: a from 1 to 3.5
     "fig3_11": ("tau_a", np.linspace(0.0, 0.5, 11).tolist()),
+    "fig3_11_swap": ("tau_s", np.linspace(0.0, 0.5, 11).tolist()),   # tau_c = tau_a: the tau_c = tau_a claim
     "fig3_14": ("tau_c", np.linspace(0.0, 0.5, 11).tolist()),
 }
 
