@@ -54,41 +54,66 @@ class ZeroCount:
         return self.count is not None
 
 
-def _phase(system: DelaySystem, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
-    """Unit ``det Delta / |det Delta|``, ``|d log det Delta / d lam| = |tr(Delta^{-1} Delta')|``, all nonzero?"""
+def _logdet_terms(system: DelaySystem, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Unit ``det Delta / |det Delta|``, ``f'/f = tr(Delta^{-1} Delta')`` (complex), all nonzero and finite?"""
     n = system.n
+    taus = np.asarray(system.delays, dtype=float)
+    mats = np.asarray(system.matrices).reshape(len(taus), n * n)
     with np.errstate(all="ignore"):
+        Ek = np.exp(-lam[:, None] * taus)  # (m, K)
+        S = Ek @ mats  # entries of sum_k A_k e^{-lam tau_k}
+        Sd = (Ek * taus) @ mats  # entries of sum_k tau_k A_k e^{-lam tau_k}
         if n <= 2:  # closed forms on entry vectors (one product per matrix, not one per entry)
-            taus = np.asarray(system.delays, dtype=float)
-            Ek = np.exp(-lam[:, None] * taus)  # (m, K)
-            mats = np.asarray(system.matrices).reshape(len(taus), n * n)
-            S = Ek @ mats  # entries of sum_k A_k e^{-lam tau_k}
-            Sd = (Ek * taus) @ mats  # entries of sum_k tau_k A_k e^{-lam tau_k}
             a = system.A0.reshape(-1)
             if n == 1:
                 f, df = lam - a[0] - S[:, 0], 1.0 + Sd[:, 0]
             else:
                 d00, d01, d10, d11 = lam - a[0] - S[:, 0], -a[1] - S[:, 1], -a[2] - S[:, 2], lam - a[3] - S[:, 3]
-                e00, e11 = 1.0 + Sd[:, 0], 1.0 + Sd[:, 3]
                 f = d00 * d11 - d01 * d10
-                df = e00 * d11 + d00 * e11 - Sd[:, 1] * d10 - d01 * Sd[:, 2]
+                df = (1.0 + Sd[:, 0]) * d11 + d00 * (1.0 + Sd[:, 3]) - Sd[:, 1] * d10 - d01 * Sd[:, 2]
             af = np.abs(f)
             ok = bool(np.all(af > 1e-300) and np.all(np.isfinite(af)))
             sign = f / np.where(af > 0, af, 1.0)
-            rate = np.abs(df / np.where(af > 0, f, 1.0)) if ok else np.zeros(lam.size)
+            ld = df / np.where(af > 0, f, 1.0) if ok else np.zeros(lam.size, complex)
         else:
-            taus = np.asarray(system.delays, dtype=float)
-            Ek = np.exp(-lam[:, None] * taus)
-            mats = np.asarray(system.matrices).reshape(len(taus), n * n)
             eye = np.eye(n)
-            D = lam[:, None, None] * eye - system.A0 - (Ek @ mats).reshape(-1, n, n)
-            dD = eye + ((Ek * taus) @ mats).reshape(-1, n, n)
+            D = lam[:, None, None] * eye - system.A0 - S.reshape(-1, n, n)
+            dD = eye + Sd.reshape(-1, n, n)
             ok = bool(np.all(np.isfinite(D)))
             sign, logabs = np.linalg.slogdet(D) if ok else (np.zeros(lam.size), np.zeros(lam.size))
             ok = ok and bool(np.all(np.isfinite(logabs)) and np.all(np.abs(sign) > 0.5))
-            rate = np.abs(np.trace(np.linalg.solve(D, dD), axis1=1, axis2=2)) if ok else np.zeros(lam.size)
-    ok = ok and bool(np.all(np.isfinite(rate)))
-    return sign, rate, ok
+            ld = np.trace(np.linalg.solve(D, dD), axis1=1, axis2=2) if ok else np.zeros(lam.size, complex)
+    ok = ok and bool(np.all(np.isfinite(ld)))
+    return sign, ld, ok
+
+
+def _phase(system: DelaySystem, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Unit ``det Delta / |det Delta|``, ``|d log det Delta / d lam| = |tr(Delta^{-1} Delta')|``, all nonzero?"""
+    sign, ld, ok = _logdet_terms(system, lam)
+    return sign, np.abs(ld), ok
+
+
+def _deflated(system: DelaySystem, lam: np.ndarray, poles: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Phase and ``|g'/g|`` of ``g = det Delta / prod_i (lam - p_i)`` (``poles`` empty: ``g = det Delta``)."""
+    sign, ld, ok = _logdet_terms(system, lam)
+    if poles.size and ok:
+        d = lam[:, None] - poles[None, :]
+        ad = np.abs(d)
+        ok = bool(np.all(ad > 0))
+        if ok:
+            sign = sign * np.prod(d.conj() / ad, axis=1)
+            ld = ld - np.sum(1.0 / d, axis=1)
+    return sign, np.abs(ld), ok
+
+
+def _inner_poles(poles, sigma: float, sigma_hi: float, rho: float) -> np.ndarray:
+    """Upper-half ``poles`` well inside the rectangle, completed by their conjugates (real ones once)."""
+    p = np.asarray(poles if poles is not None else (), dtype=complex).reshape(-1)
+    p = p[np.isfinite(p) & (p.imag >= 0)]
+    # a pole this far inside stays on the same side of the contour as the root it was refined from
+    gap = 1e-6 * (1.0 + np.abs(p))
+    p = p[(p.real > sigma + gap) & (p.real < sigma_hi - gap) & (p.imag < rho - gap)]
+    return np.concatenate([p, p[p.imag > 0].conj()])
 
 
 def count_zeros(
@@ -99,6 +124,7 @@ def count_zeros(
     *,
     max_phase_step: float = math.pi / 4,
     max_points: int = 20000,
+    poles=None,
 ) -> ZeroCount:
     """Count the roots of ``det Delta`` in ``(sigma, sigma_hi) x (-rho, rho)``.
 
@@ -108,6 +134,15 @@ def count_zeros(
     ``sigma_hi -> sigma_hi + i rho -> sigma + i rho -> sigma`` is sampled and
     the count is ``[arg f] / pi`` over it.
 
+    With ``poles`` (known roots, e.g. the refined ones; any points will do),
+    the phase sampled is that of ``g(lam) = f(lam) / prod_i (lam - p_i)``
+    over the ``P`` poles that lie well inside the rectangle (the upper-half
+    ones and their conjugates, so ``g`` is real on the real axis too): by the
+    argument principle for meromorphic ``g`` the winding of ``g`` is
+    (zeros of ``f`` inside) minus ``P``, so the count is that winding plus
+    ``P`` -- the same theorem, the same resolution rule applied to ``g``.  A
+    pole on a root cancels its fast phase, so fewer samples are needed.
+
     Parameters
     ----------
     system : DelaySystem
@@ -116,10 +151,12 @@ def count_zeros(
     rho : float
         Half-height, ``rho > 0``.
     max_phase_step : float
-        Largest accepted change of ``arg det Delta`` between neighbouring
+        Largest accepted change of ``arg g`` between neighbouring
         samples (radians, default ``pi/4``).
     max_points : int
         Sample budget; beyond it the count is reported as unknown.
+    poles : array_like of complex, optional
+        Points divided out of ``det Delta`` (only those with ``Im >= 0`` are read).
 
     Raises
     ------
@@ -134,6 +171,8 @@ def count_zeros(
     >>> s = DelaySystem([[0.0]], [([[-1.0]], 1.0)])
     >>> count_zeros(s, -1.0, 3.0, 5.0).count
     2
+    >>> count_zeros(s, -1.0, 3.0, 5.0, poles=[-0.318132 + 1.337236j]).count
+    2
     """
     sigma, sigma_hi, rho = float(sigma), float(sigma_hi), float(rho)
     if not all(map(math.isfinite, (sigma, sigma_hi, rho))):
@@ -143,6 +182,7 @@ def count_zeros(
     if not rho > 0:
         raise InvalidValueError(f"rho must be positive; got {rho}")
     rect = (sigma, sigma_hi, rho)
+    pol = _inner_poles(poles, sigma, sigma_hi, rho)
     W, H = sigma_hi - sigma, 2.0 * rho
     corners = (sigma_hi + 0j, sigma_hi + 1j * rho, sigma + 1j * rho, sigma + 0j)
     lengths = (rho, W, rho)
@@ -157,42 +197,56 @@ def count_zeros(
     # samples in order along the upper half; every corner is a sample, so each segment lies on one edge
     z = np.concatenate([corners[k] + (corners[k + 1] - corners[k]) * (np.arange(int(counts[k])) / counts[k])
                         for k in range(3)] + [np.array([corners[3]])])
-    ph, rate, ok = _phase(system, z)
+    ph, rate, ok = _deflated(system, z, pol)
     if not ok:
         return ZeroCount(None, rect, z.size, "det Delta vanished or overflowed on the contour")
     min_ds = 1e-13 * (P + abs(sigma) + abs(sigma_hi))
+    # open segments (a -> b) still to resolve; a resolved segment adds its phase change to `turn`
+    za, zb, pa, pb, ra, rb = z[:-1], z[1:], ph[:-1], ph[1:], rate[:-1], rate[1:]
+    used, turn = z.size, 0.0
     while True:
-        # bisect where the sampled phase jumps, or where |d arg f / ds| <= |f'/f| allows a jump
-        dz = z[1:] - z[:-1]
-        ds = np.abs(dz)
-        need = np.maximum(np.abs(np.angle(ph[1:] * ph[:-1].conj())), ds * np.maximum(rate[1:], rate[:-1]))
-        need *= 1.0 / max_phase_step
-        big = np.flatnonzero(need > 1.0)
-        if big.size == 0:
+        # bisect where the sampled phase jumps, or where |d arg g / ds| <= |g'/g| allows a jump
+        dz = zb - za
+        dphi = np.angle(pb * pa.conj())
+        need = np.maximum(np.abs(dphi), np.abs(dz) * np.maximum(ra, rb)) * (1.0 / max_phase_step)
+        big = need > 1.0
+        if not big.any():
+            turn += float(np.sum(dphi))
             break
-        if z.size + big.size > max_points:
-            return ZeroCount(None, rect, z.size, f"phase not resolved within max_points={max_points}")
-        if np.any(ds[big] < min_ds):
-            return ZeroCount(None, rect, z.size, "a root lies on (or extremely near) the contour")
-        # split each flagged segment into as many parts as its phase budget asks (1..16 new points)
-        parts = np.clip(np.ceil(need[big]), 2, 17).astype(int)
-        if z.size + int(np.sum(parts - 1)) > max_points:
-            return ZeroCount(None, rect, z.size, f"phase not resolved within max_points={max_points}")
-        seg = np.repeat(big, parts - 1)
-        first = np.repeat(np.cumsum(parts - 1) - (parts - 1), parts - 1)  # index of each run's first new point
-        frac = (np.arange(seg.size) - first + 1) / np.repeat(parts, parts - 1)
-        mid = z[seg] + frac * dz[seg]
-        pm, rm, ok = _phase(system, mid)
+        turn += float(np.sum(dphi[~big]))
+        za, zb, pa, pb, ra, rb, dz, need = za[big], zb[big], pa[big], pb[big], ra[big], rb[big], dz[big], need[big]
+        if np.any(np.abs(dz) < min_ds):
+            return ZeroCount(None, rect, used, "a root lies on (or extremely near) the contour")
+        # split each flagged segment into as many parts as its phase budget asks (2..17 parts)
+        parts = np.clip(np.ceil(need), 2, 17).astype(int)
+        if used + int(np.sum(parts - 1)) > max_points:
+            return ZeroCount(None, rect, used, f"phase not resolved within max_points={max_points}")
+        seg = np.repeat(np.arange(parts.size), parts)  # one new segment per part
+        first = np.repeat(np.cumsum(parts) - parts, parts)
+        j = np.arange(seg.size) - first  # part index 0..parts-1 within its segment
+        last = j == np.repeat(parts, parts) - 1
+        t = (j + 1) / np.repeat(parts, parts)
+        mid = za[seg[~last]] + t[~last] * dz[seg[~last]]  # interior points, in order
+        pm, rm, ok = _deflated(system, mid, pol)
         if not ok:
-            return ZeroCount(None, rect, z.size, "det Delta vanished or overflowed on the contour")
-        at = seg + 1
-        z, ph, rate = np.insert(z, at, mid), np.insert(ph, at, pm), np.insert(rate, at, rm)
-    half = float(np.sum(np.angle(ph[1:] * ph[:-1].conj()))) / math.pi
-    count = int(round(half))
-    if abs(half - count) > 0.25:  # f is real at both ends: the half-turn count must be an integer
-        return ZeroCount(None, rect, z.size, f"phase over the upper half is {half:.3f} pi, not a multiple of pi")
-    return ZeroCount(count, rect, 2 * z.size - 2,
-                     f"argument principle: {count} roots, {2 * z.size - 2} boundary samples (upper half mirrored)")
+            return ZeroCount(None, rect, used, "det Delta vanished or overflowed on the contour")
+        used += mid.size
+        # part j runs from point j-1 (the segment's start for j = 0) to point j (its end for the last part)
+        start, end = ~(j == 0), ~last
+        nza, nzb = za[seg], zb[seg].copy()
+        npa, npb = pa[seg], pb[seg].copy()
+        nra, nrb = ra[seg], rb[seg].copy()
+        nzb[end], npb[end], nrb[end] = mid, pm, rm
+        nza[start], npa[start], nra[start] = mid, pm, rm
+        za, zb, pa, pb, ra, rb = nza, nzb, npa, npb, nra, nrb
+    half = turn / math.pi
+    wind = int(round(half))
+    if abs(half - wind) > 0.25:  # g is real at both ends: the half-turn count must be an integer
+        return ZeroCount(None, rect, used, f"phase over the upper half is {half:.3f} pi, not a multiple of pi")
+    count = wind + int(pol.size)
+    how = f", {pol.size} known roots divided out" if pol.size else ""
+    return ZeroCount(count, rect, 2 * used - 2,
+                     f"argument principle: {count} roots, {2 * used - 2} boundary samples (upper half mirrored{how})")
 
 
 def unstable_root_count(system: DelaySystem, *, sigma: float = 0.0, max_points: int = 20000) -> ZeroCount:

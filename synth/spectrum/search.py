@@ -176,7 +176,9 @@ def _count(system: DelaySystem, att: Attempt, bounds: RootBounds, max_points: in
         att.notes.append("argument principle not run: the root bounds overflow")
         att.count_failed = True
         return
-    zr = count_zeros(system, sig, hi, height, max_points=max_points)
+    # the good roots found are divided out of det Delta: the count is the same theorem, and their fast
+    # phase near the contour no longer asks for refinement (count_zeros)
+    zr = count_zeros(system, sig, hi, height, max_points=max_points, poles=att.roots[att.ok])
     att.zero_count = zr.count
     if zr.count is None:
         att.notes.append(f"argument principle unresolved: {zr.message}")
