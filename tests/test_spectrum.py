@@ -14,6 +14,7 @@ from synth.spectrum.certificate import count_zeros
 from synth.spectrum.collocation import generator_matrix, generator_sparse
 from synth.spectrum.degree import degree_for_modulus, modulus_bound
 from synth.spectrum.eigs import collocation_eigenvalues
+from synth.spectrum.search import LEAN_MIN
 
 
 def lambert_roots(a: float, b: float, tau: float, branches: int = 30) -> np.ndarray:
@@ -199,7 +200,7 @@ def test_result_fields():
     r = rightmost_roots(thesis_loop(), count=3)
     assert isinstance(r, RootsResult)
     assert r.roots.shape == r.residuals.shape == r.root_converged.shape == (3,)
-    assert r.degree >= 8 and r.sigma < r.abscissa and r.radius > abs(r.roots).max()
+    assert r.degree >= LEAN_MIN and r.sigma < r.abscissa and r.radius > abs(r.roots).max()
     assert r.abscissa == r.roots[0].real
 
 

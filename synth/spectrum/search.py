@@ -27,7 +27,7 @@ import numpy as np
 
 from ..systems import DelaySystem
 from .certificate import count_zeros
-from .degree import DEGREE_OFFSET, DEGREE_SLOPE, RootBounds, degree_for_modulus
+from .degree import DEGREE_OFFSET, DEGREE_SLOPE, MIN_DEGREE, RootBounds, degree_for_modulus
 from .eigs import SPARSE_MIN_SIZE, collocation_eigenvalues
 from .newton import refine_roots, refine_roots_small
 
@@ -41,11 +41,27 @@ START_DEGREE = 12
 #: instead of the whole ``|lam| <= rho(sig)``; the argument-principle count is the safety net,
 #: and an uncertified lean pass escalates to the full degree (:func:`.roots._ladder`).
 LEAN_FRACTION = 0.5
+#: For one root (the abscissa) the lean degree is ``max(LEAN_MIN, ceil(DEGREE_SLOPE * LEAN_FRACTION
+#: * rho * tau_max + LEAN_OFFSET))``: Newton needs starts in its basin, not the ``1e-3`` of
+#: :mod:`.degree`'s calibration (the count checks the outcome).  At ``N = 5`` the region roots of the
+#: issue-12 loops were within ``1e-4`` relative; 1000 battery systems (seeds 0..999) all certified
+#: in one pass.  ``count > 1`` keeps ``DEGREE_OFFSET``: at ``N = 6`` the 6th estimate is unresolved
+#: and the region it defines holds fewer roots than asked.
+LEAN_OFFSET = 3.0
+LEAN_MIN = 5
 
 
-def target_degree(rho: float, tau_max: float, lean: bool) -> int:
+def _offset(count: int, lean: bool) -> tuple[float, int]:
+    return (LEAN_OFFSET, LEAN_MIN) if lean and count == 1 else (DEGREE_OFFSET, MIN_DEGREE)
+
+
+def target_degree(rho: float, tau_max: float, lean: bool, count: int = 2) -> int:
     """Degree asked for the region of radius ``rho`` (``LEAN_FRACTION * rho`` when ``lean``)."""
-    return degree_for_modulus(LEAN_FRACTION * rho if lean else rho, tau_max)
+    if not lean:
+        return degree_for_modulus(rho, tau_max)
+    off, low = _offset(count, lean)
+    x = DEGREE_SLOPE * LEAN_FRACTION * float(rho) * float(tau_max) + off
+    return 10**9 if not math.isfinite(x) or x > 1e9 else max(low, math.ceil(x))
 
 
 @dataclass
@@ -131,7 +147,7 @@ def _eigen_stage(system, count, bounds: RootBounds, N, fixed, max_degree, sparse
     n, T = system.n, system.tau_max
     guess = -0.1 if sigma is None else sigma
     if not fixed:  # start small (a dense eig of size <= START_SIZE); the region's rho raises N below
-        N = min(max_degree, target_degree(bounds.modulus(guess), T, lean), N or 10**9)
+        N = min(max_degree, target_degree(bounds.modulus(guess), T, lean, count), N or 10**9)
         if n * (START_DEGREE + 1) < START_SIZE:  # large n: one eig at the a-priori degree is cheaper than two
             N = min(N, max(START_DEGREE, START_SIZE // n - 1))
     capped = False
@@ -144,7 +160,7 @@ def _eigen_stage(system, count, bounds: RootBounds, N, fixed, max_degree, sparse
         if sigma is not None:
             sig = sigma
         else:
-            r_res = max((N - DEGREE_OFFSET) / (DEGREE_SLOPE * T), 0.0)
+            r_res = max((N - _offset(count, lean)[0]) / (DEGREE_SLOPE * T), 0.0)
             pool = ev[np.abs(ev) <= max(r_res, 1e-300)]
             if pool.size < count:
                 pool = ev
@@ -152,7 +168,7 @@ def _eigen_stage(system, count, bounds: RootBounds, N, fixed, max_degree, sparse
             sig = ref - (margin if margin is not None else 0.1 * (1.0 + abs(ref)))
         rho = bounds.modulus(sig)
         if not fixed:
-            n_req = target_degree(rho, T, lean)
+            n_req = target_degree(rho, T, lean, count)
             if n_req > N and N < max_degree:
                 N, guess = min(n_req, max_degree), sig
                 continue
@@ -211,7 +227,7 @@ def attempt(system: DelaySystem, count: int, bounds: RootBounds, norms, *, N, fi
             low = float(out[-1].real)
             sig = low - (margin if margin is not None else 0.1 * (1.0 + abs(low)))
             rho = bounds.modulus(sig)
-            if (not fixed and target_degree(rho, T, lean) > N) or how == "sparse":
+            if (not fixed and target_degree(rho, T, lean, count) > N) or how == "sparse":
                 ev, N, sig, rho, how, covered, capped = _eigen_stage(
                     system, count, bounds, N, fixed, max_degree, method, sig, margin, sparse_opts, lean)
             continue
