@@ -9,13 +9,11 @@ refined at once on stacked ``(m, n+1, n+1)`` arrays.
 
 from __future__ import annotations
 
-import cmath
-import math
-
 import numpy as np
 import scipy.linalg as sla
 
 from ..systems import DelaySystem
+from .small import SCALAR_MAX, refine_scalar
 
 __all__ = ["char_matrices", "refine_roots", "refine_root", "null_vectors", "relative_residuals", "spectral_norm_bounds"]
 
@@ -228,91 +226,6 @@ def _det_small(system: DelaySystem, lam: np.ndarray, a, mflat, taus):
     return f, df, fro
 
 
-#: Most starts refined by the scalar (pure Python) loop of :func:`refine_roots_small`.
-SCALAR_MAX = 24
-
-
-def _scalar_data(system: DelaySystem, norms):
-    a = [float(x) for x in system.A0.reshape(-1)]
-    mats = [[float(x) for x in M.reshape(-1)] for M in system.matrices]
-    a0, ak = spectral_norm_bounds(system) if norms is None else norms
-    return a, mats, [float(t) for t in system.delays], float(a0), [float(x) for x in np.asarray(ak).reshape(-1)]
-
-
-def _det_scalar(lam: complex, a, mats, taus, n: int) -> tuple[complex, complex, float]:
-    """``det Delta``, its derivative and ``||Delta||_F^2`` at one point (``n <= 2``; may raise OverflowError)."""
-    if n == 1:
-        s = t = 0j
-        for m, tk in zip(mats, taus):
-            e = cmath.exp(-lam * tk) * m[0]
-            s += e
-            t += tk * e
-        d = lam - a[0] - s
-        return d, 1.0 + t, abs(d) ** 2
-    s0 = s1 = s2 = s3 = t0 = t1 = t2 = t3 = 0j
-    for m, tk in zip(mats, taus):
-        e = cmath.exp(-lam * tk)
-        et = tk * e
-        s0, s1, s2, s3 = s0 + e * m[0], s1 + e * m[1], s2 + e * m[2], s3 + e * m[3]
-        t0, t1, t2, t3 = t0 + et * m[0], t1 + et * m[1], t2 + et * m[2], t3 + et * m[3]
-    d00, d01, d10, d11 = lam - a[0] - s0, -a[1] - s1, -a[2] - s2, lam - a[3] - s3
-    f = d00 * d11 - d01 * d10
-    df = (1.0 + t0) * d11 + d00 * (1.0 + t3) - t1 * d10 - d01 * t2
-    return f, df, abs(d00) ** 2 + abs(d01) ** 2 + abs(d10) ** 2 + abs(d11) ** 2
-
-
-def _residual_scalar(lam: complex, data, n: int) -> float:
-    """:func:`relative_residuals` at one point (closed-form ``sigma_min``); ``inf`` on overflow."""
-    a, mats, taus, a0, ak = data
-    try:
-        f, _, fro = _det_scalar(lam, a, mats, taus, n)
-        scale = abs(lam) + a0 + sum(x * math.exp(-lam.real * t) for x, t in zip(ak, taus))
-    except OverflowError:
-        return math.inf
-    af = abs(f)
-    if n == 1:
-        smin = af
-    else:
-        smax = math.sqrt(0.5 * (fro + math.sqrt(max(fro * fro - 4.0 * af * af, 0.0))))
-        smin = af / smax if smax > 0 else 0.0
-    res = smin / max(scale, 1e-300)
-    return res if math.isfinite(res) else math.inf
-
-
-def _refine_scalar(system: DelaySystem, lam0: np.ndarray, real: np.ndarray, tol: float, maxiter: int, norms):
-    """:func:`refine_roots_small`, one start at a time in Python complex arithmetic."""
-    n = system.n
-    data = _scalar_data(system, norms)
-    a, mats, taus = data[:3]
-    out, res, conv = [], [], []
-    for z0, on_axis in zip(lam0.tolist(), real.tolist()):
-        lam, ok = z0, False
-        for _ in range(maxiter):
-            try:
-                f, df, _ = _det_scalar(lam, a, mats, taus, n)
-                step = -f / df
-            except (OverflowError, ZeroDivisionError):
-                break
-            new = lam + step
-            if on_axis:
-                new = complex(new.real, 0.0)
-            if not (cmath.isfinite(new) and cmath.isfinite(step)):
-                break
-            lam = new
-            if abs(step) <= tol * max(1.0, abs(new)):
-                ok = True
-                break
-        r = _residual_scalar(lam, data, n)
-        if not ok:  # report the better of the start and the last iterate
-            r0 = _residual_scalar(z0, data, n)
-            if not r < r0:
-                lam, r = z0, r0
-        out.append(lam)
-        res.append(r)
-        conv.append(ok)
-    return np.array(out, dtype=complex), np.array(res, dtype=float), np.array(conv, dtype=bool)
-
-
 def refine_roots_small(system: DelaySystem, lam0: np.ndarray, *, tol: float = 1e-13, maxiter: int = 30,
                        real_mask: np.ndarray | None = None, norms=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Newton on ``det Delta`` for ``n <= 2``: ``(lam, residual, converged)`` as :func:`refine_roots`.
@@ -322,8 +235,9 @@ def refine_roots_small(system: DelaySystem, lam0: np.ndarray, *, tol: float = 1e
     ``sigma_min = |det| / sigma_max``, ``sigma_max^2 = (F + sqrt(F^2 - 4 |det|^2)) / 2``,
     ``F = ||Delta||_F^2``), without the bordered systems: the fast path of the small loops.
     Up to ``SCALAR_MAX`` starts are iterated in Python complex arithmetic
-    (one start at a time: a few microseconds each, where each numpy call on
-    a short array costs about one), more on stacked arrays.
+    (:func:`.small.refine_scalar`, which also finishes an ``n = 2`` start
+    that the determinant Newton leaves unconverged with the bordered Newton
+    of :func:`refine_roots`), more on stacked arrays.
 
     Examples
     --------
@@ -337,7 +251,7 @@ def refine_roots_small(system: DelaySystem, lam0: np.ndarray, *, tol: float = 1e
         raise ValueError("refine_roots_small needs 1 <= n <= 2 and a delay")  # internal misuse only
     real = np.zeros(lam0.size, bool) if real_mask is None else np.asarray(real_mask, bool)
     if lam0.size <= SCALAR_MAX:
-        return _refine_scalar(system, lam0, real, tol, maxiter, norms)
+        return refine_scalar(system, lam0, real, tol, maxiter, spectral_norm_bounds(system) if norms is None else norms)
     taus = np.asarray(system.delays, dtype=float)
     mflat = np.asarray(system.matrices).reshape(taus.size, -1)
     a = system.A0.reshape(-1)

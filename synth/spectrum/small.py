@@ -1,0 +1,191 @@
+"""Newton refinement for ``n <= 2`` in Python complex arithmetic (a few starts at a time).
+
+For the handful of starts of a small loop, one numpy call on a short array
+costs about a microsecond, as much as a whole scalar evaluation of
+``det Delta``; so :func:`.newton.refine_roots_small` hands up to
+``SCALAR_MAX`` starts to :func:`refine_scalar`, which iterates each start in
+plain Python with the same stopping rule and the same residual:
+
+* Newton on ``f = det Delta`` (closed form, ``f' `` likewise): stop once the
+  step is at most ``tol * max(1, |lam|)``;
+* for ``n = 2``, a start that this leaves unconverged (near a double root
+  roundoff in ``f / f'`` keeps the step above ``tol``; it stops as soon as
+  the steps no longer halve, from the fourth) is continued from its last iterate by the bordered Newton of :func:`.newton.refine_roots` on
+  ``[Delta(lam) v; c^H v - 1] = 0`` (a 3 x 3 solve with partial pivoting);
+* the residual is :func:`.newton.relative_residuals` (``sigma_min`` of the
+  2 x 2 in closed form); a start that did not converge reports the better of
+  the start and the last iterate.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+
+import numpy as np
+
+from ..systems import DelaySystem
+
+__all__ = ["SCALAR_MAX", "refine_scalar"]
+
+#: Most starts refined by the scalar loop of :func:`.newton.refine_roots_small`.
+SCALAR_MAX = 24
+
+
+def _data(system: DelaySystem, norms):
+    a = [float(x) for x in system.A0.reshape(-1)]
+    mats = [[float(x) for x in M.reshape(-1)] for M in system.matrices]
+    a0, ak = norms
+    return a, mats, [float(t) for t in system.delays], float(a0), [float(x) for x in np.asarray(ak).reshape(-1)]
+
+
+def _entries(lam: complex, a, mats, taus):
+    """Entries of ``Delta(lam)`` and ``Delta'(lam)`` (row-major, ``n = 2``; may raise OverflowError)."""
+    s0 = s1 = s2 = s3 = t0 = t1 = t2 = t3 = 0j
+    for m, tk in zip(mats, taus):
+        e = cmath.exp(-lam * tk)
+        et = tk * e
+        s0, s1, s2, s3 = s0 + e * m[0], s1 + e * m[1], s2 + e * m[2], s3 + e * m[3]
+        t0, t1, t2, t3 = t0 + et * m[0], t1 + et * m[1], t2 + et * m[2], t3 + et * m[3]
+    return (lam - a[0] - s0, -a[1] - s1, -a[2] - s2, lam - a[3] - s3), (1.0 + t0, t1, t2, 1.0 + t3)
+
+
+def _det(lam: complex, a, mats, taus, n: int) -> tuple[complex, complex, float]:
+    """``det Delta``, its derivative and ``||Delta||_F^2`` at one point (may raise OverflowError)."""
+    if n == 1:
+        s = t = 0j
+        for m, tk in zip(mats, taus):
+            e = cmath.exp(-lam * tk) * m[0]
+            s += e
+            t += tk * e
+        d = lam - a[0] - s
+        return d, 1.0 + t, abs(d) ** 2
+    (d00, d01, d10, d11), (e00, e01, e10, e11) = _entries(lam, a, mats, taus)
+    f = d00 * d11 - d01 * d10
+    df = e00 * d11 + d00 * e11 - e01 * d10 - d01 * e10
+    return f, df, abs(d00) ** 2 + abs(d01) ** 2 + abs(d10) ** 2 + abs(d11) ** 2
+
+
+def _residual(lam: complex, data, n: int) -> float:
+    """:func:`.newton.relative_residuals` at one point; ``inf`` on overflow."""
+    a, mats, taus, a0, ak = data
+    try:
+        f, _, fro = _det(lam, a, mats, taus, n)
+        scale = abs(lam) + a0 + sum(x * math.exp(-lam.real * t) for x, t in zip(ak, taus))
+    except OverflowError:
+        return math.inf
+    af = abs(f)
+    if n == 1:
+        smin = af
+    else:
+        smax = math.sqrt(0.5 * (fro + math.sqrt(max(fro * fro - 4.0 * af * af, 0.0))))
+        smin = af / smax if smax > 0 else 0.0
+    res = smin / max(scale, 1e-300)
+    return res if math.isfinite(res) else math.inf
+
+
+def _solve3(M: list[list[complex]], r: list[complex]) -> list[complex] | None:
+    """``M x = r`` for a 3 x 3 complex system (Gaussian elimination, partial pivoting); None if singular."""
+    M = [row[:] + [b] for row, b in zip(M, r)]
+    for k in range(3):
+        p = max(range(k, 3), key=lambda i: abs(M[i][k]))
+        if M[p][k] == 0:
+            return None
+        M[k], M[p] = M[p], M[k]
+        for i in range(k + 1, 3):
+            q = M[i][k] / M[k][k]
+            for j in range(k, 4):
+                M[i][j] -= q * M[k][j]
+    x = [0j, 0j, 0j]
+    for k in (2, 1, 0):
+        x[k] = (M[k][3] - sum(M[k][j] * x[j] for j in range(k + 1, 3))) / M[k][k]
+    return x
+
+
+def _null_vector(d) -> tuple[complex, complex]:
+    """Unit right singular vector of the smallest singular value of the 2 x 2 ``d`` (row-major)."""
+    d00, d01, d10, d11 = d
+    p = abs(d00) ** 2 + abs(d10) ** 2
+    r = abs(d01) ** 2 + abs(d11) ** 2
+    q = d00.conjugate() * d01 + d10.conjugate() * d11  # (Delta^H Delta)_{01}
+    mu = 0.5 * (p + r) - math.sqrt(0.25 * (p - r) ** 2 + abs(q) ** 2)
+    u, w = (q, mu - p), (mu - r, q.conjugate())
+    v = u if abs(u[0]) ** 2 + abs(u[1]) ** 2 >= abs(w[0]) ** 2 + abs(w[1]) ** 2 else w
+    nv = math.hypot(abs(v[0]), abs(v[1]))
+    return (v[0] / nv, v[1] / nv) if nv > 0 else (1.0 + 0j, 0j)
+
+
+def _bordered(lam: complex, on_axis: bool, a, mats, taus, tol: float, maxiter: int) -> tuple[complex, bool]:
+    """Bordered Newton of :func:`.newton.refine_roots` (``n = 2``) from ``lam``: ``(lam, converged)``."""
+    try:
+        v0, v1 = _null_vector(_entries(lam, a, mats, taus)[0])
+    except OverflowError:
+        return lam, False
+    c0, c1 = v0.conjugate(), v1.conjugate()  # the row c^H
+    for _ in range(maxiter):
+        try:
+            (d00, d01, d10, d11), (e00, e01, e10, e11) = _entries(lam, a, mats, taus)
+        except OverflowError:
+            return lam, False
+        x = _solve3([[d00, d01, e00 * v0 + e01 * v1], [d10, d11, e10 * v0 + e11 * v1], [c0, c1, 0j]],
+                    [-(d00 * v0 + d01 * v1), -(d10 * v0 + d11 * v1), 1.0 - (c0 * v0 + c1 * v1)])
+        if x is None or not all(cmath.isfinite(z) for z in x):
+            return lam, False
+        new = lam + x[2]
+        if on_axis:
+            new = complex(new.real, 0.0)
+        if not cmath.isfinite(new):
+            return lam, False
+        lam, v0, v1 = new, v0 + x[0], v1 + x[1]
+        if abs(x[2]) <= tol * max(1.0, abs(new)):
+            return lam, True
+    return lam, False
+
+
+def refine_scalar(system: DelaySystem, lam0: np.ndarray, real: np.ndarray, tol: float, maxiter: int, norms):
+    """:func:`.newton.refine_roots_small` one start at a time: ``(lam, residual, converged)``.
+
+    ``norms``: the bounds of :func:`.newton.spectral_norm_bounds` (they scale the residual).
+
+    Examples
+    --------
+    >>> s = DelaySystem([[0.0]], [([[-1.0]], 1.0)])
+    >>> lam, res, ok = refine_scalar(s, np.array([-0.3 + 1.3j]), np.array([False]), 1e-13, 30, (0.0, [1.0]))
+    >>> np.round(lam, 6), bool(ok[0]), bool(res[0] < 1e-14)
+    (array([-0.318132+1.337236j]), True, True)
+    """
+    n = system.n
+    data = _data(system, norms)
+    a, mats, taus = data[:3]
+    out, res, conv = [], [], []
+    for z0, on_axis in zip(lam0.tolist(), real.tolist()):
+        lam, ok, prev = z0, False, math.inf
+        for it in range(maxiter):
+            try:
+                f, df, _ = _det(lam, a, mats, taus, n)
+                step = -f / df
+            except (OverflowError, ZeroDivisionError):
+                break
+            new = lam + step
+            if on_axis:
+                new = complex(new.real, 0.0)
+            if not (cmath.isfinite(new) and cmath.isfinite(step)):
+                break
+            lam = new
+            if abs(step) <= tol * max(1.0, abs(new)):
+                ok = True
+                break
+            if n == 2 and it >= 3 and abs(step) > 0.5 * prev:  # not quadratic: roundoff near a double root
+                break
+            prev = abs(step)
+        if not ok and n == 2 and maxiter > 0:
+            lam, ok = _bordered(lam, on_axis, a, mats, taus, tol, maxiter)
+        r = _residual(lam, data, n)
+        if not ok:  # report the better of the start and the last iterate
+            r0 = _residual(z0, data, n)
+            if not r < r0:
+                lam, r = z0, r0
+        out.append(lam)
+        res.append(r)
+        conv.append(ok)
+    return np.array(out, dtype=complex), np.array(res, dtype=float), np.array(conv, dtype=bool)
