@@ -30,6 +30,7 @@ from .certificate import count_zeros
 from .degree import DEGREE_OFFSET, DEGREE_SLOPE, MIN_DEGREE, RootBounds, degree_for_modulus
 from .eigs import SPARSE_MIN_SIZE, collocation_eigenvalues
 from .newton import refine_roots, refine_roots_small
+from .small import SCALAR_MAX
 
 __all__ = ["Attempt", "attempt", "distinct_roots", "START_SIZE", "START_DEGREE"]
 
@@ -96,6 +97,41 @@ def _dedup(z: np.ndarray, tol: float) -> np.ndarray:
     return np.array(keep, dtype=int)
 
 
+def _notes(notes: list[str], merged: int, dup: int) -> None:
+    if merged:
+        notes.append(f"{merged} refined pair(s) within 1e-8 of the real axis merged (a multiple root, or a missed one)")
+    if dup:
+        notes.append(f"{dup} collocation estimate(s) refined onto an already found root (a multiple root, or a missed one)")
+
+
+def _fold_lists(lam: np.ndarray, res: np.ndarray, ok: np.ndarray, notes: list[str]):
+    """The folding, merging, de-duplication and sorting of :func:`distinct_roots` on Python lists (few roots)."""
+    items, merged = [], 0
+    for z, r, g in zip(lam.tolist(), res.tolist(), ok.tolist()):
+        if z.imag < 0:
+            z = z.conjugate()
+        scale = max(1.0, abs(z))
+        if abs(z.imag) <= 1e-14 * scale:
+            z = complex(z.real, 0.0)
+        elif g and abs(z.imag) <= 0.5e-8 * scale:
+            z, merged = complex(z.real, 0.0), merged + 1
+        items.append((z, r, g))
+    items.sort(key=lambda t: (not t[2], -t[0].real))  # good ones first (stable, as np.lexsort)
+    kept, bad = [], []
+    for it in items:
+        z = it[0]
+        if not it[2]:
+            bad.append(it)
+        elif all(abs(z - k[0]) > 1e-8 * max(1.0, abs(z)) for k in kept):
+            kept.append(it)
+    _notes(notes, merged, sum(1 for it in items if it[2]) - len(kept))
+    out = kept + bad
+    out += [(z.conjugate(), r, g) for z, r, g in out if z.imag > 0]
+    out.sort(key=lambda t: (-t[0].real, -t[0].imag))
+    return (np.array([t[0] for t in out], dtype=complex), np.array([t[1] for t in out], dtype=float),
+            np.array([t[2] for t in out], dtype=bool))
+
+
 def distinct_roots(system: DelaySystem, cand: np.ndarray, *, tol: float, residual_tol: float, norms,
                    notes: list[str], small: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Refine upper-half estimates, fold them into ``Im >= 0``, de-duplicate, add conjugates.
@@ -114,23 +150,20 @@ def distinct_roots(system: DelaySystem, cand: np.ndarray, *, tol: float, residua
     else:
         lam, _, res, ok = refine_roots(system, cand, tol=tol, real_mask=cand.imag == 0, norms=norms)
     ok = ok & (res <= residual_tol)
+    if lam.size <= SCALAR_MAX:
+        return _fold_lists(lam, res, ok, notes)
     lam = np.where(lam.imag < 0, lam.conj(), lam)
     tiny = np.abs(lam.imag) <= 1e-14 * np.maximum(1.0, np.abs(lam))
     # a "pair" closer to its own conjugate than the de-duplication tolerance is one (multiple) real
     # root seen twice: keep it once, so that the count can disagree (a double root split by
     # collocation into +-3e-9j was otherwise certified as two roots)
     merged = ok & ~tiny & (np.abs(lam.imag) <= 0.5e-8 * np.maximum(1.0, np.abs(lam)))
-    if merged.any():
-        notes.append(f"{int(merged.sum())} refined pair(s) within 1e-8 of the real axis merged "
-                     "(a multiple root, or a missed one)")
     lam = np.where(tiny | merged, lam.real + 0j, lam)
     order = np.lexsort((-lam.real, ~ok))  # good ones first: de-duplication keeps refined values
     lam, res, ok = lam[order], res[order], ok[order]
     idx_ok = np.flatnonzero(ok)
     kept_ok = idx_ok[_dedup(lam[idx_ok], 1e-8)]
-    if kept_ok.size < idx_ok.size:
-        notes.append(f"{idx_ok.size - kept_ok.size} collocation estimate(s) refined onto an already found root "
-                     "(a multiple root, or a missed one)")
+    _notes(notes, int(merged.sum()), idx_ok.size - kept_ok.size)
     keep = np.concatenate([kept_ok, np.flatnonzero(~ok)]).astype(int)
     lam, res, ok = lam[keep], res[keep], ok[keep]
     up = lam.imag > 0
