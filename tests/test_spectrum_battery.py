@@ -187,11 +187,13 @@ def test_sparse_tiling_alone_finds_the_far_root():
 
 
 def test_escalation_certifies_what_the_first_pass_could_not():
-    # lean first pass (dense N = 17 for a disk asking N = 26) finds 8 of the 10 roots the count sees
-    s = random_system(72)
+    # lean first pass (dense N = 20) finds 11 of the 13 roots the count sees; the next degree all
+    # (seed 72, the earlier example, now escalates on the region instead: capped far starts)
+    s = random_system(12)
     r = rightmost_roots(s, count=6)
     assert r.attempts > 1 and r.certified, r.message
-    assert "argument principle counts 10" in r.message and "found 8" in r.message
+    assert "argument principle counts 13" in r.message and "found 11" in r.message
     assert check_certified_roots(s)
+    assert rightmost_roots(random_system(72), count=6).certified
     # formerly the escalating case (the full-degree pass refined two estimates onto one root)
     assert check_certified_roots(random_system(1))

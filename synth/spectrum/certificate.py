@@ -54,36 +54,42 @@ class ZeroCount:
         return self.count is not None
 
 
-def _logdet_terms(system: DelaySystem, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+_I4 = np.array([1.0, 0.0, 0.0, 1.0])
+
+
+def _context(system: DelaySystem) -> tuple:
+    """What :func:`_logdet_terms` reads of ``system``, gathered once per count."""
+    n, taus = system.n, np.asarray(system.delays, dtype=float)
+    return n, taus, np.asarray(system.matrices).reshape(taus.size, n * n), system.A0.reshape(-1), system.A0
+
+
+def _logdet_terms(system: DelaySystem, lam: np.ndarray, ctx: tuple | None = None):
     """Unit ``det Delta / |det Delta|``, ``f'/f = tr(Delta^{-1} Delta')`` (complex), all nonzero and finite?"""
-    n = system.n
-    taus = np.asarray(system.delays, dtype=float)
-    mats = np.asarray(system.matrices).reshape(len(taus), n * n)
+    n, taus, mats, a, A0 = _context(system) if ctx is None else ctx
     with np.errstate(all="ignore"):
-        Ek = np.exp(-lam[:, None] * taus)  # (m, K)
+        Ek = np.exp(np.multiply.outer(-lam, taus))  # (m, K)
         S = Ek @ mats  # entries of sum_k A_k e^{-lam tau_k}
         Sd = (Ek * taus) @ mats  # entries of sum_k tau_k A_k e^{-lam tau_k}
         if n <= 2:  # closed forms on entry vectors (one product per matrix, not one per entry)
-            a = system.A0.reshape(-1)
             if n == 1:
-                f, df = lam - a[0] - S[:, 0], 1.0 + Sd[:, 0]
+                f, df = lam - (a[0] + S[:, 0]), 1.0 + Sd[:, 0]
             else:
-                d00, d01, d10, d11 = lam - a[0] - S[:, 0], -a[1] - S[:, 1], -a[2] - S[:, 2], lam - a[3] - S[:, 3]
-                f = d00 * d11 - d01 * d10
-                df = (1.0 + Sd[:, 0]) * d11 + d00 * (1.0 + Sd[:, 3]) - Sd[:, 1] * d10 - d01 * Sd[:, 2]
+                D = np.multiply.outer(lam, _I4) - (a + S)
+                dD = Sd + _I4
+                f = D[:, 0] * D[:, 3] - D[:, 1] * D[:, 2]
+                df = dD[:, 0] * D[:, 3] + D[:, 0] * dD[:, 3] - dD[:, 1] * D[:, 2] - D[:, 1] * dD[:, 2]
             af = np.abs(f)
-            ok = bool(np.all(af > 1e-300) and np.all(np.isfinite(af)))
-            sign = f / np.where(af > 0, af, 1.0)
-            ld = df / np.where(af > 0, f, 1.0) if ok else np.zeros(lam.size, complex)
+            sign, ld = f / af, df / f
+            ok = bool(af.min() > 1e-300 and af.max() < math.inf)  # NaN fails both
         else:
             eye = np.eye(n)
-            D = lam[:, None, None] * eye - system.A0 - S.reshape(-1, n, n)
+            D = lam[:, None, None] * eye - A0 - S.reshape(-1, n, n)
             dD = eye + Sd.reshape(-1, n, n)
-            ok = bool(np.all(np.isfinite(D)))
+            ok = bool(np.isfinite(D).all())
             sign, logabs = np.linalg.slogdet(D) if ok else (np.zeros(lam.size), np.zeros(lam.size))
-            ok = ok and bool(np.all(np.isfinite(logabs)) and np.all(np.abs(sign) > 0.5))
+            ok = ok and bool(np.isfinite(logabs).all() and np.abs(sign).min() > 0.5)
             ld = np.trace(np.linalg.solve(D, dD), axis1=1, axis2=2) if ok else np.zeros(lam.size, complex)
-    ok = ok and bool(np.all(np.isfinite(ld)))
+        ok = ok and bool(np.isfinite(ld).all())
     return sign, ld, ok
 
 
@@ -93,16 +99,21 @@ def _phase(system: DelaySystem, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return sign, np.abs(ld), ok
 
 
-def _deflated(system: DelaySystem, lam: np.ndarray, poles: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+def _deflated(system: DelaySystem, lam: np.ndarray, poles: np.ndarray, ctx: tuple | None = None):
     """Phase and ``|g'/g|`` of ``g = det Delta / prod_i (lam - p_i)`` (``poles`` empty: ``g = det Delta``)."""
-    sign, ld, ok = _logdet_terms(system, lam)
+    sign, ld, ok = _logdet_terms(system, lam, ctx)
     if poles.size and ok:
-        d = lam[:, None] - poles[None, :]
-        ad = np.abs(d)
-        ok = bool(np.all(ad > 0))
-        if ok:
-            sign = sign * np.prod(d.conj() / ad, axis=1)
-            ld = ld - np.sum(1.0 / d, axis=1)
+        with np.errstate(all="ignore"):
+            d = np.subtract.outer(lam, poles)
+            if poles.size <= 16:  # |lam - p| <= a few hundred here: the plain product cannot overflow
+                q = d.prod(axis=1)
+                aq = np.abs(q)
+                sign = sign * (q.conj() / aq)
+            else:
+                aq = np.abs(d)
+                sign = sign * (d.conj() / aq).prod(axis=1)
+            ld = ld - (1.0 / d).sum(axis=1)
+            ok = bool(aq.min() > 0 and np.isfinite(sign).all() and np.isfinite(ld).all())
     return sign, np.abs(ld), ok
 
 
@@ -197,7 +208,8 @@ def count_zeros(
     # samples in order along the upper half; every corner is a sample, so each segment lies on one edge
     z = np.concatenate([corners[k] + (corners[k + 1] - corners[k]) * (np.arange(int(counts[k])) / counts[k])
                         for k in range(3)] + [np.array([corners[3]])])
-    ph, rate, ok = _deflated(system, z, pol)
+    ctx = _context(system)
+    ph, rate, ok = _deflated(system, z, pol, ctx)
     if not ok:
         return ZeroCount(None, rect, z.size, "det Delta vanished or overflowed on the contour")
     min_ds = 1e-13 * (P + abs(sigma) + abs(sigma_hi))
@@ -227,7 +239,7 @@ def count_zeros(
         last = j == np.repeat(parts, parts) - 1
         t = (j + 1) / np.repeat(parts, parts)
         mid = za[seg[~last]] + t[~last] * dz[seg[~last]]  # interior points, in order
-        pm, rm, ok = _deflated(system, mid, pol)
+        pm, rm, ok = _deflated(system, mid, pol, ctx)
         if not ok:
             return ZeroCount(None, rect, used, "det Delta vanished or overflowed on the contour")
         used += mid.size

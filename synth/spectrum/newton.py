@@ -102,6 +102,7 @@ def refine_roots(
     maxiter: int = 30,
     real_mask: np.ndarray | None = None,
     norms=None,
+    cap: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Refine each starting point of ``lam0`` to a root of ``det Delta``.
 
@@ -117,6 +118,9 @@ def refine_roots(
     real_mask : array of bool, optional
         Roots kept on the real axis (their iterates are projected onto it);
         correct for real starting points of a real system.
+    cap : array of int, optional
+        Per start, fewer Newton steps than ``maxiter`` (starts outside the region of interest); a
+        capped start that does not converge is reported at the start.
 
     Returns
     -------
@@ -157,7 +161,7 @@ def refine_roots(
     failed = np.zeros(m, bool)
     J = np.zeros((m, n + 1, n + 1), complex)
     J[:, n, :n] = c.conj()
-    for _ in range(maxiter):
+    for it in range(maxiter):
         with np.errstate(all="ignore"):
             E = np.exp(-lam[:, None] * taus)
             D = lam[:, None, None] * eye - system.A0 - (E @ mflat).reshape(m, n, n)
@@ -186,13 +190,15 @@ def refine_roots(
         done = active & (np.abs(step[:, n]) <= tol * np.maximum(1.0, np.abs(new_lam)))
         converged |= done
         active &= ~done
+        if cap is not None:
+            active &= cap > it + 1
         if not active.any():
             break
     ok = converged & ~failed
     res = relative_residuals(system, np.where(failed, lam0, lam), norms=norms, stack=stack)
     if not ok.all():  # report the better of the start and the last iterate
         res0 = relative_residuals(system, lam0, norms=norms, stack=stack)
-        back = ~ok & (failed | ~(res < res0))
+        back = ~ok & (failed | ~(res < res0) | (cap is not None and cap < maxiter))
         lam = np.where(back, lam0, lam)
         res = np.where(back, res0, res)
     norms = np.linalg.norm(v, axis=1)
@@ -227,7 +233,8 @@ def _det_small(system: DelaySystem, lam: np.ndarray, a, mflat, taus):
 
 
 def refine_roots_small(system: DelaySystem, lam0: np.ndarray, *, tol: float = 1e-13, maxiter: int = 30,
-                       real_mask: np.ndarray | None = None, norms=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                       real_mask: np.ndarray | None = None, norms=None,
+                       cap: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Newton on ``det Delta`` for ``n <= 2``: ``(lam, residual, converged)`` as :func:`refine_roots`.
 
     Same stopping rule (step below ``tol * max(1, |lam|)``) and the same
@@ -251,14 +258,15 @@ def refine_roots_small(system: DelaySystem, lam0: np.ndarray, *, tol: float = 1e
         raise ValueError("refine_roots_small needs 1 <= n <= 2 and a delay")  # internal misuse only
     real = np.zeros(lam0.size, bool) if real_mask is None else np.asarray(real_mask, bool)
     if lam0.size <= SCALAR_MAX:
-        return refine_scalar(system, lam0, real, tol, maxiter, spectral_norm_bounds(system) if norms is None else norms)
+        return refine_scalar(system, lam0, real, tol, maxiter, spectral_norm_bounds(system) if norms is None else norms,
+                             cap)
     taus = np.asarray(system.delays, dtype=float)
     mflat = np.asarray(system.matrices).reshape(taus.size, -1)
     a = system.A0.reshape(-1)
     lam, active = lam0.copy(), np.ones(lam0.size, bool)
     ok = np.zeros(lam0.size, bool)
     with np.errstate(all="ignore"):
-        for _ in range(maxiter):
+        for it in range(maxiter):
             f, df, _ = _det_small(system, lam[active], a, mflat, taus)
             step = -f / df
             new = lam[active] + step
@@ -269,12 +277,14 @@ def refine_roots_small(system: DelaySystem, lam0: np.ndarray, *, tol: float = 1e
             done = ~bad & (np.abs(step) <= tol * np.maximum(1.0, np.abs(new)))
             ok[idx[done]] = True
             active[idx[bad | done]] = False
+            if cap is not None:
+                active &= cap > it + 1
             if not active.any():
                 break
         res = _residual_small(system, lam, a, mflat, taus, norms)
         if not ok.all():  # report the better of the start and the last iterate
             res0 = _residual_small(system, lam0, a, mflat, taus, norms)
-            back = ~ok & ~(res < res0)
+            back = ~ok & (~(res < res0) | (cap is not None and cap < maxiter))
             lam, res = np.where(back, lam0, lam), np.where(back, res0, res)
     return lam, res, ok
 

@@ -49,6 +49,8 @@ LEAN_FRACTION = 0.5
 #: in one pass.  ``count > 1`` keeps ``DEGREE_OFFSET``: at ``N = 6`` the 6th estimate is unresolved
 #: and the region it defines holds fewer roots than asked.
 LEAN_OFFSET = 3.0
+#: Newton steps for the starts outside the region (:func:`distinct_roots`).
+FAR_MAXITER = 8
 LEAN_MIN = 5
 
 
@@ -133,22 +135,29 @@ def _fold_lists(lam: np.ndarray, res: np.ndarray, ok: np.ndarray, notes: list[st
 
 
 def distinct_roots(system: DelaySystem, cand: np.ndarray, *, tol: float, residual_tol: float, norms,
-                   notes: list[str], small: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                   notes: list[str], small: bool = False, far=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Refine upper-half estimates, fold them into ``Im >= 0``, de-duplicate, add conjugates.
 
     A real system has conjugate-symmetric roots, so an estimate that Newton
     carries onto a lower-half root is mapped to its upper-half conjugate
     *before* de-duplication; otherwise that root would be listed twice once
     the conjugates are appended.  Returns ``(roots, residuals, good)``, sorted.
+    ``far``: starts left of the region (refined anyway, as the few rightmost estimates are), which
+    get ``FAR_MAXITER`` Newton steps instead of 30 and, unconverged, stay at their start: from a
+    poorly resolved estimate Newton can wander for 20 steps (n = 2, N = 5) onto a root left of the
+    region.
     """
+    cap = None if far is None or not np.any(far) else np.where(far, FAR_MAXITER, 30)
+    real = cand.imag == 0
     if small and system.n <= 2:  # closed-form determinant Newton (same stopping rule and residual)
-        lam, res, ok = refine_roots_small(system, cand, tol=tol, real_mask=cand.imag == 0, norms=norms)
-        if not ok.all():  # e.g. a near-double root: the bordered Newton from the same starts
-            bad = np.flatnonzero(~ok)
-            lb, _, rb, okb = refine_roots(system, cand[bad], tol=tol, real_mask=cand[bad].imag == 0, norms=norms)
+        lam, res, ok = refine_roots_small(system, cand, tol=tol, real_mask=real, norms=norms, cap=cap)
+        if not ok.all() and (system.n == 1 or cand.size > SCALAR_MAX):  # the bordered Newton from the same starts
+            bad = np.flatnonzero(~ok)  # (for n = 2 the scalar path already finished them bordered)
+            lb, _, rb, okb = refine_roots(system, cand[bad], tol=tol, real_mask=real[bad], norms=norms,
+                                          cap=None if cap is None else cap[bad])
             lam[bad], res[bad], ok[bad] = lb, rb, okb
     else:
-        lam, _, res, ok = refine_roots(system, cand, tol=tol, real_mask=cand.imag == 0, norms=norms)
+        lam, _, res, ok = refine_roots(system, cand, tol=tol, real_mask=real, norms=norms, cap=cap)
     ok = ok & (res <= residual_tol)
     if lam.size <= SCALAR_MAX:
         return _fold_lists(lam, res, ok, notes)
@@ -249,11 +258,13 @@ def attempt(system: DelaySystem, count: int, bounds: RootBounds, norms, *, N, fi
         system, count, bounds, N, fixed, max_degree, method, sigma, margin, sparse_opts, lean)
     notes: list[str] = []
     for _ in range(3):
-        in_reg = (ev.real >= sig - 0.05 * (1.0 + abs(sig))) & (np.abs(ev) <= 1.1 * rho + 1.0)
+        left = ev.real >= sig - 0.05 * (1.0 + abs(sig))
+        in_reg = left & (np.abs(ev) <= 1.1 * rho + 1.0)
         in_reg[: 2 * count + 1] = True
-        cand = ev[in_reg & (ev.imag >= 0)]
+        sel = in_reg & (ev.imag >= 0)
+        cand = ev[sel]
         lam, res, ok = distinct_roots(system, cand, tol=tol, residual_tol=residual_tol, norms=norms, notes=notes,
-                                      small=certify)  # the fast path keeps the bordered Newton (optimizers)
+                                      small=certify, far=~left[sel])  # the fast path keeps the bordered Newton
         out = lam[:count]
         # the counted region must reach strictly left of the last returned (good) root
         if out.size and ok[out.size - 1] and out[-1].real <= sig + 1e-3 * (1.0 + abs(sig)):

@@ -142,10 +142,13 @@ def _bordered(lam: complex, on_axis: bool, a, mats, taus, tol: float, maxiter: i
     return lam, False
 
 
-def refine_scalar(system: DelaySystem, lam0: np.ndarray, real: np.ndarray, tol: float, maxiter: int, norms):
+def refine_scalar(system: DelaySystem, lam0: np.ndarray, real: np.ndarray, tol: float, maxiter: int, norms,
+                  cap: np.ndarray | None = None):
     """:func:`.newton.refine_roots_small` one start at a time: ``(lam, residual, converged)``.
 
-    ``norms``: the bounds of :func:`.newton.spectral_norm_bounds` (they scale the residual).
+    ``norms``: the bounds of :func:`.newton.spectral_norm_bounds` (they scale the residual);
+    ``cap``: per start, fewer steps than ``maxiter`` (no bordered phase; reported at the start
+    unless converged).
 
     Examples
     --------
@@ -158,9 +161,10 @@ def refine_scalar(system: DelaySystem, lam0: np.ndarray, real: np.ndarray, tol: 
     data = _data(system, norms)
     a, mats, taus = data[:3]
     out, res, conv = [], [], []
-    for z0, on_axis in zip(lam0.tolist(), real.tolist()):
+    caps = [maxiter] * lam0.size if cap is None else [min(maxiter, int(c)) for c in cap]
+    for z0, on_axis, steps in zip(lam0.tolist(), real.tolist(), caps):
         lam, ok, prev = z0, False, math.inf
-        for it in range(maxiter):
+        for it in range(steps):
             try:
                 f, df, _ = _det(lam, a, mats, taus, n)
                 step = -f / df
@@ -178,12 +182,12 @@ def refine_scalar(system: DelaySystem, lam0: np.ndarray, real: np.ndarray, tol: 
             if n == 2 and it >= 3 and abs(step) > 0.5 * prev:  # not quadratic: roundoff near a double root
                 break
             prev = abs(step)
-        if not ok and n == 2 and maxiter > 0:
-            lam, ok = _bordered(lam, on_axis, a, mats, taus, tol, maxiter)
+        if not ok and n == 2 and 0 < steps == maxiter:  # (a capped start is not worth it)
+            lam, ok = _bordered(lam, on_axis, a, mats, taus, tol, steps)
         r = _residual(lam, data, n)
-        if not ok:  # report the better of the start and the last iterate
+        if not ok:  # report the better of the start and the last iterate (a capped start: the start)
             r0 = _residual(z0, data, n)
-            if not r < r0:
+            if not r < r0 or steps < maxiter:
                 lam, r = z0, r0
         out.append(lam)
         res.append(r)
