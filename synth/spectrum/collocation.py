@@ -77,6 +77,15 @@ def _interp_row(N: int, ratio: float) -> np.ndarray:
     return row
 
 
+@lru_cache(maxsize=256)
+def _lower_block(N: int, n: int) -> np.ndarray:
+    """``kron(D, I_n)`` of the unit nodes (read-only; block row 0 is overwritten by the caller's copy)."""
+    _, D = _unit_nodes(N)
+    M = D.copy() if n == 1 else (D[:, None, :, None] * np.eye(n)[None, :, None, :]).reshape(n * (N + 1), n * (N + 1))
+    M.setflags(write=False)
+    return M
+
+
 def generator_size(system: DelaySystem, N: int) -> int:
     """Dimension ``n (N + 1)`` of the collocation matrix (``n`` for an ODE)."""
     return system.n if not system.delays else system.n * (N + 1)
@@ -87,9 +96,11 @@ def _boundary_row(system: DelaySystem, N: int) -> np.ndarray:
     n = system.n
     T = system.tau_max
     # coefficient (N+1) x n x n tensor: C[j] multiplies u(theta_j)
-    rows = np.array([_interp_row(N, tk / T) for tk in system.delays])  # (K, N+1)
-    mats = np.array(system.matrices)  # (K, n, n)
-    C = np.einsum("kj,kab->jab", rows, mats)
+    if len(system.delays) == 1:  # one delay: an outer product
+        C = np.multiply.outer(_interp_row(N, 1.0), system.matrices[0])
+    else:
+        rows = np.array([_interp_row(N, tk / T) for tk in system.delays])  # (K, N+1)
+        C = np.einsum("kj,kab->jab", rows, np.array(system.matrices))
     C[0] += system.A0
     return C.transpose(1, 0, 2).reshape(n, n * (N + 1))
 
@@ -110,12 +121,7 @@ def generator_matrix(system: DelaySystem, N: int) -> np.ndarray:
     n = system.n
     if not system.delays:
         return np.array(system.A0, dtype=float)
-    _, D = _unit_nodes(N)
-    D = D / system.tau_max
-    if n == 1:
-        M = np.array(D)
-    else:
-        M = (D[:, None, :, None] * np.eye(n)[None, :, None, :]).reshape(n * (N + 1), n * (N + 1))
+    M = _lower_block(int(N), n) * (1.0 / system.tau_max)  # a fresh array
     M[:n, :] = _boundary_row(system, N)
     return M
 

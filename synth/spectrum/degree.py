@@ -170,15 +170,17 @@ def root_bounds(system: DelaySystem, norms=None) -> RootBounds:
     (:func:`.newton.spectral_norm_bounds`, the same bound as here); computed when omitted.
     """
     A0 = system.A0
-    sym = 0.5 * (A0 + A0.T)
     if system.n <= 2:  # closed form of the largest eigenvalue of a symmetric 1x1 / 2x2
-        a, d = float(sym[0, 0]), float(sym[-1, -1])
-        mu = a if system.n == 1 else 0.5 * (a + d) + math.hypot(0.5 * (a - d), float(sym[0, 1]))
+        a, d = float(A0[0, 0]), float(A0[-1, -1])
+        mu = a if system.n == 1 else 0.5 * (a + d) + math.hypot(0.5 * (a - d), 0.5 * (float(A0[0, 1]) + float(A0[1, 0])))
     else:
-        mu = float(np.linalg.eigvalsh(sym)[-1])
+        mu = float(np.linalg.eigvalsh(0.5 * (A0 + A0.T))[-1])
     mu += 1e-12 * (1.0 + abs(mu))
     if norms is None:
         a0, ak = _cheap_norm(A0), np.array([_cheap_norm(A) for A in system.matrices], dtype=float)
     else:
         a0, ak = float(norms[0]), np.asarray(norms[1], dtype=float)
-    return RootBounds(a0, ak, np.array(system.delays, dtype=float), mu, _cheap_norm(0.5 * (A0 - A0.T)))
+    # ||(A0 - A0^T) / 2|| of a 2 x 2 is |a01 - a10| / 2 (both cheap norms equal it; 0 for n = 1)
+    nu = 0.5 * abs(float(A0[0, 1]) - float(A0[1, 0])) if system.n == 2 else 0.0 if system.n == 1 else \
+        _cheap_norm(0.5 * (A0 - A0.T))
+    return RootBounds(a0, ak, np.array(system.delays, dtype=float), mu, nu)

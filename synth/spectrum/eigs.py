@@ -28,6 +28,7 @@ import math
 
 import numpy as np
 import scipy.sparse.linalg as spla
+from scipy.linalg.lapack import dgeev as _dgeev
 
 from ..systems import DelaySystem
 from .collocation import generator_matrix, generator_size, generator_sparse
@@ -46,7 +47,13 @@ DENSE_MAX_SIZE = 3000
 
 
 def _dense(system: DelaySystem, N: int) -> np.ndarray:
-    return np.linalg.eigvals(generator_matrix(system, N))
+    """All eigenvalues (LAPACK ``dgeev`` without vectors; ``numpy.linalg.eigvals``, which raises, if it fails)."""
+    M = generator_matrix(system, N)
+    if M.shape[0] <= 400 and np.isfinite(M).all():  # small: spare numpy's wrapper (about 9 us at size 12)
+        wr, wi, _, _, info = _dgeev(M, compute_vl=0, compute_vr=0, overwrite_a=1)
+        if info == 0:
+            return wr + 1j * wi
+    return np.linalg.eigvals(M).astype(complex)
 
 
 def _cells(sigma: float, radius: float, per_side: int) -> tuple[np.ndarray, float]:

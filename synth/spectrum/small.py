@@ -86,20 +86,30 @@ def _residual(lam: complex, data, n: int) -> float:
 
 def _solve3(M: list[list[complex]], r: list[complex]) -> list[complex] | None:
     """``M x = r`` for a 3 x 3 complex system (Gaussian elimination, partial pivoting); None if singular."""
-    M = [row[:] + [b] for row, b in zip(M, r)]
-    for k in range(3):
-        p = max(range(k, 3), key=lambda i: abs(M[i][k]))
-        if M[p][k] == 0:
-            return None
-        M[k], M[p] = M[p], M[k]
-        for i in range(k + 1, 3):
-            q = M[i][k] / M[k][k]
-            for j in range(k, 4):
-                M[i][j] -= q * M[k][j]
-    x = [0j, 0j, 0j]
-    for k in (2, 1, 0):
-        x[k] = (M[k][3] - sum(M[k][j] * x[j] for j in range(k + 1, 3))) / M[k][k]
-    return x
+    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = M
+    r0, r1, r2 = r
+    # pivot on column 0
+    m0, m1, m2 = abs(a0), abs(b0), abs(c0)
+    if m1 > m0 and m1 >= m2:
+        a0, a1, a2, r0, b0, b1, b2, r1 = b0, b1, b2, r1, a0, a1, a2, r0
+    elif m2 > m0 and m2 > m1:
+        a0, a1, a2, r0, c0, c1, c2, r2 = c0, c1, c2, r2, a0, a1, a2, r0
+    if a0 == 0:
+        return None
+    q, w = b0 / a0, c0 / a0
+    b1, b2, r1 = b1 - q * a1, b2 - q * a2, r1 - q * r0
+    c1, c2, r2 = c1 - w * a1, c2 - w * a2, r2 - w * r0
+    if abs(c1) > abs(b1):  # pivot on column 1
+        b1, b2, r1, c1, c2, r2 = c1, c2, r2, b1, b2, r1
+    if b1 == 0:
+        return None
+    q = c1 / b1
+    c2, r2 = c2 - q * b2, r2 - q * r1
+    if c2 == 0:
+        return None
+    x2 = r2 / c2
+    x1 = (r1 - b2 * x2) / b1
+    return [(r0 - a1 * x1 - a2 * x2) / a0, x1, x2]
 
 
 def _null_vector(d) -> tuple[complex, complex]:
@@ -129,7 +139,7 @@ def _bordered(lam: complex, on_axis: bool, a, mats, taus, tol: float, maxiter: i
             return lam, False
         x = _solve3([[d00, d01, e00 * v0 + e01 * v1], [d10, d11, e10 * v0 + e11 * v1], [c0, c1, 0j]],
                     [-(d00 * v0 + d01 * v1), -(d10 * v0 + d11 * v1), 1.0 - (c0 * v0 + c1 * v1)])
-        if x is None or not all(cmath.isfinite(z) for z in x):
+        if x is None or not (cmath.isfinite(x[0]) and cmath.isfinite(x[1]) and cmath.isfinite(x[2])):
             return lam, False
         new = lam + x[2]
         if on_axis:
