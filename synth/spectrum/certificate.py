@@ -99,32 +99,55 @@ def _phase(system: DelaySystem, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return sign, np.abs(ld), ok
 
 
+def _divide(lam: np.ndarray, sign: np.ndarray, ld: np.ndarray, poles: np.ndarray):
+    """Phase and ``|g'/g|`` of ``g = f / prod_i (lam - p_i)`` from those of ``f`` (``sign``, ``ld = f'/f``)."""
+    if not poles.size:
+        return sign, np.abs(ld), True
+    with np.errstate(all="ignore"):
+        d = np.subtract.outer(lam, poles)
+        if poles.size <= 16:  # |lam - p| <= a few hundred here: the plain product cannot overflow
+            q = d.prod(axis=1)
+            aq = np.abs(q)
+            sign = sign * (q.conj() / aq)
+        else:
+            aq = np.abs(d)
+            sign = sign * (d.conj() / aq).prod(axis=1)
+        ld = ld - (1.0 / d).sum(axis=1)
+        ok = bool(aq.min() > 0 and np.isfinite(sign).all() and np.isfinite(ld).all())
+    return sign, np.abs(ld), ok
+
+
 def _deflated(system: DelaySystem, lam: np.ndarray, poles: np.ndarray, ctx: tuple | None = None):
     """Phase and ``|g'/g|`` of ``g = det Delta / prod_i (lam - p_i)`` (``poles`` empty: ``g = det Delta``)."""
     sign, ld, ok = _logdet_terms(system, lam, ctx)
-    if poles.size and ok:
-        with np.errstate(all="ignore"):
-            d = np.subtract.outer(lam, poles)
-            if poles.size <= 16:  # |lam - p| <= a few hundred here: the plain product cannot overflow
-                q = d.prod(axis=1)
-                aq = np.abs(q)
-                sign = sign * (q.conj() / aq)
-            else:
-                aq = np.abs(d)
-                sign = sign * (d.conj() / aq).prod(axis=1)
-            ld = ld - (1.0 / d).sum(axis=1)
-            ok = bool(aq.min() > 0 and np.isfinite(sign).all() and np.isfinite(ld).all())
-    return sign, np.abs(ld), ok
+    if not ok:
+        return sign, np.abs(ld), False
+    return _divide(lam, sign, ld, poles)
+
+
+def _split(za, zb, dz, need):
+    """Interior points splitting each flagged segment into ``clip(ceil(need), 2, 17)`` parts, and the
+    index arrays that turn the old segments into the new ones (:func:`count_zeros`)."""
+    parts = np.clip(np.ceil(need), 2, 17).astype(int)
+    seg = np.repeat(np.arange(parts.size), parts)  # one new segment per part
+    rep = np.repeat(parts, parts)
+    j = np.arange(seg.size) - np.repeat(np.cumsum(parts) - parts, parts)  # part index within its segment
+    last = j == rep - 1
+    t = (j + 1) / rep
+    inner = seg[~last]
+    return za[inner] + t[~last] * dz[inner], seg, j != 0, ~last
 
 
 def _inner_poles(poles, sigma: float, sigma_hi: float, rho: float) -> np.ndarray:
     """Upper-half ``poles`` well inside the rectangle, completed by their conjugates (real ones once)."""
-    p = np.asarray(poles if poles is not None else (), dtype=complex).reshape(-1)
-    p = p[np.isfinite(p) & (p.imag >= 0)]
-    # a pole this far inside stays on the same side of the contour as the root it was refined from
-    gap = 1e-6 * (1.0 + np.abs(p))
-    p = p[(p.real > sigma + gap) & (p.real < sigma_hi - gap) & (p.imag < rho - gap)]
-    return np.concatenate([p, p[p.imag > 0].conj()])
+    kept = []
+    for p in np.asarray(poles if poles is not None else (), dtype=complex).reshape(-1).tolist():
+        # a pole this far inside stays on the same side of the contour as the root it was refined from
+        gap = 1e-6 * (1.0 + abs(p))
+        if p.imag >= 0 and sigma + gap < p.real < sigma_hi - gap and p.imag < rho - gap:  # (False for NaN)
+            kept.append(p)
+    kept += [p.conjugate() for p in kept if p.imag > 0]
+    return np.array(kept, dtype=complex)
 
 
 def count_zeros(
@@ -152,7 +175,9 @@ def count_zeros(
     argument principle for meromorphic ``g`` the winding of ``g`` is
     (zeros of ``f`` inside) minus ``P``, so the count is that winding plus
     ``P`` -- the same theorem, the same resolution rule applied to ``g``.  A
-    pole on a root cancels its fast phase, so fewer samples are needed.
+    pole on a root cancels its fast phase, so fewer samples are needed; the
+    poles are divided out only when the first samples of ``f`` ask for
+    refinement (else dividing costs more than it saves).
 
     Parameters
     ----------
@@ -195,7 +220,6 @@ def count_zeros(
     rect = (sigma, sigma_hi, rho)
     pol = _inner_poles(poles, sigma, sigma_hi, rho)
     W, H = sigma_hi - sigma, 2.0 * rho
-    corners = (sigma_hi + 0j, sigma_hi + 1j * rho, sigma + 1j * rho, sigma + 0j)
     lengths = (rho, W, rho)
     P = rho + W + rho
     tau = system.tau_max if system.delays else 1.0
@@ -206,12 +230,14 @@ def count_zeros(
     if needed > max_points:  # decided before allocating: huge gains can ask for ~1e15 samples
         return ZeroCount(None, rect, 0, f"initial sampling needs {needed} points > max_points={max_points}")
     # samples in order along the upper half; every corner is a sample, so each segment lies on one edge
-    z = np.concatenate([corners[k] + (corners[k + 1] - corners[k]) * (np.arange(int(counts[k])) / counts[k])
-                        for k in range(3)] + [np.array([corners[3]])])
+    knots = np.cumsum([0] + counts)  # sample index of each corner
+    idx = np.arange(knots[-1] + 1)
+    z = np.interp(idx, knots, [sigma_hi, sigma_hi, sigma, sigma]) + 1j * np.interp(idx, knots, [0.0, rho, rho, 0.0])
     ctx = _context(system)
-    ph, rate, ok = _deflated(system, z, pol, ctx)
+    ph, ld, ok = _logdet_terms(system, z, ctx)
     if not ok:
         return ZeroCount(None, rect, z.size, "det Delta vanished or overflowed on the contour")
+    rate, div = np.abs(ld), np.zeros(0, complex)  # poles divided out: only once the plain f asks to refine
     min_ds = 1e-13 * (P + abs(sigma) + abs(sigma_hi))
     # open segments (a -> b) still to resolve; a resolved segment adds its phase change to `turn`
     za, zb, pa, pb, ra, rb = z[:-1], z[1:], ph[:-1], ph[1:], rate[:-1], rate[1:]
@@ -225,29 +251,26 @@ def count_zeros(
         if not big.any():
             turn += float(np.sum(dphi))
             break
+        if pol.size and not div.size and used == z.size:  # first round: divide the known roots out, look again
+            div = pol
+            ph, rate, ok = _divide(z, ph, ld, div)
+            if not ok:
+                return ZeroCount(None, rect, used, "det Delta vanished or overflowed on the contour")
+            pa, pb, ra, rb = ph[:-1], ph[1:], rate[:-1], rate[1:]
+            continue
         turn += float(np.sum(dphi[~big]))
         za, zb, pa, pb, ra, rb, dz, need = za[big], zb[big], pa[big], pb[big], ra[big], rb[big], dz[big], need[big]
         if np.any(np.abs(dz) < min_ds):
             return ZeroCount(None, rect, used, "a root lies on (or extremely near) the contour")
-        # split each flagged segment into as many parts as its phase budget asks (2..17 parts)
-        parts = np.clip(np.ceil(need), 2, 17).astype(int)
-        if used + int(np.sum(parts - 1)) > max_points:
+        if used + int(np.sum(np.clip(np.ceil(need), 2, 17) - 1)) > max_points:
             return ZeroCount(None, rect, used, f"phase not resolved within max_points={max_points}")
-        seg = np.repeat(np.arange(parts.size), parts)  # one new segment per part
-        first = np.repeat(np.cumsum(parts) - parts, parts)
-        j = np.arange(seg.size) - first  # part index 0..parts-1 within its segment
-        last = j == np.repeat(parts, parts) - 1
-        t = (j + 1) / np.repeat(parts, parts)
-        mid = za[seg[~last]] + t[~last] * dz[seg[~last]]  # interior points, in order
-        pm, rm, ok = _deflated(system, mid, pol, ctx)
+        mid, seg, start, end = _split(za, zb, dz, need)
+        pm, rm, ok = _deflated(system, mid, div, ctx)
         if not ok:
             return ZeroCount(None, rect, used, "det Delta vanished or overflowed on the contour")
         used += mid.size
         # part j runs from point j-1 (the segment's start for j = 0) to point j (its end for the last part)
-        start, end = ~(j == 0), ~last
-        nza, nzb = za[seg], zb[seg].copy()
-        npa, npb = pa[seg], pb[seg].copy()
-        nra, nrb = ra[seg], rb[seg].copy()
+        nza, nzb, npa, npb, nra, nrb = za[seg], zb[seg].copy(), pa[seg], pb[seg].copy(), ra[seg], rb[seg].copy()
         nzb[end], npb[end], nrb[end] = mid, pm, rm
         nza[start], npa[start], nra[start] = mid, pm, rm
         za, zb, pa, pb, ra, rb = nza, nzb, npa, npb, nra, nrb
@@ -255,8 +278,8 @@ def count_zeros(
     wind = int(round(half))
     if abs(half - wind) > 0.25:  # g is real at both ends: the half-turn count must be an integer
         return ZeroCount(None, rect, used, f"phase over the upper half is {half:.3f} pi, not a multiple of pi")
-    count = wind + int(pol.size)
-    how = f", {pol.size} known roots divided out" if pol.size else ""
+    count = wind + int(div.size)
+    how = f", {div.size} known roots divided out" if div.size else ""
     return ZeroCount(count, rect, 2 * used - 2,
                      f"argument principle: {count} roots, {2 * used - 2} boundary samples (upper half mirrored{how})")
 
