@@ -17,7 +17,7 @@ import scipy.linalg as sla
 from ..systems import DelaySystem
 from .small import SCALAR_MAX, refine_scalar
 
-__all__ = ["char_matrices", "refine_roots", "refine_root", "null_vectors", "relative_residuals", "spectral_norm_bounds"]
+__all__ = ["char_matrices", "refine_roots", "refine_roots_det", "refine_root", "null_vectors", "relative_residuals", "spectral_norm_bounds"]
 
 
 def _stack(system: DelaySystem) -> tuple[np.ndarray, np.ndarray]:
@@ -312,3 +312,63 @@ def _residual_small(system, lam, a, mflat, taus, norms) -> np.ndarray:
         smax = np.sqrt(0.5 * (fro + np.sqrt(np.maximum(fro * fro - 4.0 * af * af, 0.0))))
         smin = np.where(smax > 0, af / np.where(smax > 0, smax, 1.0), 0.0)
     return smin / _scale(system, lam, norms)
+
+
+def refine_roots_det(system: DelaySystem, lam0: np.ndarray, *, tol: float = 1e-13, maxiter: int = 30,
+                     real_mask: np.ndarray | None = None, norms=None,
+                     cap: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Newton on ``det Delta`` for any ``n``, ``lam <- lam - 1 / tr(Delta^{-1} Delta')``: ``(lam, residual, converged)``.
+
+    The stopping rule, residual and reporting of :func:`refine_roots` (one
+    stacked LU solve per step instead of the bordered system, no SVD for the
+    start vectors): the certified search's refinement of a few starts for
+    ``n >= 3``; starts it leaves unconverged (near a double root) are finished
+    by :func:`refine_roots` from their last iterate.
+
+    Examples
+    --------
+    >>> s = DelaySystem([[0.0]], [([[-1.0]], 1.0)])
+    >>> lam, res, ok = refine_roots_det(s, np.array([-0.3 + 1.3j]))
+    >>> np.round(lam, 6), bool(ok[0]), bool(res[0] < 1e-14)
+    (array([-0.318132+1.337236j]), True, True)
+    """
+    lam0 = np.asarray(lam0, dtype=complex).reshape(-1)
+    m, n = lam0.size, system.n
+    real = np.zeros(m, bool) if real_mask is None else np.asarray(real_mask, bool)
+    norms = spectral_norm_bounds(system) if norms is None else norms
+    stack = _stack(system)
+    mats, taus = stack
+    mflat, eye = mats.reshape(mats.shape[0], n * n), np.eye(n)
+    lam, active, ok = lam0.copy(), np.ones(m, bool), np.zeros(m, bool)
+    steps = np.full(m, maxiter) if cap is None else np.minimum(cap, maxiter)
+    with np.errstate(all="ignore"):
+        for it in range(maxiter):
+            x = lam[active]
+            E = np.exp(np.multiply.outer(-x, taus))
+            D = x[:, None, None] * eye - system.A0 - (E @ mflat).reshape(-1, n, n)
+            dD = eye + ((E * taus) @ mflat).reshape(-1, n, n)
+            try:
+                step = -1.0 / np.trace(np.linalg.solve(D, dD), axis1=1, axis2=2)
+            except np.linalg.LinAlgError:  # an exactly singular Delta: leave these starts to the bordered Newton
+                break
+            new = np.where(real[active], (x + step).real + 0j, x + step)
+            idx = np.flatnonzero(active)
+            good = np.isfinite(new) & np.isfinite(step)
+            lam[idx[good]] = new[good]
+            done = good & (np.abs(step) <= tol * np.maximum(1.0, np.abs(new)))
+            ok[idx[done]] = True
+            active[idx[~good | done]] = False
+            active &= steps > it + 1
+            if not active.any():
+                break
+    full = ~ok & (steps == maxiter)  # near a double root: the bordered Newton from the last iterate
+    if full.any():
+        lb, _, _, okb = refine_roots(system, lam[full], tol=tol, maxiter=maxiter, real_mask=real[full], norms=norms)
+        lam[full] = np.where(okb, lb, lam[full])
+        ok[full] = okb
+    res = relative_residuals(system, lam, norms=norms, stack=stack)
+    if not ok.all():  # report the better of the start and the last iterate (a capped start: the start)
+        res0 = relative_residuals(system, lam0, norms=norms, stack=stack)
+        back = ~ok & (~(res < res0) | (steps < maxiter))
+        lam, res = np.where(back, lam0, lam), np.where(back, res0, res)
+    return lam, res, ok

@@ -29,7 +29,7 @@ from ..systems import DelaySystem
 from .certificate import count_zeros
 from .degree import DEGREE_OFFSET, DEGREE_SLOPE, MIN_DEGREE, RootBounds, degree_for_modulus
 from .eigs import SPARSE_MIN_SIZE, collocation_eigenvalues
-from .newton import refine_roots, refine_roots_small
+from .newton import refine_roots, refine_roots_det, refine_roots_small
 from .small import SCALAR_MAX
 
 __all__ = ["Attempt", "attempt", "distinct_roots", "START_SIZE", "START_DEGREE"]
@@ -156,6 +156,8 @@ def distinct_roots(system: DelaySystem, cand: np.ndarray, *, tol: float, residua
             lb, _, rb, okb = refine_roots(system, cand[bad], tol=tol, real_mask=real[bad], norms=norms,
                                           cap=None if cap is None else cap[bad])
             lam[bad], res[bad], ok[bad] = lb, rb, okb
+    elif small and cand.size <= SCALAR_MAX:  # few starts: determinant Newton, one LU per step
+        lam, res, ok = refine_roots_det(system, cand, tol=tol, real_mask=real, norms=norms, cap=cap)
     else:
         lam, _, res, ok = refine_roots(system, cand, tol=tol, real_mask=real, norms=norms, cap=cap)
     ok = ok & (res <= residual_tol)
