@@ -240,7 +240,13 @@ def count_zeros(
     ph, ld, ok = _logdet_terms(system, z, ctx)
     if not ok:
         return ZeroCount(None, rect, z.size, "det Delta vanished or overflowed on the contour")
-    rate, div = np.abs(ld), np.zeros(0, complex)  # poles divided out: only once the plain f asks to refine
+    # poles divided out: at once if one lies within 1.5 initial steps of the contour (its phase would ask to
+    # refine there), else only once the samples of the plain f ask to refine
+    near = any(min(p.real - sigma, sigma_hi - p.real, rho - abs(p.imag)) < 1.5 * h for p in pol.tolist())
+    div = pol if near else np.zeros(0, complex)
+    ph, rate, ok = _divide(z, ph, ld, div)
+    if not ok:
+        return ZeroCount(None, rect, z.size, "det Delta vanished or overflowed on the contour")
     min_ds = 1e-13 * (P + abs(sigma) + abs(sigma_hi))
     # open segments (a -> b) still to resolve; a resolved segment adds its phase change to `turn`
     za, zb, pa, pb, ra, rb = z[:-1], z[1:], ph[:-1], ph[1:], rate[:-1], rate[1:]

@@ -136,18 +136,22 @@ class RootBounds:
         x0 = self.mu + self.strength(sigma)
         if not math.isfinite(x0) or x0 <= sigma:
             return x0
-        ak, taus = self.ak.tolist(), self.taus.tolist()
+        terms, mu = list(zip(self.ak.tolist(), self.taus.tolist())), self.mu
 
         def g(x: float) -> tuple[float, float]:
-            e = [a * math.exp(min(-x * t, 700.0)) for a, t in zip(ak, taus)]
-            return x - self.mu - sum(e), 1.0 + sum(t * v for t, v in zip(taus, e))
+            s = ds = 0.0
+            for a, t in terms:
+                e = a * math.exp(min(-x * t, 700.0))
+                s += e
+                ds += t * e
+            return x - mu - s, 1.0 + ds
 
         x = x0
         for _ in range(30):
             gx, dg = g(x)
             step = gx / dg
             x -= step
-            if abs(step) <= 1e-12 * (1.0 + abs(x)):
+            if abs(step) <= 1e-10 * (1.0 + abs(x)):  # any x will do: the point returned is checked below
                 break
         ub = x + 1e-9 * (1.0 + abs(x))
         return min(x0, ub) if math.isfinite(ub) and g(ub)[0] >= 0.0 else x0
