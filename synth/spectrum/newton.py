@@ -40,10 +40,12 @@ def char_matrices(system: DelaySystem, lam: np.ndarray, *, stack=None) -> tuple[
     """
     lam = np.asarray(lam, dtype=complex).reshape(-1)
     mats, taus = _stack(system) if stack is None else stack
-    eye = np.eye(system.n)
-    E = np.exp(-lam[:, None] * taus[None, :])  # (m, K)
-    S = np.einsum("mk,kab->mab", E, mats)
-    Sd = np.einsum("mk,kab->mab", E * taus, mats)
+    n = system.n
+    eye = np.eye(n)
+    E = np.exp(np.multiply.outer(-lam, taus))  # (m, K)
+    mflat = mats.reshape(taus.size, n * n)
+    S = (E @ mflat).reshape(-1, n, n)
+    Sd = ((E * taus) @ mflat).reshape(-1, n, n)
     return lam[:, None, None] * eye - system.A0 - S, eye + Sd
 
 
@@ -93,8 +95,11 @@ def relative_residuals(system: DelaySystem, lam: np.ndarray, *, norms=None, stac
     lam = np.asarray(lam, dtype=complex).reshape(-1)
     if lam.size == 0:
         return np.zeros(0)
-    D, _ = char_matrices(system, lam, stack=stack)
+    mats, taus = _stack(system) if stack is None else stack
+    n = system.n
     with np.errstate(all="ignore"):
+        E = np.exp(np.multiply.outer(-lam, taus))
+        D = lam[:, None, None] * np.eye(n) - system.A0 - (E @ mats.reshape(taus.size, n * n)).reshape(-1, n, n)
         sv = np.linalg.svd(D, compute_uv=False)[:, -1]
     return sv / _scale(system, lam, norms)
 
