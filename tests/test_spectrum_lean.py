@@ -137,13 +137,16 @@ def test_determinant_newton_equals_bordered_newton(n, k):
 
 
 def test_capped_start_stays_at_its_start():
+    # two steps from 50 + 40j (far) or from -0.2 + 1.2j (they improve the residual but do not converge):
+    # reported where they started, not at the last iterate
     s = DelaySystem([[0.0]], [([[-1.0]], 1.0)])
-    z = np.array([-0.3 + 1.3j, 50.0 + 40.0j])
-    for fn in (lambda **kw: refine_roots_small(s, z, **kw), lambda **kw: refine_roots_det(s, z, **kw)):
-        lam, res, ok = fn(cap=np.array([30, 2]))
-        assert ok[0] and not ok[1] and lam[1] == z[1]  # two steps from 50 + 40j: reported where it started
-    lam, _, _, ok = refine_roots(s, z, cap=np.array([30, 2]))
-    assert ok[0] and not ok[1] and lam[1] == z[1]
+    z = np.array([-0.3 + 1.3j, 50.0 + 40.0j, -0.2 + 1.2j])
+    cap = np.array([30, 2, 2])
+    for fn in (lambda **kw: refine_roots_small(s, z, **kw), lambda **kw: refine_roots_det(s, z, **kw),
+               lambda **kw: [refine_roots(s, z, **kw)[i] for i in (0, 2, 3)]):
+        lam, res, ok = fn(cap=cap)
+        assert ok[0] and not ok[1:].any() and np.array_equal(lam[1:], z[1:])
+        assert fn(maxiter=2)[0][2] != z[2]  # (uncapped, two steps do move it: the better of start and last)
 
 
 def test_list_folding_equals_array_folding():
@@ -159,6 +162,8 @@ def test_list_folding_equals_array_folding():
         lam[int(rng.integers(0, m))] = lam[0].conj() if t % 2 else lam[0] * (1 + 1e-10)
         if m > 2:
             lam[1] = lam[1].real + 1j * (0.0, 1e-15, 3e-9, -3e-9)[t % 4]
+        if m > 3:
+            lam[3] = lam[2] * (1 + (1e-5, 1e-10)[t % 2])  # two roots, or one seen twice
         res, ok = rng.choice([1e-16, 1e-3], m), rng.random(m) < 0.8
         notes_list, notes_arr = [], []
         a = S._fold_lists(lam.copy(), res.copy(), ok & (res <= 1e-9), notes_list)
