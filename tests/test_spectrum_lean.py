@@ -12,12 +12,21 @@ import numpy as np
 import pytest
 from scipy.special import lambertw
 
-from synth import ArtificialDelayController, DelayedFeedbackPlant, DelaySystem, delay_closed_loop
+from synth import (
+    ArtificialDelayController,
+    DelayedFeedbackPlant,
+    DelaySystem,
+    delay_closed_loop,
+)
 from synth.spectrum import rightmost_roots, spectral_abscissa
 from synth.spectrum.certificate import count_zeros
 from synth.spectrum.degree import MIN_DEGREE, root_bounds
-from synth.spectrum.newton import refine_roots, refine_roots_det, refine_roots_small, spectral_norm_bounds
-
+from synth.spectrum.newton import (
+    refine_roots,
+    refine_roots_det,
+    refine_roots_small,
+    spectral_norm_bounds,
+)
 
 
 def _loops() -> list[DelaySystem]:
@@ -92,7 +101,7 @@ def test_scalar_newton_equals_stacked_newton():
         # wild starts: Newton may end on other roots (the scalar loop turns bordered when steps stop halving),
         # but whatever it calls converged is a root, and a failure keeps the better of start and last iterate
         z = rng.standard_normal(8) * 3 + 1j * rng.standard_normal(8) * 10
-        lam, res, ok = refine_roots_small(s, z)
+        _, res, ok = refine_roots_small(s, z)
         assert np.all(res[ok] < 1e-12)
         assert np.all(res[~ok] <= stacked(s, z, maxiter=0)[1][~ok])
 
@@ -144,7 +153,7 @@ def test_capped_start_stays_at_its_start():
     cap = np.array([30, 2, 2])
     for fn in (lambda **kw: refine_roots_small(s, z, **kw), lambda **kw: refine_roots_det(s, z, **kw),
                lambda **kw: [refine_roots(s, z, **kw)[i] for i in (0, 2, 3)]):
-        lam, res, ok = fn(cap=cap)
+        lam, _, ok = fn(cap=cap)
         assert ok[0] and not ok[1:].any() and np.array_equal(lam[1:], z[1:])
         assert fn(maxiter=2)[0][2] != z[2]  # (uncapped, two steps do move it: the better of start and last)
 
@@ -168,7 +177,7 @@ def test_list_folding_equals_array_folding():
         notes_list, notes_arr = [], []
         a = S._fold_lists(lam.copy(), res.copy(), ok & (res <= 1e-9), notes_list)
         old, S.SCALAR_MAX = S.SCALAR_MAX, -1
-        old_ref, S.refine_roots = S.refine_roots, lambda system, cand, **kw: (cand, None, res.copy(), ok.copy())
+        old_ref, S.refine_roots = S.refine_roots, lambda system, cand, r=res, g=ok, **kw: (cand, None, r.copy(), g.copy())
         try:
             b = S.distinct_roots(_Sys(), lam.copy(), tol=1e-13, residual_tol=1e-9, norms=None, notes=notes_arr)
         finally:

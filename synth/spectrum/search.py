@@ -27,7 +27,13 @@ import numpy as np
 
 from ..systems import DelaySystem
 from .certificate import count_zeros
-from .degree import DEGREE_OFFSET, DEGREE_SLOPE, MIN_DEGREE, RootBounds, degree_for_modulus
+from .degree import (
+    DEGREE_OFFSET,
+    DEGREE_SLOPE,
+    MIN_DEGREE,
+    RootBounds,
+    degree_for_modulus,
+)
 from .eigs import SPARSE_MIN_SIZE, collocation_eigenvalues
 from .newton import refine_roots, refine_roots_det, refine_roots_small
 from .small import SCALAR_MAX

@@ -186,8 +186,8 @@ def refine_scalar(system: DelaySystem, lam0: np.ndarray, real: np.ndarray, tol: 
             if not (cmath.isfinite(new) and cmath.isfinite(step)):
                 break
             lam = new
-            if abs(step) <= tol * max(1.0, abs(new)):
-                ok = True
+            ok = abs(step) <= tol * max(1.0, abs(new))
+            if ok:
                 break
             if n == 2 and it >= 3 and abs(step) > 0.5 * prev:  # not quadratic: roundoff near a double root
                 break
