@@ -14,6 +14,13 @@ the segment length -- until none does.  (Sampling the phase alone aliased on
 an ``n = 20`` system: 3 zeros counted instead of 1.)  The count is
 returned only if this resolution was reached within ``max_points`` samples
 and no sample hit a zero; otherwise the result says why it is unknown.
+
+Known roots ``p_i`` (the refined ones of :mod:`.search`) may be divided out:
+``g = f / prod (lam - p_i)`` is meromorphic with the ``p_i`` as poles, so the
+winding of ``g`` is (zeros of ``f`` inside) minus (poles inside) -- the same
+theorem, sampled under the same rule, with the fast phase near those roots
+gone.  A pole within ``1e-6 (1 + |p|)`` of the contour is not used (the root
+it approximates could lie on the other side).
 """
 
 from __future__ import annotations

@@ -11,14 +11,19 @@ exp(-lam tau_k)``, of ``x' = A0 x(t) + sum_k A_k x(t - tau_k)``:
    the last returned root if needed), which lies in a rectangle and a disk
    ``|lam| <= rho(sigma)`` (:class:`.degree.RootBounds`); the degree is
    raised until it resolves that disk -- with ``certify=True``, only half of
-   it at first (a *lean* degree, :data:`.search.LEAN_FRACTION`): the count of
+   it at first (a *lean* degree, :data:`.search.LEAN_FRACTION`; for one
+   root with a smaller offset, :data:`.search.LEAN_OFFSET`): the count of
    step 4 is the safety net, and an uncertified lean pass escalates to the
    degree of the whole disk;
 3. Newton refinement of every estimate in the region, upper-half estimates
-   folded onto ``Im >= 0`` before de-duplication, exact conjugates;
+   folded onto ``Im >= 0`` before de-duplication, exact conjugates (the
+   certified path: determinant Newton, in plain Python for ``n <= 2``,
+   :mod:`.small`, finished by the bordered Newton where it stalls);
 4. with ``certify=True`` (the default) an argument-principle count of the
    roots in the rectangle, compared with the number of distinct refined
-   roots found there (:mod:`.search` states what ``certified`` means);
+   roots found there (:mod:`.search` states what ``certified`` means; the
+   refined roots may be divided out of ``det Delta`` first,
+   :func:`.certificate.count_zeros`, which leaves the count a count);
 5. when that fails, escalation: a dense ``eig`` instead of Arnoldi (up to
    size ``DENSE_MAX_SIZE``) or more Arnoldi runs, the degree of the whole
    disk (after a lean pass), a 1.5x larger degree (up
