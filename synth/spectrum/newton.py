@@ -347,23 +347,21 @@ def refine_roots_det(system: DelaySystem, lam0: np.ndarray, *, tol: float = 1e-1
     lam, active, ok = lam0.copy(), np.ones(m, bool), np.zeros(m, bool)
     steps = np.full(m, maxiter) if cap is None else np.minimum(cap, maxiter)
     with np.errstate(all="ignore"):
-        for it in range(maxiter):
-            x = lam[active]
-            E = np.exp(np.multiply.outer(-x, taus))
-            D = x[:, None, None] * eye - system.A0 - (E @ mflat).reshape(-1, n, n)
+        for it in range(maxiter):  # all starts every step (few of them); finished ones are frozen by `active`
+            E = np.exp(np.multiply.outer(-lam, taus))
+            D = lam[:, None, None] * eye - system.A0 - (E @ mflat).reshape(-1, n, n)
             dD = eye + ((E * taus) @ mflat).reshape(-1, n, n)
             try:
-                step = -1.0 / np.trace(np.linalg.solve(D, dD), axis1=1, axis2=2)
+                step = -1.0 / np.einsum("mii->m", np.linalg.solve(D, dD))
             except np.linalg.LinAlgError:  # an exactly singular Delta: leave these starts to the bordered Newton
                 break
-            new = np.where(real[active], (x + step).real + 0j, x + step)
-            idx = np.flatnonzero(active)
-            good = np.isfinite(new) & np.isfinite(step)
-            lam[idx[good]] = new[good]
+            new = lam + step
+            new = np.where(real, new.real + 0j, new)
+            good = active & np.isfinite(new) & np.isfinite(step)
+            lam = np.where(good, new, lam)
             done = good & (np.abs(step) <= tol * np.maximum(1.0, np.abs(new)))
-            ok[idx[done]] = True
-            active[idx[~good | done]] = False
-            active &= steps > it + 1
+            ok |= done
+            active &= good & ~done & (steps > it + 1)
             if not active.any():
                 break
     full = ~ok & (steps == maxiter)  # near a double root: the bordered Newton from the last iterate
