@@ -14,6 +14,13 @@ the segment length -- until none does.  (Sampling the phase alone aliased on
 an ``n = 20`` system: 3 zeros counted instead of 1.)  The count is
 returned only if this resolution was reached within ``max_points`` samples
 and no sample hit a zero; otherwise the result says why it is unknown.
+
+Known roots ``p_i`` (the refined ones of :mod:`.search`) may be divided out:
+``g = f / prod (lam - p_i)`` is meromorphic with the ``p_i`` as poles, so the
+winding of ``g`` is (zeros of ``f`` inside) minus (poles inside) -- the same
+theorem, sampled under the same rule, with the fast phase near those roots
+gone.  A pole within ``1e-6 (1 + |p|)`` of the contour is not used (the root
+it approximates could lie on the other side).
 """
 
 from __future__ import annotations
@@ -54,41 +61,103 @@ class ZeroCount:
         return self.count is not None
 
 
+#: Initial sampling 3x finer than the base step for n <= 2 (cheap samples: a refinement round costs more),
+#: the base step for n >= 3 (a sample costs one LU; 1x was 13% faster than 2x on 120 systems n = 3..12).
+DENSE_SMALL = 3.0
+_I4 = np.array([1.0, 0.0, 0.0, 1.0])
+
+
+def _context(system: DelaySystem) -> tuple:
+    """What :func:`_logdet_terms` reads of ``system``, gathered once per count."""
+    n, taus = system.n, np.asarray(system.delays, dtype=float)
+    return n, taus, np.asarray(system.matrices).reshape(taus.size, n * n), system.A0.reshape(-1), system.A0
+
+
+def _logdet_terms(system: DelaySystem, lam: np.ndarray, ctx: tuple | None = None):
+    """Unit ``det Delta / |det Delta|``, ``f'/f = tr(Delta^{-1} Delta')`` (complex), all nonzero and finite?"""
+    n, taus, mats, a, A0 = _context(system) if ctx is None else ctx
+    with np.errstate(all="ignore"):
+        Ek = np.exp(np.multiply.outer(-lam, taus))  # (m, K)
+        S = Ek @ mats  # entries of sum_k A_k e^{-lam tau_k}
+        Sd = (Ek * taus) @ mats  # entries of sum_k tau_k A_k e^{-lam tau_k}
+        if n <= 2:  # closed forms on entry vectors (one product per matrix, not one per entry)
+            if n == 1:
+                f, df = lam - (a[0] + S[:, 0]), 1.0 + Sd[:, 0]
+            else:
+                D = np.multiply.outer(lam, _I4) - (a + S)
+                dD = Sd + _I4
+                f = D[:, 0] * D[:, 3] - D[:, 1] * D[:, 2]
+                df = dD[:, 0] * D[:, 3] + D[:, 0] * dD[:, 3] - dD[:, 1] * D[:, 2] - D[:, 1] * dD[:, 2]
+            af = np.abs(f)
+            sign, ld = f / af, df / f
+            ok = bool(af.min() > 1e-300 and af.max() < math.inf)  # NaN fails both
+        else:
+            eye = np.eye(n)
+            D = lam[:, None, None] * eye - A0 - S.reshape(-1, n, n)
+            dD = eye + Sd.reshape(-1, n, n)
+            ok = bool(np.isfinite(D).all())
+            sign, logabs = np.linalg.slogdet(D) if ok else (np.zeros(lam.size), np.zeros(lam.size))
+            ok = ok and bool(np.isfinite(logabs).all() and np.abs(sign).min() > 0.5)
+            ld = np.trace(np.linalg.solve(D, dD), axis1=1, axis2=2) if ok else np.zeros(lam.size, complex)
+        ok = ok and bool(np.isfinite(ld).all())
+    return sign, ld, ok
+
+
 def _phase(system: DelaySystem, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
     """Unit ``det Delta / |det Delta|``, ``|d log det Delta / d lam| = |tr(Delta^{-1} Delta')|``, all nonzero?"""
-    n = system.n
+    sign, ld, ok = _logdet_terms(system, lam)
+    return sign, np.abs(ld), ok
+
+
+def _divide(lam: np.ndarray, sign: np.ndarray, ld: np.ndarray, poles: np.ndarray):
+    """Phase and ``|g'/g|`` of ``g = f / prod_i (lam - p_i)`` from those of ``f`` (``sign``, ``ld = f'/f``)."""
+    if not poles.size:
+        return sign, np.abs(ld), True
     with np.errstate(all="ignore"):
-        if n <= 2:  # closed forms on entry vectors (one product per matrix, not one per entry)
-            taus = np.asarray(system.delays, dtype=float)
-            Ek = np.exp(-lam[:, None] * taus)  # (m, K)
-            mats = np.asarray(system.matrices).reshape(len(taus), n * n)
-            S = Ek @ mats  # entries of sum_k A_k e^{-lam tau_k}
-            Sd = (Ek * taus) @ mats  # entries of sum_k tau_k A_k e^{-lam tau_k}
-            a = system.A0.reshape(-1)
-            if n == 1:
-                f, df = lam - a[0] - S[:, 0], 1.0 + Sd[:, 0]
-            else:
-                d00, d01, d10, d11 = lam - a[0] - S[:, 0], -a[1] - S[:, 1], -a[2] - S[:, 2], lam - a[3] - S[:, 3]
-                e00, e11 = 1.0 + Sd[:, 0], 1.0 + Sd[:, 3]
-                f = d00 * d11 - d01 * d10
-                df = e00 * d11 + d00 * e11 - Sd[:, 1] * d10 - d01 * Sd[:, 2]
-            af = np.abs(f)
-            ok = bool(np.all(af > 1e-300) and np.all(np.isfinite(af)))
-            sign = f / np.where(af > 0, af, 1.0)
-            rate = np.abs(df / np.where(af > 0, f, 1.0)) if ok else np.zeros(lam.size)
+        d = np.subtract.outer(lam, poles)
+        if poles.size <= 16:  # |lam - p| <= a few hundred here: the plain product cannot overflow
+            q = d.prod(axis=1)
+            aq = np.abs(q)
+            sign = sign * (q.conj() / aq)
         else:
-            taus = np.asarray(system.delays, dtype=float)
-            Ek = np.exp(-lam[:, None] * taus)
-            mats = np.asarray(system.matrices).reshape(len(taus), n * n)
-            eye = np.eye(n)
-            D = lam[:, None, None] * eye - system.A0 - (Ek @ mats).reshape(-1, n, n)
-            dD = eye + ((Ek * taus) @ mats).reshape(-1, n, n)
-            ok = bool(np.all(np.isfinite(D)))
-            sign, logabs = np.linalg.slogdet(D) if ok else (np.zeros(lam.size), np.zeros(lam.size))
-            ok = ok and bool(np.all(np.isfinite(logabs)) and np.all(np.abs(sign) > 0.5))
-            rate = np.abs(np.trace(np.linalg.solve(D, dD), axis1=1, axis2=2)) if ok else np.zeros(lam.size)
-    ok = ok and bool(np.all(np.isfinite(rate)))
-    return sign, rate, ok
+            aq = np.abs(d)
+            sign = sign * (d.conj() / aq).prod(axis=1)
+        ld = ld - (1.0 / d).sum(axis=1)
+        ok = bool(aq.min() > 0 and np.isfinite(sign).all() and np.isfinite(ld).all())
+    return sign, np.abs(ld), ok
+
+
+def _deflated(system: DelaySystem, lam: np.ndarray, poles: np.ndarray, ctx: tuple | None = None):
+    """Phase and ``|g'/g|`` of ``g = det Delta / prod_i (lam - p_i)`` (``poles`` empty: ``g = det Delta``)."""
+    sign, ld, ok = _logdet_terms(system, lam, ctx)
+    if not ok:
+        return sign, np.abs(ld), False
+    return _divide(lam, sign, ld, poles)
+
+
+def _split(za, zb, dz, need):
+    """Interior points splitting each flagged segment into ``clip(ceil(need), 2, 17)`` parts, and the
+    index arrays that turn the old segments into the new ones (:func:`count_zeros`)."""
+    parts = np.clip(np.ceil(need), 2, 17).astype(int)
+    seg = np.repeat(np.arange(parts.size), parts)  # one new segment per part
+    rep = np.repeat(parts, parts)
+    j = np.arange(seg.size) - np.repeat(np.cumsum(parts) - parts, parts)  # part index within its segment
+    last = j == rep - 1
+    t = (j + 1) / rep
+    inner = seg[~last]
+    return za[inner] + t[~last] * dz[inner], seg, j != 0, ~last
+
+
+def _inner_poles(poles, sigma: float, sigma_hi: float, rho: float) -> np.ndarray:
+    """Upper-half ``poles`` well inside the rectangle, completed by their conjugates (real ones once)."""
+    kept = []
+    for p in np.asarray(poles if poles is not None else (), dtype=complex).reshape(-1).tolist():
+        # a pole this far inside stays on the same side of the contour as the root it was refined from
+        gap = 1e-6 * (1.0 + abs(p))
+        if p.imag >= 0 and sigma + gap < p.real < sigma_hi - gap and p.imag < rho - gap:  # (False for NaN)
+            kept.append(p)
+    kept += [p.conjugate() for p in kept if p.imag > 0]
+    return np.array(kept, dtype=complex)
 
 
 def count_zeros(
@@ -99,6 +168,7 @@ def count_zeros(
     *,
     max_phase_step: float = math.pi / 4,
     max_points: int = 20000,
+    poles=None,
 ) -> ZeroCount:
     """Count the roots of ``det Delta`` in ``(sigma, sigma_hi) x (-rho, rho)``.
 
@@ -108,6 +178,17 @@ def count_zeros(
     ``sigma_hi -> sigma_hi + i rho -> sigma + i rho -> sigma`` is sampled and
     the count is ``[arg f] / pi`` over it.
 
+    With ``poles`` (known roots, e.g. the refined ones; any points will do),
+    the phase sampled is that of ``g(lam) = f(lam) / prod_i (lam - p_i)``
+    over the ``P`` poles that lie well inside the rectangle (the upper-half
+    ones and their conjugates, so ``g`` is real on the real axis too): by the
+    argument principle for meromorphic ``g`` the winding of ``g`` is
+    (zeros of ``f`` inside) minus ``P``, so the count is that winding plus
+    ``P`` -- the same theorem, the same resolution rule applied to ``g``.  A
+    pole on a root cancels its fast phase, so fewer samples are needed; the
+    poles are divided out only when the first samples of ``f`` ask for
+    refinement (else dividing costs more than it saves).
+
     Parameters
     ----------
     system : DelaySystem
@@ -116,10 +197,12 @@ def count_zeros(
     rho : float
         Half-height, ``rho > 0``.
     max_phase_step : float
-        Largest accepted change of ``arg det Delta`` between neighbouring
+        Largest accepted change of ``arg g`` between neighbouring
         samples (radians, default ``pi/4``).
     max_points : int
         Sample budget; beyond it the count is reported as unknown.
+    poles : array_like of complex, optional
+        Points divided out of ``det Delta`` (only those with ``Im >= 0`` are read).
 
     Raises
     ------
@@ -134,6 +217,8 @@ def count_zeros(
     >>> s = DelaySystem([[0.0]], [([[-1.0]], 1.0)])
     >>> count_zeros(s, -1.0, 3.0, 5.0).count
     2
+    >>> count_zeros(s, -1.0, 3.0, 5.0, poles=[-0.318132 + 1.337236j]).count
+    2
     """
     sigma, sigma_hi, rho = float(sigma), float(sigma_hi), float(rho)
     if not all(map(math.isfinite, (sigma, sigma_hi, rho))):
@@ -143,56 +228,76 @@ def count_zeros(
     if not rho > 0:
         raise InvalidValueError(f"rho must be positive; got {rho}")
     rect = (sigma, sigma_hi, rho)
+    pol = _inner_poles(poles, sigma, sigma_hi, rho)
     W, H = sigma_hi - sigma, 2.0 * rho
-    corners = (sigma_hi + 0j, sigma_hi + 1j * rho, sigma + 1j * rho, sigma + 0j)
     lengths = (rho, W, rho)
     P = rho + W + rho
     tau = system.tau_max if system.delays else 1.0
-    dense = 3.0 if system.n <= 2 else 2.0 if system.n <= 8 else 1.0  # cheap samples: fewer refinement rounds
+    dense = DENSE_SMALL if system.n <= 2 else 1.0
     h = min(2.0 * P / 64.0, 0.5 / max(tau, 1e-12), 0.25 * (1.0 + min(W, H))) / dense
     counts = [max(4, math.ceil(ln / h)) if math.isfinite(ln / h) else math.inf for ln in lengths]
     needed = sum(counts) + 1
     if needed > max_points:  # decided before allocating: huge gains can ask for ~1e15 samples
         return ZeroCount(None, rect, 0, f"initial sampling needs {needed} points > max_points={max_points}")
     # samples in order along the upper half; every corner is a sample, so each segment lies on one edge
-    z = np.concatenate([corners[k] + (corners[k + 1] - corners[k]) * (np.arange(int(counts[k])) / counts[k])
-                        for k in range(3)] + [np.array([corners[3]])])
-    ph, rate, ok = _phase(system, z)
+    knots = np.cumsum([0] + counts)  # sample index of each corner
+    idx = np.arange(knots[-1] + 1)
+    z = np.interp(idx, knots, [sigma_hi, sigma_hi, sigma, sigma]) + 1j * np.interp(idx, knots, [0.0, rho, rho, 0.0])
+    ctx = _context(system)
+    ph, ld, ok = _logdet_terms(system, z, ctx)
+    if not ok:
+        return ZeroCount(None, rect, z.size, "det Delta vanished or overflowed on the contour")
+    # poles divided out: at once if one lies within 1.5 initial steps of the contour (its phase would ask to
+    # refine there), else only once the samples of the plain f ask to refine
+    near = any(min(p.real - sigma, sigma_hi - p.real, rho - abs(p.imag)) < 1.5 * h for p in pol.tolist())
+    div = pol if near else np.zeros(0, complex)
+    ph, rate, ok = _divide(z, ph, ld, div)
     if not ok:
         return ZeroCount(None, rect, z.size, "det Delta vanished or overflowed on the contour")
     min_ds = 1e-13 * (P + abs(sigma) + abs(sigma_hi))
+    # open segments (a -> b) still to resolve; a resolved segment adds its phase change to `turn`
+    za, zb, pa, pb, ra, rb = z[:-1], z[1:], ph[:-1], ph[1:], rate[:-1], rate[1:]
+    used, turn = z.size, 0.0
     while True:
-        # bisect where the sampled phase jumps, or where |d arg f / ds| <= |f'/f| allows a jump
-        dz = z[1:] - z[:-1]
-        ds = np.abs(dz)
-        need = np.maximum(np.abs(np.angle(ph[1:] * ph[:-1].conj())), ds * np.maximum(rate[1:], rate[:-1]))
-        need *= 1.0 / max_phase_step
-        big = np.flatnonzero(need > 1.0)
-        if big.size == 0:
+        # bisect where the sampled phase jumps, or where |d arg g / ds| <= |g'/g| allows a jump
+        dz = zb - za
+        dphi = np.angle(pb * pa.conj())
+        need = np.maximum(np.abs(dphi), np.abs(dz) * np.maximum(ra, rb)) * (1.0 / max_phase_step)
+        big = need > 1.0
+        if not big.any():
+            turn += float(np.sum(dphi))
             break
-        if z.size + big.size > max_points:
-            return ZeroCount(None, rect, z.size, f"phase not resolved within max_points={max_points}")
-        if np.any(ds[big] < min_ds):
-            return ZeroCount(None, rect, z.size, "a root lies on (or extremely near) the contour")
-        # split each flagged segment into as many parts as its phase budget asks (1..16 new points)
-        parts = np.clip(np.ceil(need[big]), 2, 17).astype(int)
-        if z.size + int(np.sum(parts - 1)) > max_points:
-            return ZeroCount(None, rect, z.size, f"phase not resolved within max_points={max_points}")
-        seg = np.repeat(big, parts - 1)
-        first = np.repeat(np.cumsum(parts - 1) - (parts - 1), parts - 1)  # index of each run's first new point
-        frac = (np.arange(seg.size) - first + 1) / np.repeat(parts, parts - 1)
-        mid = z[seg] + frac * dz[seg]
-        pm, rm, ok = _phase(system, mid)
+        if pol.size and not div.size and used == z.size:  # first round: divide the known roots out, look again
+            div = pol
+            ph, rate, ok = _divide(z, ph, ld, div)
+            if not ok:
+                return ZeroCount(None, rect, used, "det Delta vanished or overflowed on the contour")
+            pa, pb, ra, rb = ph[:-1], ph[1:], rate[:-1], rate[1:]
+            continue
+        turn += float(np.sum(dphi[~big]))
+        za, zb, pa, pb, ra, rb, dz, need = za[big], zb[big], pa[big], pb[big], ra[big], rb[big], dz[big], need[big]
+        if np.any(np.abs(dz) < min_ds):
+            return ZeroCount(None, rect, used, "a root lies on (or extremely near) the contour")
+        if used + int(np.sum(np.clip(np.ceil(need), 2, 17) - 1)) > max_points:
+            return ZeroCount(None, rect, used, f"phase not resolved within max_points={max_points}")
+        mid, seg, start, end = _split(za, zb, dz, need)
+        pm, rm, ok = _deflated(system, mid, div, ctx)
         if not ok:
-            return ZeroCount(None, rect, z.size, "det Delta vanished or overflowed on the contour")
-        at = seg + 1
-        z, ph, rate = np.insert(z, at, mid), np.insert(ph, at, pm), np.insert(rate, at, rm)
-    half = float(np.sum(np.angle(ph[1:] * ph[:-1].conj()))) / math.pi
-    count = int(round(half))
-    if abs(half - count) > 0.25:  # f is real at both ends: the half-turn count must be an integer
-        return ZeroCount(None, rect, z.size, f"phase over the upper half is {half:.3f} pi, not a multiple of pi")
-    return ZeroCount(count, rect, 2 * z.size - 2,
-                     f"argument principle: {count} roots, {2 * z.size - 2} boundary samples (upper half mirrored)")
+            return ZeroCount(None, rect, used, "det Delta vanished or overflowed on the contour")
+        used += mid.size
+        # part j runs from point j-1 (the segment's start for j = 0) to point j (its end for the last part)
+        nza, nzb, npa, npb, nra, nrb = za[seg], zb[seg].copy(), pa[seg], pb[seg].copy(), ra[seg], rb[seg].copy()
+        nzb[end], npb[end], nrb[end] = mid, pm, rm
+        nza[start], npa[start], nra[start] = mid, pm, rm
+        za, zb, pa, pb, ra, rb = nza, nzb, npa, npb, nra, nrb
+    half = turn / math.pi
+    wind = int(round(half))
+    if abs(half - wind) > 0.25:  # g is real at both ends: the half-turn count must be an integer
+        return ZeroCount(None, rect, used, f"phase over the upper half is {half:.3f} pi, not a multiple of pi")
+    count = wind + int(div.size)
+    how = f", {div.size} known roots divided out" if div.size else ""
+    return ZeroCount(count, rect, 2 * used - 2,
+                     f"argument principle: {count} roots, {2 * used - 2} boundary samples (upper half mirrored{how})")
 
 
 def unstable_root_count(system: DelaySystem, *, sigma: float = 0.0, max_points: int = 20000) -> ZeroCount:

@@ -9,12 +9,15 @@ refined at once on stacked ``(m, n+1, n+1)`` arrays.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import scipy.linalg as sla
 
 from ..systems import DelaySystem
+from .small import SCALAR_MAX, refine_scalar
 
-__all__ = ["char_matrices", "refine_roots", "refine_root", "null_vectors", "relative_residuals", "spectral_norm_bounds"]
+__all__ = ["char_matrices", "refine_roots", "refine_roots_det", "refine_root", "null_vectors", "relative_residuals", "spectral_norm_bounds"]
 
 
 def _stack(system: DelaySystem) -> tuple[np.ndarray, np.ndarray]:
@@ -37,10 +40,12 @@ def char_matrices(system: DelaySystem, lam: np.ndarray, *, stack=None) -> tuple[
     """
     lam = np.asarray(lam, dtype=complex).reshape(-1)
     mats, taus = _stack(system) if stack is None else stack
-    eye = np.eye(system.n)
-    E = np.exp(-lam[:, None] * taus[None, :])  # (m, K)
-    S = np.einsum("mk,kab->mab", E, mats)
-    Sd = np.einsum("mk,kab->mab", E * taus, mats)
+    n = system.n
+    eye = np.eye(n)
+    E = np.exp(np.multiply.outer(-lam, taus))  # (m, K)
+    mflat = mats.reshape(taus.size, n * n)
+    S = (E @ mflat).reshape(-1, n, n)
+    Sd = ((E * taus) @ mflat).reshape(-1, n, n)
     return lam[:, None, None] * eye - system.A0 - S, eye + Sd
 
 
@@ -53,6 +58,9 @@ def spectral_norm_bounds(system: DelaySystem) -> tuple[float, np.ndarray]:
     >>> float(a0), ak.tolist()
     (5.0, [2.0])
     """
+    if system.n <= 2:  # Python floats: a handful of entries
+        b = [_cheap_norm_small(M) for M in (system.A0, *system.matrices)]
+        return b[0], np.array(b[1:], dtype=float)
     mats, _ = _stack(system)
     allm = np.concatenate([system.A0[None], mats])
     fro = np.sqrt(np.einsum("kab,kab->k", allm, allm))
@@ -60,6 +68,15 @@ def spectral_norm_bounds(system: DelaySystem) -> tuple[float, np.ndarray]:
     mixed = np.sqrt(ab.sum(axis=1).max(axis=1) * ab.sum(axis=2).max(axis=1))
     b = np.minimum(fro, mixed)
     return float(b[0]), b[1:]
+
+
+def _cheap_norm_small(M: np.ndarray) -> float:
+    """``min(||M||_F, sqrt(||M||_1 ||M||_inf))`` of a 1 x 1 or 2 x 2 matrix."""
+    if M.shape[0] == 1:
+        return abs(float(M[0, 0]))
+    (a, b), (c, d) = M.tolist()
+    a, b, c, d = abs(a), abs(b), abs(c), abs(d)
+    return min(math.sqrt(a * a + b * b + c * c + d * d), math.sqrt(max(a + c, b + d) * max(a + b, c + d)))
 
 
 def _scale(system: DelaySystem, lam: np.ndarray, norms=None) -> np.ndarray:
@@ -78,8 +95,11 @@ def relative_residuals(system: DelaySystem, lam: np.ndarray, *, norms=None, stac
     lam = np.asarray(lam, dtype=complex).reshape(-1)
     if lam.size == 0:
         return np.zeros(0)
-    D, _ = char_matrices(system, lam, stack=stack)
+    mats, taus = _stack(system) if stack is None else stack
+    n = system.n
     with np.errstate(all="ignore"):
+        E = np.exp(np.multiply.outer(-lam, taus))
+        D = lam[:, None, None] * np.eye(n) - system.A0 - (E @ mats.reshape(taus.size, n * n)).reshape(-1, n, n)
         sv = np.linalg.svd(D, compute_uv=False)[:, -1]
     return sv / _scale(system, lam, norms)
 
@@ -101,6 +121,7 @@ def refine_roots(
     maxiter: int = 30,
     real_mask: np.ndarray | None = None,
     norms=None,
+    cap: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Refine each starting point of ``lam0`` to a root of ``det Delta``.
 
@@ -116,6 +137,9 @@ def refine_roots(
     real_mask : array of bool, optional
         Roots kept on the real axis (their iterates are projected onto it);
         correct for real starting points of a real system.
+    cap : array of int, optional
+        Per start, fewer Newton steps than ``maxiter`` (starts outside the region of interest); a
+        capped start that does not converge is reported at the start.
 
     Returns
     -------
@@ -156,7 +180,7 @@ def refine_roots(
     failed = np.zeros(m, bool)
     J = np.zeros((m, n + 1, n + 1), complex)
     J[:, n, :n] = c.conj()
-    for _ in range(maxiter):
+    for it in range(maxiter):
         with np.errstate(all="ignore"):
             E = np.exp(-lam[:, None] * taus)
             D = lam[:, None, None] * eye - system.A0 - (E @ mflat).reshape(m, n, n)
@@ -185,13 +209,15 @@ def refine_roots(
         done = active & (np.abs(step[:, n]) <= tol * np.maximum(1.0, np.abs(new_lam)))
         converged |= done
         active &= ~done
+        if cap is not None:
+            active &= cap > it + 1
         if not active.any():
             break
     ok = converged & ~failed
     res = relative_residuals(system, np.where(failed, lam0, lam), norms=norms, stack=stack)
     if not ok.all():  # report the better of the start and the last iterate
         res0 = relative_residuals(system, lam0, norms=norms, stack=stack)
-        back = ~ok & (failed | ~(res < res0))
+        back = ~ok & (failed | ~(res < res0) | (cap is not None and cap < maxiter))
         lam = np.where(back, lam0, lam)
         res = np.where(back, res0, res)
     norms = np.linalg.norm(v, axis=1)
@@ -226,13 +252,18 @@ def _det_small(system: DelaySystem, lam: np.ndarray, a, mflat, taus):
 
 
 def refine_roots_small(system: DelaySystem, lam0: np.ndarray, *, tol: float = 1e-13, maxiter: int = 30,
-                       real_mask: np.ndarray | None = None, norms=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                       real_mask: np.ndarray | None = None, norms=None,
+                       cap: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Newton on ``det Delta`` for ``n <= 2``: ``(lam, residual, converged)`` as :func:`refine_roots`.
 
     Same stopping rule (step below ``tol * max(1, |lam|)``) and the same
     :func:`relative_residuals` (``sigma_min`` of the 2x2 in closed form:
     ``sigma_min = |det| / sigma_max``, ``sigma_max^2 = (F + sqrt(F^2 - 4 |det|^2)) / 2``,
     ``F = ||Delta||_F^2``), without the bordered systems: the fast path of the small loops.
+    Up to ``SCALAR_MAX`` starts are iterated in Python complex arithmetic
+    (:func:`.small.refine_scalar`, which also finishes an ``n = 2`` start
+    that the determinant Newton leaves unconverged with the bordered Newton
+    of :func:`refine_roots`), more on stacked arrays.
 
     Examples
     --------
@@ -245,13 +276,16 @@ def refine_roots_small(system: DelaySystem, lam0: np.ndarray, *, tol: float = 1e
     if system.n > 2 or not system.delays:
         raise ValueError("refine_roots_small needs 1 <= n <= 2 and a delay")  # internal misuse only
     real = np.zeros(lam0.size, bool) if real_mask is None else np.asarray(real_mask, bool)
+    if lam0.size <= SCALAR_MAX:
+        return refine_scalar(system, lam0, real, tol, maxiter, spectral_norm_bounds(system) if norms is None else norms,
+                             cap)
     taus = np.asarray(system.delays, dtype=float)
     mflat = np.asarray(system.matrices).reshape(taus.size, -1)
     a = system.A0.reshape(-1)
     lam, active = lam0.copy(), np.ones(lam0.size, bool)
     ok = np.zeros(lam0.size, bool)
     with np.errstate(all="ignore"):
-        for _ in range(maxiter):
+        for it in range(maxiter):
             f, df, _ = _det_small(system, lam[active], a, mflat, taus)
             step = -f / df
             new = lam[active] + step
@@ -262,12 +296,14 @@ def refine_roots_small(system: DelaySystem, lam0: np.ndarray, *, tol: float = 1e
             done = ~bad & (np.abs(step) <= tol * np.maximum(1.0, np.abs(new)))
             ok[idx[done]] = True
             active[idx[bad | done]] = False
+            if cap is not None:
+                active &= cap > it + 1
             if not active.any():
                 break
         res = _residual_small(system, lam, a, mflat, taus, norms)
         if not ok.all():  # report the better of the start and the last iterate
             res0 = _residual_small(system, lam0, a, mflat, taus, norms)
-            back = ~ok & ~(res < res0)
+            back = ~ok & (~(res < res0) | (cap is not None and cap < maxiter))
             lam, res = np.where(back, lam0, lam), np.where(back, res0, res)
     return lam, res, ok
 
@@ -281,3 +317,61 @@ def _residual_small(system, lam, a, mflat, taus, norms) -> np.ndarray:
         smax = np.sqrt(0.5 * (fro + np.sqrt(np.maximum(fro * fro - 4.0 * af * af, 0.0))))
         smin = np.where(smax > 0, af / np.where(smax > 0, smax, 1.0), 0.0)
     return smin / _scale(system, lam, norms)
+
+
+def refine_roots_det(system: DelaySystem, lam0: np.ndarray, *, tol: float = 1e-13, maxiter: int = 30,
+                     real_mask: np.ndarray | None = None, norms=None,
+                     cap: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Newton on ``det Delta`` for any ``n``, ``lam <- lam - 1 / tr(Delta^{-1} Delta')``: ``(lam, residual, converged)``.
+
+    The stopping rule, residual and reporting of :func:`refine_roots` (one
+    stacked LU solve per step instead of the bordered system, no SVD for the
+    start vectors): the certified search's refinement of a few starts for
+    ``n >= 3``; starts it leaves unconverged (near a double root) are finished
+    by :func:`refine_roots` from their last iterate.
+
+    Examples
+    --------
+    >>> s = DelaySystem([[0.0]], [([[-1.0]], 1.0)])
+    >>> lam, res, ok = refine_roots_det(s, np.array([-0.3 + 1.3j]))
+    >>> np.round(lam, 6), bool(ok[0]), bool(res[0] < 1e-14)
+    (array([-0.318132+1.337236j]), True, True)
+    """
+    lam0 = np.asarray(lam0, dtype=complex).reshape(-1)
+    m, n = lam0.size, system.n
+    real = np.zeros(m, bool) if real_mask is None else np.asarray(real_mask, bool)
+    norms = spectral_norm_bounds(system) if norms is None else norms
+    stack = _stack(system)
+    mats, taus = stack
+    mflat, eye = mats.reshape(mats.shape[0], n * n), np.eye(n)
+    lam, active, ok = lam0.copy(), np.ones(m, bool), np.zeros(m, bool)
+    steps = np.full(m, maxiter) if cap is None else np.minimum(cap, maxiter)
+    with np.errstate(all="ignore"):
+        for it in range(maxiter):  # all starts every step (few of them); finished ones are frozen by `active`
+            E = np.exp(np.multiply.outer(-lam, taus))
+            D = lam[:, None, None] * eye - system.A0 - (E @ mflat).reshape(-1, n, n)
+            dD = eye + ((E * taus) @ mflat).reshape(-1, n, n)
+            try:
+                step = -1.0 / np.einsum("mii->m", np.linalg.solve(D, dD))
+            except np.linalg.LinAlgError:  # an exactly singular Delta: leave these starts to the bordered Newton
+                break
+            new = lam + step
+            new = np.where(real, new.real + 0j, new)
+            good = active & np.isfinite(new) & np.isfinite(step)
+            lam = np.where(good, new, lam)
+            done = good & (np.abs(step) <= tol * np.maximum(1.0, np.abs(new)))
+            ok |= done
+            active &= good & ~done & (steps > it + 1)
+            if not active.any():
+                break
+    full = ~ok & (steps == maxiter)  # near a double root: the bordered Newton from the last iterate
+    if full.any():
+        lb, _, _, okb = refine_roots(system, lam[full], tol=tol, maxiter=maxiter, real_mask=real[full], norms=norms)
+        lam[full] = np.where(okb, lb, lam[full])
+        ok[full] = okb
+    res = relative_residuals(system, lam, norms=norms, stack=stack)
+    if not ok.all():  # report the better of the start and the last iterate (a capped start: the start)
+        res0 = relative_residuals(system, lam0, norms=norms, stack=stack)
+        back = ~ok & (~(res < res0) | (steps < maxiter))
+        lam, res = np.where(back, lam0, lam), np.where(back, res0, res)
+    return lam, res, ok

@@ -27,9 +27,16 @@ import numpy as np
 
 from ..systems import DelaySystem
 from .certificate import count_zeros
-from .degree import DEGREE_OFFSET, DEGREE_SLOPE, RootBounds, degree_for_modulus
+from .degree import (
+    DEGREE_OFFSET,
+    DEGREE_SLOPE,
+    MIN_DEGREE,
+    RootBounds,
+    degree_for_modulus,
+)
 from .eigs import SPARSE_MIN_SIZE, collocation_eigenvalues
-from .newton import refine_roots, refine_roots_small
+from .newton import refine_roots, refine_roots_det, refine_roots_small
+from .small import SCALAR_MAX
 
 __all__ = ["Attempt", "attempt", "distinct_roots", "START_SIZE", "START_DEGREE"]
 
@@ -41,11 +48,29 @@ START_DEGREE = 12
 #: instead of the whole ``|lam| <= rho(sig)``; the argument-principle count is the safety net,
 #: and an uncertified lean pass escalates to the full degree (:func:`.roots._ladder`).
 LEAN_FRACTION = 0.5
+#: For one root (the abscissa) the lean degree is ``max(LEAN_MIN, ceil(DEGREE_SLOPE * LEAN_FRACTION
+#: * rho * tau_max + LEAN_OFFSET))``: Newton needs starts in its basin, not the ``1e-3`` of
+#: :mod:`.degree`'s calibration (the count checks the outcome).  At ``N = 5`` the region roots of the
+#: issue-12 loops were within ``1e-4`` relative; 1000 battery systems (seeds 0..999) all certified
+#: in one pass.  ``count > 1`` keeps ``DEGREE_OFFSET``: at ``N = 6`` the 6th estimate is unresolved
+#: and the region it defines holds fewer roots than asked.
+LEAN_OFFSET = 3.0
+#: Newton steps for the starts outside the region (:func:`distinct_roots`).
+FAR_MAXITER = 8
+LEAN_MIN = 5
 
 
-def target_degree(rho: float, tau_max: float, lean: bool) -> int:
+def _offset(count: int, lean: bool) -> tuple[float, int]:
+    return (LEAN_OFFSET, LEAN_MIN) if lean and count == 1 else (DEGREE_OFFSET, MIN_DEGREE)
+
+
+def target_degree(rho: float, tau_max: float, lean: bool, count: int = 2) -> int:
     """Degree asked for the region of radius ``rho`` (``LEAN_FRACTION * rho`` when ``lean``)."""
-    return degree_for_modulus(LEAN_FRACTION * rho if lean else rho, tau_max)
+    if not lean:
+        return degree_for_modulus(rho, tau_max)
+    off, low = _offset(count, lean)
+    x = DEGREE_SLOPE * LEAN_FRACTION * float(rho) * float(tau_max) + off
+    return 10**9 if not math.isfinite(x) or x > 1e9 else max(low, math.ceil(x))
 
 
 @dataclass
@@ -80,41 +105,82 @@ def _dedup(z: np.ndarray, tol: float) -> np.ndarray:
     return np.array(keep, dtype=int)
 
 
+def _notes(notes: list[str], merged: int, dup: int) -> None:
+    if merged:
+        notes.append(f"{merged} refined pair(s) within 1e-8 of the real axis merged (a multiple root, or a missed one)")
+    if dup:
+        notes.append(f"{dup} collocation estimate(s) refined onto an already found root (a multiple root, or a missed one)")
+
+
+def _fold_lists(lam: np.ndarray, res: np.ndarray, ok: np.ndarray, notes: list[str]):
+    """The folding, merging, de-duplication and sorting of :func:`distinct_roots` on Python lists (few roots)."""
+    items, merged = [], 0
+    for z, r, g in zip(lam.tolist(), res.tolist(), ok.tolist()):
+        if z.imag < 0:
+            z = z.conjugate()
+        scale = max(1.0, abs(z))
+        if abs(z.imag) <= 1e-14 * scale:
+            z = complex(z.real, 0.0)
+        elif g and abs(z.imag) <= 0.5e-8 * scale:
+            z, merged = complex(z.real, 0.0), merged + 1
+        items.append((z, r, g))
+    items.sort(key=lambda t: (not t[2], -t[0].real))  # good ones first (stable, as np.lexsort)
+    kept, bad = [], []
+    for it in items:
+        z = it[0]
+        if not it[2]:
+            bad.append(it)
+        elif all(abs(z - k[0]) > 1e-8 * max(1.0, abs(z)) for k in kept):
+            kept.append(it)
+    _notes(notes, merged, sum(1 for it in items if it[2]) - len(kept))
+    out = kept + bad
+    out += [(z.conjugate(), r, g) for z, r, g in out if z.imag > 0]
+    out.sort(key=lambda t: (-t[0].real, -t[0].imag))
+    return (np.array([t[0] for t in out], dtype=complex), np.array([t[1] for t in out], dtype=float),
+            np.array([t[2] for t in out], dtype=bool))
+
+
 def distinct_roots(system: DelaySystem, cand: np.ndarray, *, tol: float, residual_tol: float, norms,
-                   notes: list[str], small: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                   notes: list[str], small: bool = False, far=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Refine upper-half estimates, fold them into ``Im >= 0``, de-duplicate, add conjugates.
 
     A real system has conjugate-symmetric roots, so an estimate that Newton
     carries onto a lower-half root is mapped to its upper-half conjugate
     *before* de-duplication; otherwise that root would be listed twice once
     the conjugates are appended.  Returns ``(roots, residuals, good)``, sorted.
+    ``far``: starts left of the region (refined anyway, as the few rightmost estimates are), which
+    get ``FAR_MAXITER`` Newton steps instead of 30 and, unconverged, stay at their start: from a
+    poorly resolved estimate Newton can wander for 20 steps (n = 2, N = 5) onto a root left of the
+    region.
     """
+    cap = None if far is None or not np.any(far) else np.where(far, FAR_MAXITER, 30)
+    real = cand.imag == 0
     if small and system.n <= 2:  # closed-form determinant Newton (same stopping rule and residual)
-        lam, res, ok = refine_roots_small(system, cand, tol=tol, real_mask=cand.imag == 0, norms=norms)
-        if not ok.all():  # e.g. a near-double root: the bordered Newton from the same starts
-            bad = np.flatnonzero(~ok)
-            lb, _, rb, okb = refine_roots(system, cand[bad], tol=tol, real_mask=cand[bad].imag == 0, norms=norms)
+        lam, res, ok = refine_roots_small(system, cand, tol=tol, real_mask=real, norms=norms, cap=cap)
+        if not ok.all() and (system.n == 1 or cand.size > SCALAR_MAX):  # the bordered Newton from the same starts
+            bad = np.flatnonzero(~ok)  # (for n = 2 the scalar path already finished them bordered)
+            lb, _, rb, okb = refine_roots(system, cand[bad], tol=tol, real_mask=real[bad], norms=norms,
+                                          cap=None if cap is None else cap[bad])
             lam[bad], res[bad], ok[bad] = lb, rb, okb
+    elif small and cand.size <= SCALAR_MAX:  # few starts: determinant Newton, one LU per step
+        lam, res, ok = refine_roots_det(system, cand, tol=tol, real_mask=real, norms=norms, cap=cap)
     else:
-        lam, _, res, ok = refine_roots(system, cand, tol=tol, real_mask=cand.imag == 0, norms=norms)
+        lam, _, res, ok = refine_roots(system, cand, tol=tol, real_mask=real, norms=norms, cap=cap)
     ok = ok & (res <= residual_tol)
+    if lam.size <= SCALAR_MAX:
+        return _fold_lists(lam, res, ok, notes)
     lam = np.where(lam.imag < 0, lam.conj(), lam)
     tiny = np.abs(lam.imag) <= 1e-14 * np.maximum(1.0, np.abs(lam))
     # a "pair" closer to its own conjugate than the de-duplication tolerance is one (multiple) real
     # root seen twice: keep it once, so that the count can disagree (a double root split by
     # collocation into +-3e-9j was otherwise certified as two roots)
     merged = ok & ~tiny & (np.abs(lam.imag) <= 0.5e-8 * np.maximum(1.0, np.abs(lam)))
-    if merged.any():
-        notes.append(f"{int(merged.sum())} refined pair(s) within 1e-8 of the real axis merged "
-                     "(a multiple root, or a missed one)")
     lam = np.where(tiny | merged, lam.real + 0j, lam)
     order = np.lexsort((-lam.real, ~ok))  # good ones first: de-duplication keeps refined values
     lam, res, ok = lam[order], res[order], ok[order]
     idx_ok = np.flatnonzero(ok)
     kept_ok = idx_ok[_dedup(lam[idx_ok], 1e-8)]
-    if kept_ok.size < idx_ok.size:
-        notes.append(f"{idx_ok.size - kept_ok.size} collocation estimate(s) refined onto an already found root "
-                     "(a multiple root, or a missed one)")
+    _notes(notes, int(merged.sum()), idx_ok.size - kept_ok.size)
     keep = np.concatenate([kept_ok, np.flatnonzero(~ok)]).astype(int)
     lam, res, ok = lam[keep], res[keep], ok[keep]
     up = lam.imag > 0
@@ -131,7 +197,7 @@ def _eigen_stage(system, count, bounds: RootBounds, N, fixed, max_degree, sparse
     n, T = system.n, system.tau_max
     guess = -0.1 if sigma is None else sigma
     if not fixed:  # start small (a dense eig of size <= START_SIZE); the region's rho raises N below
-        N = min(max_degree, target_degree(bounds.modulus(guess), T, lean), N or 10**9)
+        N = min(max_degree, target_degree(bounds.modulus(guess), T, lean, count), N or 10**9)
         if n * (START_DEGREE + 1) < START_SIZE:  # large n: one eig at the a-priori degree is cheaper than two
             N = min(N, max(START_DEGREE, START_SIZE // n - 1))
     capped = False
@@ -144,7 +210,7 @@ def _eigen_stage(system, count, bounds: RootBounds, N, fixed, max_degree, sparse
         if sigma is not None:
             sig = sigma
         else:
-            r_res = max((N - DEGREE_OFFSET) / (DEGREE_SLOPE * T), 0.0)
+            r_res = max((N - _offset(count, lean)[0]) / (DEGREE_SLOPE * T), 0.0)
             pool = ev[np.abs(ev) <= max(r_res, 1e-300)]
             if pool.size < count:
                 pool = ev
@@ -152,7 +218,7 @@ def _eigen_stage(system, count, bounds: RootBounds, N, fixed, max_degree, sparse
             sig = ref - (margin if margin is not None else 0.1 * (1.0 + abs(ref)))
         rho = bounds.modulus(sig)
         if not fixed:
-            n_req = target_degree(rho, T, lean)
+            n_req = target_degree(rho, T, lean, count)
             if n_req > N and N < max_degree:
                 N, guess = min(n_req, max_degree), sig
                 continue
@@ -176,7 +242,9 @@ def _count(system: DelaySystem, att: Attempt, bounds: RootBounds, max_points: in
         att.notes.append("argument principle not run: the root bounds overflow")
         att.count_failed = True
         return
-    zr = count_zeros(system, sig, hi, height, max_points=max_points)
+    # the good roots found are divided out of det Delta: the count is the same theorem, and their fast
+    # phase near the contour no longer asks for refinement (count_zeros)
+    zr = count_zeros(system, sig, hi, height, max_points=max_points, poles=att.roots[att.ok])
     att.zero_count = zr.count
     if zr.count is None:
         att.notes.append(f"argument principle unresolved: {zr.message}")
@@ -198,18 +266,20 @@ def attempt(system: DelaySystem, count: int, bounds: RootBounds, norms, *, N, fi
         system, count, bounds, N, fixed, max_degree, method, sigma, margin, sparse_opts, lean)
     notes: list[str] = []
     for _ in range(3):
-        in_reg = (ev.real >= sig - 0.05 * (1.0 + abs(sig))) & (np.abs(ev) <= 1.1 * rho + 1.0)
+        left = ev.real >= sig - 0.05 * (1.0 + abs(sig))
+        in_reg = left & (np.abs(ev) <= 1.1 * rho + 1.0)
         in_reg[: 2 * count + 1] = True
-        cand = ev[in_reg & (ev.imag >= 0)]
+        sel = in_reg & (ev.imag >= 0)
+        cand = ev[sel]
         lam, res, ok = distinct_roots(system, cand, tol=tol, residual_tol=residual_tol, norms=norms, notes=notes,
-                                      small=certify)  # the fast path keeps the bordered Newton (optimizers)
+                                      small=certify, far=~left[sel])  # the fast path keeps the bordered Newton
         out = lam[:count]
         # the counted region must reach strictly left of the last returned (good) root
         if out.size and ok[out.size - 1] and out[-1].real <= sig + 1e-3 * (1.0 + abs(sig)):
             low = float(out[-1].real)
             sig = low - (margin if margin is not None else 0.1 * (1.0 + abs(low)))
             rho = bounds.modulus(sig)
-            if (not fixed and target_degree(rho, T, lean) > N) or how == "sparse":
+            if (not fixed and target_degree(rho, T, lean, count) > N) or how == "sparse":
                 ev, N, sig, rho, how, covered, capped = _eigen_stage(
                     system, count, bounds, N, fixed, max_degree, method, sig, margin, sparse_opts, lean)
             continue
