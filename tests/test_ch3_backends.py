@@ -116,3 +116,21 @@ def test_tdcpy_mapping_round_trip_and_same_start_abscissa(case):
     ours = rightmost_roots(delay_closed_loop(plant, c), count=1, certify=False).abscissa
     theirs = _tdcpy_start_abscissa(_ddae(plant), order, K0, hK, mask)
     assert abs(ours - theirs) < 1e-6 * max(1.0, abs(ours))
+
+
+def test_iterate_beyond_the_root_scale_is_infeasible_not_an_error():
+    # x' = x + 1000 k x(t - 0.5) from k = -1e-4: BFGS's first trial step lands at gains with
+    # tau * ||A|| > 1e5, which rightmost_roots rejects; that point must count as infeasible
+    from synth.design.delay.methods.evaluate import abscissa_and_gradient, beyond_scale
+
+    plant = DelayedFeedbackPlant.scalar(1.0, 1e3, 0.5)
+    par = Parameterization.build(StaticGain([[-1e-4]]), None)
+    ev = abscissa_and_gradient(plant, par, np.array([-1e3]))
+    assert not ev.ok and ev.abscissa == np.inf
+    assert beyond_scale(delay_closed_loop(plant, StaticGain([[-1e3]])))
+    assert not beyond_scale(delay_closed_loop(plant, StaticGain([[-1e-4]])))
+    r = stabilize(plant, StaticGain([[-1e-4]]), method="bfgs", target="minimize")
+    # optimum a - 1/tau = -1 at b k = -exp(a tau - 1) / tau (double real root)
+    assert r.certified and abs(r.abscissa - (-1.0)) < 1e-3
+    k_opt = -np.exp(0.5 - 1.0) / 0.5 / 1e3
+    assert abs(r.parameters[0] - k_opt) < 1e-2 * abs(k_opt)

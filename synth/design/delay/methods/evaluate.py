@@ -18,11 +18,13 @@ import numpy as np
 from ....controllers import delay_closed_loop, delay_closed_loop_jacobian
 from ....errors import InvalidValueError
 from ....spectrum import rightmost_roots, root_sensitivity
+from ....spectrum.newton import spectral_norm_bounds
+from ....spectrum.roots import MAX_SCALE
 from ....systems import DelayedFeedbackPlant, DelaySystem
 from .base import Parameterization
 
 __all__ = ["INNER_DEGREE", "AbscissaEval", "abscissa_and_gradient", "root_sensitivities", "distinct_upper",
-           "trusted_roots", "failed_eval", "RESIDUAL_TOL", "free_derivatives"]
+           "trusted_roots", "failed_eval", "RESIDUAL_TOL", "free_derivatives", "beyond_scale"]
 
 #: Collocation degree of the optimizers' inner (uncertified) root computations.
 INNER_DEGREE = 24
@@ -103,6 +105,21 @@ def trusted_roots(rr: Any, residual_tol: float = RESIDUAL_TOL) -> tuple[np.ndarr
     return roots[good], True
 
 
+def beyond_scale(system: DelaySystem) -> bool:
+    """``tau_max (||A0|| + sum ||A_k||) > MAX_SCALE``: a loop :func:`synth.rightmost_roots` rejects.
+
+    An optimizer's iterate there (gains grown so large that no collocation
+    degree in reach resolves the roots) is an infeasible point, not an error.
+
+    Examples
+    --------
+    >>> beyond_scale(DelaySystem([[0.0]], [([[-1.0]], 1.0)])), beyond_scale(DelaySystem([[0.0]], [([[-3e5]], 0.5)]))
+    (False, True)
+    """
+    a0, ak = spectral_norm_bounds(system)
+    return not system.tau_max * (a0 + float(np.sum(ak))) <= MAX_SCALE
+
+
 _JACOBIANS: list = []  # [(plant, par, derivs)]: the loop is affine in q, so d/dq_j does not depend on q
 
 
@@ -149,6 +166,8 @@ def abscissa_and_gradient(
     """
     ctrl = par.controller(q)
     system = delay_closed_loop(plant, ctrl)
+    if beyond_scale(system):  # gains too large for any root computation: infeasible, like a failed one
+        return failed_eval(q.size)
     try:
         rr = rightmost_roots(system, count=count, degree=degree, certify=False)
     except (np.linalg.LinAlgError, ArithmeticError, MemoryError):
