@@ -120,3 +120,38 @@ def test_order1_coefficient_search_is_consistent():
     assert_allclose((res.r_min, res.r_max), tolerable_bound(*uncertain_closed_loop(p, res.controller)), rtol=1e-12)
     c = controller_from_theta([0.5, 1.0, -2.0, 3.0, 4.0], 2)
     assert c.Cc.tolist() == [[1.0]] and c.Bc.tolist() == [[3.5, 3.0]]
+
+
+def test_result_never_below_a_seed_or_floor_outside_the_box():
+    # x' = x + (1 + r) u, static u = k x: stable iff (1 + r) k < -1, so k = -1000 tolerates r > -0.999
+    # (symmetric bound 0.999); with entries bounded by p_max = 10 the NLP stays near 0.9, below that seed.
+    from synth import StaticGain
+
+    p = UncertainPlant(A=[[1.0]], B=[[1.0]], dB=[[1.0]])
+    k = StaticGain([[-1000.0]])
+    seed_bound = -tolerable_bound(*uncertain_closed_loop(p, k))[0]
+    assert_allclose(seed_bound, 0.999, rtol=1e-9)
+    boxed = design_dynamic(p, 1, starts=1, max_rounds=3, p_max=10.0, ladder=(), r_cap=5.0)
+    assert boxed.symmetric_bound < seed_bound - 1e-3  # the NLP alone ends below the seed
+    for kw in ({"initial": [k]}, {"floor": [k]}):
+        res = design_dynamic(p, 1, starts=1, max_rounds=3, p_max=10.0, ladder=(), r_cap=5.0, **kw)
+        assert res.symmetric_bound >= seed_bound * (1 - 1e-9), kw
+        assert_allclose((res.r_min, res.r_max), tolerable_bound(*uncertain_closed_loop(p, res.controller)), rtol=1e-12)
+        assert res.message.startswith("ok (no start improved")
+    res2 = design_dynamic(p, 2, starts=0, max_rounds=2, p_max=10.0, ladder=(), r_cap=5.0, initial=[res.controller])
+    assert res2.symmetric_bound >= seed_bound * (1 - 1e-9)  # order 2 from an order-1 seed beyond the box
+
+
+def test_unc_ab_3x2_dynamic_not_below_the_lmi_static_gain():
+    # the LMI (quadratic) gain tolerates more than the boxed static search; order 1 contains it
+    from pathlib import Path
+
+    from synth.design.uncertain.runner import run
+    from synth.problems import load_problem
+
+    res = run(load_problem(Path(__file__).resolve().parents[1] / "problems" / "unc_ab_3x2.toml"))
+    by_role = {d.info["role"]: d for d in res.designs if d.info.get("role") in ("quadratic", "dynamic", "best-static")}
+    dyn, quad = by_role["dynamic"], by_role["quadratic"]
+    assert dyn.certificate.certified and quad.certificate.certified
+    assert dyn.values["symmetric_bound"] >= quad.values["symmetric_bound"] * (1 - 1e-9)
+    assert dyn.values["symmetric_bound"] >= by_role["best-static"].values["symmetric_bound"] * (1 - 1e-9)

@@ -299,10 +299,24 @@ def _run_start(item):
     return DynamicStart(True, best[1], float(best[2][0]), float(best[2][1]), best[0], rounds, tuple(history))
 
 
+def _seed_start(plant, order: int, p: np.ndarray, mode: str, r_cap: float) -> DynamicStart:
+    """A seed's exact embedding (zero coupling, same closed-loop interval) as a start of 0 rounds.
+
+    Order ``n_c`` contains every lower order and the static gains (``Dc = K``,
+    ``Bc = 0``, ``Cc = 0``), so the result can never end below a seed; the
+    embedding is not clipped to ``p_max`` (the seed was designed elsewhere).
+    """
+    bound = quick_bound(plant, _template(plant, order).with_parameters(p))
+    if bound is None:
+        return DynamicStart(False, p, float("nan"), float("nan"), 0.0, 0, ())
+    val = _objective_value(bound, mode, r_cap)
+    return DynamicStart(True, p, float(bound[0]), float(bound[1]), val, 0, (val,))
+
+
 def design_dynamic(plant, order: int, *, starts: int = 6, seed: int = 0, mode: str = "symmetric",
                    p_max: float = 1000.0, ladder=(10.0, 100.0), r_cap: float = 100.0, sigma: float = 1e-4,
                    n_points: int = 9, max_rounds: int = 12, ipopt_iter: int = 300,
-                   tol: float = 1e-8, init_scale: float = 2.0, initial=(), executor=None) -> DynamicResult:
+                   tol: float = 1e-8, init_scale: float = 2.0, initial=(), floor=(), executor=None) -> DynamicResult:
     """Maximize the tolerable interval over dynamic controllers of order ``order``.
 
     Parameters
@@ -335,7 +349,13 @@ def design_dynamic(plant, order: int, *, starts: int = 6, seed: int = 0, mode: s
     initial : sequence of DynamicController or StaticGain
         Extra starts (a published controller, the best design of a lower
         order embedded by :func:`embed`, or a static gain ``Dc = K`` with a
-        weakly coupled controller mode).
+        weakly coupled controller mode).  Each one's exact embedding (zero
+        coupling, same interval) is also kept as a start of 0 rounds, so the
+        result is never below any of them.
+    floor : sequence of DynamicController or StaticGain
+        Further designs kept only as such 0-round starts (no NLP start from
+        them), e.g. the quadratic-stability LMI gain, whose entries may lie
+        far outside ``p_max``.
     executor : object with ``.map``, optional
 
     Returns
@@ -370,24 +390,32 @@ def design_dynamic(plant, order: int, *, starts: int = 6, seed: int = 0, mode: s
         raise InvalidValueError(f"n_points must be an integer >= 2; got {n_points!r}")
     t0 = time.perf_counter()
     npar = _template(plant, order).parameters.size
-    p0s = []
+    p0s, floors = [], []
     for c in initial:
         if isinstance(c, StaticGain):           # u = K x as a dynamic controller with a decoupled mode
             c = DynamicController(Ac=[[-1.0]], Bc=np.zeros((1, plant.n)), Cc=np.zeros((plant.m, 1)), Dc=c.K)
+            floors.append(embed(c, order).parameters)
             c = embed(c, order, coupling=1e-2, seed=seed) if order > 1 else c
             p = c.parameters.copy()
             p[order * order:order * order + order * plant.n] = 1e-2 * np.random.default_rng(seed).standard_normal(order * plant.n)
         elif c.order <= order:
+            floors.append(embed(c, order).parameters)
             p = embed(c, order, coupling=0.0 if c.order == order else 1e-2, seed=seed).parameters
         else:
             continue
         p0s.append(np.clip(p, -p_max, p_max))
+    for c in floor:
+        if isinstance(c, StaticGain):
+            c = DynamicController(Ac=[[-1.0]], Bc=np.zeros((1, plant.n)), Cc=np.zeros((plant.m, 1)), Dc=c.K)
+        if c.order <= order:
+            floors.append(embed(c, order).parameters)
     p0s += [init_scale * np.random.default_rng([seed, order, i]).standard_normal(npar) for i in range(starts)]
     if not p0s:
         raise InvalidValueError("design_dynamic needs starts >= 1 or an initial controller of this order")
     steps = tuple(float(b) for b in ladder if float(b) < p_max) + (p_max,)
     items = [(plant, order, p0, mode, steps, r_cap, sigma, n_points, max_rounds, ipopt_iter, tol) for p0 in p0s]
     outs = tuple((executor or SerialExecutor()).map(_run_start, items))
+    outs += tuple(_seed_start(plant, order, p, mode, r_cap) for p in floors)
     good = [o for o in outs if o.success]
     seconds = time.perf_counter() - t0
     if not good:
@@ -396,5 +424,6 @@ def design_dynamic(plant, order: int, *, starts: int = 6, seed: int = 0, mode: s
     best = max(good, key=lambda o: o.value)
     ctrl = _template(plant, order).with_parameters(best.parameters)
     bound = verified_bound(plant, ctrl)           # re-verify the chosen one from scratch
+    msg = "ok" if best.rounds else "ok (no start improved on the exact embedding of a seed; the seed is kept)"
     return DynamicResult(True, order, ctrl, float(bound[0]), float(bound[1]), symmetric(bound), mode,
-                         outs, seconds, "ok")
+                         outs, seconds, msg)

@@ -17,6 +17,8 @@ from __future__ import annotations
 import time
 from typing import Any
 
+import numpy as np
+
 from ..._json import to_jsonable
 from ...controllers import DynamicController, StaticGain, uncertain_closed_loop
 from ...errors import InvalidValueError
@@ -26,7 +28,7 @@ from ...records import DesignRecord
 from ...verify.certificate import Certificate, Status
 from ..base import ExampleResult
 from .checks import rounding_sensitivity
-from .common import spectral_abscissa_matrix
+from .common import quick_bound, spectral_abscissa_matrix, symmetric
 from .facts import analysis_facts
 from .lmi import quadratic_bound
 from .records import controller_from_fields, design_record
@@ -95,8 +97,20 @@ def _thesis_stage(problem, o) -> list[DesignRecord]:
     return out
 
 
-def _dynamic_stage(problem, o, static, executor, t_all, say) -> tuple[list[DesignRecord], dict, dict]:
+def _dynamic_stage(problem, o, static, quadratic, executor, t_all, say) -> tuple[list[DesignRecord], dict, dict]:
+    """Dynamic designs per order, each seeded with the best static gain (search or LMI) or the lower order.
+
+    Order ``n_c`` contains the static gains and every lower order, so each
+    order's result is at least the best of them (:func:`.dynamic.design_dynamic`'s
+    ``floor``): the NLP starts from the better of the static search's gain and
+    the LMI gain ``quadratic`` among those with entries within ``p_max``, the
+    other one (the LMI's entries often lie far beyond ``p_max``) is kept as a floor.
+    """
     plant, records, art, timings = problem.plant, [], {}, {}
+    seeds = [c for c in (static.controller, quadratic) if c is not None]
+    inbox = [c for c in seeds if float(np.max(np.abs(c.K))) <= o["p_max"]]
+    start = max(inbox, key=lambda c: symmetric(quick_bound(plant, c)), default=None)  # first wins a tie
+    floor = [c for c in seeds if c is not start]
     thesis = [c for _, c in thesis_controllers(problem) if isinstance(c, DynamicController)]
     lower = None
     for i, order in enumerate(sorted(o["orders"])):
@@ -104,23 +118,26 @@ def _dynamic_stage(problem, o, static, executor, t_all, say) -> tuple[list[Desig
             art[order] = {"skipped": "time budget"}
             continue
         init = [c for c in thesis if c.order == order]
-        init += [lower] if lower is not None else ([static.controller] if static.controller is not None else [])
+        init += [lower] if lower is not None else ([start] if start is not None else [])
         res = maximize_tolerable_bound(plant, order, symmetric=o["symmetric"], seed=o["seed"],
                                        starts=o["starts"] if i == 0 else o["starts_higher"], initial=init,
                                        p_max=o["p_max"], ladder=o["ladder"], r_cap=o["r_cap"],
-                                       max_rounds=o["max_rounds"], init_scale=o["init_scale"], executor=executor)
+                                       max_rounds=o["max_rounds"], init_scale=o["init_scale"], floor=floor,
+                                       executor=executor)
         timings[f"dynamic_order_{order}"] = res.seconds
-        art[order] = {"status": res.status.value, "message": res.message,
+        art[order] = {"status": res.status.value, "message": res.message, "search": res.search.message,
                       "starts": [{"value": s.value, "rounds": s.rounds, "history": list(s.history)}
                                  for s in res.search.starts]}
         say(f"[{problem.name}] dynamic order {order}: {res.symmetric_bound:.6f} ({res.seconds:.1f} s)")
         if res.controller is None:
             continue
         lower = res.controller
+        kept = max((s for s in res.search.starts if s.success), key=lambda s: s.value).rounds == 0
+        method = ("seed kept: exact embedding of a static or lower-order design (no CasADi/IPOPT start improved it)"
+                  if kept else "CasADi/IPOPT, Lienard-Chipart at sampled r + Lemma 2.1 cutting points")
         rec = design_record(plant, res.controller, family="dynamic", source="synth", role="dynamic",
                             sim_delta=o["sim_delta"], certified=((res.r_min, res.r_max), res.certificate),
-                            info={"method": "CasADi/IPOPT, Lienard-Chipart at sampled r + Lemma 2.1 cutting points",
-                                  "seconds": res.seconds, "p_max": o["p_max"]})
+                            info={"method": method, "seconds": res.seconds, "p_max": o["p_max"], "seed_kept": kept})
         records.append(rec)
     return records, art, timings
 
@@ -182,7 +199,8 @@ def _run(problem, executor, progress: bool) -> ExampleResult:
     t0 = time.perf_counter()
     thesis = _thesis_stage(problem, o)
     timings["thesis"] = time.perf_counter() - t0
-    dyn, dyn_art, dyn_t = _dynamic_stage(problem, o, static, executor, t_all, say)
+    lmi_gain = None if q_rec is None else controller_from_fields(q_rec.controller)
+    dyn, dyn_art, dyn_t = _dynamic_stage(problem, o, static, lmi_gain, executor, t_all, say)
     timings.update(dyn_t)
     _check_order_limits(problem.name, dyn, facts)
     timings["total"] = time.perf_counter() - t_all

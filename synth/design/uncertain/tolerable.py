@@ -78,7 +78,7 @@ def maximize_tolerable_bound(plant: UncertainPlant, order: int = 1, *, symmetric
                              seed: int = 0, initial=None, p_max: float = 1000.0, ladder=(10.0, 100.0),
                              r_cap: float = 100.0, max_rounds: int = 8, init_scale: float = 2.0,
                              static_starts: int = 4, static_maxfev: int = 500, k_max: float = 1e4,
-                             executor=None) -> TolerableBoundResult:
+                             floor=(), executor=None) -> TolerableBoundResult:
     """Maximize the tolerable uncertainty ``|r| < R`` over controllers of order ``order`` (certified).
 
     Parameters
@@ -95,6 +95,10 @@ def maximize_tolerable_bound(plant: UncertainPlant, order: int = 1, *, symmetric
     initial : sequence of controllers, optional
         Extra dynamic starts (a published controller, a lower-order design, a
         static gain).  Default: the best static gain (found first).
+    floor : sequence of controllers, optional
+        Designs the result may not fall below (order ``>= 1``: each one's
+        exact embedding is a candidate, e.g. the quadratic LMI gain); the
+        ``initial`` controllers are such candidates too.
     p_max, ladder, r_cap, max_rounds, init_scale
         Dynamic search: entry bound, continuation bounds, largest half-width
         sought, cutting-point rounds, spread of random starts
@@ -143,7 +147,8 @@ def maximize_tolerable_bound(plant: UncertainPlant, order: int = 1, *, symmetric
         search = design_dynamic(plant, order, starts=starts, seed=seed,
                                 mode="symmetric" if symmetric else "asymmetric", p_max=p_max,
                                 ladder=tuple(ladder), r_cap=r_cap, max_rounds=max_rounds,
-                                init_scale=init_scale, initial=list(initial), executor=executor)
+                                init_scale=init_scale, initial=list(initial), floor=list(floor),
+                                executor=executor)
         if not search.success:
             return _failed(order, search.message, t0, search)
         controller = search.controller
