@@ -110,27 +110,67 @@ def max_known_delay(problem, opts, c0, *, decay: float = 0.0) -> tuple[list[Desi
     samples than the budget), that design is kept as an uncertified record
     (``info["gain_bound"]``) and the search is repeated with the next bound of
     :data:`GAIN_FALLBACK` until one certifies (``info["gain_fallback"] = True``).
+    A smaller bound is tried only while the uncertified design has a gain
+    beyond it (otherwise the box cannot be what defeats the certificate, e.g. a
+    marginal abscissa); the bounds skipped are listed with the reason under
+    ``"fallback_skipped"``, and a repeated search that ends at the identical
+    design adds no second record (``"identical_to"`` in its trace entry).
     """
     plant = problem.plant
     ray = _ray(opts, (plant.tau_a, plant.tau_s, problem.tau_c))
-    records, trace = [], []
+    records, trace, skipped, done = [], [], [], []  # done: (bound, result) of every search run
     for bound in GAIN_FALLBACK:
+        if done:
+            if done[-1][1].status.name != "not_certified":
+                break
+            reason = _fallback_needless(done[-1][1], bound)
+            if reason:
+                skipped.append({"gain_bound": bound, "reason": reason})
+                continue
         r = max_tolerable_delay(plant, c0, ray, t_start=opts["t_start"], t_upper=opts["t_upper"], tol=opts["tol"],
                                 method=opts["method"], seed=opts["seed"], certify_tol=decay, max_gain=bound)
-        trace.append({"gain_bound": bound, "status": r.status.name, "t": r.t, "t_fail": r.t_fail,
-                      "seconds": r.seconds, "evaluations": r.evaluations, "windows": [list(w) for w in r.windows]})
-        if r.controller is not None:
-            pm = plant.with_delays(r.delays[0], r.delays[1])
-            records.append(design_record(
-                pm, r.controller, family=opts["family"], source="synth", certificate=r.certificate,
-                s_max=opts["s_max"], tau_max=r.t, role="max-known-delay", required_decay=decay, method=opts["method"],
-                iterations=r.iterations, seconds=r.seconds, t_fail=r.t_fail, abscissa_fail=r.abscissa_fail,
-                tol=opts["tol"], search_status=r.status.name, gain_bound=bound,
-                gain_fallback=bound != GAIN_FALLBACK[0], ray_base=list(ray.base), ray_direction=list(ray.direction)))
-        if r.status.name != "not_certified":
-            break
-    return records, {"ray": {"base": list(ray.base), "direction": list(ray.direction)}, "required_decay": decay,
-                     "searches": trace}
+        entry = {"gain_bound": bound, "status": r.status.name, "t": r.t, "t_fail": r.t_fail,
+                 "seconds": r.seconds, "evaluations": r.evaluations, "windows": [list(w) for w in r.windows]}
+        same = next((b for b, old in done if _same_design(old, r)), None)
+        if same is not None:
+            entry["identical_to"] = same
+        elif r.controller is not None:
+            records.append(_max_delay_record(plant, r, opts, ray, decay, bound))
+        trace.append(entry)
+        done.append((bound, r))
+    art = {"ray": {"base": list(ray.base), "direction": list(ray.direction)}, "required_decay": decay,
+           "searches": trace}
+    if skipped:
+        art["fallback_skipped"] = skipped
+    return records, art
+
+
+def _fallback_needless(r, bound: float) -> str:
+    """Why a search with the smaller gain ``bound`` cannot help the uncertified result ``r`` ('' if it can)."""
+    if r.controller is None:
+        return ""
+    big = float(np.max(np.abs(r.controller.parameters)))
+    if big <= bound:
+        return (f"the uncertified design's largest gain {big:.4g} lies within this bound, so the box is not what "
+                f"defeats its certificate ({r.certificate.message if r.certificate is not None else 'none'})")
+    return ""
+
+
+def _same_design(a, b) -> bool:
+    """Two search results ending at the same ray parameter with the same controller parameters."""
+    if a.controller is None or b.controller is None:
+        return False
+    return bool(a.t == b.t and np.array_equal(a.controller.parameters, b.controller.parameters))
+
+
+def _max_delay_record(plant, r, opts, ray, decay, bound) -> DesignRecord:
+    pm = plant.with_delays(r.delays[0], r.delays[1])
+    return design_record(
+        pm, r.controller, family=opts["family"], source="synth", certificate=r.certificate,
+        s_max=opts["s_max"], tau_max=r.t, role="max-known-delay", required_decay=decay, method=opts["method"],
+        iterations=r.iterations, seconds=r.seconds, t_fail=r.t_fail, abscissa_fail=r.abscissa_fail,
+        tol=opts["tol"], search_status=r.status.name, gain_bound=bound,
+        gain_fallback=bound != GAIN_FALLBACK[0], ray_base=list(ray.base), ray_direction=list(ray.direction))
 
 
 def lmi_baseline(problem, opts) -> tuple[list[DesignRecord], dict]:
