@@ -68,7 +68,7 @@ def test_bfgs_stall_window_stops_the_slow_tail():
                        options=BFGSOptions(degree=12, sampling=False, stall_window=2, stall_tol=1e6))
     full = run_bfgs(plant, par, target="minimize", rng=rng,
                     options=BFGSOptions(degree=12, sampling=False, maxiter=30))
-    assert stalled.status.name == "converged" and stalled.iterations == 2
+    assert stalled.status.name == "stagnated" and stalled.iterations == 2  # not claimed as converged
     assert full.iterations > 2 and full.history.abscissa[-1] < stalled.history.abscissa[-1]
     with pytest.raises(InvalidValueError, match="stall_window"):
         BFGSOptions(stall_window=-1)
@@ -134,3 +134,80 @@ def test_iterate_beyond_the_root_scale_is_infeasible_not_an_error():
     assert r.certified and abs(r.abscissa - (-1.0)) < 1e-3
     k_opt = -np.exp(0.5 - 1.0) / 0.5 / 1e3
     assert abs(r.parameters[0] - k_opt) < 1e-2 * abs(k_opt)
+
+
+def test_lean_evaluation_matches_the_full_one_on_mimo_loops():
+    # oracle: abscissa_and_gradient (rightmost_roots + root_sensitivity) at the same fixed degree
+    from synth.design.delay.methods.evaluate import abscissa_and_gradient, lean_abscissa_and_gradient
+
+    rng = np.random.default_rng(3)
+    A = rng.standard_normal((3, 3)) / np.sqrt(3) + 0.3 * np.eye(3)
+    plant = DelayedFeedbackPlant(A=A, B=rng.standard_normal((3, 2)), tau_a=0.2, tau_s=0.1)
+    c0 = DynamicController(Ac=-np.eye(1), Bc=0.1 * rng.standard_normal((1, 3)), Cc=0.1 * rng.standard_normal((2, 1)),
+                           Dc=0.01 * np.ones((2, 3)))
+    for ctrl in (StaticGain(0.01 * np.ones((2, 3))), c0):
+        par = Parameterization.build(ctrl, tuple(ctrl.parameter_names))
+        compared = 0
+        for _ in range(12):
+            q = par.q0 + 0.5 * rng.standard_normal(par.q0.size)
+            a = abscissa_and_gradient(plant, par, q, count=4, degree=12)
+            b = lean_abscissa_and_gradient(plant, par, q, count=4, degree=12)
+            assert a.ok == b.ok
+            assert abs(a.abscissa - b.abscissa) <= 1e-10 * (1 + abs(a.abscissa))
+            if np.all(np.isfinite(a.gradient)):
+                assert np.allclose(b.gradient, a.gradient, rtol=1e-7, atol=1e-9)
+                compared += 1
+        assert compared >= 6
+
+
+def _decoupled():
+    plant = DelayedFeedbackPlant(A=np.diag([0.5, 1.0]), B=np.eye(2), tau_a=0.5)
+    return plant, Parameterization.build(StaticGain(-0.1 * np.eye(2)), None)
+
+
+def test_stagnation_window_spans_the_sampling_restart():
+    # stall_tol huge: BFGS stops after the window (2 iterations); one sampling step follows; the BFGS
+    # restart sees the same window (no progress over it) and stops at once, then the polish did not pay
+    plant, par = _decoupled()
+    opts = BFGSOptions(degree=12, lean=True, stall_window=2, stall_tol=1e6, gs_iter=5)
+    out = run_bfgs(plant, par, target="minimize", rng=np.random.default_rng(0), options=opts)
+    assert out.status.name == "stagnated"
+    assert out.iterations == 3, out.detail
+    free = run_bfgs(plant, par, target="minimize", rng=np.random.default_rng(0),
+                    options=BFGSOptions(degree=12, lean=True, maxiter=40, gs_iter=3))
+    assert free.status.name in ("converged", "max_iterations", "stalled")  # no stagnation rule: never "stagnated"
+
+
+def test_keep_hessian_restarts_with_the_last_inverse_hessian(monkeypatch):
+    import synth.design.delay.methods.bfgs as bfgs_mod
+
+    plant, par = _decoupled()
+    seen_H = []
+    real = bfgs_mod._bfgs_iterations
+
+    def spy(f, x, ev, H, fresh, *a):
+        seen_H.append((fresh, H.copy()))
+        return real(f, x, ev, H, fresh, *a)
+
+    monkeypatch.setattr(bfgs_mod, "_bfgs_iterations", spy)
+    for keep in (True, False):
+        seen_H.clear()
+        run_bfgs(plant, par, target="minimize", rng=np.random.default_rng(0),
+                 options=BFGSOptions(degree=12, lean=True, stall_window=2, stall_tol=1e6, keep_hessian=keep))
+        assert len(seen_H) >= 2 and seen_H[0][0]
+        restarts = seen_H[1:]
+        if keep:
+            assert all(not fresh and not np.allclose(H, np.eye(4)) for fresh, H in restarts)
+        else:
+            assert all(fresh and np.allclose(H, np.eye(4)) for fresh, H in restarts)
+
+
+def test_default_back_end_reports_stagnation_not_convergence_on_a_mimo_plant():
+    # the hybrid's BFGS branch ends by its stagnation rule: the stop reason and the final status say so
+    rng = np.random.default_rng(4)
+    A = rng.standard_normal((4, 4)) / 2.0 + 0.3 * np.eye(4)
+    plant = DelayedFeedbackPlant(A=A, B=rng.standard_normal((4, 2)), tau_a=0.2, tau_s=0.1)
+    r = stabilize(plant, StaticGain(0.01 * np.ones((2, 4))), target="minimize")
+    assert r.method == "hybrid" and r.certified and r.abscissa < 0
+    assert r.stop.name == "stagnated" and r.status.name == "stagnated" and not r.success
+    assert "stagnation" in r.status.message

@@ -42,7 +42,7 @@ class Status(enum.Enum):
     """How a stabilization run ended; ``.value`` is a human message with the fix.
 
     A back-end returns its *stop reason* (``target_reached``, ``converged``,
-    ``max_iterations``, ``stalled``, ``numerical_failure``); :func:`finish`
+    ``max_iterations``, ``stalled``, ``stagnated``, ``numerical_failure``); :func:`finish`
     combines it with the certificate of the final controller into the final
     status (``target_not_reached``, ``not_certified``, ``verification_failed``
     come only from there).
@@ -52,6 +52,8 @@ class Status(enum.Enum):
     converged = "minimization converged (stationary point or no further verified decrease)"
     max_iterations = "iteration limit reached before the target; try increasing maxiter or another method"
     stalled = "no verified decrease possible from the last iterate (step region collapsed); try another start"
+    stagnated = ("stopped on stagnation: the abscissa fell by less than the stagnation tolerance over the last "
+                 "iterations (stationarity not proven); a longer run (e.g. method='bfgs') may go lower")
     target_not_reached = "finished without reaching the target abscissa; the target may be infeasible for this structure"
     numerical_failure = "root computation or solver failed; try another start or method"
     not_certified = "the final controller's certificate could not be completed (see certificate.message); not a result"

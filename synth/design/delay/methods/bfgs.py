@@ -21,7 +21,12 @@ from scipy.optimize import nnls
 
 from ....errors import InvalidValueError
 from .base import MethodOutput, Parameterization, Recorder, Status, is_minimize
-from .evaluate import INNER_DEGREE, abscissa_and_gradient, failed_eval
+from .evaluate import (
+    INNER_DEGREE,
+    abscissa_and_gradient,
+    failed_eval,
+    lean_abscissa_and_gradient,
+)
 
 __all__ = ["BFGSOptions", "run_bfgs"]
 
@@ -51,12 +56,21 @@ class BFGSOptions:
     count : int
         Roots computed per evaluation.
     stall_window, stall_tol : int, float
-        Stop a BFGS phase (``converged``) when the abscissa fell by less than
-        ``stall_tol (1 + |alpha|)`` over the last ``stall_window`` iterations
-        (``stall_window = 0``: never; the slow tail of BFGS on a kink).
+        Stagnation rule: a BFGS phase ends (``stagnated``) when the abscissa
+        fell by less than ``stall_tol (1 + |alpha|)`` over the last
+        ``stall_window`` iterations (the slow tail of BFGS on a kink), and
+        the sampling polish ends when one step gains less than that
+        (``stall_window = 0``: never).
     degree : int or None
         Collocation degree of the inner (uncertified) root computations;
         None lets :func:`synth.rightmost_roots` choose (slower).
+    lean : bool
+        With a fixed ``degree``: the inner evaluation refines only the
+        ``count`` rightmost collocation estimates
+        (:func:`~.evaluate.lean_abscissa_and_gradient`, the same values).
+    keep_hessian : bool
+        Restart BFGS after a sampling step with the last inverse Hessian
+        (False: a fresh one, HANSO's choice).
     """
 
     maxiter: int = 100
@@ -72,6 +86,8 @@ class BFGSOptions:
     stall_window: int = 0
     stall_tol: float = 1e-3
     degree: int | None = INNER_DEGREE
+    lean: bool = False
+    keep_hessian: bool = False
 
     def __post_init__(self) -> None:
         if not (0 < self.c1 < self.c2 < 1):
@@ -119,24 +135,38 @@ def _wolfe(f, x, fx, gx, d, opts, stop):
     return None, None
 
 
-def _bfgs_phase(f, x, ev, options, stop, rec, budget):
-    """BFGS iterations from ``x``; returns ``(x, ev, iterations, status)``."""
+def _bfgs_phase(f, x, ev, options, stop, rec, budget, seen):
+    """BFGS iterations from ``x``; returns ``(x, ev, iterations, status)``.
+
+    ``seen`` is the run's record: ``seen["f"]``, the accepted abscissae (the
+    stagnation window spans the phases: a restart after a sampling step is
+    not a fresh start), and ``seen["H"]``, the last inverse Hessian (reused by
+    the next phase when ``options.keep_hessian``).
+    """
     nq = x.size
-    H = np.eye(nq)
+    fresh = not (options.keep_hessian and seen.get("H") is not None)
+    H = np.eye(nq) if fresh else seen["H"]
+    out = _bfgs_iterations(f, x, ev, H, fresh, options, stop, rec, budget, seen["f"])
+    seen["H"] = out[-1]
+    return out[:-1]
+
+
+def _bfgs_iterations(f, x, ev, H, fresh, options, stop, rec, budget, seen):
+    """The loop of :func:`_bfgs_phase`; returns ``(x, ev, iterations, status, H)``."""
+    nq = x.size
     status = Status.max_iterations
     it = 0
-    seen = [ev.abscissa]
     w = int(options.stall_window)
     while it < budget:
         if stop(ev.abscissa):
-            return x, ev, it, Status.target_reached
+            return x, ev, it, Status.target_reached, H
         if w and len(seen) > w and seen[-w - 1] - seen[-1] < options.stall_tol * (1.0 + abs(seen[-1])):
-            return x, ev, it, Status.converged  # slow tail on a kink: hand over (or stop)
+            return x, ev, it, Status.stagnated, H  # slow tail on a kink: hand over (or stop)
         g = ev.gradient
         if not np.all(np.isfinite(g)):
-            return x, ev, it, Status.stalled  # multiple root: nonsmooth, hand over to sampling
+            return x, ev, it, Status.stalled, H  # multiple root: nonsmooth, hand over to sampling
         if np.linalg.norm(g) <= options.gtol:
-            return x, ev, it, Status.converged
+            return x, ev, it, Status.converged, H
         it += 1
         d = -H @ g
         if g @ d >= 0:  # lost positive definiteness: restart
@@ -144,13 +174,13 @@ def _bfgs_phase(f, x, ev, options, stop, rec, budget):
             d = -g
         t, ev_new = _wolfe(f, x, ev.abscissa, g, d, options, stop)
         if t is None:
-            return x, ev, it, Status.stalled
+            return x, ev, it, Status.stalled, H
         s = t * d
         if np.all(np.isfinite(ev_new.gradient)):
             y = ev_new.gradient - g
             sy = float(s @ y)
             if sy > 1e-14 * np.linalg.norm(s) * np.linalg.norm(y):
-                if it == 1:
+                if it == 1 and fresh:
                     H = np.eye(nq) * sy / float(y @ y)
                 rho = 1.0 / sy
                 V = np.eye(nq) - rho * np.outer(s, y)
@@ -158,7 +188,7 @@ def _bfgs_phase(f, x, ev, options, stop, rec, budget):
         x, ev = x + s, ev_new
         rec.add(x, ev)
         seen.append(ev.abscissa)
-    return x, ev, it, status
+    return x, ev, it, status, H
 
 
 def _sampling_step(f, x, ev, eps, options, rng):
@@ -189,12 +219,53 @@ def _sampling_step(f, x, ev, eps, options, rng):
     return x, ev, False, nrm
 
 
+def _sampling_phase(f, x, ev, options, stop, rec, rng, used, seen):
+    """Gradient sampling from the end of BFGS, each accepted step followed by a BFGS restart.
+
+    Returns ``(x, ev, iterations, status)``.  The radius shrinks tenfold when a
+    step finds no descent; below ``min_radius`` (or a sampled min-norm
+    gradient below ``gtol``) the run is ``converged``.  With the stagnation
+    rule on (``stall_window > 0``) a step -- with its BFGS restart -- that
+    lowers the abscissa by less than ``stall_tol (1 + |alpha|)`` ends the run
+    as ``stagnated``: the polish continues only while it pays.
+    """
+    eps = options.radius * (1.0 + np.linalg.norm(x))
+    it = 0
+    for _ in range(options.gs_iter):
+        if stop(ev.abscissa):
+            return x, ev, it, Status.target_reached
+        it += 1
+        f_before = ev.abscissa
+        x_new, ev_new, accepted, nrm = _sampling_step(f, x, ev, eps, options, rng)
+        if accepted:
+            x, ev = x_new, ev_new
+            rec.add(x, ev)
+            seen["f"].append(ev.abscissa)
+            if used < options.maxiter:
+                x, ev, k, st = _bfgs_phase(f, x, ev, options, stop, rec, options.maxiter - used, seen)
+                it, used = it + k, used + k
+                if st is Status.target_reached:
+                    return x, ev, it, st
+        elif nrm <= options.gtol:
+            return x, ev, it, Status.converged  # the sampled gradients' hull holds ~0: stationary
+        else:
+            eps *= 0.1
+            if eps < options.min_radius * (1.0 + np.linalg.norm(x)):
+                return x, ev, it, Status.converged
+        if options.stall_window and f_before - ev.abscissa < options.stall_tol * (1.0 + abs(ev.abscissa)):
+            return x, ev, it, Status.stagnated
+    return x, ev, it, Status.max_iterations
+
+
 def run_bfgs(plant, par: Parameterization, *, target, options: BFGSOptions, rng: np.random.Generator) -> MethodOutput:
     """Minimize the abscissa (or stop once it is below ``target``): BFGS, then gradient sampling.
 
     After every successful sampling step BFGS is restarted from the new point
-    (with a fresh inverse Hessian); sampling shrinks its radius tenfold when
-    it finds no descent, and the run ends below ``min_radius``.
+    (with a fresh inverse Hessian); see :func:`_sampling_phase` for how the
+    sampling ends.  The stop reason is honest: ``converged`` only for a
+    stationarity test (gradient norm, sampled min-norm gradient, radius
+    collapse), ``stagnated`` for the stagnation rule, ``max_iterations`` for
+    a spent budget.
     """
     minimize = is_minimize(target)
 
@@ -204,6 +275,8 @@ def run_bfgs(plant, par: Parameterization, *, target, options: BFGSOptions, rng:
     def f(q):
         if not par.inside(q):  # outside the gain box: treated as a failed evaluation
             return failed_eval(q.size)
+        if options.lean and options.degree is not None:
+            return lean_abscissa_and_gradient(plant, par, q, count=options.count, degree=options.degree)
         return abscissa_and_gradient(plant, par, q, count=options.count, degree=options.degree)
 
     rec = Recorder(par)
@@ -212,35 +285,10 @@ def run_bfgs(plant, par: Parameterization, *, target, options: BFGSOptions, rng:
     rec.add(x, ev)
     if not ev.ok:
         return MethodOutput(x, Status.numerical_failure, 0, rec.history(), "roots failed at the start")
-    x, ev, it, status = _bfgs_phase(f, x, ev, options, stop, rec, options.maxiter)
-    used = it  # BFGS iterations so far (budget maxiter); sampling has its own budget gs_iter
+    seen = {"f": [ev.abscissa], "H": None}
+    x, ev, it, status = _bfgs_phase(f, x, ev, options, stop, rec, options.maxiter, seen)
     if status is Status.target_reached or not options.sampling:
-        return MethodOutput(x, status, it, rec.history())
-    eps = options.radius * (1.0 + np.linalg.norm(x))
-    gs = 0
-    status = Status.max_iterations
-    while gs < options.gs_iter:
-        if stop(ev.abscissa):
-            status = Status.target_reached
-            break
-        gs += 1
-        it += 1
-        x_new, ev_new, accepted, _ = _sampling_step(f, x, ev, eps, options, rng)
-        if not accepted:
-            eps *= 0.1
-            if eps < options.min_radius * (1.0 + np.linalg.norm(x)):
-                status = Status.converged
-                break
-            continue
-        x, ev = x_new, ev_new
-        rec.add(x, ev)
-        if used < options.maxiter:
-            x, ev, k, st = _bfgs_phase(f, x, ev, options, stop, rec, options.maxiter - used)
-            it += k
-            used += k
-        else:
-            st = Status.max_iterations
-        if st is Status.target_reached:
-            status = st
-            break
-    return MethodOutput(x, status, it, rec.history(), f"gradient sampling ended at radius {eps:.2e}")
+        return MethodOutput(x, status, it, rec.history(), f"BFGS: {status.name} after {it} iterations")
+    x, ev, k, status = _sampling_phase(f, x, ev, options, stop, rec, rng, it, seen)
+    return MethodOutput(x, status, it + k, rec.history(),
+                        f"BFGS ({it} iterations) then gradient sampling ({k}): {status.name}")

@@ -18,13 +18,15 @@ import numpy as np
 from ....controllers import delay_closed_loop, delay_closed_loop_jacobian
 from ....errors import InvalidValueError
 from ....spectrum import rightmost_roots, root_sensitivity
-from ....spectrum.newton import spectral_norm_bounds
+from ....spectrum.collocation import generator_matrix
+from ....spectrum.newton import refine_roots, spectral_norm_bounds
 from ....spectrum.roots import MAX_SCALE
 from ....systems import DelayedFeedbackPlant, DelaySystem
 from .base import Parameterization
 
 __all__ = ["INNER_DEGREE", "AbscissaEval", "abscissa_and_gradient", "root_sensitivities", "distinct_upper",
-           "trusted_roots", "failed_eval", "RESIDUAL_TOL", "free_derivatives", "beyond_scale"]
+           "trusted_roots", "failed_eval", "RESIDUAL_TOL", "free_derivatives", "beyond_scale",
+           "lean_abscissa_and_gradient"]
 
 #: Collocation degree of the optimizers' inner (uncertified) root computations.
 INNER_DEGREE = 24
@@ -187,3 +189,100 @@ def abscissa_and_gradient(
         except InvalidValueError:  # not a root to the sensitivity's residual tolerance: no gradient here
             g = np.full(q.size, np.nan)
     return AbscissaEval(alpha, roots, g, active, active <= 1, bool(np.all(np.isfinite(roots))))
+
+
+def _derivative_stacks(derivs: list) -> list:
+    """``(A0_j, delays_j, matrices_j)`` of each derivative system (for ``dDelta/dq_j`` at any ``lam``)."""
+    return [(d.A0, np.asarray(d.delays, dtype=float),
+             np.asarray(d.matrices) if d.delays else np.zeros((0,) + d.A0.shape)) for d in derivs]
+
+
+def _lean_gradient(system: DelaySystem, lam: complex, stacks: list, simple_tol: float = 1e-10) -> np.ndarray:
+    """``Re d lam / d q_j = Re(w^H (A0_j + sum_k A_jk e^{-lam tau_jk}) v / (w^H Delta'(lam) v))``; NaN if not simple.
+
+    The formula of :func:`synth.spectrum.root_sensitivity` from one SVD of
+    ``Delta(lam)`` (the same simplicity test), without its re-validation.
+    """
+    U, s, Vh = np.linalg.svd(system.char_matrix(lam))
+    v, w = Vh[-1].conj(), U[:, -1]
+    dD = system.char_matrix_derivative(lam)
+    den = complex(w.conj() @ dD @ v)
+    if abs(den) <= simple_tol * np.linalg.norm(dD, 2) or (s.size > 1 and s[-2] <= simple_tol * s[0]):
+        return np.full(len(stacks), np.nan)
+    out = np.empty(len(stacks))
+    for j, (a0, taus, mats) in enumerate(stacks):
+        M = a0 + np.tensordot(np.exp(-lam * taus), mats, axes=1) if taus.size else a0
+        out[j] = (complex(w.conj() @ M @ v) / den).real
+    return out
+
+
+def lean_abscissa_and_gradient(plant: DelayedFeedbackPlant, par: Parameterization, q: np.ndarray, *,
+                               count: int = 4, degree: int = 12, active_tol: float = 1e-6,
+                               gradient: bool = True) -> AbscissaEval:
+    """:func:`abscissa_and_gradient` refining only the ``count`` rightmost collocation estimates.
+
+    One dense eigen-solve of the degree-``degree`` collocation matrix, Newton
+    on the ``count`` rightmost estimates with ``Im >= 0`` (not on every
+    estimate of the region as :func:`synth.rightmost_roots` does), and the
+    gradient from one SVD at the rightmost root: the optimizers' cheap inner
+    evaluation.  Trust rules as :func:`trusted_roots`; uncertified.
+
+    Examples
+    --------
+    >>> from synth import DelayedFeedbackPlant, StaticGain
+    >>> p = DelayedFeedbackPlant.scalar(1.0, 1.0, 0.5, 0.0)
+    >>> par = Parameterization.build(StaticGain([[-2.0]]), None)
+    >>> a, b = lean_abscissa_and_gradient(p, par, np.array([-2.0])), abscissa_and_gradient(p, par, np.array([-2.0]))
+    >>> bool(abs(a.abscissa - b.abscissa) < 1e-12 and abs(a.gradient[0] - b.gradient[0]) < 1e-9)
+    True
+    """
+    system = delay_closed_loop(plant, par.controller(q))
+    if beyond_scale(system):
+        return failed_eval(q.size)
+    if not system.delays:
+        return abscissa_and_gradient(plant, par, q, count=count, active_tol=active_tol, gradient=gradient,
+                                     degree=degree)
+    try:
+        with np.errstate(all="ignore"):
+            ev = np.linalg.eigvals(generator_matrix(system, int(degree)))
+    except (np.linalg.LinAlgError, ValueError):
+        return failed_eval(q.size)
+    if not np.all(np.isfinite(ev)):
+        return failed_eval(q.size)
+    up = ev[ev.imag >= 0]
+    up = up[np.argsort(-up.real)][:count]
+    with np.errstate(all="ignore"):
+        lam, _, res, conv = refine_roots(system, up, real_mask=up.imag == 0)
+    good = (conv | (res <= RESIDUAL_TOL)) & np.isfinite(lam)
+    if not good.any():
+        return failed_eval(q.size)
+    lam = np.where(lam.imag < 0, lam.conj(), lam)
+    lam = np.where(np.abs(lam.imag) <= 1e-14 * np.maximum(1.0, np.abs(lam)), lam.real + 0j, lam)
+    top = lam[good].real.max()
+    if np.any(up[~good].real > top):  # an estimate Newton could not refine lies right of every root found
+        return AbscissaEval(np.inf, lam[good], np.full(q.size, np.nan), 0, False, False)
+    roots = lam[good][np.lexsort((-lam[good].imag, -lam[good].real))]
+    keep = [i for i in range(roots.size)
+            if all(abs(roots[i] - roots[j]) > 1e-8 * max(1.0, abs(roots[i])) for j in range(i))]
+    roots = roots[keep]
+    alpha = float(roots[0].real)
+    active = int(np.sum(roots.real >= alpha - active_tol * max(1.0, abs(alpha))))
+    g = np.full(q.size, np.nan)
+    if gradient:
+        g = _lean_gradient(system, complex(roots[0]), _stacks_of(plant, par))
+    full = np.concatenate([roots, roots[roots.imag > 0].conj()])
+    full = full[np.lexsort((-full.imag, -full.real))]
+    return AbscissaEval(alpha, full, g, active, active <= 1, True)
+
+
+_STACKS: list = []  # [(plant, par, stacks)]
+
+
+def _stacks_of(plant, par) -> list:
+    for pl, pa, st in _STACKS:
+        if pl is plant and pa is par:
+            return st
+    st = _derivative_stacks(free_derivatives(plant, par))
+    _STACKS.insert(0, (plant, par, st))
+    del _STACKS[4:]
+    return st

@@ -63,7 +63,8 @@ class HybridOptions:
     spread: float = 0.3
     nelder_mead: NelderMeadOptions = dataclasses.field(default_factory=NelderMeadOptions)
     bfgs: BFGSOptions = dataclasses.field(default_factory=lambda: BFGSOptions(
-        degree=12, count=4, maxiter=60, gs_iter=2, stall_window=8, stall_tol=2e-3))
+        degree=12, count=4, maxiter=500, gs_iter=20, stall_window=8, stall_tol=1e-2, lean=True,
+        keep_hessian=True))
     polish_bfgs: BFGSOptions = dataclasses.field(
         default_factory=lambda: BFGSOptions(degree=12, maxiter=20, gs_iter=5))
 
