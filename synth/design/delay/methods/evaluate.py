@@ -191,14 +191,19 @@ def abscissa_and_gradient(
     return AbscissaEval(alpha, roots, g, active, active <= 1, bool(np.all(np.isfinite(roots))))
 
 
-def _derivative_stacks(derivs: list) -> list:
-    """``(A0_j, delays_j, matrices_j)`` of each derivative system (for ``dDelta/dq_j`` at any ``lam``)."""
-    return [(d.A0, np.asarray(d.delays, dtype=float),
-             np.asarray(d.matrices) if d.delays else np.zeros((0,) + d.A0.shape)) for d in derivs]
+def _derivative_stacks(derivs: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(A0 (nq, n, n), delays (K,), A (nq, K, n, n))`` of the derivative systems on their union of delays."""
+    taus = sorted({float(t) for d in derivs for t in d.delays})
+    n = derivs[0].n
+    A = np.zeros((len(derivs), len(taus), n, n))
+    for j, d in enumerate(derivs):
+        for M, t in zip(d.matrices, d.delays):
+            A[j, taus.index(float(t))] += M
+    return np.array([d.A0 for d in derivs]), np.array(taus), A
 
 
-def _lean_gradient(system: DelaySystem, lam: complex, stacks: list, simple_tol: float = 1e-10) -> np.ndarray:
-    """``Re d lam / d q_j = Re(w^H (A0_j + sum_k A_jk e^{-lam tau_jk}) v / (w^H Delta'(lam) v))``; NaN if not simple.
+def _lean_gradient(system: DelaySystem, lam: complex, stacks, simple_tol: float = 1e-10) -> np.ndarray:
+    """``Re d lam / d q_j = Re(w^H (A0_j + sum_k A_jk e^{-lam tau_k}) v / (w^H Delta'(lam) v))``; NaN if not simple.
 
     The formula of :func:`synth.spectrum.root_sensitivity` from one SVD of
     ``Delta(lam)`` (the same simplicity test), without its re-validation.
@@ -207,13 +212,11 @@ def _lean_gradient(system: DelaySystem, lam: complex, stacks: list, simple_tol: 
     v, w = Vh[-1].conj(), U[:, -1]
     dD = system.char_matrix_derivative(lam)
     den = complex(w.conj() @ dD @ v)
+    A0, taus, A = stacks
     if abs(den) <= simple_tol * np.linalg.norm(dD, 2) or (s.size > 1 and s[-2] <= simple_tol * s[0]):
-        return np.full(len(stacks), np.nan)
-    out = np.empty(len(stacks))
-    for j, (a0, taus, mats) in enumerate(stacks):
-        M = a0 + np.tensordot(np.exp(-lam * taus), mats, axes=1) if taus.size else a0
-        out[j] = (complex(w.conj() @ M @ v) / den).real
-    return out
+        return np.full(A0.shape[0], np.nan)
+    M = A0 + np.einsum("k,jkab->jab", np.exp(-lam * taus), A) if taus.size else A0
+    return (np.einsum("a,jab,b->j", w.conj(), M, v) / den).real
 
 
 def lean_abscissa_and_gradient(plant: DelayedFeedbackPlant, par: Parameterization, q: np.ndarray, *,
@@ -252,7 +255,7 @@ def lean_abscissa_and_gradient(plant: DelayedFeedbackPlant, par: Parameterizatio
     up = ev[ev.imag >= 0]
     up = up[np.argsort(-up.real)][:count]
     with np.errstate(all="ignore"):
-        lam, _, res, conv = refine_roots(system, up, real_mask=up.imag == 0)
+        lam, _, res, conv = refine_roots(system, up, tol=1e-10, maxiter=20, real_mask=up.imag == 0)
     good = (conv | (res <= RESIDUAL_TOL)) & np.isfinite(lam)
     if not good.any():
         return failed_eval(q.size)

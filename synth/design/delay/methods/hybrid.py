@@ -10,12 +10,14 @@ the number of free parameters, then polishes:
 
 * ``nq <= nm_max_params``: Nelder-Mead (its own multistart/polish), then in
   minimize mode a short BFGS + gradient-sampling run from its best point;
-* otherwise: BFGS + gradient sampling from the start, then (minimize mode)
-  ``restarts`` seeded BFGS runs from perturbations of the best point, kept
-  only when they end lower.
+* otherwise: BFGS + gradient sampling from the start, stopped on
+  stagnation (stop reason ``stagnated``: no stationarity is claimed), then
+  (minimize mode) ``restarts`` seeded BFGS runs from perturbations of the
+  best point, kept only when they end lower.
 
-The inner evaluations are the uncertified fast path
-(``rightmost_roots(..., certify=False)`` at a fixed degree); the final
+The inner evaluations are the uncertified fast path (Nelder-Mead: collocation
+eigenvalues; BFGS: :func:`~.evaluate.lean_abscissa_and_gradient`, Newton on the
+rightmost collocation estimates and the gradient from the same root); the final
 controller is certified by :func:`.registry.finish`.
 """
 
@@ -51,8 +53,11 @@ class HybridOptions:
     spread : float
     nelder_mead : NelderMeadOptions
     bfgs : BFGSOptions
-        Options of the BFGS phase (degree-12 inner roots, 4 roots, 60 iterations,
-        2 sampling steps, a phase ends after 8 iterations gaining < 2e-3 relative).
+        Options of the BFGS phase: degree-12 lean inner evaluations of 4 roots;
+        it stops on stagnation -- less than ``1e-2 (1 + |alpha|)`` gained over
+        the last 8 iterations -- (500 iterations at most), then gradient
+        sampling runs only while each step (with its BFGS restart, which keeps
+        the inverse Hessian) gains at least that much (20 steps at most).
     polish_bfgs : BFGSOptions
         Options of the short BFGS polish after Nelder-Mead.
     """
