@@ -60,7 +60,8 @@ METHODS: dict[str, Backend] = {
     "bfgs": Backend("bfgs", BFGSOptions, run_bfgs, "BFGS with weak Wolfe line search, then gradient sampling"),
     "cpp": Backend("cpp", CPPOptions, run_cpp, "continuous pole placement (thesis Algorithm 3.1)"),
     "hybrid": Backend("hybrid", HybridOptions, run_hybrid,
-                      "Nelder-Mead for <= 2 free parameters, else BFGS + gradient sampling (degree-12 inner roots)"),
+                      "Nelder-Mead for <= 2 free parameters, else BFGS + gradient sampling (degree-12 lean inner "
+                      "roots, stop on stagnation)"),
 }
 
 #: Back-ends :func:`stabilize` / :func:`optimize` accept that the problem-file options
@@ -82,6 +83,16 @@ PENDING: dict[str, Backend] = {}
 #: ``hybrid`` reached an equal or lower certified abscissa than tdcpy in at most half its time on 9 of
 #: 12 problems against 5 of 12 for Nelder-Mead, and is identical to Nelder-Mead on <= 2-parameter loops
 #: (the thesis's), so it is the default.
+#: Re-measured after the hybrid's BFGS branch got the lean inner evaluation and the stagnation stop
+#: (``python -m synth.bench.ch3_peers``, all back-ends, one run on the shared 2-core machine): the goal
+#: holds on 12 of 12 (before: 11; "tdcpy docstring (design_bfgs)" failed at 0.748 s vs tdcpy's 0.297 s).
+#: Hybrid / tdcpy certified abscissa and seconds, BFGS-branch problems: 4-state -1.355 in 0.19 s /
+#: -0.309 in 6.7 s; MIMO n=6 -1.010 in 0.88 s / +0.259 in 5.1 s; n=8 -0.632 in 1.42 s / +0.123 in 15.0 s;
+#: n=10 -0.260 in 1.57 s / +0.069 in 7.2 s; n=5 order 1 -2.208 in 0.78 s / -0.489 in 2.4 s; order 2
+#: -2.622 in 1.08 s / -0.534 in 24.2 s; docstring (design_bfgs) -3.046 in 0.110 s / -3.003 in 0.321 s
+#: (ratio 0.34; the closest are Ex. 3.4 on the Nelder-Mead branch, 0.40, and n=5 order 1, 0.32).
+#: The stagnation stop costs depth: the full ``bfgs`` back-end reaches -1.419 / -1.052 / -0.758 / -0.270 /
+#: -2.330 / -2.701 / -3.458 on those rows in 14.9 / 11.5 / 41.4 / 65.8 / 19.1 / 43.7 / 1.0 s.
 DEFAULT_METHOD = "hybrid"
 
 
