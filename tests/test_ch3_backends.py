@@ -138,7 +138,10 @@ def test_iterate_beyond_the_root_scale_is_infeasible_not_an_error():
 
 def test_lean_evaluation_matches_the_full_one_on_mimo_loops():
     # oracle: abscissa_and_gradient (rightmost_roots + root_sensitivity) at the same fixed degree
-    from synth.design.delay.methods.evaluate import abscissa_and_gradient, lean_abscissa_and_gradient
+    from synth.design.delay.methods.evaluate import (
+        abscissa_and_gradient,
+        lean_abscissa_and_gradient,
+    )
 
     rng = np.random.default_rng(3)
     A = rng.standard_normal((3, 3)) / np.sqrt(3) + 0.3 * np.eye(3)
