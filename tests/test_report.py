@@ -338,3 +338,16 @@ def test_results_hold_no_wall_clock_and_flag_infinity_in_facts():
     entry = example_entry(res)
     assert entry["facts"]["lmi_delay"] == {"h": 0.4997}
     assert entry["facts"]["analysis"] == {"margin": None, "margin_infinite": 1, "roots": [[-1.0, 2.0]]}
+
+
+def test_summary_status_names_uncertified_findings():
+    from synth.report.front import summary_text
+
+    entry = {"title": "t", "kind": "delay", "designs": [{"source": "synth", "verified": True},
+                                                        {"source": "synth", "verified": False},
+                                                        {"source": "thesis", "verified": False}],
+             "sweeps": {}, "comparisons": []}
+    text = summary_text("x", entry, {}, failed=False)
+    assert "ok with findings (1 synth design(s) certified" in text and "1 not certified" in text
+    entry["designs"] = entry["designs"][:1] + entry["designs"][2:]
+    assert "status: ok (every synth design certified" in summary_text("x", entry, {}, failed=False)

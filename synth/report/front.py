@@ -59,8 +59,15 @@ def summary_text(name: str, entry: dict, timings: dict, failed: bool) -> str:
             lines.append(f"  {c['item']}: thesis {c['thesis']}, synth {c['synth']} -> {st} ({c['evidence']})")
     if timings:
         lines.append("timings: " + ", ".join(f"{k} {num(v, 4)} s" for k, v in timings.items()))
-    lines.append("status: FAILED (no certified synth design, or a design failed verification)" if failed
-                 else "status: ok (every synth design certified by the independent verifier)")
+    synth_recs = [d for d in designs if d.get("source") == "synth"]
+    open_ = sum(1 for d in synth_recs if d.get("verified") is not True)
+    if failed:
+        lines.append("status: FAILED (no certified synth design, or a design failed verification)")
+    elif open_:
+        lines.append(f"status: ok with findings ({len(synth_recs) - open_} synth design(s) certified by the "
+                     f"independent verifier; {open_} not certified, kept as findings with the reason)")
+    else:
+        lines.append("status: ok (every synth design certified by the independent verifier)")
     return "\n".join(lines)
 
 

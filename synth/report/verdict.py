@@ -61,7 +61,7 @@ def _ch2(doc) -> list[str]:
             parts.append(f"static feedback tolerates |r| < {num(st.get('symmetric_bound'))}{who}{proof}")
         if dyn:
             parts.append("dynamic feedback reaches " + ", ".join(
-                f"{num(v, 4)} at order {o}" + (f" (of at most {num(limits[o], 4)})" if limits.get(o) is not None else "")
+                f"{num(v)} at order {o}" + (f" (of at most {num(limits[o], 4)})" if limits.get(o) is not None else "")
                 for o, v in sorted(dyn.items())))
         if parts:
             out.append(f"- **{name}**: " + "; ".join(parts) + ".")
