@@ -29,6 +29,7 @@ from .errors import InvalidValueError as InvalidValueError
 from .errors import NotHurwitzError as NotHurwitzError
 from .errors import ProblemFileError as ProblemFileError
 from .errors import SynthError as SynthError
+from .errors import UncertifiedWarning as UncertifiedWarning
 from .systems import DelayedFeedbackPlant as DelayedFeedbackPlant
 from .systems import DelaySystem as DelaySystem
 from .systems import UncertainPlant as UncertainPlant
@@ -82,7 +83,7 @@ __all__ = sorted(
     [
         "ArtificialDelayController", "DynamicController", "StaticGain", "delay_closed_loop",
         "delay_closed_loop_jacobian", "uncertain_closed_loop", "DimensionError", "InvalidValueError",
-        "NotHurwitzError", "ProblemFileError", "SynthError", "DelayedFeedbackPlant", "DelaySystem",
+        "NotHurwitzError", "ProblemFileError", "SynthError", "UncertifiedWarning", "DelayedFeedbackPlant", "DelaySystem",
         "UncertainPlant", "__version__",
     ]
     + list(_LAZY)
