@@ -5,8 +5,9 @@ numpy calls of a small system cut down (each costs about a microsecond on short 
 as much as the arithmetic):
 
 1. the lean degree and region of :func:`.search._eigen_stage`, one dense ``eig`` per degree;
-2. the same starts, refined by :func:`.small.refine_scalar` (the certified Newton), folded as
-   :func:`.search.distinct_roots` folds them;
+2. the starts in the region, refined by :func:`.small.refine_scalar` (the certified Newton),
+   folded as :func:`.search.distinct_roots` folds them (the starts left of the region are not
+   refined: a root they would have found in the region makes the count disagree);
 3. the argument-principle count of :func:`.certificate.count_zeros` in the same rectangle:
    ``det Delta`` in the closed form ``lam^2 - lam tr M(e) + det M(e)`` of a ``2 x 2``
    (``M(e) = A0 + sum_k e_k A_k``, ``e_k = exp(-lam tau_k)``; ``tr`` and ``det`` are
@@ -31,7 +32,7 @@ from ..systems import DelaySystem
 from .certificate import DENSE_SMALL, _inner_poles, count_zeros
 from .degree import DEGREE_SLOPE, RootBounds
 from .eigs import _dense
-from .search import FAR_MAXITER, _offset, target_degree
+from .search import _offset, target_degree
 from .small import refine_scalar
 
 __all__ = ["det_coefficients", "det_terms", "small_abscissa"]
@@ -166,15 +167,12 @@ def small_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: i
     if stage is None:
         return None
     ev, _, sig, rho = stage
-    order = np.lexsort((-ev.imag, -ev.real))
     left = ev.real >= sig - 0.05 * (1.0 + abs(sig))
-    sel = left & (np.abs(ev) <= 1.1 * rho + 1.0)
-    sel[order[:3]] = True
-    sel &= ev.imag >= 0
-    cand = ev[sel]
-    far = ~left[sel]
-    lam, res, ok = refine_scalar(system, cand, cand.imag == 0, 1e-13, 30, norms,
-                                 np.where(far, FAR_MAXITER, 30) if far.any() else None)
+    # the starts of search.attempt in the region; its starts left of the region (the three rightmost
+    # estimates are always refined there) are left out: a root they would add to the region is then
+    # missing from `found`, the count disagrees, and the general path refines them
+    cand = ev[left & (np.abs(ev) <= 1.1 * rho + 1.0) & (ev.imag >= 0)]
+    lam, res, ok = refine_scalar(system, cand, cand.imag == 0, 1e-13, 30, norms)
     good = []  # folded onto Im >= 0 as distinct_roots folds them; de-duplicated at 1e-8
     best = None
     for z, r, g in zip(lam.tolist(), res.tolist(), ok.tolist()):
