@@ -6,8 +6,7 @@ costs about a microsecond, as much as a whole scalar evaluation of
 ``SCALAR_MAX`` starts to :func:`refine_scalar`, which iterates each start in
 plain Python with the same stopping rule and the same residual:
 
-* Newton on ``f = det Delta`` (closed form, ``f' `` likewise; for ``n = 2`` as
-  ``lam^2 - lam tr M + det M``, a polynomial in the ``exp(-lam tau_k)``): stop once the
+* Newton on ``f = det Delta`` (closed form, ``f' `` likewise): stop once the
   step is at most ``tol * max(1, |lam|)``;
 * for ``n = 2``, a start that this leaves unconverged (near a double root
   roundoff in ``f / f'`` keeps the step above ``tol``; it stops as soon as
@@ -34,44 +33,10 @@ SCALAR_MAX = 24
 
 
 def _data(system: DelaySystem, norms):
-    a = system.A0.reshape(-1).tolist()
-    mats = [M.reshape(-1).tolist() for M in system.matrices]
+    a = [float(x) for x in system.A0.reshape(-1)]
+    mats = [[float(x) for x in M.reshape(-1)] for M in system.matrices]
     a0, ak = norms
-    return a, mats, [float(t) for t in system.delays], float(a0), np.asarray(ak, dtype=float).reshape(-1).tolist()
-
-
-def _bil(x, y) -> float:
-    """``B(X, Y) = X00 Y11 + X11 Y00 - X01 Y10 - X10 Y01`` (row-major ``2 x 2``; ``det X = B(X, X) / 2``)."""
-    return x[0] * y[3] + x[3] * y[0] - x[1] * y[2] - x[2] * y[1]
-
-
-def _coefficients(a, mats, taus) -> tuple:
-    """``n = 2``: ``det Delta = lam^2 - lam tr M + det M``, ``M = A0 + sum_k e_k A_k``, ``e_k = exp(-lam tau_k)``,
-    with ``tr M = t0 + sum t_k e_k`` and ``det M = d0 + sum_k B(A0, A_k) e_k + sum_{k <= l} q_kl e_k e_l``."""
-    lin = [(m[0] + m[3], _bil(a, m)) for m in mats]
-    quad = [(i, j, _bil(mats[i], mats[j]) * (0.5 if i == j else 1.0), taus[i] + taus[j])
-            for i in range(len(mats)) for j in range(i, len(mats))]
-    return a[0] + a[3], a[0] * a[3] - a[1] * a[2], lin, quad, taus
-
-
-def _fd(lam: complex, cf) -> tuple[complex, complex]:
-    """``det Delta`` and its derivative at one point from :func:`_coefficients` (may raise OverflowError)."""
-    t0, d0, lin, quad, taus = cf
-    if len(taus) == 1:
-        (t1, c1), (_, _, q, _) = lin[0], quad[0]
-        tau = taus[0]
-        e = cmath.exp(-lam * tau)
-        tr, qe = t0 + t1 * e, q * e
-        return lam * (lam - tr) + d0 + e * (c1 + qe), 2.0 * lam - tr + tau * e * (lam * t1 - c1 - 2.0 * qe)
-    es = [cmath.exp(-lam * t) for t in taus]
-    tr, dm, dtr, ddm = t0, d0, 0j, 0j
-    for (tk, ck), e, tau in zip(lin, es, taus):
-        w = tau * e
-        tr, dm, dtr, ddm = tr + tk * e, dm + ck * e, dtr - tk * w, ddm - ck * w
-    for i, j, q, tt in quad:
-        p = q * es[i] * es[j]
-        dm, ddm = dm + p, ddm - tt * p
-    return lam * (lam - tr) + dm, 2.0 * lam - tr - lam * dtr + ddm
+    return a, mats, [float(t) for t in system.delays], float(a0), [float(x) for x in np.asarray(ak).reshape(-1)]
 
 
 def _entries(lam: complex, a, mats, taus):
@@ -205,14 +170,13 @@ def refine_scalar(system: DelaySystem, lam0: np.ndarray, real: np.ndarray, tol: 
     n = system.n
     data = _data(system, norms)
     a, mats, taus = data[:3]
-    cf = _coefficients(a, mats, taus) if n == 2 else None
     out, res, conv = [], [], []
     caps = [maxiter] * lam0.size if cap is None else [min(maxiter, int(c)) for c in cap]
     for z0, on_axis, steps in zip(lam0.tolist(), real.tolist(), caps):
         lam, ok, prev = z0, False, math.inf
         for it in range(steps):
             try:
-                f, df = _fd(lam, cf) if n == 2 else _det(lam, a, mats, taus, n)[:2]
+                f, df, _ = _det(lam, a, mats, taus, n)
                 step = -f / df
             except (OverflowError, ZeroDivisionError):
                 break
