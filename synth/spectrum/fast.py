@@ -1,14 +1,16 @@
-"""One lean certified pass for the abscissa of ``n <= 2`` systems (the default of :func:`.roots.spectral_abscissa`).
+"""One lean certified pass for the spectral abscissa (the default of :func:`.roots.spectral_abscissa`).
 
 The steps of :func:`.search.attempt` with ``count = 1`` and the default options, with the
 numpy calls of a small system cut down (each costs about a microsecond on short arrays,
 as much as the arithmetic):
 
 1. the lean degree and region of :func:`.search._eigen_stage`, one dense ``eig`` per degree;
-2. the starts in the region, refined by :func:`.small.refine_scalar` (the certified Newton),
+2. the starts in the region, refined by :func:`.small.refine_scalar` (``n <= 2``) or
+   :func:`.newton.refine_roots_det` (the certified Newton),
    folded as :func:`.search.distinct_roots` folds them (the starts left of the region are not
    refined: a root they would have found in the region makes the count disagree);
-3. the argument-principle count of :func:`.certificate.count_zeros` in the same rectangle:
+3. the argument-principle count of :func:`.certificate.count_zeros` in the same rectangle (for
+   ``n >= 3`` that function itself; for ``n <= 2`` as follows):
    ``det Delta`` in the closed form ``lam^2 - lam tr M(e) + det M(e)`` of a ``2 x 2``
    (``M(e) = A0 + sum_k e_k A_k``, ``e_k = exp(-lam tau_k)``; ``tr`` and ``det`` are
    polynomials in the ``e_k`` with precomputed coefficients), the refined roots divided out
@@ -30,46 +32,46 @@ import numpy as np
 
 from ..systems import DelaySystem
 from .certificate import DENSE_SMALL, _inner_poles, count_zeros
+from .collocation import _boundary_row, _lower_block
 from .degree import DEGREE_SLOPE, RootBounds
-from .eigs import _dense
-from .search import _offset, target_degree
-from .small import refine_scalar
+from .eigs import SPARSE_MIN_SIZE, _dgeev
+from .newton import refine_roots_det
+from .search import START_DEGREE, START_SIZE, _offset, target_degree
+from .small import SCALAR_MAX, refine_scalar
 
-__all__ = ["det_coefficients", "det_terms", "small_abscissa"]
-
-
-def _bil(X: list, Y: list) -> float:
-    """``B(X, Y) = X00 Y11 + X11 Y00 - X01 Y10 - X10 Y01`` of row-major ``2 x 2`` (``det X = B(X, X) / 2``)."""
-    return X[0] * Y[3] + X[3] * Y[0] - X[1] * Y[2] - X[2] * Y[1]
+__all__ = ["det_coefficients", "det_terms", "lean_abscissa"]
 
 
-def det_coefficients(system: DelaySystem) -> tuple:
-    """Coefficients of ``det Delta`` and its derivative as polynomials in the ``e_k = exp(-lam tau_k)``.
+def det_coefficients(system: DelaySystem) -> tuple[np.ndarray, np.ndarray]:
+    """``det Delta(lam) = sum_j p_j(lam) exp(-s_j lam)`` for ``n <= 2``: the exponents ``s`` and a matrix ``C``.
 
-    For ``n = 2``, ``det(lam I - M) = lam^2 - lam tr M + det M`` with ``tr M = t0 + sum t_k e_k``
-    and ``det M = d0 + sum_k B(A0, A_k) e_k + sum_{k <= l} q_kl e_k e_l``; the columns of the
-    returned matrix give ``tr M``, ``det M`` and their ``lam``-derivatives (``de_k/dlam =
-    -tau_k e_k``) on the monomials ``e_k`` and ``e_k e_l``.  For ``n = 1``: ``M`` itself and its
-    derivative.  Returns ``(n, -taus, I, J, C, c0)``.
+    ``det(lam I - M) = lam^2 - lam tr M + det M`` with ``M = A0 + sum_k e_k A_k``,
+    ``e_k = exp(-lam tau_k)``: ``tr M = t0 + sum t_k e_k`` and ``det M = d0 + sum_k
+    B(A0, A_k) e_k + sum_{k <= l} q_kl e_k e_l`` (``B(X, Y) = X00 Y11 + X11 Y00 - X01 Y10 -
+    X10 Y01``, ``q_kk = det A_k``, ``q_kl = B(A_k, A_l)``), so the exponents are ``0``, the
+    ``tau_k`` and the ``tau_k + tau_l``.  Column ``a`` of ``C`` (``a = 0 .. n``) holds the
+    coefficients of ``lam^a`` in the ``p_j`` and column ``n + 1 + a`` those of ``lam^a`` in the
+    ``p_j`` of ``d det Delta / d lam`` (``d/dlam lam^a e^{-s lam} = (a lam^{a-1} - s lam^a) e^{-s lam}``).
     """
-    taus = system.delays
-    K = len(taus)
-    if system.n == 1:
-        m = [float(A[0, 0]) for A in system.matrices]
-        C = np.array([[x, -t * x] for x, t in zip(m, taus)], dtype=complex)
-        return 1, -np.array(taus), (), (), C, np.array([float(system.A0[0, 0]), 0.0], complex)
+    n, taus = system.n, list(system.delays)
     a = system.A0.reshape(-1).tolist()
     mats = [A.reshape(-1).tolist() for A in system.matrices]
-    rows = [[m[0] + m[3], _bil(a, m), -t * (m[0] + m[3]), -t * _bil(a, m)] for m, t in zip(mats, taus)]
-    I, J = [], []
-    for i in range(K):
-        for j in range(i, K):
-            q = _bil(mats[i], mats[j]) * (0.5 if i == j else 1.0)
-            rows.append([0.0, q, 0.0, -(taus[i] + taus[j]) * q])
-            I.append(i)
-            J.append(j)
-    c0 = np.array([a[0] + a[3], a[0] * a[3] - a[1] * a[2], 0.0, 0.0], complex)
-    return 2, -np.array(taus), np.array(I), np.array(J), np.array(rows, dtype=complex), c0
+    if n == 1:
+        expo = [0.0] + taus
+        P = [[-a[0], 1.0]] + [[-m[0], 0.0] for m in mats]
+    else:
+        def bil(x, y):
+            return x[0] * y[3] + x[3] * y[0] - x[1] * y[2] - x[2] * y[1]
+
+        expo = [0.0] + taus
+        P = [[a[0] * a[3] - a[1] * a[2], -(a[0] + a[3]), 1.0]]
+        P += [[bil(a, m), -(m[0] + m[3]), 0.0] for m in mats]
+        for i in range(len(mats)):
+            for j in range(i, len(mats)):
+                expo.append(taus[i] + taus[j])
+                P.append([bil(mats[i], mats[j]) * (0.5 if i == j else 1.0), 0.0, 0.0])
+    rows = [p + [a * p[a] - e * p[a - 1] for a in range(1, n + 1)] + [-e * p[n]] for p, e in zip(P, expo)]
+    return np.array([-e for e in expo]), np.array(rows, dtype=complex)
 
 
 def det_terms(coef: tuple, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -83,15 +85,11 @@ def det_terms(coef: tuple, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     >>> bool(np.isclose(f[0], np.linalg.det(s.char_matrix(z[0]))))
     True
     """
-    n, nt, I, J, C, c0 = coef
-    E = np.exp(np.multiply.outer(z, nt))
-    if n == 1:
-        R = E @ C
-        return z - c0[0] - R[:, 0], 1.0 + R[:, 1]
-    W = np.concatenate((E, E[:, I] * E[:, J]), axis=1) if len(I) > 1 else np.concatenate((E, E * E), axis=1)
-    R = W @ C + c0
-    t = R[:, 0]
-    return z * (z - t) + R[:, 1], 2.0 * z - t - z * R[:, 2] + R[:, 3]
+    ns, C = coef
+    R = np.exp(z[:, None] * ns) @ C
+    if C.shape[1] == 4:  # n = 1: p(lam) = c0 + c1 lam
+        return R[:, 0] + z * R[:, 1], R[:, 2] + z * R[:, 3]
+    return R[:, 0] + z * (R[:, 1] + z * R[:, 2]), R[:, 3] + z * (R[:, 4] + z * R[:, 5])
 
 
 def _count(system: DelaySystem, coef, sigma: float, sigma_hi: float, rho: float, poles: np.ndarray):
@@ -108,17 +106,16 @@ def _count(system: DelaySystem, coef, sigma: float, sigma_hi: float, rho: float,
         with np.errstate(all="ignore"):
             f, df = det_terms(coef, z)
             if poles.size:
-                d = np.subtract.outer(z, poles)
+                d = z[:, None] - poles
                 g, ld = f / d.prod(axis=1), df / f - (1.0 / d).sum(axis=1)
             else:
                 g, ld = f, df / f
-            ag = np.abs(g)
-            u = g / ag
+            u = g / np.abs(g)  # a zero, inf or NaN sample gives NaN here, and NaN fails the test below
             rate = np.abs(ld)
             dphi = np.angle(u[1:] * u[:-1].conj())
             need = np.maximum(np.abs(dphi), np.abs(z[1:] - z[:-1]) * np.maximum(rate[1:], rate[:-1]))
-            # resolved: every sample finite and nonzero, every segment within the rule (NaN fails)
-            if ag.min() > 1e-300 and ag.max() < math.inf and need.max() <= math.pi / 4:
+            # resolved: every segment within the rule (np.max propagates NaN; NaN <= x is False)
+            if need.max() <= math.pi / 4:
                 half = float(dphi.sum()) / math.pi
                 wind = round(half)
                 if abs(half - wind) <= 0.25:
@@ -127,15 +124,26 @@ def _count(system: DelaySystem, coef, sigma: float, sigma_hi: float, rho: float,
 
 
 def _eigen(system: DelaySystem, bounds: RootBounds, max_degree: int):
-    """:func:`.search._eigen_stage` for ``count = 1``, lean, default region: ``(ev, N, sig, rho)`` or None."""
-    T = system.tau_max
+    """:func:`.search._eigen_stage` for ``count = 1``, lean, default region: ``(wr, wi, sig, rho)`` or None."""
+    n, T = system.n, system.tau_max
     off = _offset(1, True)[0]
     N = min(max_degree, target_degree(bounds.modulus(-0.1), T, True, 1))
+    if n * (START_DEGREE + 1) < START_SIZE:
+        N = min(N, max(START_DEGREE, START_SIZE // n - 1))
     for _ in range(12):
-        ev = _dense(system, N)
-        r_res = max((N - off) / (DEGREE_SLOPE * T), 0.0)
-        pool = ev[np.abs(ev) <= max(r_res, 1e-300)]
-        ref = float((pool if pool.size else ev).real.max())
+        if n * (N + 1) >= SPARSE_MIN_SIZE:
+            return None  # Arnoldi: the general path
+        M = _lower_block(N, n) * (1.0 / T)  # generator_matrix(system, N), a fresh array
+        M[:n, :] = _boundary_row(system, N)
+        if not np.isfinite(M).all():
+            return None
+        wr, wi, _, _, info = _dgeev(M, compute_vl=0, compute_vr=0, overwrite_a=1)
+        if info != 0:
+            return None
+        wr, wi = wr.tolist(), wi.tolist()
+        r2 = max((N - off) / (DEGREE_SLOPE * T), 0.0) ** 2
+        pool = [x for x, y in zip(wr, wi) if x * x + y * y <= r2]
+        ref = max(pool or wr)
         sig = ref - 0.1 * (1.0 + abs(ref))
         rho = bounds.modulus(sig)
         n_req = target_degree(rho, T, True, 1)
@@ -144,12 +152,12 @@ def _eigen(system: DelaySystem, bounds: RootBounds, max_degree: int):
                 return None  # capped: the general path says so
             N = min(n_req, max_degree)
             continue
-        return ev, N, sig, rho
+        return wr, wi, sig, rho
     return None
 
 
-def small_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: int) -> float | None:
-    """Certified spectral abscissa of an ``n <= 2`` system with delays in one lean pass, or None.
+def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: int) -> float | None:
+    """Certified spectral abscissa of a system with delays in one lean pass (dense ``eig``), or None.
 
     ``bounds``, ``norms``: :func:`.degree.root_bounds` and :func:`.newton.spectral_norm_bounds`.
     None when the pass is not certified (the caller then runs :func:`.roots.rightmost_roots`).
@@ -160,19 +168,24 @@ def small_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: i
     >>> from synth.spectrum.degree import root_bounds
     >>> from synth.spectrum.newton import spectral_norm_bounds
     >>> nb = spectral_norm_bounds(s)
-    >>> round(small_abscissa(s, root_bounds(s, nb), nb, 160), 6)
+    >>> round(lean_abscissa(s, root_bounds(s, nb), nb, 160), 6)
     -0.318132
     """
     stage = _eigen(system, bounds, max_degree)
     if stage is None:
         return None
-    ev, _, sig, rho = stage
-    left = ev.real >= sig - 0.05 * (1.0 + abs(sig))
+    wr, wi, sig, rho = stage
     # the starts of search.attempt in the region; its starts left of the region (the three rightmost
     # estimates are always refined there) are left out: a root they would add to the region is then
     # missing from `found`, the count disagrees, and the general path refines them
-    cand = ev[left & (np.abs(ev) <= 1.1 * rho + 1.0) & (ev.imag >= 0)]
-    lam, res, ok = refine_scalar(system, cand, cand.imag == 0, 1e-13, 30, norms)
+    lo, r2 = sig - 0.05 * (1.0 + abs(sig)), (1.1 * rho + 1.0) ** 2
+    cand = np.array([complex(x, y) for x, y in zip(wr, wi) if y >= 0 and x >= lo and x * x + y * y <= r2])
+    if system.n <= 2:
+        lam, res, ok = refine_scalar(system, cand, cand.imag == 0, 1e-13, 30, norms)
+    elif cand.size <= SCALAR_MAX:
+        lam, res, ok = refine_roots_det(system, cand, real_mask=cand.imag == 0, norms=norms)
+    else:
+        return None
     good = []  # folded onto Im >= 0 as distinct_roots folds them; de-duplicated at 1e-8
     best = None
     for z, r, g in zip(lam.tolist(), res.tolist(), ok.tolist()):
@@ -197,5 +210,8 @@ def small_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: i
     if not (math.isfinite(hi) and math.isfinite(height)):
         return None
     poles = _inner_poles(good, sig, hi, height)
-    count = _count(system, det_coefficients(system), sig, hi, height, poles)
+    if system.n <= 2:
+        count = _count(system, det_coefficients(system), sig, hi, height, poles)
+    else:
+        count = count_zeros(system, sig, hi, height, poles=poles).count
     return float(best[0].real) if count is not None and count == found else None

@@ -44,7 +44,7 @@ from ..systems import DelaySystem
 from .collocation import generator_size
 from .degree import degree_for_modulus, root_bounds
 from .eigs import DENSE_MAX_SIZE
-from .fast import small_abscissa
+from .fast import lean_abscissa
 from .newton import relative_residuals, spectral_norm_bounds
 from .search import Attempt, attempt
 
@@ -354,10 +354,10 @@ def spectral_abscissa(system: DelaySystem, *, certify: bool = True, **options) -
     unknown = sorted(set(options) - allowed)
     if unknown:
         raise InvalidValueError(f"unknown option(s) {unknown} of spectral_abscissa; expected some of {sorted(allowed)}")
-    if certify is True and not options and isinstance(system, DelaySystem) and system.delays and system.n <= 2:
+    if certify is True and not options and isinstance(system, DelaySystem) and system.delays:
         norms = spectral_norm_bounds(system)  # the lean pass of .fast; not certified: the general path
         _check_scale(system, norms)
-        value = small_abscissa(system, root_bounds(system, norms), norms, MAX_DEGREE)
+        value = lean_abscissa(system, root_bounds(system, norms), norms, MAX_DEGREE)
         if value is not None:
             return value
     r = rightmost_roots(system, count=1, certify=certify, **options)
