@@ -206,7 +206,7 @@ def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: in
     found = sum(2 if z.imag > 0 else 1 for z in good if z.real > sig)
     pad = lambda x: x + 0.02 * abs(x) + 0.1  # as search._count
     hi = max(pad(bounds.real_max(sig)), sig + 0.1 * (1.0 + abs(sig)))
-    height = pad(min(bounds.imag_max(sig), bounds.modulus(sig)))
+    height = pad(min(bounds.imag_max(sig), rho))  # rho = bounds.modulus(sig)
     if not (math.isfinite(hi) and math.isfinite(height)):
         return None
     poles = _inner_poles(good, sig, hi, height)

@@ -41,6 +41,12 @@ def _data(system: DelaySystem, norms):
 
 def _entries(lam: complex, a, mats, taus):
     """Entries of ``Delta(lam)`` and ``Delta'(lam)`` (row-major, ``n = 2``; may raise OverflowError)."""
+    if len(taus) == 1:  # one delay: the loop below without the sums
+        m, tk = mats[0], taus[0]
+        e = cmath.exp(-lam * tk)
+        et = tk * e
+        return ((lam - a[0] - e * m[0], -a[1] - e * m[1], -a[2] - e * m[2], lam - a[3] - e * m[3]),
+                (1.0 + et * m[0], et * m[1], et * m[2], 1.0 + et * m[3]))
     s0 = s1 = s2 = s3 = t0 = t1 = t2 = t3 = 0j
     for m, tk in zip(mats, taus):
         e = cmath.exp(-lam * tk)
@@ -71,7 +77,10 @@ def _residual(lam: complex, data, n: int) -> float:
     a, mats, taus, a0, ak = data
     try:
         f, _, fro = _det(lam, a, mats, taus, n)
-        scale = abs(lam) + a0 + sum(x * math.exp(-lam.real * t) for x, t in zip(ak, taus))
+        if len(taus) == 1:
+            scale = abs(lam) + a0 + ak[0] * math.exp(-lam.real * taus[0])
+        else:
+            scale = abs(lam) + a0 + sum(x * math.exp(-lam.real * t) for x, t in zip(ak, taus))
     except OverflowError:
         return math.inf
     af = abs(f)
@@ -176,8 +185,12 @@ def refine_scalar(system: DelaySystem, lam0: np.ndarray, real: np.ndarray, tol: 
         lam, ok, prev = z0, False, math.inf
         for it in range(steps):
             try:
-                f, df, _ = _det(lam, a, mats, taus, n)
-                step = -f / df
+                if n == 2:  # (the f and f' of _det, without ||Delta||_F)
+                    (d00, d01, d10, d11), (e00, e01, e10, e11) = _entries(lam, a, mats, taus)
+                    step = -(d00 * d11 - d01 * d10) / (e00 * d11 + d00 * e11 - e01 * d10 - d01 * e10)
+                else:
+                    f, df, _ = _det(lam, a, mats, taus, n)
+                    step = -f / df
             except (OverflowError, ZeroDivisionError):
                 break
             new = lam + step
