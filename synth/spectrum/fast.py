@@ -32,7 +32,7 @@ import numpy as np
 
 from ..systems import DelaySystem
 from .certificate import DENSE_SMALL, _inner_poles, count_zeros
-from .collocation import _boundary_row, _lower_block
+from .collocation import _boundary_row, _interp_row, _lower_block
 from .degree import DEGREE_SLOPE, RootBounds
 from .eigs import SPARSE_MIN_SIZE, _dgeev
 from .newton import refine_roots_det
@@ -134,7 +134,11 @@ def _eigen(system: DelaySystem, bounds: RootBounds, max_degree: int):
         if n * (N + 1) >= SPARSE_MIN_SIZE:
             return None  # Arnoldi: the general path
         M = _lower_block(N, n) * (1.0 / T)  # generator_matrix(system, N), a fresh array
-        M[:n, :] = _boundary_row(system, N)
+        if len(system.delays) == 1:  # its boundary row: u'(0) = A0 u(0) + A1 u(-tau)
+            M[:n, :].reshape(n, N + 1, n)[...] = _interp_row(N, 1.0)[None, :, None] * system.matrices[0][:, None, :]
+            M[:n, :n] += system.A0
+        else:
+            M[:n, :] = _boundary_row(system, N)
         if not np.isfinite(M).all():
             return None
         wr, wi, _, _, info = _dgeev(M, compute_vl=0, compute_vr=0, overwrite_a=1)

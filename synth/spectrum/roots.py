@@ -143,7 +143,7 @@ def _check_real(name: str, value, positive: bool = False) -> float:
 
 def _check_scale(system: DelaySystem, norms) -> None:
     a0, ak = norms
-    scale = system.tau_max * (a0 + float(np.sum(ak)))
+    scale = system.tau_max * (a0 + sum(ak.tolist()))
     if not scale <= MAX_SCALE:
         k = int(np.argmax(system.delays))
         raise InvalidValueError(
@@ -347,6 +347,12 @@ def spectral_abscissa(system: DelaySystem, *, certify: bool = True, **options) -
     >>> round(spectral_abscissa(s), 6)
     -0.318132
     """
+    if not options and certify is True and isinstance(system, DelaySystem) and system.delays:
+        norms = spectral_norm_bounds(system)  # the lean pass of .fast; not certified: the general path
+        _check_scale(system, norms)
+        value = lean_abscissa(system, root_bounds(system, norms), norms, MAX_DEGREE)
+        if value is not None:
+            return value
     allowed = {"degree", "sigma", "margin", "max_degree", "method", "tol", "residual_tol", "max_points"}
     if "count" in options:
         raise InvalidValueError("count is not an option of spectral_abscissa (it uses the rightmost root); "
@@ -354,12 +360,6 @@ def spectral_abscissa(system: DelaySystem, *, certify: bool = True, **options) -
     unknown = sorted(set(options) - allowed)
     if unknown:
         raise InvalidValueError(f"unknown option(s) {unknown} of spectral_abscissa; expected some of {sorted(allowed)}")
-    if certify is True and not options and isinstance(system, DelaySystem) and system.delays:
-        norms = spectral_norm_bounds(system)  # the lean pass of .fast; not certified: the general path
-        _check_scale(system, norms)
-        value = lean_abscissa(system, root_bounds(system, norms), norms, MAX_DEGREE)
-        if value is not None:
-            return value
     r = rightmost_roots(system, count=1, certify=certify, **options)
     if certify and not r.certified:
         warnings.warn(UncertifiedWarning(f"spectral abscissa {r.abscissa:.10g} is not certified: {r.message}"),
