@@ -333,6 +333,10 @@ def spectral_abscissa(system: DelaySystem, *, certify: bool = True, **options) -
     UncertifiedWarning)``).  ``certify=False`` is the fast path for optimizer
     inner loops: one pass, no count, **the value is then uncertified** and
     may miss a root (no warning).  Other options go to :func:`rightmost_roots`.
+    Without options, the certified call first runs the lean pass of
+    :func:`.fast.lean_abscissa` (the same degree, region, Newton and count,
+    fewer numpy calls); a value it cannot certify is recomputed by
+    :func:`rightmost_roots`.
 
     Raises
     ------
