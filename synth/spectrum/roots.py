@@ -44,6 +44,7 @@ from ..systems import DelaySystem
 from .collocation import generator_size
 from .degree import degree_for_modulus, root_bounds
 from .eigs import DENSE_MAX_SIZE
+from .fast import lean_abscissa
 from .newton import relative_residuals, spectral_norm_bounds
 from .search import Attempt, attempt
 
@@ -142,7 +143,7 @@ def _check_real(name: str, value, positive: bool = False) -> float:
 
 def _check_scale(system: DelaySystem, norms) -> None:
     a0, ak = norms
-    scale = system.tau_max * (a0 + float(np.sum(ak)))
+    scale = system.tau_max * (a0 + sum(ak.tolist()))
     if not scale <= MAX_SCALE:
         k = int(np.argmax(system.delays))
         raise InvalidValueError(
@@ -332,6 +333,10 @@ def spectral_abscissa(system: DelaySystem, *, certify: bool = True, **options) -
     UncertifiedWarning)``).  ``certify=False`` is the fast path for optimizer
     inner loops: one pass, no count, **the value is then uncertified** and
     may miss a root (no warning).  Other options go to :func:`rightmost_roots`.
+    Without options, the certified call first runs the lean pass of
+    :func:`.fast.lean_abscissa` (the same degree, region, Newton and count,
+    fewer numpy calls); a value it cannot certify is recomputed by
+    :func:`rightmost_roots`.
 
     Raises
     ------
@@ -346,6 +351,12 @@ def spectral_abscissa(system: DelaySystem, *, certify: bool = True, **options) -
     >>> round(spectral_abscissa(s), 6)
     -0.318132
     """
+    if not options and certify is True and isinstance(system, DelaySystem) and system.delays:
+        norms = spectral_norm_bounds(system)  # the lean pass of .fast; not certified: the general path
+        _check_scale(system, norms)
+        value = lean_abscissa(system, root_bounds(system, norms), norms, MAX_DEGREE)
+        if value is not None:
+            return value
     allowed = {"degree", "sigma", "margin", "max_degree", "method", "tol", "residual_tol", "max_points"}
     if "count" in options:
         raise InvalidValueError("count is not an option of spectral_abscissa (it uses the rightmost root); "

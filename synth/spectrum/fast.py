@@ -1,0 +1,221 @@
+"""One lean certified pass for the spectral abscissa (the default of :func:`.roots.spectral_abscissa`).
+
+The steps of :func:`.search.attempt` with ``count = 1`` and the default options, with the
+numpy calls of a small system cut down (each costs about a microsecond on short arrays,
+as much as the arithmetic):
+
+1. the lean degree and region of :func:`.search._eigen_stage`, one dense ``eig`` per degree;
+2. the starts in the region, refined by :func:`.small.refine_scalar` (``n <= 2``) or
+   :func:`.newton.refine_roots_det` (the certified Newton),
+   folded as :func:`.search.distinct_roots` folds them (the starts left of the region are not
+   refined: a root they would have found in the region makes the count disagree);
+3. the argument-principle count of :func:`.certificate.count_zeros` in the same rectangle (for
+   ``n >= 3`` that function itself; for ``n <= 2`` as follows):
+   ``det Delta`` in the closed form ``lam^2 - lam tr M(e) + det M(e)`` of a ``2 x 2``
+   (``M(e) = A0 + sum_k e_k A_k``, ``e_k = exp(-lam tau_k)``; ``tr`` and ``det`` are
+   polynomials in the ``e_k`` with precomputed coefficients), the refined roots divided out
+   at once, and the first sampling of ``count_zeros`` checked against its resolution rule
+   (the phase step and the rate bound ``|dz| |g'/g|`` at most ``max_phase_step``).  When that
+   sampling does not resolve the phase, :func:`.certificate.count_zeros` itself counts.
+
+The value is returned only if the pass is certified in the sense of :mod:`.search` (the
+returned root converged with a small residual, lies right of the counted region, and the
+count equals the distinct good roots found there); otherwise None, and the caller runs the
+general path with its escalation.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..systems import DelaySystem
+from .certificate import DENSE_SMALL, _inner_poles, count_zeros
+from .collocation import _boundary_row, _interp_row, _lower_block
+from .degree import DEGREE_SLOPE, RootBounds
+from .eigs import SPARSE_MIN_SIZE, _dgeev
+from .newton import refine_roots_det
+from .search import START_DEGREE, START_SIZE, _offset, target_degree
+from .small import SCALAR_MAX, refine_scalar
+
+__all__ = ["det_coefficients", "det_terms", "lean_abscissa"]
+
+
+def det_coefficients(system: DelaySystem) -> tuple[np.ndarray, np.ndarray]:
+    """``det Delta(lam) = sum_j p_j(lam) exp(-s_j lam)`` for ``n <= 2``: the exponents ``s`` and a matrix ``C``.
+
+    ``det(lam I - M) = lam^2 - lam tr M + det M`` with ``M = A0 + sum_k e_k A_k``,
+    ``e_k = exp(-lam tau_k)``: ``tr M = t0 + sum t_k e_k`` and ``det M = d0 + sum_k
+    B(A0, A_k) e_k + sum_{k <= l} q_kl e_k e_l`` (``B(X, Y) = X00 Y11 + X11 Y00 - X01 Y10 -
+    X10 Y01``, ``q_kk = det A_k``, ``q_kl = B(A_k, A_l)``), so the exponents are ``0``, the
+    ``tau_k`` and the ``tau_k + tau_l``.  Column ``a`` of ``C`` (``a = 0 .. n``) holds the
+    coefficients of ``lam^a`` in the ``p_j`` and column ``n + 1 + a`` those of ``lam^a`` in the
+    ``p_j`` of ``d det Delta / d lam`` (``d/dlam lam^a e^{-s lam} = (a lam^{a-1} - s lam^a) e^{-s lam}``).
+    """
+    n, taus = system.n, list(system.delays)
+    a = system.A0.reshape(-1).tolist()
+    mats = [A.reshape(-1).tolist() for A in system.matrices]
+    if n == 1:
+        expo = [0.0] + taus
+        P = [[-a[0], 1.0]] + [[-m[0], 0.0] for m in mats]
+    else:
+        def bil(x, y):
+            return x[0] * y[3] + x[3] * y[0] - x[1] * y[2] - x[2] * y[1]
+
+        expo = [0.0] + taus
+        P = [[a[0] * a[3] - a[1] * a[2], -(a[0] + a[3]), 1.0]]
+        P += [[bil(a, m), -(m[0] + m[3]), 0.0] for m in mats]
+        for i in range(len(mats)):
+            for j in range(i, len(mats)):
+                expo.append(taus[i] + taus[j])
+                P.append([bil(mats[i], mats[j]) * (0.5 if i == j else 1.0), 0.0, 0.0])
+    rows = [p + [a * p[a] - e * p[a - 1] for a in range(1, n + 1)] + [-e * p[n]] for p, e in zip(P, expo)]
+    return np.array([-e for e in expo]), np.array(rows, dtype=complex)
+
+
+def det_terms(coef: tuple, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``det Delta(z)`` and its derivative from :func:`det_coefficients` (vectorized; may overflow to inf/nan).
+
+    Examples
+    --------
+    >>> s = DelaySystem([[0.0, 1.0], [-2.0, -1.0]], [([[0.0, 0.0], [0.5, 0.3]], 1.0)])
+    >>> z = np.array([0.3 + 2.0j])
+    >>> f, df = det_terms(det_coefficients(s), z)
+    >>> bool(np.isclose(f[0], np.linalg.det(s.char_matrix(z[0]))))
+    True
+    """
+    ns, C = coef
+    R = np.exp(z[:, None] * ns) @ C
+    if C.shape[1] == 4:  # n = 1: p(lam) = c0 + c1 lam
+        return R[:, 0] + z * R[:, 1], R[:, 2] + z * R[:, 3]
+    return R[:, 0] + z * (R[:, 1] + z * R[:, 2]), R[:, 3] + z * (R[:, 4] + z * R[:, 5])
+
+
+def _count(system: DelaySystem, coef, sigma: float, sigma_hi: float, rho: float, poles: np.ndarray):
+    """Zeros of ``det Delta`` in the rectangle: the first sampling of :func:`.certificate.count_zeros`
+    with ``poles`` divided out, or (unresolved there) ``count_zeros`` itself."""
+    W = sigma_hi - sigma
+    per = 2.0 * rho + W
+    h = min(2.0 * per / 64.0, 0.5 / max(system.tau_max, 1e-12), 0.25 * (1.0 + min(W, 2.0 * rho))) / DENSE_SMALL
+    c1, c2 = max(4, math.ceil(rho / h)), max(4, math.ceil(W / h))
+    if 2 * c1 + c2 + 1 <= 4000:
+        knots = [0, c1, c1 + c2, 2 * c1 + c2]
+        z = np.interp(np.arange(knots[-1] + 1.0), knots,
+                      [sigma_hi, complex(sigma_hi, rho), complex(sigma, rho), sigma])
+        with np.errstate(all="ignore"):
+            f, df = det_terms(coef, z)
+            if poles.size:
+                d = z[:, None] - poles
+                g, ld = f / d.prod(axis=1), df / f - (1.0 / d).sum(axis=1)
+            else:
+                g, ld = f, df / f
+            u = g / np.abs(g)  # a zero, inf or NaN sample gives NaN here, and NaN fails the test below
+            rate = np.abs(ld)
+            dphi = np.angle(u[1:] * u[:-1].conj())
+            need = np.maximum(np.abs(dphi), np.abs(z[1:] - z[:-1]) * np.maximum(rate[1:], rate[:-1]))
+            # resolved: every segment within the rule (np.max propagates NaN; NaN <= x is False)
+            if need.max() <= math.pi / 4:
+                half = float(dphi.sum()) / math.pi
+                wind = round(half)
+                if abs(half - wind) <= 0.25:
+                    return int(wind) + int(poles.size)
+    return count_zeros(system, sigma, sigma_hi, rho, poles=poles).count
+
+
+def _eigen(system: DelaySystem, bounds: RootBounds, max_degree: int):
+    """:func:`.search._eigen_stage` for ``count = 1``, lean, default region: ``(wr, wi, sig, rho)`` or None."""
+    n, T = system.n, system.tau_max
+    off = _offset(1, True)[0]
+    N = min(max_degree, target_degree(bounds.modulus(-0.1), T, True, 1))
+    if n * (START_DEGREE + 1) < START_SIZE:
+        N = min(N, max(START_DEGREE, START_SIZE // n - 1))
+    for _ in range(12):
+        if n * (N + 1) >= SPARSE_MIN_SIZE:
+            return None  # Arnoldi: the general path
+        M = _lower_block(N, n) * (1.0 / T)  # generator_matrix(system, N), a fresh array
+        if len(system.delays) == 1:  # its boundary row: u'(0) = A0 u(0) + A1 u(-tau)
+            M[:n, :].reshape(n, N + 1, n)[...] = _interp_row(N, 1.0)[None, :, None] * system.matrices[0][:, None, :]
+            M[:n, :n] += system.A0
+        else:
+            M[:n, :] = _boundary_row(system, N)
+        if not np.isfinite(M).all():
+            return None
+        wr, wi, _, _, info = _dgeev(M, compute_vl=0, compute_vr=0, overwrite_a=1)
+        if info != 0:
+            return None
+        wr, wi = wr.tolist(), wi.tolist()
+        r2 = max((N - off) / (DEGREE_SLOPE * T), 0.0) ** 2
+        pool = [x for x, y in zip(wr, wi) if x * x + y * y <= r2]
+        ref = max(pool or wr)
+        sig = ref - 0.1 * (1.0 + abs(ref))
+        rho = bounds.modulus(sig)
+        n_req = target_degree(rho, T, True, 1)
+        if n_req > N:
+            if N >= max_degree:
+                return None  # capped: the general path says so
+            N = min(n_req, max_degree)
+            continue
+        return wr, wi, sig, rho
+    return None
+
+
+def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: int) -> float | None:
+    """Certified spectral abscissa of a system with delays in one lean pass (dense ``eig``), or None.
+
+    ``bounds``, ``norms``: :func:`.degree.root_bounds` and :func:`.newton.spectral_norm_bounds`.
+    None when the pass is not certified (the caller then runs :func:`.roots.rightmost_roots`).
+
+    Examples
+    --------
+    >>> s = DelaySystem([[0.0]], [([[-1.0]], 1.0)])
+    >>> from synth.spectrum.degree import root_bounds
+    >>> from synth.spectrum.newton import spectral_norm_bounds
+    >>> nb = spectral_norm_bounds(s)
+    >>> round(lean_abscissa(s, root_bounds(s, nb), nb, 160), 6)
+    -0.318132
+    """
+    stage = _eigen(system, bounds, max_degree)
+    if stage is None:
+        return None
+    wr, wi, sig, rho = stage
+    # the starts of search.attempt in the region; its starts left of the region (the three rightmost
+    # estimates are always refined there) are left out: a root they would add to the region is then
+    # missing from `found`, the count disagrees, and the general path refines them
+    lo, r2 = sig - 0.05 * (1.0 + abs(sig)), (1.1 * rho + 1.0) ** 2
+    cand = np.array([complex(x, y) for x, y in zip(wr, wi) if y >= 0 and x >= lo and x * x + y * y <= r2])
+    if system.n <= 2:
+        lam, res, ok = refine_scalar(system, cand, cand.imag == 0, 1e-13, 30, norms)
+    elif cand.size <= SCALAR_MAX:
+        lam, res, ok = refine_roots_det(system, cand, real_mask=cand.imag == 0, norms=norms)
+    else:
+        return None
+    good = []  # folded onto Im >= 0 as distinct_roots folds them; de-duplicated at 1e-8
+    best = None
+    for z, r, g in zip(lam.tolist(), res.tolist(), ok.tolist()):
+        if z.imag < 0:
+            z = z.conjugate()
+        scale = max(1.0, abs(z))
+        g = g and r <= 1e-9
+        if abs(z.imag) <= 1e-14 * scale:
+            z = complex(z.real, 0.0)
+        elif g and abs(z.imag) <= 0.5e-8 * scale:
+            return None  # a pair the general path merges into one real root (and reports)
+        if best is None or z.real > best[0].real or (z.real == best[0].real and z.imag > best[0].imag):
+            best = (z, g)
+        if g and all(abs(z - k) > 1e-8 * scale for k in good):
+            good.append(z)
+    if best is None or not best[1] or not best[0].real > sig + 1e-3 * (1.0 + abs(sig)):
+        return None
+    found = sum(2 if z.imag > 0 else 1 for z in good if z.real > sig)
+    pad = lambda x: x + 0.02 * abs(x) + 0.1  # as search._count
+    hi = max(pad(bounds.real_max(sig)), sig + 0.1 * (1.0 + abs(sig)))
+    height = pad(min(bounds.imag_max(sig), rho))  # rho = bounds.modulus(sig)
+    if not (math.isfinite(hi) and math.isfinite(height)):
+        return None
+    poles = _inner_poles(good, sig, hi, height)
+    if system.n <= 2:
+        count = _count(system, det_coefficients(system), sig, hi, height, poles)
+    else:
+        count = count_zeros(system, sig, hi, height, poles=poles).count
+    return float(best[0].real) if count is not None and count == found else None
