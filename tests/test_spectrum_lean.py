@@ -213,3 +213,17 @@ def test_closed_form_norms_match_array_formulas():
         assert b.nu >= np.linalg.norm(skew, 2) * (1 - 1e-14)
         mu = np.linalg.eigvalsh(0.5 * (s.A0 + s.A0.T))[-1]
         assert mu <= b.mu <= mu + 1e-11 * (1 + abs(mu))
+
+
+def test_far_left_start_has_no_small_residual():
+    """A start whose exp(-lam tau) overflows proves nothing: residual inf, not sigma/inf = 0."""
+    import warnings
+
+    from synth.spectrum.newton import relative_residuals
+    from synth.systems import DelaySystem
+
+    s = DelaySystem([[0.0]], [([[-1.0]], 1.0)])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        res = relative_residuals(s, np.array([-800.0 + 1.0j, -0.318132 + 1.337236j]))
+    assert np.isinf(res[0]) and res[1] < 1e-5

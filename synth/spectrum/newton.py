@@ -83,7 +83,8 @@ def _scale(system: DelaySystem, lam: np.ndarray, norms=None) -> np.ndarray:
     """``|lam| + ||A0|| + sum_k ||A_k|| |exp(-lam tau_k)|``: the size of the terms of ``Delta``."""
     a0, ak = spectral_norm_bounds(system) if norms is None else norms
     taus = np.asarray(system.delays, dtype=float)
-    s = np.abs(lam) + a0 + np.exp(-lam.real[:, None] * taus[None, :]) @ ak
+    with np.errstate(over="ignore"):  # overflow: an infinite scale (relative_residuals then reports inf)
+        s = np.abs(lam) + a0 + np.exp(-lam.real[:, None] * taus[None, :]) @ ak
     return np.maximum(s, 1e-300)
 
 
@@ -100,8 +101,13 @@ def relative_residuals(system: DelaySystem, lam: np.ndarray, *, norms=None, stac
     with np.errstate(all="ignore"):
         E = np.exp(np.multiply.outer(-lam, taus))
         D = lam[:, None, None] * np.eye(n) - system.A0 - (E @ mats.reshape(taus.size, n * n)).reshape(-1, n, n)
-        sv = np.linalg.svd(D, compute_uv=False)[:, -1]
-    return sv / _scale(system, lam, norms)
+        ok = np.all(np.isfinite(D), axis=(1, 2))
+        sv = np.full(lam.size, np.inf)
+        if ok.any():
+            sv[ok] = np.linalg.svd(D[ok], compute_uv=False)[:, -1]
+        res = sv / _scale(system, lam, norms)
+    # an overflowing scale (far left of the spectrum) or a non-finite sigma_min proves nothing
+    return np.where(np.isfinite(res) & np.isfinite(_scale(system, lam, norms)), res, np.inf)
 
 
 def null_vectors(system: DelaySystem, lam: complex) -> tuple[np.ndarray, np.ndarray]:
@@ -167,8 +173,8 @@ def refine_roots(
     stack = _stack(system)
     norms = spectral_norm_bounds(system) if norms is None else norms
     lam = lam0.copy()
-    D, _ = char_matrices(system, lam, stack=stack)
-    with np.errstate(all="ignore"):
+    with np.errstate(all="ignore"):  # far starts overflow exp: non-finite iterates are failed starts below
+        D, _ = char_matrices(system, lam, stack=stack)
         _, _, Vh = np.linalg.svd(D)
     v = Vh[:, -1, :].conj()
     c = v.copy()
