@@ -16,6 +16,7 @@ import traceback
 from pathlib import Path
 
 from .cli import EXIT_FAILED, EXIT_INTERNAL, EXIT_OK, _err, _progress
+from .errors import SynthError
 
 __all__ = ["cmd_reproduce", "run_examples"]
 
@@ -82,7 +83,10 @@ def _plans(problems) -> dict:
         if p.kind == "dde":  # an analysis (synth.api.analyze), no runner and no sweep
             continue
         plan_of = getattr(runner_for(p.kind), "sweep_plan", None)
-        plan = plan_of(p) if plan_of is not None else None
+        try:
+            plan = plan_of(p) if plan_of is not None else None
+        except SynthError:  # an option the runner rejects: the example's own job reports it, the others run
+            plan = None
         if plan is not None and plan[1]:
             plans[p.name] = plan
     return plans

@@ -73,3 +73,11 @@ def test_plans_skip_analyses_and_sweepless_kinds():
                                                              "ex3_4.toml")]
     plans = _plans(problems)
     assert list(plans) == ["ex3_4"] and plans["ex3_4"][0] == "fig3_10"
+
+
+def test_plans_leave_a_rejected_option_to_the_examples_own_job(tiny):
+    import dataclasses
+
+    bad = dataclasses.replace(tiny, name="bad", synthesis={**tiny.synthesis, "sweep_tol": -1.0})
+    plans = _plans([bad, tiny])  # no exception: the example's own job reports the option error
+    assert list(plans) == ["tiny"]
