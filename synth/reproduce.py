@@ -21,36 +21,36 @@ from .errors import SynthError
 __all__ = ["cmd_reproduce", "run_examples"]
 
 
-def _solve(problem, executor, progress, debug=False, sweep=True):
-    """``(result, error, seconds)`` of one example; an exception becomes ``error`` (one line)."""
-    from .api import solve
-
+def _guarded(fn, *args, debug=False, **kw):
+    """``(out, error, seconds)`` of ``fn(*args, **kw)``; an exception becomes ``error`` (one line)."""
     t0 = time.perf_counter()
     try:
-        result = solve(problem, executor=executor, progress=progress, sweep=sweep)
+        out = fn(*args, **kw)
     except Exception as exc:
         if debug:
             traceback.print_exc()
-        return None, _one_line(exc), time.perf_counter() - t0
-    return result, None, time.perf_counter() - t0
+        return None, f"{type(exc).__name__}: {' '.join(str(exc).split())}", time.perf_counter() - t0
+    return out, None, time.perf_counter() - t0
 
 
-def _one_line(exc: BaseException) -> str:
-    return f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+def _solve(problem, executor, progress, debug=False, sweep=True):
+    """``(result, error, seconds)`` of one example."""
+    from .api import solve
+
+    return _guarded(solve, problem, executor=executor, progress=progress, sweep=sweep, debug=debug)
 
 
 def _entry(result, problem, debug=False):
     """``(entry, error)``: the results.json entry, validated against the schema."""
     from .report.results import example_entry, validate_example
 
-    try:
+    def build():
         entry = example_entry(result, problem)
         validate_example(problem.name, entry)  # a schema violation is a bug of this example
-    except Exception as exc:
-        if debug:
-            traceback.print_exc()
-        return None, _one_line(exc)
-    return entry, None
+        return entry
+
+    entry, error, _ = _guarded(build, debug=debug)
+    return entry, error
 
 
 def _solve_path(path: str, sweep: bool = True):
@@ -67,11 +67,7 @@ def _run_point(item):
     """Worker job: one sweep point; ``(record, error, seconds)``."""
     from .design.delay.sweeps import run_point
 
-    t0 = time.perf_counter()
-    try:
-        return run_point(item), None, time.perf_counter() - t0
-    except Exception as exc:
-        return None, _one_line(exc), time.perf_counter() - t0
+    return _guarded(run_point, item)
 
 
 def _plans(problems) -> dict:
