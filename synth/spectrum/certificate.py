@@ -32,6 +32,7 @@ import numpy as np
 
 from ..errors import InvalidValueError
 from ..systems import DelaySystem
+from .degree import root_bounds
 
 __all__ = ["ZeroCount", "count_zeros", "unstable_root_count"]
 
@@ -304,9 +305,10 @@ def unstable_root_count(system: DelaySystem, *, sigma: float = 0.0, max_points: 
     """Number of characteristic roots with ``Re(lam) > sigma`` (argument principle).
 
     A stability certificate that needs no root to be located: every root with
-    ``Re(lam) >= sigma`` satisfies ``|lam| <= rho = ||A0|| + sum_k ||A_k||
-    exp(-sigma tau_k)`` (take norms in ``lam v = A0 v + sum A_k e^{-lam tau_k} v``),
-    so the rectangle ``[sigma, max(sigma, rho) + 1] x [-(1.05 rho + 1), 1.05 rho + 1]``
+    ``Re(lam) >= sigma`` lies in the box of :func:`.degree.root_bounds` (``Re lam <= hi``,
+    ``|Im lam| <= height``: norms in ``lam v = A0 v + sum A_k e^{-lam tau_k} v``, and for
+    a 2 x 2 system the quasi-polynomial bounds of :class:`.degree.QuadBox`), so the
+    rectangle ``[sigma, max(sigma, hi) + 0.02 |hi| + 1] x [-(1.05 height + 1), 1.05 height + 1]``
     holds all of them and :func:`count_zeros` counts them.  ``count == 0``
     with ``sigma = 0`` certifies that the system is exponentially stable
     (``count is None``: a sample hit a root or the phase was not resolved).
@@ -323,7 +325,9 @@ def unstable_root_count(system: DelaySystem, *, sigma: float = 0.0, max_points: 
     sigma = float(sigma)
     if not math.isfinite(sigma):
         raise InvalidValueError(f"sigma must be finite; got {sigma}")
-    rho = float(np.linalg.norm(system.A0, 2)) + sum(
-        float(np.linalg.norm(Ak, 2)) * math.exp(-sigma * tk) for Ak, tk in zip(system.matrices, system.delays))
-    return count_zeros(system, sigma, max(sigma, rho) + 1.0, 1.05 * rho + 1.0, max_points=max_points)
+    b = root_bounds(system)
+    hi, height = b.real_max(sigma), min(b.imag_max(sigma), b.modulus(sigma))
+    if not (math.isfinite(hi) and math.isfinite(height)):
+        return ZeroCount(None, (sigma, hi, height), 0, f"the root bounds in Re >= {sigma:.6g} overflow")
+    return count_zeros(system, sigma, max(sigma, hi) + 0.02 * abs(hi) + 1.0, 1.05 * height + 1.0, max_points=max_points)
 

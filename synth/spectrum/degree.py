@@ -34,7 +34,7 @@ import numpy as np
 
 from ..systems import DelaySystem
 
-__all__ = ["modulus_bound", "degree_for_modulus", "RootBounds", "root_bounds",
+__all__ = ["modulus_bound", "degree_for_modulus", "RootBounds", "root_bounds", "QuadBox", "quad_box",
            "DEGREE_SLOPE", "DEGREE_OFFSET", "MIN_DEGREE"]
 
 #: ``N = ceil(DEGREE_SLOPE * |lam| tau_max + DEGREE_OFFSET)`` resolves roots to 1e-3 relative.
@@ -94,6 +94,115 @@ def _cheap_norm(M: np.ndarray) -> float:
     return float(min(np.sqrt(np.sum(ab * ab)), np.sqrt(ab.sum(axis=0).max() * ab.sum(axis=1).max())))
 
 
+def _disk_box(x0: float, y0: float, R: float, sigma: float) -> tuple[float, float, float]:
+    """``(hi, height, modulus)`` of the disk ``|lam - (x0 + i y0)| <= R`` cut to ``Re lam >= sigma``."""
+    if not math.isfinite(R):
+        return math.inf, math.inf, math.inf
+    hi = x0 + R
+    if hi < sigma:
+        return sigma, 0.0, 0.0  # empty: no root in Re >= sigma (any box holds them)
+    half = R if sigma <= x0 else math.sqrt(max(R * R - (sigma - x0) ** 2, 0.0))
+    return hi, abs(y0) + half, math.hypot(x0, y0) + R
+
+
+@dataclass(frozen=True)
+class QuadBox:
+    """Root bounds of a 2 x 2 system from its quasi-polynomial ``det Delta`` (tighter than norms at high gain).
+
+    ``det Delta(lam) = p(lam) + sum_j q_j(lam) exp(-s_j lam)``: ``p(lam) = lam^2 - lam tr A0 +
+    det A0`` (no delay), ``q_j(lam) = b_j + c_j lam`` (``c_j = -tr A_k``, ``b_j = B(A0, A_k)`` for
+    ``s_j = tau_k``; ``b_j = B(A_k, A_l)`` -- ``det A_k`` for ``k = l`` -- and ``c_j = 0`` for ``s_j =
+    tau_k + tau_l``; ``B(X, Y) = X00 Y11 + X11 Y00 - X01 Y10 - X10 Y01``).  A root with ``Re lam >=
+    sigma`` has ``|p(lam)| <= alpha + beta |lam|`` with ``alpha = sum_j |b_j| exp(-s_j sigma)``, ``beta
+    = sum_j |c_j| exp(-s_j sigma)``, hence lies
+
+    * in the disk ``|lam - c| <= M``: ``p(lam) = (lam - c)^2 - D`` (``c = tr A0 / 2``, ``D = c^2 -
+      det A0``), so ``m^2 - |D| <= alpha + beta (m + |c|)`` for ``m = |lam - c|``;
+    * when the root ``r_j`` of ``p`` lies left of the half-plane by ``d_j = sigma - Re r_j > beta``
+      (e.g. a fast controller pole), in the disk ``|lam - r_i| <= (alpha + beta |r_i|) / (d_j - beta)``
+      about the other root ``r_i``: ``|lam - r_j| >= d_j`` and ``|lam| <= |lam - r_i| + |r_i|``.
+
+    The roots of ``p`` are enclosed a posteriori (a root of a quadratic lies within ``2 |p(z) / p'(z)|``
+    of any ``z``), and every radius is padded by ``1e-12`` relative, so float rounding cannot
+    move a root out of the box.
+
+    Examples
+    --------
+    Example 3.2's loop with gains of order 1e5 (``x' = 2 x + u(t - 0.5)``, controller pole near
+    ``-5e4``): the norms allow ``|Im lam|`` up to about 5e4 in ``Re lam >= 0``; the quasi-polynomial
+    puts every such root within 2 of the plant pole 2 (``det Delta = lam^2 + 5e4 lam - 1e5 + 1e5
+    exp(-lam / 2)``: ``|lam - 2| <= 1e5 / |lam + 5e4|``).
+
+    >>> s = DelaySystem([[2.0, 0.0], [-1e5, -5e4]], [([[0.0, 1.0], [0.0, 0.0]], 0.5)])
+    >>> b = root_bounds(s)
+    >>> round(b.nu + b.strength(0.0)), [round(v, 6) for v in quad_box(s).box(0.0)]
+    (50001, [3.99984, 2.0, 4.0])
+    """
+
+    c: float
+    D: float
+    roots: tuple  # ((x, y, enclosure radius), ...) of the two roots of p
+    terms: tuple  # ((|b_j|, |c_j|, s_j), ...)
+
+    def box(self, sigma: float) -> tuple[float, float, float]:
+        """``(hi, height, modulus)``: every root with ``Re lam >= sigma`` has ``Re lam <= hi``,
+        ``|Im lam| <= height`` and ``|lam| <= modulus`` (``(sigma, 0, 0)`` when there is none)."""
+        sigma = float(sigma)
+        al = be = 0.0
+        for b, c, s in self.terms:
+            x = -s * sigma
+            if x > 700.0:
+                return math.inf, math.inf, math.inf
+            e = math.exp(x)
+            al += b * e
+            be += c * e
+        pad = 1.0 + 1e-12
+        M = 0.5 * (be + math.sqrt(be * be + 4.0 * (al + be * abs(self.c) + abs(self.D)))) * pad
+        hi, height, mod = _disk_box(self.c, 0.0, M, sigma)
+        for (xi, yi, ei), (xj, _, ej) in (self.roots, self.roots[::-1]):
+            d = sigma - xj - ej
+            if d > be:
+                R = (al + be * (math.hypot(xi, yi) + ei)) / (d - be) * pad + ei
+                h2, y2, m2 = _disk_box(xi, yi, R, sigma)
+                hi, height, mod = min(hi, h2), min(height, y2), min(mod, m2)
+        return hi, height, mod
+
+
+def quad_box(system: DelaySystem) -> QuadBox | None:
+    """The :class:`QuadBox` of a 2 x 2 system with delays (None for other sizes or without delays)."""
+    if system.n != 2 or not system.delays:
+        return None
+    a = system.A0.reshape(-1).tolist()
+    mats = [A.reshape(-1).tolist() for A in system.matrices]
+    taus = [float(t) for t in system.delays]
+
+    def bil(x, y):
+        return x[0] * y[3] + x[3] * y[0] - x[1] * y[2] - x[2] * y[1]
+
+    terms = [(abs(bil(a, m)), abs(m[0] + m[3]), t) for m, t in zip(mats, taus)]
+    for i in range(len(mats)):
+        for j in range(i, len(mats)):
+            terms.append((abs(bil(mats[i], mats[j]) * (0.5 if i == j else 1.0)), 0.0, taus[i] + taus[j]))
+    tr, det = a[0] + a[3], a[0] * a[3] - a[1] * a[2]
+    c = 0.5 * tr
+    D = c * c - det
+    if not all(math.isfinite(v) for v in (c, D, *[x for t in terms for x in t])):
+        return None
+    if D >= 0.0:  # real roots, the larger-magnitude one first (no cancellation), the other as det / r1
+        r1 = c + math.copysign(math.sqrt(D), c) if c else math.sqrt(D)
+        zs = [complex(r1), complex(det / r1 if r1 else 0.0)]
+    else:
+        zs = [complex(c, math.sqrt(-D)), complex(c, -math.sqrt(-D))]
+    roots = []
+    for z in zs:
+        pz, dpz = (z - c) ** 2 - D, 2.0 * (z - c)
+        enc = 2.0 * abs(pz) / abs(dpz) if dpz != 0 else math.inf
+        roots.append((z.real, z.imag, enc + 1e-15 * (1.0 + abs(z))))
+    if not all(math.isfinite(r[2]) for r in roots):
+        roots = []  # a double root: the centre disk alone
+    return QuadBox(c, D, tuple(roots), tuple(terms))
+
+
 @dataclass(frozen=True)
 class RootBounds:
     """Bounds on the roots in ``Re(lam) >= sigma`` from ``lam v = A0 v + sum_k A_k e^{-lam tau_k} v``.
@@ -115,6 +224,7 @@ class RootBounds:
     taus: np.ndarray
     mu: float
     nu: float
+    quad: QuadBox | None = None  #: the quasi-polynomial bounds of a 2 x 2 system (:func:`quad_box`)
 
     def strength(self, sigma: float) -> float:
         s, v = float(sigma), 0.0
@@ -134,6 +244,8 @@ class RootBounds:
         ``g >= 0`` (hence is ``>= x*``), else the plain ``mu + S(sigma)`` is returned.
         """
         x0 = self.mu + self.strength(sigma)
+        if self.quad is not None:
+            x0 = min(x0, self.quad.box(sigma)[0])
         if not math.isfinite(x0) or x0 <= sigma:
             return x0
         terms, mu = list(zip(self.ak.tolist(), self.taus.tolist())), self.mu
@@ -157,21 +269,27 @@ class RootBounds:
         return min(x0, ub) if math.isfinite(ub) and g(ub)[0] >= 0.0 else x0
 
     def imag_max(self, sigma: float) -> float:
-        return self.nu + self.strength(sigma)
+        y = self.nu + self.strength(sigma)
+        return y if self.quad is None else min(y, self.quad.box(sigma)[1])
 
     def modulus(self, sigma: float) -> float:
         S = self.strength(sigma)
+        q = math.inf if self.quad is None else self.quad.box(sigma)[2]
         if not math.isfinite(S):
-            return math.inf
+            return q
         re = max(abs(float(sigma)), abs(self.mu + S))
-        return min(self.a0 + S, math.hypot(re, self.nu + S))
+        return min(self.a0 + S, math.hypot(re, self.nu + S), q)
 
 
-def root_bounds(system: DelaySystem, norms=None) -> RootBounds:
+def root_bounds(system: DelaySystem, norms=None, *, quad: bool = True) -> RootBounds:
     """The :class:`RootBounds` of ``system`` (cheap norm bounds, exact ``mu`` up to rounding).
 
     ``norms``: ``(a0, ak)``, upper bounds of ``||A0||`` and each ``||A_k||`` already computed
     (:func:`.newton.spectral_norm_bounds`, the same bound as here); computed when omitted.
+    ``quad``: add the quasi-polynomial bounds of a 2 x 2 system (:func:`quad_box`; about 6 us,
+    which the lean first pass of :func:`.fast.lean_abscissa` skips: where they would matter --
+    gains so high that the norm box needs too many samples -- that pass does not certify and
+    the general path, with them, runs).
     """
     A0 = system.A0
     if system.n <= 2:  # closed form of the largest eigenvalue of a symmetric 1x1 / 2x2
@@ -187,4 +305,4 @@ def root_bounds(system: DelaySystem, norms=None) -> RootBounds:
     # ||(A0 - A0^T) / 2|| of a 2 x 2 is |a01 - a10| / 2 (both cheap norms equal it; 0 for n = 1)
     nu = 0.5 * abs(float(A0[0, 1]) - float(A0[1, 0])) if system.n == 2 else 0.0 if system.n == 1 else \
         _cheap_norm(0.5 * (A0 - A0.T))
-    return RootBounds(a0, ak, np.array(system.delays, dtype=float), mu, nu)
+    return RootBounds(a0, ak, np.array(system.delays, dtype=float), mu, nu, quad_box(system) if quad else None)

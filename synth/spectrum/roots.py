@@ -354,7 +354,7 @@ def spectral_abscissa(system: DelaySystem, *, certify: bool = True, **options) -
     if not options and certify is True and isinstance(system, DelaySystem) and system.delays:
         norms = spectral_norm_bounds(system)  # the lean pass of .fast; not certified: the general path
         _check_scale(system, norms)
-        value = lean_abscissa(system, root_bounds(system, norms), norms, MAX_DEGREE)
+        value = lean_abscissa(system, root_bounds(system, norms, quad=False), norms, MAX_DEGREE)
         if value is not None:
             return value
     allowed = {"degree", "sigma", "margin", "max_degree", "method", "tol", "residual_tol", "max_points"}
