@@ -45,19 +45,36 @@ def test_every_lambert_root_right_of_sigma_is_in_the_box(seed):
         assert np.all(np.abs(inside) <= mod + tol), (sigma, inside, mod)
 
 
-def _newton_roots(s: DelaySystem, box: float, grid: int = 60) -> np.ndarray:
+def _det(s: DelaySystem, z: np.ndarray) -> np.ndarray:
+    """``det Delta(z)`` of a 2 x 2 system, vectorized from its matrices (not from the box's coefficients)."""
+    M = z[:, None, None] * np.eye(2) - s.A0 - sum(A * np.exp(-z * t)[:, None, None] for A, t in zip(s.matrices, s.delays))
+    return M[:, 0, 0] * M[:, 1, 1] - M[:, 0, 1] * M[:, 1, 0]
+
+
+def _newton_roots(s: DelaySystem, box: float, grid: int = 80) -> np.ndarray:
     """Roots of ``det Delta`` by Newton (finite-difference derivative) from a grid of starts."""
     xs = np.linspace(-box, box, grid)
     z = (xs[:, None] + 1j * xs[None, :]).ravel()
-    f = lambda w: np.array([np.linalg.det(s.char_matrix(x)) for x in w])  # noqa: E731
     with np.errstate(all="ignore"):
-        for _ in range(60):
+        for _ in range(80):
             h = 1e-7 * (1 + np.abs(z))
-            fz = f(z)
-            z = z - fz * h / (f(z + h) - fz)
+            fz = _det(s, z)
+            z = z - fz * h / (_det(s, z + h) - fz)
             z = np.where(np.isfinite(z), z, 0.0)
-        ok = np.abs(f(z)) <= 1e-8 * (1 + np.abs(z)) ** 2
+        ok = np.abs(_det(s, z)) <= 1e-8 * (1 + np.abs(z)) ** 2
     return z[ok]
+
+
+def test_complex_pole_pair_far_up_the_axis_is_in_the_box():
+    # p(lam) has roots -3 +- 20j and the delay term is weak: the roots in Re >= -4 sit near them
+    rng = np.random.default_rng(3)
+    s = DelaySystem([[-3.0, 20.0], [-20.0, -3.0]], [(0.05 * rng.normal(size=(2, 2)), 0.2)])
+    roots = _newton_roots(s, 25.0)
+    right = roots[roots.real >= -4.0]
+    assert right.size >= 2 and np.abs(right.imag).max() > 19.0
+    hi, height, mod = quad_box(s).box(-4.0)
+    assert np.all(right.real <= hi) and np.all(np.abs(right.imag) <= height) and np.all(np.abs(right) <= mod)
+    assert height < 21.0  # the disks about the poles, not the norm box
 
 
 def test_high_gain_box_is_tight_and_holds_the_roots():

@@ -94,15 +94,15 @@ def _cheap_norm(M: np.ndarray) -> float:
     return float(min(np.sqrt(np.sum(ab * ab)), np.sqrt(ab.sum(axis=0).max() * ab.sum(axis=1).max())))
 
 
-def _disk_box(x0: float, y0: float, R: float, sigma: float) -> tuple[float, float, float]:
-    """``(hi, height, modulus)`` of the disk ``|lam - (x0 + i y0)| <= R`` cut to ``Re lam >= sigma``."""
+def _disk_box(x0: float, R: float, sigma: float) -> tuple[float, float, float]:
+    """``(hi, height, modulus)`` of the disk ``|lam - x0| <= R`` (``x0`` real) cut to ``Re lam >= sigma``."""
     if not math.isfinite(R):
         return math.inf, math.inf, math.inf
     hi = x0 + R
     if hi < sigma:
         return sigma, 0.0, 0.0  # empty: no root in Re >= sigma (any box holds them)
     half = R if sigma <= x0 else math.sqrt(max(R * R - (sigma - x0) ** 2, 0.0))
-    return hi, abs(y0) + half, math.hypot(x0, y0) + R
+    return hi, half, abs(x0) + R
 
 
 @dataclass(frozen=True)
@@ -118,11 +118,13 @@ class QuadBox:
 
     * in the disk ``|lam - c| <= M``: ``p(lam) = (lam - c)^2 - D`` (``c = tr A0 / 2``, ``D = c^2 -
       det A0``), so ``m^2 - |D| <= alpha + beta (m + |c|)`` for ``m = |lam - c|``;
-    * when the root ``r_j`` of ``p`` lies left of the half-plane by ``d_j = sigma - Re r_j > beta``
-      (e.g. a fast controller pole), in the disk ``|lam - r_i| <= (alpha + beta |r_i|) / (d_j - beta)``
-      about the other root ``r_i``: ``|lam - r_j| >= d_j`` and ``|lam| <= |lam - r_i| + |r_i|``.
+    * when ``p`` has real roots and one, ``r_j``, lies left of the half-plane by ``d_j = sigma - r_j >
+      beta`` (e.g. a fast controller pole), in the disk ``|lam - r_i| <= (alpha + beta |r_i|) / (d_j -
+      beta)`` about the other root ``r_i``: ``|lam - r_j| >= d_j`` and ``|lam| <= |lam - r_i| + |r_i|``.
+      (For a complex pair the centre disk is about as tight: a root pushed right of the pair by
+      ``d`` needs ``alpha`` of order ``d |p'(r)|``, which the centre disk already absorbs.)
 
-    The roots of ``p`` are enclosed a posteriori (a root of a quadratic lies within ``2 |p(z) / p'(z)|``
+    The real roots of ``p`` are enclosed a posteriori (a root of a quadratic lies within ``2 |p(z) / p'(z)|``
     of any ``z``), and every radius is padded by ``1e-12`` relative, so float rounding cannot
     move a root out of the box.
 
@@ -141,7 +143,7 @@ class QuadBox:
 
     c: float
     D: float
-    roots: tuple  # ((x, y, enclosure radius), ...) of the two roots of p
+    roots: tuple  # ((x, enclosure radius), ...) of the two roots of p when real, else ()
     terms: tuple  # ((|b_j|, |c_j|, s_j), ...)
 
     def box(self, sigma: float) -> tuple[float, float, float]:
@@ -158,12 +160,12 @@ class QuadBox:
             be += c * e
         pad = 1.0 + 1e-12
         M = 0.5 * (be + math.sqrt(be * be + 4.0 * (al + be * abs(self.c) + abs(self.D)))) * pad
-        hi, height, mod = _disk_box(self.c, 0.0, M, sigma)
-        for (xi, yi, ei), (xj, _, ej) in (self.roots, self.roots[::-1]):
+        hi, height, mod = _disk_box(self.c, M, sigma)
+        for (xi, ei), (xj, ej) in zip(self.roots, self.roots[::-1]):
             d = sigma - xj - ej
             if d > be:
-                R = (al + be * (math.hypot(xi, yi) + ei)) / (d - be) * pad + ei
-                h2, y2, m2 = _disk_box(xi, yi, R, sigma)
+                R = (al + be * (abs(xi) + ei)) / (d - be) * pad + ei
+                h2, y2, m2 = _disk_box(xi, R, sigma)
                 hi, height, mod = min(hi, h2), min(height, y2), min(mod, m2)
         return hi, height, mod
 
@@ -188,18 +190,15 @@ def quad_box(system: DelaySystem) -> QuadBox | None:
     D = c * c - det
     if not all(math.isfinite(v) for v in (c, D, *[x for t in terms for x in t])):
         return None
-    if D >= 0.0:  # real roots, the larger-magnitude one first (no cancellation), the other as det / r1
-        r1 = c + math.copysign(math.sqrt(D), c) if c else math.sqrt(D)
-        zs = [complex(r1), complex(det / r1 if r1 else 0.0)]
-    else:
-        zs = [complex(c, math.sqrt(-D)), complex(c, -math.sqrt(-D))]
     roots = []
-    for z in zs:
-        pz, dpz = (z - c) ** 2 - D, 2.0 * (z - c)
-        enc = 2.0 * abs(pz) / abs(dpz) if dpz != 0 else math.inf
-        roots.append((z.real, z.imag, enc + 1e-15 * (1.0 + abs(z))))
-    if not all(math.isfinite(r[2]) for r in roots):
-        roots = []  # a double root: the centre disk alone
+    if D > 0.0:  # real roots, the larger-magnitude one first (no cancellation), the other as det / r1
+        r1 = c + math.copysign(math.sqrt(D), c) if c else math.sqrt(D)
+        for z in (r1, det / r1):
+            pz, dpz = (z - c) ** 2 - D, 2.0 * (z - c)
+            enc = 2.0 * abs(pz) / abs(dpz) if dpz != 0 else math.inf
+            roots.append((z, enc + 1e-15 * (1.0 + abs(z))))
+        if not all(math.isfinite(e) for _, e in roots):
+            roots = []  # a (near) double root: the centre disk alone
     return QuadBox(c, D, tuple(roots), tuple(terms))
 
 
