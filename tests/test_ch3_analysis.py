@@ -216,11 +216,30 @@ def test_runner_ex31_records_match_thesis():
         assert j["verified"] is True and j["certificate"]["status"] == "certified"
 
 
-def test_runner_marks_uncertifiable_large_gain_designs_inaccurate():
-    # Ex 3.2: the thesis's gains ~2.4e4 and the search's gains ~1e5 need a root count beyond the sample
-    # budget -> INACCURATE with the reason; the search is repeated with a smaller gain box until it certifies
+def test_runner_certifies_the_large_gain_designs_of_ex_3_2():
+    # Ex 3.2: the thesis's gains ~2.4e4 and the search's gains ~1e5.  Their norm box needs ~5e5 count
+    # samples; the quasi-polynomial box of a 2 x 2 loop (QuadBox) needs a few hundred, so all are certified:
+    # the printed designs unstable (abscissa 1.80 and 1.9e-4), the search's design stable at gain bound 1e5
     import dataclasses
 
+    pr = load_problem(ROOT / "problems" / "ex3_2.toml")
+    pr = dataclasses.replace(pr, synthesis={**pr.synthesis, "simulate": False})
+    r = run(pr)
+    thesis = [d for d in r.designs if d.info["role"] == "thesis-printed"]
+    assert len(thesis) == 2 and all(d.certificate.status.value == "certified" for d in thesis)
+    assert all(d.certificate.figures["stable"] is False and d.verified for d in thesis)  # certified: unstable
+    md = [d for d in r.designs if d.info["role"] == "max-known-delay"]
+    assert len(md) == 1 and md[0].verified and md[0].info["gain_bound"] == 1e5 and not md[0].info["gain_fallback"]
+
+
+def test_runner_falls_back_to_smaller_gain_boxes_when_a_design_is_uncertifiable(monkeypatch):
+    # without the quasi-polynomial box the gain-1e5 design's count exceeds the sample budget -> INACCURATE
+    # with the reason; the search is repeated with a smaller gain box until it certifies
+    import dataclasses
+
+    import synth.spectrum.degree as degree
+
+    monkeypatch.setattr(degree, "quad_box", lambda system: None)
     pr = load_problem(ROOT / "problems" / "ex3_2.toml")
     pr = dataclasses.replace(pr, synthesis={**pr.synthesis, "simulate": False})
     r = run(pr)
@@ -307,10 +326,11 @@ def test_failed_search_is_a_result_not_an_error():
 
 def test_dynamic_structure_free_parameters_only_ac_bc():
     c0 = DynamicController([[-5.0]], [[-10.0]], [[1.0]], [[0.0]])
-    # the abscissa keeps falling as a_c -> -inf; a box of 1e3 keeps the loop certifiable (at 1e5 the
-    # certificate's root count needs 263,971 samples > 20,000 and the result is not_certified)
+    # the abscissa keeps falling as a_c -> -inf; both boxes certify (at 1e5 the norm box of the root count
+    # needs 263,971 samples; the quasi-polynomial box of the 2 x 2 loop a few hundred)
     r = minimize_abscissa(PLANT, c0, (0.2, 0.0, 0.0), max_gain=1e3)
     assert r.stable and r.success
     r5 = minimize_abscissa(PLANT, c0, (0.2, 0.0, 0.0))
-    assert not r5.certified and not r5.success and r5.status.name == "not_certified"
+    assert r5.certified and r5.success and r5.abscissa < r.abscissa
+    assert np.max(np.abs(r5.controller.parameters)) > 1e3
     assert_allclose(r.controller.parameters[2:], [1.0, 0.0], rtol=0, atol=0)
