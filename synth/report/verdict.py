@@ -90,9 +90,11 @@ def _ch3(doc) -> list[str]:
     dyn = [(n, d) for n, d in dyn if d is not None]
     if dyn:
         out.append("- **Conventional dynamic controller (3.6), known delay**: certified total loop delay "
-                   + ", ".join(f"{num(_total(d), 4)} ({n}, |b_c| = {num(abs(d.get('b_c', 0)), 3)})" for n, d in dyn)
-                   + " -- nothing beyond 1/a; the gains grow without bound as 1/a is approached (larger gains "
-                     "reach closer but can no longer be certified).")
+                   + ", ".join(f"{num(_total(d), 4)} ({n}, |b_c| = {num(abs(d.get('b_c', 0)), 3)}, abscissa "
+                               f"{num(d.get('spectral_abscissa'), 3)}, gain bound {num(d.get('gain_bound'), 3)})"
+                               for n, d in dyn)
+                   + " -- nothing beyond 1/a; the gains grow without bound as 1/a is approached and the "
+                     "abscissa tends to 0: the search's gain box is what stops it.")
     m, r = _first(doc, "ex3_4", "max-known-delay"), _first(doc, "ex3_4", "max-known-delay", decay=True)
     if m is not None:
         a = float(m["a"])

@@ -29,8 +29,9 @@ from .structure import free_mask
 __all__ = ["thesis_designs", "design_at_delays", "max_known_delay", "lmi_baseline", "compare_methods",
            "figure_data", "history_artifact", "GAIN_FALLBACK"]
 
-#: Gain bounds tried, largest first, until the max-known-delay design certifies (the root
-#: count's default budget of 20,000 samples resolves loops with gains up to about 1.4e3).
+#: Gain bounds tried, largest first, until the max-known-delay design certifies (with norm
+#: bounds alone, the root count's default budget of 20,000 samples resolves loops with gains
+#: up to about 1.4e3; 2 x 2 loops have the tighter quasi-polynomial box, :class:`synth.spectrum.degree.QuadBox`).
 GAIN_FALLBACK = (GAIN_BOUND, 1e3, 1e2)
 
 
