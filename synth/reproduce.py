@@ -114,15 +114,21 @@ def _jobs(problems, plans, old_timings) -> list[tuple]:
 
 
 def _parallel(problems, args, old_timings) -> dict:
-    """Run every job in ``args.workers`` local processes; ``{name: (result, entry, error, seconds)}``."""
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    """Run every job in ``args.workers`` local processes; ``{name: (result, entry, error, seconds)}``.
 
+    When all first-pass points of a sweep are in, the rounds of
+    :func:`~synth.design.delay.sweeps.warm_retries` are submitted as jobs too (as
+    ``run_items`` runs them serially), and the example is assembled after the last round.
+    """
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    from .design.delay.sweeps import merge_retry, warm_retries
     from .executors import _one_blas_thread
 
     by_name = {p.name: p for p in problems}
     plans = _plans(problems)
     left = {p.name: 1 + len(plans.get(p.name, ("", []))[1]) for p in problems}
-    parts = {p.name: {"records": {}, "errors": [], "seconds": 0.0, "result": None} for p in problems}
+    parts = {p.name: {"records": {}, "errors": [], "seconds": 0.0, "result": None, "tried": set()} for p in problems}
     done, t0 = {}, time.perf_counter()
     with ProcessPoolExecutor(max_workers=args.workers, initializer=_one_blas_thread) as pool:
         futures = {}
@@ -132,27 +138,41 @@ def _parallel(problems, args, old_timings) -> dict:
             else:
                 fut = pool.submit(_run_point, plans[name][1][i])
             futures[fut] = (kind, name, i)
-        for fut in as_completed(futures):
-            kind, name, i = futures[fut]
-            out, error, seconds = fut.result()
-            part = parts[name]
-            part["seconds"] += seconds
-            if error is not None:
-                part["errors"].append(error if kind == "example" else f"sweep point {i}: {error}")
-            elif kind == "example":
-                part["result"] = out
-            else:
-                part["records"][i] = out
-            left[name] -= 1
-            what = " main stages" if kind == "example" else f" sweep point {i + 1}/{len(plans[name][1])}"
-            if left[name]:
-                print(f"{name}:{what} done in {seconds:.1f} s (elapsed {time.perf_counter() - t0:.1f} s)",
+        while futures:
+            finished, _ = wait(futures, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                kind, name, i = futures.pop(fut)
+                out, error, seconds = fut.result()
+                part = parts[name]
+                part["seconds"] += seconds
+                if error is not None:
+                    part["errors"].append(error if kind == "example" else f"sweep point {i}: {error}")
+                elif kind == "example":
+                    part["result"] = out
+                else:
+                    part["records"][i] = out if kind == "point" else merge_retry(part["records"][i], out)
+                left[name] -= 1
+                if name in plans and not part["errors"] and _sweep_in(part, plans[name], left[name]):
+                    items = plans[name][1]
+                    recs = [part["records"][k] for k in range(len(items))]
+                    for k, item in warm_retries(items, recs, part["tried"]):
+                        futures[pool.submit(_run_point, item)] = ("retry", name, k)
+                        left[name] += 1
+                what = {"example": " main stages", "point": f" sweep point {i + 1}",
+                        "retry": f" warm retry of sweep point {i + 1}"}[kind]
+                if left[name]:
+                    print(f"{name}:{what} done in {seconds:.1f} s (elapsed {time.perf_counter() - t0:.1f} s)",
+                          file=sys.stderr, flush=True)
+                    continue
+                done[name] = _assemble(by_name[name], part, plans.get(name), args.debug)
+                print(f"{name}: finished ({part['seconds']:.1f} s of work; elapsed {time.perf_counter() - t0:.1f} s)",
                       file=sys.stderr, flush=True)
-                continue
-            done[name] = _assemble(by_name[name], part, plans.get(name), args.debug)
-            print(f"{name}: finished ({part['seconds']:.1f} s of work; elapsed {time.perf_counter() - t0:.1f} s)",
-                  file=sys.stderr, flush=True)
     return done
+
+
+def _sweep_in(part, plan, left: int) -> bool:
+    """Every point (and every retry so far) of the sweep is in: ``left`` counts only the example job, if any."""
+    return len(part["records"]) == len(plan[1]) and left == (0 if part["result"] is not None else 1)
 
 
 def _assemble(problem, part, plan, debug):

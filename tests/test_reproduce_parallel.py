@@ -81,3 +81,80 @@ def test_plans_leave_a_rejected_option_to_the_examples_own_job(tiny):
     bad = dataclasses.replace(tiny, name="bad", synthesis={**tiny.synthesis, "sweep_tol": -1.0})
     plans = _plans([bad, tiny])  # no exception: the example's own job reports the option error
     assert list(plans) == ["tiny"]
+
+
+WINDOW = """name = "window"
+title = "Fig. 3.14 at tau_c = 0.7 and 0.75: the second point's window is found only by a warm retry"
+kind = "delay"
+
+[plant]
+a = 2.0
+b = 1.0
+
+[synthesis]
+family = "artificial-delay"
+method = "nelder-mead"
+design_at_delays = false
+max_delay = false
+sweep = "fig3_14"
+sweep_values = [0.7, 0.75]
+sweep_tau_s = 0.25
+sweep_tol = 0.01
+"""
+
+
+def _window(tmp_path):
+    path = tmp_path / "window.toml"
+    path.write_text(WINDOW)
+    return load_problem(path)
+
+
+def test_warm_retry_finds_the_narrow_window_in_the_pool(tmp_path):
+    # the first pass from gains (-1, -1) finds no stable start at tau_c = 0.75 (its upward scan in steps
+    # of 0.05 steps over the window near tau_a = 0.81 .. 0.849); the retry from the tau_c = 0.7 design does
+    first, second = _entries([_window(tmp_path)], 2)["window"][0].sweeps["fig3_14"]
+    assert first.verified and "warm_start_from" not in first.info
+    assert second.verified and second.certificate.figures["stable"] and second.info["warm_start_from"] == 0.7
+    assert 0.8 < second.values["tau_max"] < 0.86 < second.info["t_fail"] + 0.02
+
+
+@pytest.mark.slow
+def test_warm_retries_parallel_equal_serial(tmp_path):
+    problem = _window(tmp_path)
+    serial, parallel = _entries([problem], 1), _entries([problem], 2)
+    pts1, pts2 = serial["window"][0].sweeps["fig3_14"], parallel["window"][0].sweeps["fig3_14"]
+    assert [p.values for p in pts1] == [p.values for p in pts2] and pts1[1].info["warm_start_from"] == 0.7
+    assert json.dumps(serial["window"][1], sort_keys=True) == json.dumps(parallel["window"][1], sort_keys=True)
+
+
+def _fake_point(item):
+    """A stand-in for ``run_point``: certified stable iff started from a neighbour at most 1 away."""
+    from synth.records import DesignRecord
+    from synth.verify.certificate import Certificate, Status
+
+    ok = item.warm_from is not None and abs(item.warm_from - item.sweep_value) <= 1.0
+    cert = Certificate("delay-loop", Status.CERTIFIED, -0.1 if ok else 0.1, "fake", {"stable": ok})
+    return DesignRecord("artificial-delay", "synth", controller={"a_c": -item.sweep_value, "b_c": -2.0},
+                        values={"tau_max": 0.5 + item.sweep_value if ok else None}, certificate=cert,
+                        info={"sweep_value": item.sweep_value, "warm_start_from": item.warm_from,
+                              "windows": [[0.4 + item.sweep_value, 0.5 + item.sweep_value, 0.6]] if ok else []})
+
+
+def test_run_items_retries_from_ever_nearer_neighbours(monkeypatch):
+    import dataclasses
+
+    import synth.design.delay.sweeps as sw
+
+    calls = []
+    monkeypatch.setattr(sw, "run_point", lambda it: calls.append((it.sweep_value, it.warm_from, it.t_start,
+                                                                  it.gains)) or _fake_point(it))
+    base = sw.fig3_14_items([0.0, 1.0, 2.0, 3.5])
+    items = [dataclasses.replace(base[0], warm_from=-1.0)] + base[1:]  # point 0 certifies on its own
+    recs = sw.run_items(items)
+    assert [r.values["tau_max"] for r in recs[:3]] == [0.5, 1.5, 2.5] and recs[3].values["tau_max"] is None
+    retries = [(v, w) for v, w, _, _ in calls[4:]]
+    # round 1 from 0.0; round 2 from 1.0 (nearer); round 3: 2 from -; 3.5 from 2.0; nothing nearer after that
+    assert retries == [(1.0, 0.0), (2.0, 0.0), (3.5, 0.0), (2.0, 1.0), (3.5, 1.0), (3.5, 2.0)]
+    t_start, gains = calls[4][2], calls[4][3]
+    assert t_start == 0.4 and gains == (-0.0, -2.0)  # the window's lower end and the neighbour's gains
+    assert recs[3].info["warm_retries_failed"] == [0.0, 1.0, 2.0]

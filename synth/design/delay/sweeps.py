@@ -21,6 +21,8 @@ certificate is that of the design at ``tau_max``.  :func:`run_sweep` is the
 
 from __future__ import annotations
 
+import dataclasses
+
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -37,7 +39,7 @@ from .records import design_record
 
 __all__ = ["SweepItem", "SweepResult", "run_point", "fig3_10_items", "fig3_11_items", "fig3_11_swap_items",
            "fig3_14_items",
-           "run_items", "run_sweep", "FAMILIES", "DEFAULT_GRIDS"]
+           "run_items", "run_sweep", "warm_retries", "merge_retry", "good_point", "FAMILIES", "DEFAULT_GRIDS"]
 
 
 def initial_controller(family: str, gains=None):
@@ -82,6 +84,11 @@ class SweepItem:
         Linear step of the upward scans (None: geometric).
     gains : tuple or None
         Starting gains (default ``K = [-1, -1]`` or ``k = -1``).
+    t_min : float
+        Smallest ray parameter tried (the search halves from ``t_start`` towards it).
+    warm_from : float or None
+        ``sweep_value`` of the certified point whose design this item starts from
+        (:func:`warm_retries`); None for a first-pass item.
     """
 
     sweep: str
@@ -101,6 +108,8 @@ class SweepItem:
     grow: float = 1.5
     windows_scan: bool = False
     scan_step: float | None = None
+    t_min: float = 0.0
+    warm_from: float | None = None
 
     def __post_init__(self) -> None:
         if self.family not in FAMILIES:
@@ -125,11 +134,13 @@ def run_point(item: SweepItem) -> DesignRecord:
     plant = DelayedFeedbackPlant.scalar(item.a, item.b)
     ray = DelayRay(item.base, item.direction)
     r = max_tolerable_delay(plant, initial_controller(item.family, item.gains), ray, t_start=item.t_start,
-                            t_upper=item.t_upper, grow=item.grow, tol=item.tol,
+                            t_min=item.t_min, t_upper=item.t_upper, grow=item.grow, tol=item.tol,
                             windows_scan=item.windows_scan, scan_step=item.scan_step, method=item.method, seed=item.seed)
     info = {"role": "max-known-delay", "sweep": item.sweep, "sweep_value": item.sweep_value, "t_fail": r.t_fail,
             "abscissa_fail": r.abscissa_fail, "tol": item.tol, "method": r.method, "iterations": r.iterations,
             "seconds": r.seconds, "search_status": r.status.name, "windows": [list(w) for w in r.windows]}
+    if item.warm_from is not None:
+        info["warm_start_from"] = item.warm_from
     if r.controller is None or not np.isfinite(r.t):
         ta, ts, tc = ray.at(0.0)
         return DesignRecord(item.family, "synth", controller={"a": item.a, "b": item.b, "tau_a": ta, "tau_s": ts,
@@ -204,13 +215,77 @@ def fig3_14_items(tau_c_values, *, tau_s: float = 0.25, a: float = 2.0, b: float
             for i, tc in enumerate(tau_c_values)]
 
 
+#: Step of the upward scan of a warm retry (:func:`warm_retries`).
+RETRY_STEP = 0.01
+
+
+def good_point(record: DesignRecord) -> bool:
+    """A sweep point with a design certified stable (a warm start for its neighbours)."""
+    return bool(record.verified and record.certificate.figures.get("stable")
+                and record.values.get("tau_max") is not None)
+
+
+def warm_retries(items, records, tried: set) -> list[tuple[int, SweepItem]]:
+    """Second tries for the points without a certified design, each from its nearest certified neighbour.
+
+    For a swept parameter the stabilizing gains and the window of tolerable delays move
+    continuously (Fig. 3.14: a window near ``tau_a = tau_c + 0.09`` for ``tau_c >= 0.55``, gains near
+    ``(-6.6, -13.2)``), and a search from the default gains ``(-1, -1)`` can miss a narrow window.
+    A point ``i`` without a certified stable design is searched again from the design of the
+    nearest point ``j`` of the same sweep and family that has one (nearest in ``sweep_value``, and
+    nearer than every ``j`` already tried for ``i``: ``tried`` collects the pairs ``(i, j)``, so a
+    point retries only when a closer neighbour has become certified): its gains, ``t_start`` at the
+    lower end of its window (at most ``t_upper``), ``t_min`` four tolerances below, and an upward
+    scan in steps of :data:`RETRY_STEP` (Fig. 3.14's window at ``tau_c = 0.75`` is about 0.05 wide:
+    the first pass's steps of 0.05 can step over it).  Returns ``(i, item)``.
+    """
+    out = []
+    for i, rec in enumerate(records):
+        if good_point(rec):
+            continue
+        dist = lambda j: abs(items[j].sweep_value - items[i].sweep_value)  # noqa: E731
+        done = min((dist(j) for k, j in tried if k == i), default=np.inf)
+        near = sorted((dist(j), j) for j, r in enumerate(records)
+                      if j != i and good_point(r) and dist(j) < done and items[j].sweep == items[i].sweep
+                      and items[j].family == items[i].family)
+        if not near:
+            continue
+        j = near[0][1]
+        tried.add((i, j))
+        c = records[j].controller
+        gains = (c["k"],) if items[i].family == "static" else (c["a_c"], c["b_c"])
+        win = [w for w in records[j].info.get("windows") or [] if w[1] == records[j].values["tau_max"]]
+        t = min(float(win[0][0] if win else records[j].values["tau_max"]), items[i].t_upper)
+        step = min(items[i].scan_step or RETRY_STEP, RETRY_STEP)
+        out.append((i, dataclasses.replace(items[i], gains=tuple(float(g) for g in gains), t_start=t,
+                                           t_min=max(0.0, t - 4 * items[i].tol), scan_step=step,
+                                           warm_from=items[j].sweep_value)))
+    return out
+
+
+def merge_retry(first: DesignRecord, retry: DesignRecord) -> DesignRecord:
+    """The retry's record if it is certified stable, else ``first`` noting the failed warm start."""
+    if good_point(retry):
+        return retry
+    failed = list(first.info.get("warm_retries_failed", [])) + [retry.info.get("warm_start_from")]
+    return dataclasses.replace(first, info={**first.info, "warm_retries_failed": failed})
+
+
 def run_items(items, executor=None) -> list[DesignRecord]:
-    """``executor.map(run_point, items)`` (serial if ``executor`` is None), with one BLAS thread here."""
+    """``executor.map(run_point, items)`` (serial if ``executor`` is None), with one BLAS thread here,
+    then rounds of :func:`warm_retries` until no point gains a certified design."""
     items = list(items)
+    run = (lambda its: [run_point(it) for it in its]) if executor is None else \
+        (lambda its: list(executor.map(run_point, its)))
+    tried: set = set()
     with blas_threads(1):
-        if executor is None:
-            return [run_point(it) for it in items]
-        return list(executor.map(run_point, items))
+        records = run(items)
+        while True:
+            plan = warm_retries(items, records, tried)
+            if not plan:
+                return records
+            for (i, _), rec in zip(plan, run([it for _, it in plan])):
+                records[i] = merge_retry(records[i], rec)
 
 
 #: ``synth sweep`` grids when none is given: the swept key and its values
