@@ -148,13 +148,15 @@ def test_run_items_retries_from_ever_nearer_neighbours(monkeypatch):
     calls = []
     monkeypatch.setattr(sw, "run_point", lambda it: calls.append((it.sweep_value, it.warm_from, it.t_start,
                                                                   it.gains)) or _fake_point(it))
-    base = sw.fig3_14_items([0.0, 1.0, 2.0, 3.5])
-    items = [dataclasses.replace(base[0], warm_from=-1.0)] + base[1:]  # point 0 certifies on its own
+    base = sw.fig3_14_items([0.0, 1.0, 2.0, 3.5, 6.0])
+    # points 0 and 6 certify on their own (a warm start from themselves, for the fake)
+    items = [dataclasses.replace(base[0], warm_from=0.0)] + base[1:4] + [dataclasses.replace(base[4], warm_from=6.0)]
     recs = sw.run_items(items)
-    assert [r.values["tau_max"] for r in recs[:3]] == [0.5, 1.5, 2.5] and recs[3].values["tau_max"] is None
-    retries = [(v, w) for v, w, _, _ in calls[4:]]
-    # round 1 from 0.0; round 2 from 1.0 (nearer); round 3: 2 from -; 3.5 from 2.0; nothing nearer after that
-    assert retries == [(1.0, 0.0), (2.0, 0.0), (3.5, 0.0), (2.0, 1.0), (3.5, 1.0), (3.5, 2.0)]
-    t_start, gains = calls[4][2], calls[4][3]
+    assert [r.values["tau_max"] for r in recs] == [0.5, 1.5, 2.5, None, 6.5]
+    retries = [(v, w) for v, w, _, _ in calls[5:]]
+    # round 1: each from its nearest certified point; round 2: 2 from 1 (nearer), 3.5 has none nearer than
+    # 6 (2.5 away); round 3: 3.5 from 2 (1.5 away); then nothing nearer: farther untried points are not tried
+    assert retries == [(1.0, 0.0), (2.0, 0.0), (3.5, 6.0), (2.0, 1.0), (3.5, 2.0)]
+    t_start, gains = calls[5][2], calls[5][3]
     assert t_start == 0.4 and gains == (-0.0, -2.0)  # the window's lower end and the neighbour's gains
-    assert recs[3].info["warm_retries_failed"] == [0.0, 1.0, 2.0]
+    assert recs[3].info["warm_retries_failed"] == [6.0, 2.0]
