@@ -27,6 +27,7 @@ general path with its escalation.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -92,30 +93,87 @@ def det_terms(coef: tuple, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return R[:, 0] + z * (R[:, 1] + z * R[:, 2]), R[:, 3] + z * (R[:, 4] + z * R[:, 5])
 
 
+@lru_cache(maxsize=64)
+def _path(c1: int, c2: int) -> tuple[np.ndarray, np.ndarray]:
+    """Unit templates ``(R, I)`` of the sampled path: ``z = sigma + W R + i rho I`` runs from
+    ``sigma + W`` up to ``sigma + W + i rho``, left to ``sigma + i rho`` and down to ``sigma``
+    (``c1``, ``c2``, ``c1`` equal steps; corners and ends exact)."""
+    up, across = np.arange(c1 + 1) / c1, np.arange(c2 + 1) / c2
+    R = np.concatenate([np.ones(c1), 1.0 - across, np.zeros(c1)])
+    I = np.concatenate([up, np.ones(c2 - 1), 1.0 - up])
+    R[c1 + c2] = 0.0
+    I[c1], I[c1 + c2], I[-1] = 1.0, 1.0, 0.0
+    R.setflags(write=False)
+    I.setflags(write=False)
+    return R, I
+
+
+def _terms1(system: DelaySystem, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``det Delta(z)`` and its derivative for one delay (closed forms; may overflow to inf/nan)."""
+    tau = system.delays[0]
+    e = np.exp(z * -tau)
+    if system.n == 1:
+        m = float(system.matrices[0][0, 0])
+        me = e * m
+        return (z - float(system.A0[0, 0])) - me, (me * tau) + 1.0
+    (a0, a1), (a2, a3) = system.A0.tolist()
+    (m0, m1), (m2, m3) = system.matrices[0].tolist()
+    t0, t1 = a0 + a3, m0 + m3  # det = z^2 - t0 z + d0 + e (b - t1 z) + q e^2
+    d0, b, q = a0 * a3 - a1 * a2, a0 * m3 + a3 * m0 - a1 * m2 - a2 * m1, m0 * m3 - m1 * m2
+    p1 = z * -t1
+    p1 += b
+    qe = e * q
+    p1q = p1 + qe
+    f = z - t0
+    f *= z
+    f += d0
+    f += e * p1q
+    p1q += qe  # d/dz: 2 z - t0 + e (-t1 - tau (b - t1 z + 2 q e))
+    p1q *= -tau
+    p1q -= t1
+    p1q *= e
+    df = z * 2.0
+    df -= t0
+    df += p1q
+    return f, df
+
+
 def _count(system: DelaySystem, coef, sigma: float, sigma_hi: float, rho: float, poles: np.ndarray):
     """Zeros of ``det Delta`` in the rectangle: the first sampling of :func:`.certificate.count_zeros`
-    with ``poles`` divided out, or (unresolved there) ``count_zeros`` itself."""
+    with ``poles`` divided out, or (unresolved there) ``count_zeros`` itself.
+
+    ``coef``: :func:`det_coefficients` (None for one delay: closed forms).  The resolution rule of
+    ``count_zeros`` per segment (``|dphi| <= pi/4`` and ``|dz| max(rate) <= pi/4``) is checked in
+    the stronger form ``max |dphi| <= pi/4`` and ``h_max max(rate) <= pi/4``, ``h_max`` the longest
+    step.
+    """
     W = sigma_hi - sigma
     per = 2.0 * rho + W
     h = min(2.0 * per / 64.0, 0.5 / max(system.tau_max, 1e-12), 0.25 * (1.0 + min(W, 2.0 * rho))) / DENSE_SMALL
     c1, c2 = max(4, math.ceil(rho / h)), max(4, math.ceil(W / h))
     if 2 * c1 + c2 + 1 <= 4000:
-        knots = [0, c1, c1 + c2, 2 * c1 + c2]
-        z = np.interp(np.arange(knots[-1] + 1.0), knots,
-                      [sigma_hi, complex(sigma_hi, rho), complex(sigma, rho), sigma])
+        R, I = _path(c1, c2)
+        z = R * W
+        z += sigma
+        z = z + I * (1j * rho)
+        step = max(rho / c1, W / c2) * (1.0 + 1e-12)
         with np.errstate(all="ignore"):
-            f, df = det_terms(coef, z)
+            f, df = det_terms(coef, z) if coef is not None else _terms1(system, z)
+            ld = df / f
             if poles.size:
-                d = z[:, None] - poles
-                g, ld = f / d.prod(axis=1), df / f - (1.0 / d).sum(axis=1)
+                d = z - poles[:, None]
+                q = d[0]
+                for row in d[1:]:
+                    q = q * row
+                g = f / q
+                ld -= (1.0 / d).sum(axis=0)
             else:
-                g, ld = f, df / f
+                g = f
             u = g / np.abs(g)  # a zero, inf or NaN sample gives NaN here, and NaN fails the test below
-            rate = np.abs(ld)
-            dphi = np.angle(u[1:] * u[:-1].conj())
-            need = np.maximum(np.abs(dphi), np.abs(z[1:] - z[:-1]) * np.maximum(rate[1:], rate[:-1]))
-            # resolved: every segment within the rule (np.max propagates NaN; NaN <= x is False)
-            if need.max() <= math.pi / 4:
+            v = u[1:] * u[:-1].conj()
+            dphi = np.arctan2(v.imag, v.real)
+            # resolved: every segment within the rule (max propagates NaN; NaN <= x is False)
+            if np.abs(dphi).max() <= math.pi / 4 and np.abs(ld).max() * step <= math.pi / 4:
                 half = float(dphi.sum()) / math.pi
                 wind = round(half)
                 if abs(half - wind) <= 0.25:
@@ -215,7 +273,8 @@ def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: in
         return None
     poles = _inner_poles(good, sig, hi, height)
     if system.n <= 2:
-        count = _count(system, det_coefficients(system), sig, hi, height, poles)
+        coef = None if len(system.delays) == 1 else det_coefficients(system)
+        count = _count(system, coef, sig, hi, height, poles)
     else:
         count = count_zeros(system, sig, hi, height, poles=poles).count
     return float(best[0].real) if count is not None and count == found else None

@@ -33,10 +33,16 @@ SCALAR_MAX = 24
 
 
 def _data(system: DelaySystem, norms):
-    a = [float(x) for x in system.A0.reshape(-1)]
-    mats = [[float(x) for x in M.reshape(-1)] for M in system.matrices]
     a0, ak = norms
-    return a, mats, [float(t) for t in system.delays], float(a0), [float(x) for x in np.asarray(ak).reshape(-1)]
+    return (system.A0.reshape(-1).tolist(), [M.reshape(-1).tolist() for M in system.matrices], list(system.delays),
+            float(a0), np.asarray(ak, dtype=float).reshape(-1).tolist())
+
+
+def _one_delay(a, m) -> tuple[float, float, float, float, float]:
+    """``det Delta = z^2 - t0 z + d0 + e (b - t1 z) + q e^2`` (``n = 2``, one delay, ``e = exp(-tau z)``):
+    ``(t0, t1, d0, b, q)``."""
+    return (a[0] + a[3], m[0] + m[3], a[0] * a[3] - a[1] * a[2], a[0] * m[3] + a[3] * m[0] - a[1] * m[2] - a[2] * m[1],
+            m[0] * m[3] - m[1] * m[2])
 
 
 def _entries(lam: complex, a, mats, taus):
@@ -76,7 +82,14 @@ def _residual(lam: complex, data, n: int) -> float:
     """:func:`.newton.relative_residuals` at one point; ``inf`` on overflow."""
     a, mats, taus, a0, ak = data
     try:
-        f, _, fro = _det(lam, a, mats, taus, n)
+        if n == 2 and len(taus) == 1:  # _det without the derivative
+            m = mats[0]
+            e = cmath.exp(-lam * taus[0])
+            d00, d01, d10, d11 = lam - a[0] - e * m[0], -a[1] - e * m[1], -a[2] - e * m[2], lam - a[3] - e * m[3]
+            f = d00 * d11 - d01 * d10
+            fro = abs(d00) ** 2 + abs(d01) ** 2 + abs(d10) ** 2 + abs(d11) ** 2
+        else:
+            f, _, fro = _det(lam, a, mats, taus, n)
         if len(taus) == 1:
             scale = abs(lam) + a0 + ak[0] * math.exp(-lam.real * taus[0])
         else:
@@ -179,13 +192,20 @@ def refine_scalar(system: DelaySystem, lam0: np.ndarray, real: np.ndarray, tol: 
     n = system.n
     data = _data(system, norms)
     a, mats, taus = data[:3]
+    poly = _one_delay(a, mats[0]) if n == 2 and len(taus) == 1 else None
+    if poly is not None:
+        (t0, t1, d0, b, q), tau = poly, taus[0]
     out, res, conv = [], [], []
     caps = [maxiter] * lam0.size if cap is None else [min(maxiter, int(c)) for c in cap]
     for z0, on_axis, steps in zip(lam0.tolist(), real.tolist(), caps):
         lam, ok, prev = z0, False, math.inf
         for it in range(steps):
             try:
-                if n == 2:  # (the f and f' of _det, without ||Delta||_F)
+                if poly is not None:  # n = 2, one delay: f and f' of _one_delay
+                    e = cmath.exp(-lam * tau)
+                    w = b - t1 * lam + q * e
+                    step = -(lam * (lam - t0) + d0 + e * w) / (2.0 * lam - t0 - e * (t1 + tau * (w + q * e)))
+                elif n == 2:  # (the f and f' of _det, without ||Delta||_F)
                     (d00, d01, d10, d11), (e00, e01, e10, e11) = _entries(lam, a, mats, taus)
                     step = -(d00 * d11 - d01 * d10) / (e00 * d11 + d00 * e11 - e01 * d10 - d01 * e10)
                 else:
