@@ -32,13 +32,13 @@ from functools import lru_cache
 import numpy as np
 
 from ..systems import DelaySystem
-from .certificate import DENSE_SMALL, _inner_poles, count_zeros
-from .collocation import _boundary_row, _interp_row, _lower_block
+from .certificate import DENSE_SMALL, count_zeros
+from .collocation import _boundary_row, _lower_block
 from .degree import DEGREE_SLOPE, RootBounds
 from .eigs import SPARSE_MIN_SIZE, _dgeev
 from .newton import refine_roots_det
 from .search import START_DEGREE, START_SIZE, _offset, target_degree
-from .small import SCALAR_MAX, refine_scalar
+from .small import SCALAR_MAX, refine_lists
 
 __all__ = ["det_coefficients", "det_terms", "lean_abscissa"]
 
@@ -181,6 +181,37 @@ def _count(system: DelaySystem, coef, sigma: float, sigma_hi: float, rho: float,
     return count_zeros(system, sigma, sigma_hi, rho, poles=poles).count
 
 
+@lru_cache(maxsize=64)
+def _lower_only(N: int, n: int) -> np.ndarray:
+    """:func:`.collocation._lower_block` with block row 0 zeroed (read-only)."""
+    M = np.array(_lower_block(N, n))
+    M[:n] = 0.0
+    M.setflags(write=False)
+    return M
+
+
+def _matrix(system: DelaySystem, N: int) -> np.ndarray:
+    """:func:`.collocation.generator_matrix` (a fresh array): for one delay ``u(-tau)`` is the last node
+    ``u_N`` (``theta_N = -tau`` exactly), so block row 0 is ``[A0, 0, ..., 0, A1]``.
+
+    Examples
+    --------
+    >>> from synth.spectrum.collocation import generator_matrix
+    >>> s = DelaySystem([[0.0, 1.0], [-2.0, -1.0]], [([[0.0, 0.0], [0.5, 0.3]], 0.7)])
+    >>> bool(np.array_equal(_matrix(s, 6), generator_matrix(s, 6)))
+    True
+    """
+    n = system.n
+    if len(system.delays) != 1:
+        M = _lower_block(N, n) * (1.0 / system.tau_max)
+        M[:n, :] = _boundary_row(system, N)
+        return M
+    M = _lower_only(N, n) * (1.0 / system.tau_max)
+    M[:n, :n] = system.A0
+    M[:n, N * n:] = system.matrices[0]
+    return M
+
+
 def _eigen(system: DelaySystem, bounds: RootBounds, max_degree: int):
     """:func:`.search._eigen_stage` for ``count = 1``, lean, default region: ``(wr, wi, sig, rho)`` or None."""
     n, T = system.n, system.tau_max
@@ -191,13 +222,8 @@ def _eigen(system: DelaySystem, bounds: RootBounds, max_degree: int):
     for _ in range(12):
         if n * (N + 1) >= SPARSE_MIN_SIZE:
             return None  # Arnoldi: the general path
-        M = _lower_block(N, n) * (1.0 / T)  # generator_matrix(system, N), a fresh array
-        if len(system.delays) == 1:  # its boundary row: u'(0) = A0 u(0) + A1 u(-tau)
-            M[:n, :].reshape(n, N + 1, n)[...] = _interp_row(N, 1.0)[None, :, None] * system.matrices[0][:, None, :]
-            M[:n, :n] += system.A0
-        else:
-            M[:n, :] = _boundary_row(system, N)
-        if not np.isfinite(M).all():
+        M = _matrix(system, N)
+        if T < 1e-250 and not np.isfinite(M).all():  # (|D| <= 4 N^2 and |A_k| <= 1e100: finite otherwise)
             return None
         wr, wi, _, _, info = _dgeev(M, compute_vl=0, compute_vr=0, overwrite_a=1)
         if info != 0:
@@ -241,16 +267,17 @@ def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: in
     # estimates are always refined there) are left out: a root they would add to the region is then
     # missing from `found`, the count disagrees, and the general path refines them
     lo, r2 = sig - 0.05 * (1.0 + abs(sig)), (1.1 * rho + 1.0) ** 2
-    cand = np.array([complex(x, y) for x, y in zip(wr, wi) if y >= 0 and x >= lo and x * x + y * y <= r2])
+    cand = [complex(x, y) for x, y in zip(wr, wi) if y >= 0 and x >= lo and x * x + y * y <= r2]
     if system.n <= 2:
-        lam, res, ok = refine_scalar(system, cand, cand.imag == 0, 1e-13, 30, norms)
-    elif cand.size <= SCALAR_MAX:
-        lam, res, ok = refine_roots_det(system, cand, real_mask=cand.imag == 0, norms=norms)
+        lam, res, ok = refine_lists(system, cand, [z.imag == 0 for z in cand], 1e-13, 30, norms)
+    elif len(cand) <= SCALAR_MAX:
+        c = np.array(cand, dtype=complex)
+        lam, res, ok = (x.tolist() for x in refine_roots_det(system, c, real_mask=c.imag == 0, norms=norms))
     else:
         return None
     good = []  # folded onto Im >= 0 as distinct_roots folds them; de-duplicated at 1e-8
     best = None
-    for z, r, g in zip(lam.tolist(), res.tolist(), ok.tolist()):
+    for z, r, g in zip(lam, res, ok):
         if z.imag < 0:
             z = z.conjugate()
         scale = max(1.0, abs(z))
@@ -271,7 +298,10 @@ def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: in
     height = pad(min(bounds.imag_max(sig), rho))  # rho = bounds.modulus(sig)
     if not (math.isfinite(hi) and math.isfinite(height)):
         return None
-    poles = _inner_poles(good, sig, hi, height)
+    # the poles of .certificate._inner_poles: found roots well inside the rectangle, with their conjugates
+    inner = [p for p in good if sig + 1e-6 * (1.0 + abs(p)) < p.real < hi - 1e-6 * (1.0 + abs(p))
+             and p.imag < height - 1e-6 * (1.0 + abs(p))]
+    poles = np.array(inner + [p.conjugate() for p in inner if p.imag > 0], dtype=complex)
     if system.n <= 2:
         coef = None if len(system.delays) == 1 else det_coefficients(system)
         count = _count(system, coef, sig, hi, height, poles)

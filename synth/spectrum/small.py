@@ -26,7 +26,7 @@ import numpy as np
 
 from ..systems import DelaySystem
 
-__all__ = ["SCALAR_MAX", "refine_scalar"]
+__all__ = ["SCALAR_MAX", "refine_lists", "refine_scalar"]
 
 #: Most starts refined by the scalar loop of :func:`.newton.refine_roots_small`.
 SCALAR_MAX = 24
@@ -189,6 +189,12 @@ def refine_scalar(system: DelaySystem, lam0: np.ndarray, real: np.ndarray, tol: 
     >>> np.round(lam, 6), bool(ok[0]), bool(res[0] < 1e-14)
     (array([-0.318132+1.337236j]), True, True)
     """
+    out, res, conv = refine_lists(system, lam0.tolist(), real.tolist(), tol, maxiter, norms, cap)
+    return np.array(out, dtype=complex), np.array(res, dtype=float), np.array(conv, dtype=bool)
+
+
+def refine_lists(system: DelaySystem, lam0: list, real: list, tol: float, maxiter: int, norms, cap=None):
+    """:func:`refine_scalar` on Python lists (starts, on-axis flags): three lists ``(lam, residual, converged)``."""
     n = system.n
     data = _data(system, norms)
     a, mats, taus = data[:3]
@@ -196,8 +202,8 @@ def refine_scalar(system: DelaySystem, lam0: np.ndarray, real: np.ndarray, tol: 
     if poly is not None:
         (t0, t1, d0, b, q), tau = poly, taus[0]
     out, res, conv = [], [], []
-    caps = [maxiter] * lam0.size if cap is None else [min(maxiter, int(c)) for c in cap]
-    for z0, on_axis, steps in zip(lam0.tolist(), real.tolist(), caps):
+    caps = [maxiter] * len(lam0) if cap is None else [min(maxiter, int(c)) for c in cap]
+    for z0, on_axis, steps in zip(lam0, real, caps):
         lam, ok, prev = z0, False, math.inf
         for it in range(steps):
             try:
@@ -235,4 +241,4 @@ def refine_scalar(system: DelaySystem, lam0: np.ndarray, real: np.ndarray, tol: 
         out.append(lam)
         res.append(r)
         conv.append(ok)
-    return np.array(out, dtype=complex), np.array(res, dtype=float), np.array(conv, dtype=bool)
+    return out, res, conv
