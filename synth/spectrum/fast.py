@@ -95,7 +95,7 @@ def det_terms(coef: tuple, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 @lru_cache(maxsize=64)
 def _path(c1: int, c2: int) -> tuple[np.ndarray, np.ndarray]:
-    """Unit templates ``(R, I)`` of the sampled path: ``z = sigma + W R + i rho I`` runs from
+    """Unit templates ``(R, i I)`` of the sampled path: ``z = sigma + W R + i rho I`` runs from
     ``sigma + W`` up to ``sigma + W + i rho``, left to ``sigma + i rho`` and down to ``sigma``
     (``c1``, ``c2``, ``c1`` equal steps; corners and ends exact)."""
     up, across = np.arange(c1 + 1) / c1, np.arange(c2 + 1) / c2
@@ -103,82 +103,126 @@ def _path(c1: int, c2: int) -> tuple[np.ndarray, np.ndarray]:
     I = np.concatenate([up, np.ones(c2 - 1), 1.0 - up])
     R[c1 + c2] = 0.0
     I[c1], I[c1 + c2], I[-1] = 1.0, 1.0, 0.0
+    R, J = R.astype(complex), 1j * I  # complex: no casts in the products
     R.setflags(write=False)
-    I.setflags(write=False)
-    return R, I
+    J.setflags(write=False)
+    return R, J
 
 
 def _terms1(system: DelaySystem, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``det Delta(z)`` and its derivative for one delay (closed forms; may overflow to inf/nan)."""
+    """``det Delta(z)`` and its derivative for one delay (closed forms; may overflow to inf/nan).
+
+    Examples
+    --------
+    >>> s = DelaySystem([[0.0, 1.0], [-2.0, -1.0]], [([[0.0, 0.0], [0.5, 0.3]], 1.0)])
+    >>> z = np.array([0.3 + 2.0j, -1.0 + 0.5j])
+    >>> f, df = _terms1(s, z)
+    >>> bool(np.allclose(f, [np.linalg.det(s.char_matrix(x)) for x in z]))
+    True
+    """
     tau = system.delays[0]
-    e = np.exp(z * -tau)
-    if system.n == 1:
-        m = float(system.matrices[0][0, 0])
-        me = e * m
-        return (z - float(system.A0[0, 0])) - me, (me * tau) + 1.0
+    if system.n == 1:  # z - a - m e, 1 + tau m e
+        c = np.array([-tau, float(system.matrices[0][0, 0]), float(system.A0[0, 0]), 1.0], dtype=complex)
+        me = np.exp(z * c[0, ...])
+        me *= c[1, ...]
+        f = z - c[2, ...]
+        f -= me
+        me *= -c[0, ...]
+        me += c[3, ...]
+        return f, me
     (a0, a1), (a2, a3) = system.A0.tolist()
     (m0, m1), (m2, m3) = system.matrices[0].tolist()
-    t0, t1 = a0 + a3, m0 + m3  # det = z^2 - t0 z + d0 + e (b - t1 z) + q e^2
-    d0, b, q = a0 * a3 - a1 * a2, a0 * m3 + a3 * m0 - a1 * m2 - a2 * m1, m0 * m3 - m1 * m2
-    p1 = z * -t1
-    p1 += b
+    # det = z (z - t0) + d0 + e w, w = b - t1 z + q e; d/dz = 2 z - t0 - e (t1 + tau (w + q e)); the
+    # constants as complex 0-d arrays (an operation with a Python scalar costs about twice as much)
+    c = np.array([-tau, a0 + a3, m0 + m3, a0 * a3 - a1 * a2, a0 * m3 + a3 * m0 - a1 * m2 - a2 * m1,
+                  m0 * m3 - m1 * m2, tau], dtype=complex)
+    mtau, t0, t1, d0, b, q, tau_ = c[0, ...], c[1, ...], c[2, ...], c[3, ...], c[4, ...], c[5, ...], c[6, ...]
+    e = np.exp(z * mtau)
+    w = z * t1
+    np.subtract(b, w, out=w)
     qe = e * q
-    p1q = p1 + qe
-    f = z - t0
-    f *= z
+    w += qe
+    zt = z - t0
+    f = zt * z
     f += d0
-    f += e * p1q
-    p1q += qe  # d/dz: 2 z - t0 + e (-t1 - tau (b - t1 z + 2 q e))
-    p1q *= -tau
-    p1q -= t1
-    p1q *= e
-    df = z * 2.0
-    df -= t0
-    df += p1q
+    df = e * w  # (e w, then the derivative's bracket in place)
+    f += df
+    np.add(w, qe, out=df)
+    df *= tau_
+    df += t1
+    df *= e
+    np.subtract(zt, df, out=df)
+    df += z
     return f, df
 
 
-def _count(system: DelaySystem, coef, sigma: float, sigma_hi: float, rho: float, poles: np.ndarray):
-    """Zeros of ``det Delta`` in the rectangle: the first sampling of :func:`.certificate.count_zeros`
-    with ``poles`` divided out, or (unresolved there) ``count_zeros`` itself.
+#: Sampling passes of :func:`_count`, as divisors of the base step of :func:`.certificate.count_zeros`:
+#: the base step first (a few dozen samples: each numpy call is cheaper on short arrays), then its
+#: ``DENSE_SMALL`` refinement (the first sampling of ``count_zeros`` for ``n <= 2``).
+PASSES = (1.0, DENSE_SMALL)
+#: Largest step of the first pass, relative to the gap of :func:`_count`.
+COARSE_GAP = 0.5
 
-    ``coef``: :func:`det_coefficients` (None for one delay: closed forms).  The resolution rule of
-    ``count_zeros`` per segment (``|dphi| <= pi/4`` and ``|dz| max(rate) <= pi/4``) is checked in
-    the stronger form ``max |dphi| <= pi/4`` and ``h_max max(rate) <= pi/4``, ``h_max`` the longest
-    step.
+
+def _count(system: DelaySystem, coef, sigma: float, sigma_hi: float, rho: float, poles: np.ndarray,
+           gap: float = math.inf):
+    """Zeros of ``det Delta`` in the rectangle: the samplings of :data:`PASSES` with ``poles`` divided
+    out (:func:`_sampled`), or (unresolved there) :func:`.certificate.count_zeros` itself.
+
+    ``gap``: distance from the left edge to the nearest root estimate left of it; the first pass is
+    skipped when its step exceeds ``COARSE_GAP * gap`` (that root alone would make the rate
+    ``|g'/g| ~ 1 / gap`` fail the rule there).
     """
     W = sigma_hi - sigma
-    per = 2.0 * rho + W
-    h = min(2.0 * per / 64.0, 0.5 / max(system.tau_max, 1e-12), 0.25 * (1.0 + min(W, 2.0 * rho))) / DENSE_SMALL
-    c1, c2 = max(4, math.ceil(rho / h)), max(4, math.ceil(W / h))
-    if 2 * c1 + c2 + 1 <= 4000:
-        R, I = _path(c1, c2)
-        z = R * W
-        z += sigma
-        z = z + I * (1j * rho)
-        step = max(rho / c1, W / c2) * (1.0 + 1e-12)
-        with np.errstate(all="ignore"):
-            f, df = det_terms(coef, z) if coef is not None else _terms1(system, z)
-            ld = df / f
-            if poles.size:
-                d = z - poles[:, None]
-                q = d[0]
-                for row in d[1:]:
-                    q = q * row
-                g = f / q
-                ld -= (1.0 / d).sum(axis=0)
-            else:
-                g = f
-            u = g / np.abs(g)  # a zero, inf or NaN sample gives NaN here, and NaN fails the test below
-            v = u[1:] * u[:-1].conj()
-            dphi = np.arctan2(v.imag, v.real)
-            # resolved: every segment within the rule (max propagates NaN; NaN <= x is False)
-            if np.abs(dphi).max() <= math.pi / 4 and np.abs(ld).max() * step <= math.pi / 4:
-                half = float(dphi.sum()) / math.pi
-                wind = round(half)
-                if abs(half - wind) <= 0.25:
-                    return int(wind) + int(poles.size)
+    h0 = min(2.0 * (2.0 * rho + W) / 64.0, 0.5 / max(system.tau_max, 1e-12), 0.25 * (1.0 + min(W, 2.0 * rho)))
+    for dense in PASSES if h0 <= COARSE_GAP * gap else PASSES[1:]:
+        h = h0 / dense
+        c1, c2 = max(4, math.ceil(rho / h)), max(4, math.ceil(W / h))
+        if 2 * c1 + c2 + 1 > 4000:
+            break
+        count = _sampled(system, coef, sigma, W, rho, poles, c1, c2)
+        if count is not None:
+            return count
     return count_zeros(system, sigma, sigma_hi, rho, poles=poles).count
+
+
+def _sampled(system: DelaySystem, coef, sigma: float, W: float, rho: float, poles: np.ndarray, c1: int, c2: int):
+    """The winding count on the path of :func:`_path` (``c1``, ``c2`` steps), or None if unresolved.
+
+    ``coef``: :func:`det_coefficients` (None for one delay: closed forms).  The resolution rule of
+    :func:`.certificate.count_zeros` per segment (``|dphi| <= pi/4`` and ``|dz| max(rate) <= pi/4``,
+    ``rate = |g'/g|``, ``g = det Delta / prod (z - poles)``) is checked in the stronger form
+    ``max |dphi| <= pi/4`` and ``h_max max(rate) <= pi/4``, ``h_max`` the longest step.
+    """
+    R, J = _path(c1, c2)
+    k = np.array([W, sigma, rho], dtype=complex)
+    z = R * k[0, ...]
+    z += k[1, ...]
+    z += J * k[2, ...]
+    step = max(rho / c1, W / c2) * (1.0 + 1e-12)
+    with np.errstate(all="ignore"):
+        f, df = det_terms(coef, z) if coef is not None else _terms1(system, z)
+        ld = df / f
+        if poles.size:
+            d = np.subtract(z, poles[:, None])
+            q = d[0]
+            for row in d[1:]:
+                q = q * row
+            g = f / q
+            np.divide(1.0, d, out=d)
+            ld -= d.sum(axis=0)
+        else:
+            g = f
+        u = g / np.abs(g)  # a zero, inf or NaN sample gives NaN here, and NaN fails the test below
+        v = u[1:] / u[:-1]
+        dphi = np.arctan2(v.imag, v.real)
+        # resolved: every segment within the rule (max propagates NaN; NaN <= x is False)
+        if np.abs(dphi).max() <= math.pi / 4 and np.abs(ld).max() * step <= math.pi / 4:
+            half = float(dphi.sum()) / math.pi
+            wind = round(half)
+            if abs(half - wind) <= 0.25:
+                return int(wind) + int(poles.size)
+    return None
 
 
 @lru_cache(maxsize=64)
@@ -304,7 +348,8 @@ def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: in
     poles = np.array(inner + [p.conjugate() for p in inner if p.imag > 0], dtype=complex)
     if system.n <= 2:
         coef = None if len(system.delays) == 1 else det_coefficients(system)
-        count = _count(system, coef, sig, hi, height, poles)
+        gap = min([sig - x for x, y in zip(wr, wi) if x < sig and abs(y) <= height], default=math.inf)
+        count = _count(system, coef, sig, hi, height, poles, gap)
     else:
         count = count_zeros(system, sig, hi, height, poles=poles).count
     return float(best[0].real) if count is not None and count == found else None
