@@ -37,7 +37,7 @@ from .collocation import _boundary_row, _lower_block
 from .degree import DEGREE_SLOPE, RootBounds
 from .eigs import SPARSE_MIN_SIZE, _dgeev
 from .newton import refine_roots_det
-from .search import START_DEGREE, START_SIZE, _offset, target_degree
+from .search import LEAN_FRACTION, LEAN_MIN, LEAN_OFFSET, START_DEGREE, START_SIZE
 from .small import SCALAR_MAX, refine_lists
 
 __all__ = ["det_coefficients", "det_terms", "lean_abscissa"]
@@ -256,11 +256,25 @@ def _matrix(system: DelaySystem, N: int) -> np.ndarray:
     return M
 
 
+#: Degree of this pass: ``max(FAST_MIN, ceil(DEGREE_SLOPE * LEAN_FRACTION * rho * tau_max + FAST_OFFSET))``,
+#: one step below :func:`.search.target_degree` for one root (``LEAN_OFFSET = 3``, ``LEAN_MIN = 5``): the
+#: count is the safety net, and a pass it does not certify is redone by the general path at that
+#: degree.  On the 1000 systems of :mod:`synth.bench.spectrum_battery` (seeds 0..999) this pass
+#: certified 999 (1000 with ``LEAN_OFFSET``, ``LEAN_MIN``); at ``n = 2`` with one delay ``N = 4``
+#: instead of 5 is a ``10 x 10`` instead of a ``12 x 12`` ``dgeev`` (about 6 us less).
+FAST_OFFSET, FAST_MIN = LEAN_OFFSET - 1.0, LEAN_MIN - 1
+
+
+def _degree(rho: float, T: float) -> int:
+    x = DEGREE_SLOPE * LEAN_FRACTION * rho * T + FAST_OFFSET
+    return 10**9 if not math.isfinite(x) or x > 1e9 else max(FAST_MIN, math.ceil(x))
+
+
 def _eigen(system: DelaySystem, bounds: RootBounds, max_degree: int):
     """:func:`.search._eigen_stage` for ``count = 1``, lean, default region: ``(wr, wi, sig, rho)`` or None."""
     n, T = system.n, system.tau_max
-    off = _offset(1, True)[0]
-    N = min(max_degree, target_degree(bounds.modulus(-0.1), T, True, 1))
+    off = FAST_OFFSET
+    N = min(max_degree, _degree(bounds.modulus(-0.1), T))
     if n * (START_DEGREE + 1) < START_SIZE:
         N = min(N, max(START_DEGREE, START_SIZE // n - 1))
     for _ in range(12):
@@ -278,7 +292,7 @@ def _eigen(system: DelaySystem, bounds: RootBounds, max_degree: int):
         ref = max(pool or wr)
         sig = ref - 0.1 * (1.0 + abs(ref))
         rho = bounds.modulus(sig)
-        n_req = target_degree(rho, T, True, 1)
+        n_req = _degree(rho, T)
         if n_req > N:
             if N >= max_degree:
                 return None  # capped: the general path says so
