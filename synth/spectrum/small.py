@@ -196,6 +196,8 @@ def refine_scalar(system: DelaySystem, lam0: np.ndarray, real: np.ndarray, tol: 
 def refine_lists(system: DelaySystem, lam0: list, real: list, tol: float, maxiter: int, norms, cap=None):
     """:func:`refine_scalar` on Python lists (starts, on-axis flags): three lists ``(lam, residual, converged)``."""
     n = system.n
+    if n == 2 and len(system.delays) == 1 and cap is None:
+        return _refine_one_delay(system, lam0, real, tol, maxiter, norms)
     data = _data(system, norms)
     a, mats, taus = data[:3]
     poly = _one_delay(a, mats[0]) if n == 2 and len(taus) == 1 else None
@@ -237,6 +239,58 @@ def refine_lists(system: DelaySystem, lam0: list, real: list, tol: float, maxite
         if not ok:  # report the better of the start and the last iterate (a capped start: the start)
             r0 = _residual(z0, data, n)
             if not r < r0 or steps < maxiter:
+                lam, r = z0, r0
+        out.append(lam)
+        res.append(r)
+        conv.append(ok)
+    return out, res, conv
+
+
+def _refine_one_delay(system: DelaySystem, lam0: list, real: list, tol: float, maxiter: int, norms):
+    """:func:`refine_lists` for ``n = 2``, one delay and no caps: the same steps, stops and residual
+    (Newton on the closed form of :func:`_one_delay`, :func:`_bordered` where it stalls) in one tight loop."""
+    a, mats, taus, a0, ak = data = _data(system, norms)
+    t0, t1, d0, b, q = _one_delay(a, mats[0])
+    m, tau, ak0 = mats[0], taus[0], ak[0]
+    m0, m1, m2, m3 = m
+    out, res, conv = [], [], []
+    for z0, on_axis in zip(lam0, real):
+        lam, ok, prev = z0, False, math.inf
+        for it in range(maxiter):
+            try:
+                e = cmath.exp(-lam * tau)
+                w = b - t1 * lam + q * e
+                step = -(lam * (lam - t0) + d0 + e * w) / (2.0 * lam - t0 - e * (t1 + tau * (w + q * e)))
+            except (OverflowError, ZeroDivisionError):
+                break
+            new = lam + step
+            if on_axis:
+                new = complex(new.real, 0.0)
+            if not (cmath.isfinite(new) and cmath.isfinite(step)):
+                break
+            lam = new
+            size = abs(step)
+            if size <= tol * max(1.0, abs(new)):
+                ok = True
+                break
+            if it >= 3 and size > 0.5 * prev:  # not quadratic: roundoff near a double root
+                break
+            prev = size
+        if not ok and maxiter > 0:
+            lam, ok = _bordered(lam, on_axis, a, mats, taus, tol, maxiter)
+        try:  # _residual
+            e = cmath.exp(-lam * tau)
+            d00, d01, d10, d11 = lam - a[0] - e * m0, -a[1] - e * m1, -a[2] - e * m2, lam - a[3] - e * m3
+            af = abs(d00 * d11 - d01 * d10)
+            fro = abs(d00) ** 2 + abs(d01) ** 2 + abs(d10) ** 2 + abs(d11) ** 2
+            smax = math.sqrt(0.5 * (fro + math.sqrt(max(fro * fro - 4.0 * af * af, 0.0))))
+            r = (af / smax if smax > 0 else 0.0) / max(abs(lam) + a0 + ak0 * math.exp(-lam.real * tau), 1e-300)
+            r = r if math.isfinite(r) else math.inf
+        except OverflowError:
+            r = math.inf
+        if not ok:  # report the better of the start and the last iterate
+            r0 = _residual(z0, data, 2)
+            if not r < r0:
                 lam, r = z0, r0
         out.append(lam)
         res.append(r)
