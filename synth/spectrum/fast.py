@@ -160,6 +160,7 @@ def _terms1(system: DelaySystem, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 #: the base step first (a few dozen samples: each numpy call is cheaper on short arrays), then its
 #: ``DENSE_SMALL`` refinement (the first sampling of ``count_zeros`` for ``n <= 2``).
 PASSES = (1.0, DENSE_SMALL)
+_COS_STEP = math.cos(math.pi / 4) * (1.0 + 1e-12)
 #: Largest step of the first pass, relative to the gap of :func:`_count`.
 COARSE_GAP = 0.5
 
@@ -216,8 +217,9 @@ def _sampled(system: DelaySystem, coef, sigma: float, W: float, rho: float, pole
         u = g / np.abs(g)  # a zero, inf or NaN sample gives NaN here, and NaN fails the test below
         v = u[1:] / u[:-1]
         dphi = np.arctan2(v.imag, v.real)
-        # resolved: every segment within the rule (max propagates NaN; NaN <= x is False)
-        if np.abs(dphi).max() <= math.pi / 4 and np.abs(ld).max() * step <= math.pi / 4:
+        # resolved: every segment within the rule (min/max propagate NaN; NaN <= x is False).  |dphi| <= pi/4
+        # as Re v >= cos(pi/4) (1 + 1e-12): |v| <= 1 + 1e-15 (u is normalized), so the test is not weaker
+        if v.real.min() >= _COS_STEP and np.abs(ld).max() * step <= math.pi / 4:
             half = float(dphi.sum()) / math.pi
             wind = round(half)
             if abs(half - wind) <= 0.25:
@@ -346,20 +348,30 @@ def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: in
             return None  # a pair the general path merges into one real root (and reports)
         if best is None or z.real > best[0].real or (z.real == best[0].real and z.imag > best[0].imag):
             best = (z, g)
-        if g and all(abs(z - k) > 1e-8 * scale for k in good):
-            good.append(z)
+        if g:
+            for k in good:
+                if abs(z - k) <= 1e-8 * scale:
+                    break
+            else:
+                good.append(z)
     if best is None or not best[1] or not best[0].real > sig + 1e-3 * (1.0 + abs(sig)):
         return None
-    found = sum(2 if z.imag > 0 else 1 for z in good if z.real > sig)
-    pad = lambda x: x + 0.02 * abs(x) + 0.1  # as search._count
-    hi = max(pad(bounds.real_max(sig)), sig + 0.1 * (1.0 + abs(sig)))
-    height = pad(min(bounds.imag_max(sig), rho))  # rho = bounds.modulus(sig)
+    x = bounds.real_max(sig)  # the rectangle of search._count
+    hi = max(x + 0.02 * abs(x) + 0.1, sig + 0.1 * (1.0 + abs(sig)))
+    x = min(bounds.imag_max(sig), rho)  # rho = bounds.modulus(sig)
+    height = x + 0.02 * abs(x) + 0.1
     if not (math.isfinite(hi) and math.isfinite(height)):
         return None
-    # the poles of .certificate._inner_poles: found roots well inside the rectangle, with their conjugates
-    inner = [p for p in good if sig + 1e-6 * (1.0 + abs(p)) < p.real < hi - 1e-6 * (1.0 + abs(p))
-             and p.imag < height - 1e-6 * (1.0 + abs(p))]
-    poles = np.array(inner + [p.conjugate() for p in inner if p.imag > 0], dtype=complex)
+    # found: the distinct good roots right of sig (conjugates counted); the poles of
+    # .certificate._inner_poles: those well inside the rectangle, with their conjugates
+    found, poles = 0, []
+    for p in good:
+        if p.real > sig:
+            found += 2 if p.imag > 0 else 1
+            gap = 1e-6 * (1.0 + abs(p))
+            if sig + gap < p.real < hi - gap and p.imag < height - gap:
+                poles += [p, p.conjugate()] if p.imag > 0 else [p]
+    poles = np.array(poles, dtype=complex)
     if system.n <= 2:
         coef = None if len(system.delays) == 1 else det_coefficients(system)
         gap = min([sig - x for x, y in zip(wr, wi) if x < sig and abs(y) <= height], default=math.inf)

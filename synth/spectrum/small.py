@@ -249,9 +249,11 @@ def refine_lists(system: DelaySystem, lam0: list, real: list, tol: float, maxite
 def _refine_one_delay(system: DelaySystem, lam0: list, real: list, tol: float, maxiter: int, norms):
     """:func:`refine_lists` for ``n = 2``, one delay and no caps: the same steps, stops and residual
     (Newton on the closed form of :func:`_one_delay`, :func:`_bordered` where it stalls) in one tight loop."""
-    a, mats, taus, a0, ak = data = _data(system, norms)
-    t0, t1, d0, b, q = _one_delay(a, mats[0])
-    m, tau, ak0 = mats[0], taus[0], ak[0]
+    a, m = system.A0.ravel().tolist(), system.matrices[0].ravel().tolist()
+    mats, taus = [m], list(system.delays)
+    t0, t1, d0, b, q = _one_delay(a, m)
+    tau, a0, ak0 = taus[0], float(norms[0]), float(np.asarray(norms[1], dtype=float).reshape(-1)[0])
+    data = a, mats, taus, a0, [ak0]
     m0, m1, m2, m3 = m
     out, res, conv = [], [], []
     for z0, on_axis in zip(lam0, real):
