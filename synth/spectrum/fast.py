@@ -229,8 +229,9 @@ def _sampled(system: DelaySystem, coef, sigma: float, W: float, rho: float, pole
 
 @lru_cache(maxsize=64)
 def _lower_only(N: int, n: int) -> np.ndarray:
-    """:func:`.collocation._lower_block` with block row 0 zeroed (read-only)."""
-    M = np.array(_lower_block(N, n))
+    """:func:`.collocation._lower_block` with block row 0 zeroed (read-only, Fortran order: ``dgeev`` takes
+    the products of it without a copy)."""
+    M = np.array(_lower_block(N, n), order="F")
     M[:n] = 0.0
     M.setflags(write=False)
     return M
