@@ -138,3 +138,84 @@ def test_real_part_bound_holds_and_is_tight():
     for s in _loops():  # every root right of sigma lies left of the bound
         r = rightmost_roots(s, count=8, sigma=-3.0)
         assert r.certified and np.all(r.roots.real <= root_bounds(s).real_max(-3.0))
+
+
+def _battery_like(n: int, k: int, seed: int) -> DelaySystem:
+    rng = np.random.default_rng(500 + seed)
+    A0 = rng.uniform(-3, 3, (n, n))
+    return DelaySystem(A0, [(rng.uniform(-3, 3, (n, n)), float(rng.uniform(0.05, 2.0))) for _ in range(k)])
+
+
+def test_lean_collocation_matrix_is_the_generator():
+    # the one-delay template ([A0, 0, .., 0, A1] boundary row) and the general boundary row
+    from synth.spectrum.collocation import generator_matrix
+    from synth.spectrum.fast import _matrix
+
+    for n, k in ((1, 1), (2, 1), (3, 1), (2, 2), (4, 3)):
+        s = _battery_like(n, k, 10 * n + k)
+        for N in (4, 7):
+            M = _matrix(s, N)
+            assert M.shape == (n * (N + 1),) * 2 and np.array_equal(M, generator_matrix(s, N))
+
+
+def test_lean_closed_form_det_matches_numpy_det():
+    from synth.spectrum.fast import _terms1
+
+    z = np.array([0.3 + 2.0j, -1.0 + 7.5j, 2.0 + 0.1j, -0.4 + 0.0j])
+    h = 1e-6
+    for s in [_loops()[0], _random(1, 1, 3), _random(2, 1, 4), _battery_like(2, 1, 5)]:
+        f, df = _terms1(s, z)
+        det = lambda w: np.array([np.linalg.det(s.char_matrix(x)) for x in w])
+        assert np.allclose(f, det(z), rtol=1e-12, atol=0)
+        assert np.allclose(df, (det(z + h) - det(z - h)) / (2 * h), rtol=1e-6, atol=0)
+
+
+def test_lean_sampling_obeys_the_resolution_rule_and_counts_right():
+    # _sampled may answer only if the rule of count_zeros holds on its samples (here re-evaluated with
+    # numpy's det and per-segment steps); its count is then the independent winding, and count_zeros'
+    from synth.spectrum.fast import _path, _sampled, _terms1
+
+    answered = declined = 0
+    for seed in range(12):
+        s = _battery_like(2, 1, seed) if seed % 2 else _random(2, 1, seed)
+        roots = rightmost_roots(s, count=6).roots
+        for sigma, W, rho, c in ((roots[0].real - 0.3, 4.0, 6.0, 4), (roots[0].real - 0.3, 4.0, 6.0, 12),
+                                 (roots[-1].real - 0.05, 3.0, 9.0, 8), (roots[-1].real - 0.05, 3.0, 9.0, 30)):
+            up = [p for p in roots if sigma + 1e-3 < p.real < sigma + W - 1e-3 and 0 <= p.imag < rho - 1e-3]
+            poles = np.array(up + [p.conjugate() for p in up if p.imag > 0], dtype=complex)  # conjugate-closed
+            got = _sampled(s, None, sigma, W, rho, poles, c, c)
+            R, J = _path(c, c)
+            z = sigma + W * R + rho * J
+            assert z[0] == sigma + W and z[-1] == sigma and z[c] == complex(sigma + W, rho)
+            f = np.array([np.linalg.det(s.char_matrix(x)) for x in z])
+            g = f / np.prod(z[:, None] - poles, axis=1)
+            _, df = _terms1(s, z)
+            rate = np.abs(df / f - np.sum(1.0 / (z[:, None] - poles), axis=1))
+            dphi = np.angle(g[1:] / g[:-1])
+            need = np.maximum(np.abs(dphi), np.abs(np.diff(z)) * np.maximum(rate[1:], rate[:-1]))
+            if got is None:
+                declined += 1
+                continue
+            answered += 1
+            assert need.max() <= np.pi / 4
+            assert got == round(dphi.sum() / np.pi) + poles.size == count_zeros(s, sigma, sigma + W, rho).count
+    assert answered >= 10 and declined >= 5, (answered, declined)
+
+
+def test_lean_tight_newton_is_the_general_loop():
+    # n = 2, one delay: the tight loop of small.py against its general loop (forced by a cap equal to maxiter)
+    from synth.spectrum.newton import spectral_norm_bounds
+    from synth.spectrum.small import refine_lists
+
+    rng = np.random.default_rng(7)
+    stalled = 0
+    for seed in range(10):
+        s = _battery_like(2, 1, seed)
+        starts = list(rng.standard_normal(6) * 3 + 1j * np.abs(rng.standard_normal(6)) * 5) + [0.3 + 0j]
+        real = [z.imag == 0 for z in starts]
+        nb = spectral_norm_bounds(s)
+        tight = refine_lists(s, starts, real, 1e-13, 30, nb)
+        general = refine_lists(s, starts, real, 1e-13, 30, nb, cap=[30] * len(starts))
+        assert tight == general
+        stalled += len(starts) - sum(tight[2])
+    assert stalled >= 1  # the bordered and report-the-start branches are exercised
