@@ -165,7 +165,9 @@ def test_lean_closed_form_det_matches_numpy_det():
     h = 1e-6
     for s in [_loops()[0], _random(1, 1, 3), _random(2, 1, 4), _battery_like(2, 1, 5)]:
         f, df = _terms1(s, z)
-        det = lambda w: np.array([np.linalg.det(s.char_matrix(x)) for x in w])
+        def det(w, s=s):
+            return np.array([np.linalg.det(s.char_matrix(x)) for x in w])
+
         assert np.allclose(f, det(z), rtol=1e-12, atol=0)
         assert np.allclose(df, (det(z + h) - det(z - h)) / (2 * h), rtol=1e-6, atol=0)
 
@@ -219,3 +221,30 @@ def test_lean_tight_newton_is_the_general_loop():
         assert tight == general
         stalled += len(starts) - sum(tight[2])
     assert stalled >= 1  # the bordered and report-the-start branches are exercised
+
+
+def test_lean_resolution_rule_boundaries():
+    # the phase step and the rate bound of count_zeros' rule (pi/4 each), a NaN sample, a non-integral total
+    from synth.spectrum.fast import _turns
+
+    def unit(steps):
+        return np.exp(1j * np.concatenate([[0.0], np.cumsum(steps)]))
+
+    flat = np.zeros(9)
+    fine = np.full(8, np.pi / 8)  # 8 steps of pi/8: one half-turn
+    assert _turns(unit(fine), flat, 1.0) == 1
+    assert _turns(unit(-fine), flat, 1.0) == -1
+    for big in (np.pi / 4 * (1 + 1e-9), np.pi / 3):  # one step just over pi/4 (the total still a half-turn)
+        steps = np.concatenate([[big], np.full(7, (np.pi - big) / 7)])
+        assert _turns(unit(steps), flat, 1.0) is None
+    steps = np.concatenate([[np.pi / 4 * (1 - 1e-9)], np.full(7, (np.pi - np.pi / 4 * (1 - 1e-9)) / 7)])
+    assert _turns(unit(steps), flat, 1.0) == 1
+    rate = np.full(9, 1.0)
+    assert _turns(unit(fine), rate, np.pi / 4 * (1 - 1e-9)) == 1
+    assert _turns(unit(fine), rate, np.pi / 4 * (1 + 1e-9)) is None
+    nan_u, nan_rate = unit(fine), rate.copy()
+    nan_u[4] = np.nan
+    nan_rate[4] = np.nan
+    with np.errstate(invalid="ignore"):  # (as inside the count)
+        assert _turns(nan_u, flat, 1.0) is None and _turns(unit(fine), nan_rate, 0.1) is None
+    assert _turns(unit(np.full(8, np.pi / 16)), flat, 1.0) is None  # half of a half-turn: not real at both ends

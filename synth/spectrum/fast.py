@@ -214,17 +214,29 @@ def _sampled(system: DelaySystem, coef, sigma: float, W: float, rho: float, pole
             ld -= d.sum(axis=0)
         else:
             g = f
-        u = g / np.abs(g)  # a zero, inf or NaN sample gives NaN here, and NaN fails the test below
-        v = u[1:] / u[:-1]
-        dphi = np.arctan2(v.imag, v.real)
-        # resolved: every segment within the rule (min/max propagate NaN; NaN <= x is False).  |dphi| <= pi/4
-        # as Re v >= cos(pi/4) (1 + 1e-12): |v| <= 1 + 1e-15 (u is normalized), so the test is not weaker
-        if v.real.min() >= _COS_STEP and np.abs(ld).max() * step <= math.pi / 4:
-            half = float(dphi.sum()) / math.pi
-            wind = round(half)
-            if abs(half - wind) <= 0.25:
-                return int(wind) + int(poles.size)
-    return None
+        wind = _turns(g / np.abs(g), ld, step)  # a zero, inf or NaN sample gives NaN in u = g / |g|
+    return None if wind is None else wind + int(poles.size)
+
+
+def _turns(u: np.ndarray, ld: np.ndarray, step: float) -> int | None:
+    """Half-turns of the unit samples ``u`` if resolved: every phase step ``|dphi| <= pi/4`` and
+    ``step max |ld| <= pi/4``, and the total within ``pi/4`` of a multiple of ``pi``; else None.
+
+    ``|dphi| <= pi/4`` is tested as ``Re(u_{k+1} / u_k) >= cos(pi/4) (1 + 1e-12)``: ``|u_{k+1} / u_k| <= 1 + 1e-15``,
+    so the test is not weaker.  NaN anywhere fails it (min/max propagate NaN; ``NaN <= x`` is False).
+
+    Examples
+    --------
+    >>> rate = np.full(9, 0.1)
+    >>> _turns(np.exp(1j * np.linspace(0.0, np.pi, 9)), rate, 1.0), _turns(np.exp(1j * np.linspace(0.0, np.pi, 4)), rate, 1.0)
+    (1, None)
+    """
+    v = u[1:] / u[:-1]
+    if not (v.real.min() >= _COS_STEP and np.abs(ld).max() * step <= math.pi / 4):
+        return None
+    half = float(np.arctan2(v.imag, v.real).sum()) / math.pi
+    wind = round(half)
+    return int(wind) if abs(half - wind) <= 0.25 else None
 
 
 @lru_cache(maxsize=64)
