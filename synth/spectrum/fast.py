@@ -4,8 +4,10 @@ The steps of :func:`.search.attempt` with ``count = 1`` and the default options,
 numpy calls of a small system cut down (each costs about a microsecond on short arrays,
 as much as the arithmetic):
 
-1. the lean degree and region of :func:`.search._eigen_stage`, one dense ``eig`` per degree;
-2. the starts in the region, refined by :func:`.small.refine_scalar` (``n <= 2``) or
+1. the region of :func:`.search._eigen_stage` at a degree one step below its lean degree
+   (:data:`FAST_OFFSET`, :data:`FAST_MIN`; the count is the safety net), one dense ``eig``
+   per degree (for one delay the collocation matrix from a cached template);
+2. the starts in the region, refined by :func:`.small.refine_lists` (``n <= 2``) or
    :func:`.newton.refine_roots_det` (the certified Newton),
    folded as :func:`.search.distinct_roots` folds them (the starts left of the region are not
    refined: a root they would have found in the region makes the count disagree);
@@ -13,10 +15,12 @@ as much as the arithmetic):
    ``n >= 3`` that function itself; for ``n <= 2`` as follows):
    ``det Delta`` in the closed form ``lam^2 - lam tr M(e) + det M(e)`` of a ``2 x 2``
    (``M(e) = A0 + sum_k e_k A_k``, ``e_k = exp(-lam tau_k)``; ``tr`` and ``det`` are
-   polynomials in the ``e_k`` with precomputed coefficients), the refined roots divided out
-   at once, and the first sampling of ``count_zeros`` checked against its resolution rule
-   (the phase step and the rate bound ``|dz| |g'/g|`` at most ``max_phase_step``).  When that
-   sampling does not resolve the phase, :func:`.certificate.count_zeros` itself counts.
+   polynomials in the ``e_k`` with precomputed coefficients, :func:`_terms1` for one delay),
+   the refined roots divided out at once, and the resolution rule of ``count_zeros`` (the
+   phase step and the rate bound ``|dz| |g'/g|`` at most ``pi/4``, :func:`_turns`) checked on
+   a sampling at its base step, then (unresolved there, or a root estimate close left of the
+   region) on its first sampling for ``n <= 2`` (:data:`PASSES`).  When neither resolves the
+   phase, :func:`.certificate.count_zeros` itself counts.
 
 The value is returned only if the pass is certified in the sense of :mod:`.search` (the
 returned root converged with a small residual, lies right of the counted region, and the

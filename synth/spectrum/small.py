@@ -15,6 +15,10 @@ plain Python with the same stopping rule and the same residual:
 * the residual is :func:`.newton.relative_residuals` (``sigma_min`` of the
   2 x 2 in closed form); a start that did not converge reports the better of
   the start and the last iterate.
+
+For ``n = 2`` with one delay ``det Delta = z^2 - t0 z + d0 + e (b - t1 z) + q e^2``
+(:func:`_one_delay`), and the loop runs in one tight function (:func:`_refine_one_delay`,
+the same steps and residual).
 """
 
 from __future__ import annotations
