@@ -276,8 +276,8 @@ def _refine_one_delay(system: DelaySystem, lam0: list, real: list, tol: float, m
                 break
             lam = new
             size = abs(step)
-            if size <= tol * max(1.0, abs(new)):
-                ok = True
+            ok = size <= tol * max(1.0, abs(new))
+            if ok:
                 break
             if it >= 3 and size > 0.5 * prev:  # not quadratic: roundoff near a double root
                 break
