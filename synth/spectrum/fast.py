@@ -373,7 +373,10 @@ def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: in
                 good.append(z)
     if best is None or not best[1] or not best[0].real > sig + 1e-3 * (1.0 + abs(sig)):
         return None
-    x = bounds.real_max(sig)  # the rectangle of search._count
+    # the rectangle of search._count; for n <= 2 its right edge from the plain bound mu + S(sig) >= real_max(sig)
+    # (every root with Re >= sig has Re <= mu + S(sig)): the samples cost numpy calls, not arithmetic, so a
+    # wider box costs nothing there, while the Newton of real_max costs about 4 us
+    x = bounds.mu + bounds.strength(sig) if system.n <= 2 else bounds.real_max(sig)
     hi = max(x + 0.02 * abs(x) + 0.1, sig + 0.1 * (1.0 + abs(sig)))
     x = min(bounds.imag_max(sig), rho)  # rho = bounds.modulus(sig)
     height = x + 0.02 * abs(x) + 0.1
