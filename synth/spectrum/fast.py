@@ -302,7 +302,7 @@ def _eigen(system: DelaySystem, bounds: RootBounds, max_degree: int):
         M = _matrix(system, N)
         if T < 1e-250 and not np.isfinite(M).all():  # (|D| <= 4 N^2 and |A_k| <= 1e100: finite otherwise)
             return None
-        wr, wi, _, _, info = _dgeev(M, compute_vl=0, compute_vr=0, overwrite_a=1)
+        wr, wi, _, _, info = _dgeev(M, 0, 0, 4 * M.shape[0], 1)  # (no vectors, overwrite M)
         if info != 0:
             return None
         wr, wi = wr.tolist(), wi.tolist()

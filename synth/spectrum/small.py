@@ -265,8 +265,9 @@ def _refine_one_delay(system: DelaySystem, lam0: list, real: list, tol: float, m
         for it in range(maxiter):
             try:
                 e = cmath.exp(-lam * tau)
-                w = b - t1 * lam + q * e
-                step = -(lam * (lam - t0) + d0 + e * w) / (2.0 * lam - t0 - e * (t1 + tau * (w + q * e)))
+                qe = q * e
+                w = b - t1 * lam + qe
+                step = -(lam * (lam - t0) + d0 + e * w) / (2.0 * lam - t0 - e * (t1 + tau * (w + qe)))
             except (OverflowError, ZeroDivisionError):
                 break
             new = lam + step
