@@ -7,7 +7,7 @@ import pytest
 
 from synth.bench.spectrum import peer_loops, random_system
 from synth.spectrum import fast, rightmost_roots, spectral_abscissa
-from synth.spectrum.certificate import count_zeros
+from synth.spectrum.certificate import _inner_poles, count_zeros
 from synth.spectrum.degree import root_bounds
 from synth.spectrum.newton import char_matrices, spectral_norm_bounds
 from synth.systems import DelaySystem
@@ -52,7 +52,7 @@ def test_fast_count_equals_count_zeros():
     poles = r.roots[r.root_converged]
     for sig, hi, rho in [(-0.1, 5.0, 16.6), (-2.0, 3.0, 30.0), (0.01, 2.0, 10.0), (-0.5, 1.0, 4.0)]:
         ref = count_zeros(s, sig, hi, rho).count
-        inner = fast._inner_poles([p for p in poles.tolist() if p.imag >= 0], sig, hi, rho)
+        inner = _inner_poles([p for p in poles.tolist() if p.imag >= 0], sig, hi, rho)
         assert ref is not None
         assert fast._count(s, coef, sig, hi, rho, inner) == ref
         assert fast._count(s, coef, sig, hi, rho, np.zeros(0, complex)) == ref
@@ -82,18 +82,19 @@ def test_a_disagreeing_count_is_not_certified_and_falls_back(monkeypatch):
 
 def test_lean_pass_needs_the_returned_root_converged(monkeypatch):
     s = random_system(2, 1, seed=7)
-    orig = fast.refine_scalar
+    orig = fast.refine_lists
 
     def unconverged(*a, **k):  # the rightmost root unconverged, the others as they were
         lam, res, ok = orig(*a, **k)
-        ok = ok.copy()
-        ok[np.argmax(lam.real)] = False
+        ok = list(ok)
+        ok[int(np.argmax([z.real for z in lam]))] = False
         return lam, res, ok
 
-    monkeypatch.setattr(fast, "refine_scalar", unconverged)
+    monkeypatch.setattr(fast, "refine_lists", unconverged)
     # a count that agrees with the good roots found: only the returned root's flag can refuse
     monkeypatch.setattr(fast, "_count", lambda *a, **k: 0)
-    assert len(orig(s, *_starts(s))[0]) == 1 and _lean(s) is None
+    cand, real, tol, maxiter, nb = _starts(s)
+    assert len(orig(s, cand.tolist(), real.tolist(), tol, maxiter, nb)[0]) == 1 and _lean(s) is None
 
 
 def _starts(s):
