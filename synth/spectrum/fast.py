@@ -280,7 +280,7 @@ def _matrix(system: DelaySystem, N: int) -> np.ndarray:
 #: count is the safety net, and a pass it does not certify is redone by the general path at that
 #: degree.  On the 1000 systems of :mod:`synth.bench.spectrum_battery` (seeds 0..999) this pass
 #: certified 999 (1000 with ``LEAN_OFFSET``, ``LEAN_MIN``); at ``n = 2`` with one delay ``N = 4``
-#: instead of 5 is a ``10 x 10`` instead of a ``12 x 12`` ``dgeev`` (about 6 us less).
+#: instead of 5 is a ``10 x 10`` instead of a ``12 x 12`` ``dgeev`` (about 5 us less: 14.7 vs 19.9 us on Ex 3.4).
 FAST_OFFSET, FAST_MIN = LEAN_OFFSET - 1.0, LEAN_MIN - 1
 
 
