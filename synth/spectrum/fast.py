@@ -4,8 +4,10 @@ The steps of :func:`.search.attempt` with ``count = 1`` and the default options,
 numpy calls of a small system cut down (each costs about a microsecond on short arrays,
 as much as the arithmetic):
 
-1. the lean degree and region of :func:`.search._eigen_stage`, one dense ``eig`` per degree;
-2. the starts in the region, refined by :func:`.small.refine_scalar` (``n <= 2``) or
+1. the region of :func:`.search._eigen_stage` at a degree one step below its lean degree
+   (:data:`FAST_OFFSET`, :data:`FAST_MIN`; the count is the safety net), one dense ``eig``
+   per degree (for one delay the collocation matrix from a cached template);
+2. the starts in the region, refined by :func:`.small.refine_lists` (``n <= 2``) or
    :func:`.newton.refine_roots_det` (the certified Newton),
    folded as :func:`.search.distinct_roots` folds them (the starts left of the region are not
    refined: a root they would have found in the region makes the count disagree);
@@ -13,10 +15,12 @@ as much as the arithmetic):
    ``n >= 3`` that function itself; for ``n <= 2`` as follows):
    ``det Delta`` in the closed form ``lam^2 - lam tr M(e) + det M(e)`` of a ``2 x 2``
    (``M(e) = A0 + sum_k e_k A_k``, ``e_k = exp(-lam tau_k)``; ``tr`` and ``det`` are
-   polynomials in the ``e_k`` with precomputed coefficients), the refined roots divided out
-   at once, and the first sampling of ``count_zeros`` checked against its resolution rule
-   (the phase step and the rate bound ``|dz| |g'/g|`` at most ``max_phase_step``).  When that
-   sampling does not resolve the phase, :func:`.certificate.count_zeros` itself counts.
+   polynomials in the ``e_k`` with precomputed coefficients, :func:`_terms1` for one delay),
+   the refined roots divided out at once, and the resolution rule of ``count_zeros`` (the
+   phase step and the rate bound ``|dz| |g'/g|`` at most ``pi/4``, :func:`_turns`) checked on
+   a sampling at its base step, then (unresolved there, or a root estimate close left of the
+   region) on its first sampling for ``n <= 2`` (:data:`PASSES`).  When neither resolves the
+   phase, :func:`.certificate.count_zeros` itself counts.
 
 The value is returned only if the pass is certified in the sense of :mod:`.search` (the
 returned root converged with a small residual, lies right of the counted region, and the
@@ -27,17 +31,18 @@ general path with its escalation.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
 from ..systems import DelaySystem
-from .certificate import DENSE_SMALL, _inner_poles, count_zeros
-from .collocation import _boundary_row, _interp_row, _lower_block
+from .certificate import DENSE_SMALL, count_zeros
+from .collocation import _boundary_row, _lower_block
 from .degree import DEGREE_SLOPE, RootBounds
 from .eigs import SPARSE_MIN_SIZE, _dgeev
 from .newton import refine_roots_det
-from .search import START_DEGREE, START_SIZE, _offset, target_degree
-from .small import SCALAR_MAX, refine_scalar
+from .search import LEAN_FRACTION, LEAN_MIN, LEAN_OFFSET, START_DEGREE, START_SIZE
+from .small import SCALAR_MAX, refine_lists
 
 __all__ = ["det_coefficients", "det_terms", "lean_abscissa"]
 
@@ -92,56 +97,212 @@ def det_terms(coef: tuple, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return R[:, 0] + z * (R[:, 1] + z * R[:, 2]), R[:, 3] + z * (R[:, 4] + z * R[:, 5])
 
 
-def _count(system: DelaySystem, coef, sigma: float, sigma_hi: float, rho: float, poles: np.ndarray):
-    """Zeros of ``det Delta`` in the rectangle: the first sampling of :func:`.certificate.count_zeros`
-    with ``poles`` divided out, or (unresolved there) ``count_zeros`` itself."""
+@lru_cache(maxsize=64)
+def _path(c1: int, c2: int) -> tuple[np.ndarray, np.ndarray]:
+    """Unit templates ``(R, i I)`` of the sampled path: ``z = sigma + W R + i rho I`` runs from
+    ``sigma + W`` up to ``sigma + W + i rho``, left to ``sigma + i rho`` and down to ``sigma``
+    (``c1``, ``c2``, ``c1`` equal steps; corners and ends exact)."""
+    up, across = np.arange(c1 + 1) / c1, np.arange(c2 + 1) / c2
+    R = np.concatenate([np.ones(c1), 1.0 - across, np.zeros(c1)])
+    I = np.concatenate([up, np.ones(c2 - 1), 1.0 - up])
+    R[c1 + c2] = 0.0
+    I[c1], I[c1 + c2], I[-1] = 1.0, 1.0, 0.0
+    R, J = R.astype(complex), 1j * I  # complex: no casts in the products
+    R.setflags(write=False)
+    J.setflags(write=False)
+    return R, J
+
+
+def _terms1(system: DelaySystem, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``det Delta(z)`` and its derivative for one delay (closed forms; may overflow to inf/nan).
+
+    Examples
+    --------
+    >>> s = DelaySystem([[0.0, 1.0], [-2.0, -1.0]], [([[0.0, 0.0], [0.5, 0.3]], 1.0)])
+    >>> z = np.array([0.3 + 2.0j, -1.0 + 0.5j])
+    >>> f, df = _terms1(s, z)
+    >>> bool(np.allclose(f, [np.linalg.det(s.char_matrix(x)) for x in z]))
+    True
+    """
+    tau = system.delays[0]
+    if system.n == 1:  # z - a - m e, 1 + tau m e
+        c = np.array([-tau, float(system.matrices[0][0, 0]), float(system.A0[0, 0]), 1.0], dtype=complex)
+        me = np.exp(z * c[0, ...])
+        me *= c[1, ...]
+        f = z - c[2, ...]
+        f -= me
+        me *= -c[0, ...]
+        me += c[3, ...]
+        return f, me
+    (a0, a1), (a2, a3) = system.A0.tolist()
+    (m0, m1), (m2, m3) = system.matrices[0].tolist()
+    # det = z (z - t0) + d0 + e w, w = b - t1 z + q e; d/dz = 2 z - t0 - e (t1 + tau (w + q e)); the
+    # constants as complex 0-d arrays (an operation with a Python scalar costs about twice as much)
+    c = np.array([-tau, a0 + a3, m0 + m3, a0 * a3 - a1 * a2, a0 * m3 + a3 * m0 - a1 * m2 - a2 * m1,
+                  m0 * m3 - m1 * m2, tau], dtype=complex)
+    mtau, t0, t1, d0, b, q, tau_ = c[0, ...], c[1, ...], c[2, ...], c[3, ...], c[4, ...], c[5, ...], c[6, ...]
+    e = np.exp(z * mtau)
+    w = z * t1
+    np.subtract(b, w, out=w)
+    qe = e * q
+    w += qe
+    zt = z - t0
+    f = zt * z
+    f += d0
+    df = e * w  # (e w, then the derivative's bracket in place)
+    f += df
+    np.add(w, qe, out=df)
+    df *= tau_
+    df += t1
+    df *= e
+    np.subtract(zt, df, out=df)
+    df += z
+    return f, df
+
+
+#: Sampling passes of :func:`_count`, as divisors of the base step of :func:`.certificate.count_zeros`:
+#: the base step first (a few dozen samples: each numpy call is cheaper on short arrays), then its
+#: ``DENSE_SMALL`` refinement (the first sampling of ``count_zeros`` for ``n <= 2``).
+PASSES = (1.0, DENSE_SMALL)
+_COS_STEP = math.cos(math.pi / 4) * (1.0 + 1e-12)
+#: Largest step of the first pass, relative to the gap of :func:`_count`.
+COARSE_GAP = 0.5
+
+
+def _count(system: DelaySystem, coef, sigma: float, sigma_hi: float, rho: float, poles: np.ndarray,
+           gap: float = math.inf):
+    """Zeros of ``det Delta`` in the rectangle: the samplings of :data:`PASSES` with ``poles`` divided
+    out (:func:`_sampled`), or (unresolved there) :func:`.certificate.count_zeros` itself.
+
+    ``gap``: distance from the left edge to the nearest root estimate left of it; the first pass is
+    skipped when its step exceeds ``COARSE_GAP * gap`` (that root alone would make the rate
+    ``|g'/g| ~ 1 / gap`` fail the rule there).
+    """
     W = sigma_hi - sigma
-    per = 2.0 * rho + W
-    h = min(2.0 * per / 64.0, 0.5 / max(system.tau_max, 1e-12), 0.25 * (1.0 + min(W, 2.0 * rho))) / DENSE_SMALL
-    c1, c2 = max(4, math.ceil(rho / h)), max(4, math.ceil(W / h))
-    if 2 * c1 + c2 + 1 <= 4000:
-        knots = [0, c1, c1 + c2, 2 * c1 + c2]
-        z = np.interp(np.arange(knots[-1] + 1.0), knots,
-                      [sigma_hi, complex(sigma_hi, rho), complex(sigma, rho), sigma])
-        with np.errstate(all="ignore"):
-            f, df = det_terms(coef, z)
-            if poles.size:
-                d = z[:, None] - poles
-                g, ld = f / d.prod(axis=1), df / f - (1.0 / d).sum(axis=1)
-            else:
-                g, ld = f, df / f
-            u = g / np.abs(g)  # a zero, inf or NaN sample gives NaN here, and NaN fails the test below
-            rate = np.abs(ld)
-            dphi = np.angle(u[1:] * u[:-1].conj())
-            need = np.maximum(np.abs(dphi), np.abs(z[1:] - z[:-1]) * np.maximum(rate[1:], rate[:-1]))
-            # resolved: every segment within the rule (np.max propagates NaN; NaN <= x is False)
-            if need.max() <= math.pi / 4:
-                half = float(dphi.sum()) / math.pi
-                wind = round(half)
-                if abs(half - wind) <= 0.25:
-                    return int(wind) + int(poles.size)
+    h0 = min(2.0 * (2.0 * rho + W) / 64.0, 0.5 / max(system.tau_max, 1e-12), 0.25 * (1.0 + min(W, 2.0 * rho)))
+    for dense in PASSES if h0 <= COARSE_GAP * gap else PASSES[1:]:
+        h = h0 / dense
+        c1, c2 = max(4, math.ceil(rho / h)), max(4, math.ceil(W / h))
+        if 2 * c1 + c2 + 1 > 4000:
+            break
+        count = _sampled(system, coef, sigma, W, rho, poles, c1, c2)
+        if count is not None:
+            return count
     return count_zeros(system, sigma, sigma_hi, rho, poles=poles).count
+
+
+def _sampled(system: DelaySystem, coef, sigma: float, W: float, rho: float, poles: np.ndarray, c1: int, c2: int):
+    """The winding count on the path of :func:`_path` (``c1``, ``c2`` steps), or None if unresolved.
+
+    ``coef``: :func:`det_coefficients` (None for one delay: closed forms).  The resolution rule of
+    :func:`.certificate.count_zeros` per segment (``|dphi| <= pi/4`` and ``|dz| max(rate) <= pi/4``,
+    ``rate = |g'/g|``, ``g = det Delta / prod (z - poles)``) is checked in the stronger form
+    ``max |dphi| <= pi/4`` and ``h_max max(rate) <= pi/4``, ``h_max`` the longest step.
+    """
+    R, J = _path(c1, c2)
+    k = np.array([W, sigma, rho], dtype=complex)
+    z = R * k[0, ...]
+    z += k[1, ...]
+    z += J * k[2, ...]
+    step = max(rho / c1, W / c2) * (1.0 + 1e-12)
+    with np.errstate(all="ignore"):
+        f, df = det_terms(coef, z) if coef is not None else _terms1(system, z)
+        ld = df / f
+        if poles.size:
+            d = np.subtract(z, poles[:, None])
+            q = d[0]
+            for row in d[1:]:
+                q = q * row
+            g = f / q
+            np.divide(1.0, d, out=d)
+            ld -= d.sum(axis=0)
+        else:
+            g = f
+        wind = _turns(g / np.abs(g), ld, step)  # a zero, inf or NaN sample gives NaN in u = g / |g|
+    return None if wind is None else wind + int(poles.size)
+
+
+def _turns(u: np.ndarray, ld: np.ndarray, step: float) -> int | None:
+    """Half-turns of the unit samples ``u`` if resolved: every phase step ``|dphi| <= pi/4`` and
+    ``step max |ld| <= pi/4``, and the total within ``pi/4`` of a multiple of ``pi``; else None.
+
+    ``|dphi| <= pi/4`` is tested as ``Re(u_{k+1} / u_k) >= cos(pi/4) (1 + 1e-12)``: ``|u_{k+1} / u_k| <= 1 + 1e-15``,
+    so the test is not weaker.  NaN anywhere fails it (min/max propagate NaN; ``NaN <= x`` is False).
+
+    Examples
+    --------
+    >>> rate = np.full(9, 0.1)
+    >>> _turns(np.exp(1j * np.linspace(0.0, np.pi, 9)), rate, 1.0), _turns(np.exp(1j * np.linspace(0.0, np.pi, 4)), rate, 1.0)
+    (1, None)
+    """
+    v = u[1:] / u[:-1]
+    if not (v.real.min() >= _COS_STEP and np.abs(ld).max() * step <= math.pi / 4):
+        return None
+    half = float(np.arctan2(v.imag, v.real).sum()) / math.pi
+    wind = round(half)
+    return int(wind) if abs(half - wind) <= 0.25 else None
+
+
+@lru_cache(maxsize=64)
+def _lower_only(N: int, n: int) -> np.ndarray:
+    """:func:`.collocation._lower_block` with block row 0 zeroed (read-only, Fortran order: ``dgeev`` takes
+    the products of it without a copy)."""
+    M = np.array(_lower_block(N, n), order="F")
+    M[:n] = 0.0
+    M.setflags(write=False)
+    return M
+
+
+def _matrix(system: DelaySystem, N: int) -> np.ndarray:
+    """:func:`.collocation.generator_matrix` (a fresh array): for one delay ``u(-tau)`` is the last node
+    ``u_N`` (``theta_N = -tau`` exactly), so block row 0 is ``[A0, 0, ..., 0, A1]``.
+
+    Examples
+    --------
+    >>> from synth.spectrum.collocation import generator_matrix
+    >>> s = DelaySystem([[0.0, 1.0], [-2.0, -1.0]], [([[0.0, 0.0], [0.5, 0.3]], 0.7)])
+    >>> bool(np.array_equal(_matrix(s, 6), generator_matrix(s, 6)))
+    True
+    """
+    n = system.n
+    if len(system.delays) != 1:
+        M = _lower_block(N, n) * (1.0 / system.tau_max)
+        M[:n, :] = _boundary_row(system, N)
+        return M
+    M = _lower_only(N, n) * (1.0 / system.tau_max)
+    M[:n, :n] = system.A0
+    M[:n, N * n:] = system.matrices[0]
+    return M
+
+
+#: Degree of this pass: ``max(FAST_MIN, ceil(DEGREE_SLOPE * LEAN_FRACTION * rho * tau_max + FAST_OFFSET))``,
+#: one step below :func:`.search.target_degree` for one root (``LEAN_OFFSET = 3``, ``LEAN_MIN = 5``): the
+#: count is the safety net, and a pass it does not certify is redone by the general path at that
+#: degree.  On the 1000 systems of :mod:`synth.bench.spectrum_battery` (seeds 0..999) this pass
+#: certified 999 (1000 with ``LEAN_OFFSET``, ``LEAN_MIN``); at ``n = 2`` with one delay ``N = 4``
+#: instead of 5 is a ``10 x 10`` instead of a ``12 x 12`` ``dgeev`` (about 5 us less: 14.7 vs 19.9 us on Ex 3.4).
+FAST_OFFSET, FAST_MIN = LEAN_OFFSET - 1.0, LEAN_MIN - 1
+
+
+def _degree(rho: float, T: float) -> int:
+    x = DEGREE_SLOPE * LEAN_FRACTION * rho * T + FAST_OFFSET
+    return 10**9 if not math.isfinite(x) or x > 1e9 else max(FAST_MIN, math.ceil(x))
 
 
 def _eigen(system: DelaySystem, bounds: RootBounds, max_degree: int):
     """:func:`.search._eigen_stage` for ``count = 1``, lean, default region: ``(wr, wi, sig, rho)`` or None."""
     n, T = system.n, system.tau_max
-    off = _offset(1, True)[0]
-    N = min(max_degree, target_degree(bounds.modulus(-0.1), T, True, 1))
+    off = FAST_OFFSET
+    N = min(max_degree, _degree(bounds.modulus(-0.1), T))
     if n * (START_DEGREE + 1) < START_SIZE:
         N = min(N, max(START_DEGREE, START_SIZE // n - 1))
     for _ in range(12):
         if n * (N + 1) >= SPARSE_MIN_SIZE:
             return None  # Arnoldi: the general path
-        M = _lower_block(N, n) * (1.0 / T)  # generator_matrix(system, N), a fresh array
-        if len(system.delays) == 1:  # its boundary row: u'(0) = A0 u(0) + A1 u(-tau)
-            M[:n, :].reshape(n, N + 1, n)[...] = _interp_row(N, 1.0)[None, :, None] * system.matrices[0][:, None, :]
-            M[:n, :n] += system.A0
-        else:
-            M[:n, :] = _boundary_row(system, N)
-        if not np.isfinite(M).all():
+        M = _matrix(system, N)
+        if T < 1e-250 and not np.isfinite(M).all():  # (|D| <= 4 N^2 and |A_k| <= 1e100: finite otherwise)
             return None
-        wr, wi, _, _, info = _dgeev(M, compute_vl=0, compute_vr=0, overwrite_a=1)
+        wr, wi, _, _, info = _dgeev(M, 0, 0, 4 * M.shape[0], 1)  # (no vectors, overwrite M)
         if info != 0:
             return None
         wr, wi = wr.tolist(), wi.tolist()
@@ -150,7 +311,7 @@ def _eigen(system: DelaySystem, bounds: RootBounds, max_degree: int):
         ref = max(pool or wr)
         sig = ref - 0.1 * (1.0 + abs(ref))
         rho = bounds.modulus(sig)
-        n_req = target_degree(rho, T, True, 1)
+        n_req = _degree(rho, T)
         if n_req > N:
             if N >= max_degree:
                 return None  # capped: the general path says so
@@ -183,16 +344,17 @@ def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: in
     # estimates are always refined there) are left out: a root they would add to the region is then
     # missing from `found`, the count disagrees, and the general path refines them
     lo, r2 = sig - 0.05 * (1.0 + abs(sig)), (1.1 * rho + 1.0) ** 2
-    cand = np.array([complex(x, y) for x, y in zip(wr, wi) if y >= 0 and x >= lo and x * x + y * y <= r2])
+    cand = [complex(x, y) for x, y in zip(wr, wi) if y >= 0 and x >= lo and x * x + y * y <= r2]
     if system.n <= 2:
-        lam, res, ok = refine_scalar(system, cand, cand.imag == 0, 1e-13, 30, norms)
-    elif cand.size <= SCALAR_MAX:
-        lam, res, ok = refine_roots_det(system, cand, real_mask=cand.imag == 0, norms=norms)
+        lam, res, ok = refine_lists(system, cand, [z.imag == 0 for z in cand], 1e-13, 30, norms)
+    elif len(cand) <= SCALAR_MAX:
+        c = np.array(cand, dtype=complex)
+        lam, res, ok = (x.tolist() for x in refine_roots_det(system, c, real_mask=c.imag == 0, norms=norms))
     else:
         return None
     good = []  # folded onto Im >= 0 as distinct_roots folds them; de-duplicated at 1e-8
     best = None
-    for z, r, g in zip(lam.tolist(), res.tolist(), ok.tolist()):
+    for z, r, g in zip(lam, res, ok):
         if z.imag < 0:
             z = z.conjugate()
         scale = max(1.0, abs(z))
@@ -203,19 +365,37 @@ def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: in
             return None  # a pair the general path merges into one real root (and reports)
         if best is None or z.real > best[0].real or (z.real == best[0].real and z.imag > best[0].imag):
             best = (z, g)
-        if g and all(abs(z - k) > 1e-8 * scale for k in good):
-            good.append(z)
+        if g:
+            for k in good:
+                if abs(z - k) <= 1e-8 * scale:
+                    break
+            else:
+                good.append(z)
     if best is None or not best[1] or not best[0].real > sig + 1e-3 * (1.0 + abs(sig)):
         return None
-    found = sum(2 if z.imag > 0 else 1 for z in good if z.real > sig)
-    pad = lambda x: x + 0.02 * abs(x) + 0.1  # as search._count
-    hi = max(pad(bounds.real_max(sig)), sig + 0.1 * (1.0 + abs(sig)))
-    height = pad(min(bounds.imag_max(sig), rho))  # rho = bounds.modulus(sig)
+    # the rectangle of search._count; for n <= 2 its right edge from the plain bound mu + S(sig) >= real_max(sig)
+    # (every root with Re >= sig has Re <= mu + S(sig)): the samples cost numpy calls, not arithmetic, so a
+    # wider box costs nothing there, while the Newton of real_max costs about 4 us
+    x = bounds.mu + bounds.strength(sig) if system.n <= 2 else bounds.real_max(sig)
+    hi = max(x + 0.02 * abs(x) + 0.1, sig + 0.1 * (1.0 + abs(sig)))
+    x = min(bounds.imag_max(sig), rho)  # rho = bounds.modulus(sig)
+    height = x + 0.02 * abs(x) + 0.1
     if not (math.isfinite(hi) and math.isfinite(height)):
         return None
-    poles = _inner_poles(good, sig, hi, height)
+    # found: the distinct good roots right of sig (conjugates counted); the poles of
+    # .certificate._inner_poles: those well inside the rectangle, with their conjugates
+    found, poles = 0, []
+    for p in good:
+        if p.real > sig:
+            found += 2 if p.imag > 0 else 1
+            gap = 1e-6 * (1.0 + abs(p))
+            if sig + gap < p.real < hi - gap and p.imag < height - gap:
+                poles += [p, p.conjugate()] if p.imag > 0 else [p]
+    poles = np.array(poles, dtype=complex)
     if system.n <= 2:
-        count = _count(system, det_coefficients(system), sig, hi, height, poles)
+        coef = None if len(system.delays) == 1 else det_coefficients(system)
+        gap = min([sig - x for x, y in zip(wr, wi) if x < sig and abs(y) <= height], default=math.inf)
+        count = _count(system, coef, sig, hi, height, poles, gap)
     else:
         count = count_zeros(system, sig, hi, height, poles=poles).count
     return float(best[0].real) if count is not None and count == found else None

@@ -15,6 +15,10 @@ plain Python with the same stopping rule and the same residual:
 * the residual is :func:`.newton.relative_residuals` (``sigma_min`` of the
   2 x 2 in closed form); a start that did not converge reports the better of
   the start and the last iterate.
+
+For ``n = 2`` with one delay ``det Delta = z^2 - t0 z + d0 + e (b - t1 z) + q e^2``
+(:func:`_one_delay`), and the loop runs in one tight function (:func:`_refine_one_delay`,
+the same steps and residual).
 """
 
 from __future__ import annotations
@@ -26,17 +30,23 @@ import numpy as np
 
 from ..systems import DelaySystem
 
-__all__ = ["SCALAR_MAX", "refine_scalar"]
+__all__ = ["SCALAR_MAX", "refine_lists", "refine_scalar"]
 
 #: Most starts refined by the scalar loop of :func:`.newton.refine_roots_small`.
 SCALAR_MAX = 24
 
 
 def _data(system: DelaySystem, norms):
-    a = [float(x) for x in system.A0.reshape(-1)]
-    mats = [[float(x) for x in M.reshape(-1)] for M in system.matrices]
     a0, ak = norms
-    return a, mats, [float(t) for t in system.delays], float(a0), [float(x) for x in np.asarray(ak).reshape(-1)]
+    return (system.A0.reshape(-1).tolist(), [M.reshape(-1).tolist() for M in system.matrices], list(system.delays),
+            float(a0), np.asarray(ak, dtype=float).reshape(-1).tolist())
+
+
+def _one_delay(a, m) -> tuple[float, float, float, float, float]:
+    """``det Delta = z^2 - t0 z + d0 + e (b - t1 z) + q e^2`` (``n = 2``, one delay, ``e = exp(-tau z)``):
+    ``(t0, t1, d0, b, q)``."""
+    return (a[0] + a[3], m[0] + m[3], a[0] * a[3] - a[1] * a[2], a[0] * m[3] + a[3] * m[0] - a[1] * m[2] - a[2] * m[1],
+            m[0] * m[3] - m[1] * m[2])
 
 
 def _entries(lam: complex, a, mats, taus):
@@ -76,7 +86,14 @@ def _residual(lam: complex, data, n: int) -> float:
     """:func:`.newton.relative_residuals` at one point; ``inf`` on overflow."""
     a, mats, taus, a0, ak = data
     try:
-        f, _, fro = _det(lam, a, mats, taus, n)
+        if n == 2 and len(taus) == 1:  # _det without the derivative
+            m = mats[0]
+            e = cmath.exp(-lam * taus[0])
+            d00, d01, d10, d11 = lam - a[0] - e * m[0], -a[1] - e * m[1], -a[2] - e * m[2], lam - a[3] - e * m[3]
+            f = d00 * d11 - d01 * d10
+            fro = abs(d00) ** 2 + abs(d01) ** 2 + abs(d10) ** 2 + abs(d11) ** 2
+        else:
+            f, _, fro = _det(lam, a, mats, taus, n)
         if len(taus) == 1:
             scale = abs(lam) + a0 + ak[0] * math.exp(-lam.real * taus[0])
         else:
@@ -176,16 +193,31 @@ def refine_scalar(system: DelaySystem, lam0: np.ndarray, real: np.ndarray, tol: 
     >>> np.round(lam, 6), bool(ok[0]), bool(res[0] < 1e-14)
     (array([-0.318132+1.337236j]), True, True)
     """
+    out, res, conv = refine_lists(system, lam0.tolist(), real.tolist(), tol, maxiter, norms, cap)
+    return np.array(out, dtype=complex), np.array(res, dtype=float), np.array(conv, dtype=bool)
+
+
+def refine_lists(system: DelaySystem, lam0: list, real: list, tol: float, maxiter: int, norms, cap=None):
+    """:func:`refine_scalar` on Python lists (starts, on-axis flags): three lists ``(lam, residual, converged)``."""
     n = system.n
+    if n == 2 and len(system.delays) == 1 and cap is None:
+        return _refine_one_delay(system, lam0, real, tol, maxiter, norms)
     data = _data(system, norms)
     a, mats, taus = data[:3]
+    poly = _one_delay(a, mats[0]) if n == 2 and len(taus) == 1 else None
+    if poly is not None:
+        (t0, t1, d0, b, q), tau = poly, taus[0]
     out, res, conv = [], [], []
-    caps = [maxiter] * lam0.size if cap is None else [min(maxiter, int(c)) for c in cap]
-    for z0, on_axis, steps in zip(lam0.tolist(), real.tolist(), caps):
+    caps = [maxiter] * len(lam0) if cap is None else [min(maxiter, int(c)) for c in cap]
+    for z0, on_axis, steps in zip(lam0, real, caps):
         lam, ok, prev = z0, False, math.inf
         for it in range(steps):
             try:
-                if n == 2:  # (the f and f' of _det, without ||Delta||_F)
+                if poly is not None:  # n = 2, one delay: f and f' of _one_delay
+                    e = cmath.exp(-lam * tau)
+                    w = b - t1 * lam + q * e
+                    step = -(lam * (lam - t0) + d0 + e * w) / (2.0 * lam - t0 - e * (t1 + tau * (w + q * e)))
+                elif n == 2:  # (the f and f' of _det, without ||Delta||_F)
                     (d00, d01, d10, d11), (e00, e01, e10, e11) = _entries(lam, a, mats, taus)
                     step = -(d00 * d11 - d01 * d10) / (e00 * d11 + d00 * e11 - e01 * d10 - d01 * e10)
                 else:
@@ -215,4 +247,59 @@ def refine_scalar(system: DelaySystem, lam0: np.ndarray, real: np.ndarray, tol: 
         out.append(lam)
         res.append(r)
         conv.append(ok)
-    return np.array(out, dtype=complex), np.array(res, dtype=float), np.array(conv, dtype=bool)
+    return out, res, conv
+
+
+def _refine_one_delay(system: DelaySystem, lam0: list, real: list, tol: float, maxiter: int, norms):
+    """:func:`refine_lists` for ``n = 2``, one delay and no caps: the same steps, stops and residual
+    (Newton on the closed form of :func:`_one_delay`, :func:`_bordered` where it stalls) in one tight loop."""
+    a, m = system.A0.ravel().tolist(), system.matrices[0].ravel().tolist()
+    mats, taus = [m], list(system.delays)
+    t0, t1, d0, b, q = _one_delay(a, m)
+    tau, a0, ak0 = taus[0], float(norms[0]), float(np.asarray(norms[1], dtype=float).reshape(-1)[0])
+    data = a, mats, taus, a0, [ak0]
+    m0, m1, m2, m3 = m
+    out, res, conv = [], [], []
+    for z0, on_axis in zip(lam0, real):
+        lam, ok, prev = z0, False, math.inf
+        for it in range(maxiter):
+            try:
+                e = cmath.exp(-lam * tau)
+                qe = q * e
+                w = b - t1 * lam + qe
+                step = -(lam * (lam - t0) + d0 + e * w) / (2.0 * lam - t0 - e * (t1 + tau * (w + qe)))
+            except (OverflowError, ZeroDivisionError):
+                break
+            new = lam + step
+            if on_axis:
+                new = complex(new.real, 0.0)
+            if not (cmath.isfinite(new) and cmath.isfinite(step)):
+                break
+            lam = new
+            size = abs(step)
+            ok = size <= tol * max(1.0, abs(new))
+            if ok:
+                break
+            if it >= 3 and size > 0.5 * prev:  # not quadratic: roundoff near a double root
+                break
+            prev = size
+        if not ok and maxiter > 0:
+            lam, ok = _bordered(lam, on_axis, a, mats, taus, tol, maxiter)
+        try:  # _residual
+            e = cmath.exp(-lam * tau)
+            d00, d01, d10, d11 = lam - a[0] - e * m0, -a[1] - e * m1, -a[2] - e * m2, lam - a[3] - e * m3
+            af = abs(d00 * d11 - d01 * d10)
+            fro = abs(d00) ** 2 + abs(d01) ** 2 + abs(d10) ** 2 + abs(d11) ** 2
+            smax = math.sqrt(0.5 * (fro + math.sqrt(max(fro * fro - 4.0 * af * af, 0.0))))
+            r = (af / smax if smax > 0 else 0.0) / max(abs(lam) + a0 + ak0 * math.exp(-lam.real * tau), 1e-300)
+            r = r if math.isfinite(r) else math.inf
+        except OverflowError:
+            r = math.inf
+        if not ok:  # report the better of the start and the last iterate
+            r0 = _residual(z0, data, 2)
+            if not r < r0:
+                lam, r = z0, r0
+        out.append(lam)
+        res.append(r)
+        conv.append(ok)
+    return out, res, conv
