@@ -117,8 +117,10 @@ def _parallel(problems, args, old_timings) -> dict:
     """Run every job in ``args.workers`` local processes; ``{name: (result, entry, error, seconds)}``.
 
     When all first-pass points of a sweep are in, the rounds of
-    :func:`~synth.design.delay.sweeps.warm_retries` are submitted as jobs too (as
-    ``run_items`` runs them serially), and the example is assembled after the last round.
+    :func:`~synth.design.delay.sweeps.warm_retries` run as jobs too (as ``run_items``
+    runs them serially), ahead of every job still waiting (at most ``args.workers`` jobs
+    are handed to the pool at a time, so the queue's order holds), and the example is
+    assembled after the last round.
     """
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
@@ -130,15 +132,16 @@ def _parallel(problems, args, old_timings) -> dict:
     left = {p.name: 1 + len(plans.get(p.name, ("", []))[1]) for p in problems}
     parts = {p.name: {"records": {}, "errors": [], "seconds": 0.0, "result": None, "tried": set()} for p in problems}
     done, t0 = {}, time.perf_counter()
+    queue = [(kind, name, i, None if kind == "example" else plans[name][1][i])
+             for _, kind, name, i in _jobs(problems, plans, old_timings)]
     with ProcessPoolExecutor(max_workers=args.workers, initializer=_one_blas_thread) as pool:
         futures = {}
-        for _, kind, name, i in _jobs(problems, plans, old_timings):
-            if kind == "example":
-                fut = pool.submit(_solve_path, str(by_name[name].path), name not in plans)
-            else:
-                fut = pool.submit(_run_point, plans[name][1][i])
-            futures[fut] = (kind, name, i)
-        while futures:
+        while queue or futures:
+            while queue and len(futures) < args.workers:
+                kind, name, i, item = queue.pop(0)
+                fut = (pool.submit(_solve_path, str(by_name[name].path), name not in plans) if kind == "example"
+                       else pool.submit(_run_point, item))
+                futures[fut] = (kind, name, i)
             finished, _ = wait(futures, return_when=FIRST_COMPLETED)
             for fut in finished:
                 kind, name, i = futures.pop(fut)
@@ -155,9 +158,9 @@ def _parallel(problems, args, old_timings) -> dict:
                 if name in plans and not part["errors"] and _sweep_in(part, plans[name], left[name]):
                     items = plans[name][1]
                     recs = [part["records"][k] for k in range(len(items))]
-                    for k, item in warm_retries(items, recs, part["tried"]):
-                        futures[pool.submit(_run_point, item)] = ("retry", name, k)
-                        left[name] += 1
+                    retries = [("retry", name, k, item) for k, item in warm_retries(items, recs, part["tried"])]
+                    queue[:0] = retries
+                    left[name] += len(retries)
                 what = {"example": " main stages", "point": f" sweep point {i + 1}",
                         "retry": f" warm retry of sweep point {i + 1}"}[kind]
                 if left[name]:

@@ -236,8 +236,10 @@ def warm_retries(items, records, tried: set) -> list[tuple[int, SweepItem]]:
     nearer than every ``j`` already tried for ``i``: ``tried`` collects the pairs ``(i, j)``, so a
     point retries only when a closer neighbour has become certified): its gains, ``t_start`` at the
     lower end of its window (at most ``t_upper``), ``t_min`` four tolerances below, and an upward
-    scan in steps of :data:`RETRY_STEP` (Fig. 3.14's window at ``tau_c = 0.75`` is about 0.05 wide:
-    the first pass's steps of 0.05 can step over it).  Returns ``(i, item)``.
+    scan in steps of :data:`RETRY_STEP` (Fig. 3.14's window at ``tau_c = 0.75`` is about 0.04 wide:
+    the first pass's steps of 0.05 can step over it) to the first stable point, whose window it
+    then brackets (no scan for further windows: the first pass scanned above already).
+    Returns ``(i, item)``.
     """
     out = []
     for i, rec in enumerate(records):
@@ -258,7 +260,7 @@ def warm_retries(items, records, tried: set) -> list[tuple[int, SweepItem]]:
         t = min(float(win[0][0] if win else records[j].values["tau_max"]), items[i].t_upper)
         step = min(items[i].scan_step or RETRY_STEP, RETRY_STEP)
         out.append((i, dataclasses.replace(items[i], gains=tuple(float(g) for g in gains), t_start=t,
-                                           t_min=max(0.0, t - 4 * items[i].tol), scan_step=step,
+                                           t_min=max(0.0, t - 4 * items[i].tol), scan_step=step, windows_scan=False,
                                            warm_from=items[j].sweep_value)))
     return out
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg.lapack import dgeev as _dgeev
 from scipy.optimize import minimize
 
 from ....controllers import ArtificialDelayController, DynamicController, delay_closed_loop
@@ -102,12 +103,22 @@ class _Objective:
         self.nfev = 0
         self.affine = AffineGenerator.build(plant, par, degree)  # None: build each loop
 
-    def eigenvalues(self, q) -> np.ndarray:
+    def _eig(self, q) -> np.ndarray:
+        """Eigenvalues of the collocation matrix at ``q`` (``dgeev`` directly: the same LAPACK
+        routine ``numpy.linalg.eigvals`` calls, without its wrapper; LinAlgError when it fails)."""
         if self.affine is not None:
-            M = self.affine.matrix(q)
+            M = self.affine.matrix(q)  # a fresh array: dgeev may overwrite it
         else:
             M = generator_matrix(delay_closed_loop(self.plant, self.par.controller(q)), self.degree)
-        ev = np.linalg.eigvals(M)
+        if not np.isfinite(M).all():
+            raise np.linalg.LinAlgError("non-finite collocation matrix")
+        wr, wi, _, _, info = _dgeev(M, compute_vl=0, compute_vr=0, overwrite_a=1)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"dgeev info {info}")
+        return wr + 1j * wi
+
+    def eigenvalues(self, q) -> np.ndarray:
+        ev = self._eig(q)
         return ev[np.argsort(-ev.real)]
 
     def __call__(self, q) -> float:
@@ -115,7 +126,7 @@ class _Objective:
         if not self.par.inside(q):
             return _PENALTY
         try:
-            val = float(self.eigenvalues(q)[0].real)
+            val = float(self._eig(q).real.max())
         except (ValueError, np.linalg.LinAlgError):
             return _PENALTY
         return val if np.isfinite(val) else _PENALTY
