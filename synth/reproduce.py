@@ -113,14 +113,16 @@ def _jobs(problems, plans, old_timings) -> list[tuple]:
     return sorted(jobs, key=lambda j: -j[0])
 
 
-def _parallel(problems, args, old_timings) -> dict:
+def _parallel(problems, args, old_timings, on_done=None) -> dict:
     """Run every job in ``args.workers`` local processes; ``{name: (result, entry, error, seconds)}``.
 
     When all first-pass points of a sweep are in, the rounds of
     :func:`~synth.design.delay.sweeps.warm_retries` run as jobs too (as ``run_items``
     runs them serially), ahead of every job still waiting (at most ``args.workers`` jobs
     are handed to the pool at a time, so the queue's order holds), and the example is
-    assembled after the last round.
+    assembled after the last round.  ``on_done(result)`` is called for each example that
+    ran without error as soon as it is assembled (``synth reproduce`` renders its report
+    section there, while the pool still works).
     """
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
@@ -137,7 +139,7 @@ def _parallel(problems, args, old_timings) -> dict:
     with ProcessPoolExecutor(max_workers=args.workers, initializer=_one_blas_thread) as pool:
         futures = {}
         while queue or futures:
-            while queue and len(futures) < args.workers:
+            while queue and len(futures) < args.workers + 1:  # one spare: no idle worker while on_done runs
                 kind, name, i, item = queue.pop(0)
                 fut = (pool.submit(_solve_path, str(by_name[name].path), name not in plans) if kind == "example"
                        else pool.submit(_run_point, item))
@@ -168,6 +170,8 @@ def _parallel(problems, args, old_timings) -> dict:
                           file=sys.stderr, flush=True)
                     continue
                 done[name] = _assemble(by_name[name], part, plans.get(name), args.debug)
+                if on_done is not None and done[name][0] is not None:
+                    on_done(done[name][0])
                 print(f"{name}: finished ({part['seconds']:.1f} s of work; elapsed {time.perf_counter() - t0:.1f} s)",
                       file=sys.stderr, flush=True)
     return done
@@ -191,14 +195,16 @@ def _assemble(problem, part, plan, debug):
     return (None, None, error, part["seconds"]) if error else (result, entry, None, part["seconds"])
 
 
-def run_examples(problems, args, old_timings):
+def run_examples(problems, args, old_timings, on_done=None):
     """Yield ``(problem, result, entry, error, seconds)`` in ``problems`` order.
 
     With ``--workers N > 1`` (and no Dask scheduler) the examples run in N
     local processes, each sweep point as a job of its own, longest job first
     by the previous ``timings.json`` (one BLAS thread each); ``seconds`` is
-    then the example's summed work.  Otherwise the examples run one after
-    the other and the executor runs each example's sweep points.
+    then the example's summed work, and ``on_done(result)`` is called as each
+    example is assembled (see :func:`_parallel`).  Otherwise the examples run one
+    after the other and the executor runs each example's sweep points (``on_done``
+    is not called).
     """
     from .executors import get_executor
 
@@ -213,7 +219,7 @@ def run_examples(problems, args, old_timings):
                     result = None if error else result
                 yield problem, result, entry, error, seconds
         return
-    done = _parallel(problems, args, old_timings)
+    done = _parallel(problems, args, old_timings, on_done)
     for problem in problems:
         yield (problem, *done[problem.name])
 
@@ -221,7 +227,7 @@ def run_examples(problems, args, old_timings):
 def cmd_reproduce(args, command: str) -> int:
     from .api import result_failed, uncertified_designs, uncertified_points
     from .problems import load_problems
-    from .report.markdown import write_report
+    from .report.markdown import write_report, write_section
     from .report.results import build_results, build_timings, inputs_commit, merge_results, read_results, \
         timings_entry, write_results, write_timings
 
@@ -235,7 +241,14 @@ def cmd_reproduce(args, command: str) -> int:
         args.workers = min(2, os.cpu_count() or 1)
     tpath = out / "timings.json"
     order_t = json.loads(tpath.read_text()) if tpath.exists() else None
-    for i, (problem, result, entry, error, seconds) in enumerate(run_examples(problems, args, order_t), start=1):
+    rendered = set()
+
+    def render_early(result):  # a section rendered while the pool works (parallel runs only)
+        write_section(result, out)
+        rendered.add(result.name)
+
+    for i, (problem, result, entry, error, seconds) in enumerate(run_examples(problems, args, order_t, render_early),
+                                                                  start=1):
         tag = f"[{i}/{len(problems)}] {problem.name}"
         if error is not None:  # one broken example must not discard the others' work
             crashed[problem.name] = error
@@ -257,7 +270,7 @@ def cmd_reproduce(args, command: str) -> int:
     doc = merge_results(old, new)  # an example that crashed now keeps no stale entry from an earlier run
     written = write_results(doc, out)
     timings = write_timings(build_timings(times, command=command, old=old_t), out)
-    report = write_report(doc, results, out)
+    report = write_report(doc, [r for r in results if r.name not in rendered], out)
     print(f"wrote {written.results}, {written.schema}, {timings}, {report} and figures under {out / 'figures'}")
     if crashed:
         names = ", ".join(f"{k} ({v})" for k, v in crashed.items())

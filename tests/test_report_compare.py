@@ -193,3 +193,19 @@ def test_supremum_claims_and_the_record_a_row_stands_on():
     rows = compare("delay", th, [rec("dynamic", 0.49965, Status.INACCURATE), rec("dynamic", 0.4977, bound=1e3)])
     assert rows[0].status == "reproduced" and rows[0].synth_value == 0.4977
     assert "not proven" in rows[0].evidence and "reached 0.49965 but that design is inaccurate" in rows[0].evidence
+
+
+def test_fig3_14_peak_next_to_a_gap_is_not_resolved():
+    def point(tc, hi):
+        ok = hi is not None
+        return DesignRecord("artificial-delay", "synth", {"tau_a": hi, "tau_s": 0.25, "tau_c": tc},
+                            {"tau_max": hi, "spectral_abscissa": -1e-3 if ok else None}, cert(-1e-3) if ok else None,
+                            {"role": "max-known-delay", "sweep_value": tc,
+                             "windows": [[0.05, hi, hi + 1e-3]] if ok else [], "warm_retries_failed": [] if ok else [0.49]})
+    th = {"fig3_14_peak_tau_c": 0.49}
+    windows, _ = compare("delay", th, [], {"fig3_14": [point(0.4, 0.5), point(0.49, 0.6), point(0.55, None)]})
+    # the largest certified point 0.49 matches the claim, but 0.55 has no design: the curve may go on rising
+    assert windows.status == "differs" and "not resolved" in windows.evidence
+    assert "also not from its certified neighbours' designs" in windows.evidence
+    windows, _ = compare("delay", th, [], {"fig3_14": [point(0.4, 0.5), point(0.49, 0.6), point(0.55, 0.55)]})
+    assert windows.status == "reproduced" and "resolved to [0.4, 0.55]" in windows.evidence

@@ -18,7 +18,7 @@ import os
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-__all__ = ["RENDERERS", "render_section", "summary_table", "assemble", "write_report"]
+__all__ = ["write_section", "RENDERERS", "render_section", "summary_table", "assemble", "write_report"]
 
 #: problem kind -> module with ``render(result, outdir)``
 RENDERERS = {"uncertain": "synth.report.ch2", "delay": "synth.report.ch3", "dde": "synth.report.dde"}
@@ -190,20 +190,29 @@ def _image_links(markdown: str) -> list[str]:
     return re.findall(r"!\[[^\]]*\]\(([^)]+)\)", markdown)
 
 
+def write_section(result: Any, report_dir: str | Path) -> Path:
+    """Render one example's section and figures into ``report_dir`` (``sections/<name>.md``)."""
+    report_dir = Path(report_dir)
+    cache = report_dir / "sections"
+    cache.mkdir(parents=True, exist_ok=True)
+    old = cache / f"{result.name}.md"
+    before = set(_image_links(old.read_text())) if old.exists() else set()
+    body, figures = render_section(result, report_dir)
+    for stale in before - set(figures):   # a figure this example no longer draws is not left behind
+        path = report_dir / stale
+        if path.suffix == ".png" and path.parent.resolve() == (report_dir / "figures").resolve():
+            path.unlink(missing_ok=True)
+    old.write_text(body)
+    return old
+
+
 def write_report(doc: Mapping, results: Iterable[Any], report_dir: str | Path) -> Path:
-    """Render the sections of ``results``, reuse cached ones, write ``README.md``."""
+    """Render the sections of ``results`` (:func:`write_section`), reuse cached ones, write ``README.md``."""
     report_dir = Path(report_dir)
     cache = report_dir / "sections"
     cache.mkdir(parents=True, exist_ok=True)
     for result in results:
-        old = cache / f"{result.name}.md"
-        before = set(_image_links(old.read_text())) if old.exists() else set()
-        body, figures = render_section(result, report_dir)
-        for stale in before - set(figures):   # a figure this example no longer draws is not left behind
-            path = report_dir / stale
-            if path.suffix == ".png" and path.parent.resolve() == (report_dir / "figures").resolve():
-                path.unlink(missing_ok=True)
-        old.write_text(body)
+        write_section(result, report_dir)
     sections = {}
     for name in doc.get("examples", {}):
         f = cache / f"{name}.md"

@@ -220,14 +220,25 @@ def _sweep_points(th, sweeps) -> list:
     return out
 
 
-def _peak(values: list[float], heights: list[float | None]) -> tuple[float | None, float, float]:
-    """Argmax of a sampled curve and the neighbouring grid values (the resolution of the peak)."""
-    ok = [(x, h) for x, h in zip(values, heights) if h is not None]
+def _peak(values: list[float], heights: list[float | None]) -> tuple[float | None, float, float, bool]:
+    """Argmax of a sampled curve, the neighbouring grid values, and whether the peak is resolved.
+
+    The neighbours are grid values whether or not they have a value; the peak is *resolved*
+    only when both neighbours exist and have one (a peak next to a gap or at the end of the grid
+    may continue into it).
+
+    Examples
+    --------
+    >>> _peak([0.1, 0.2, 0.3], [1.0, 2.0, 1.5]), _peak([0.1, 0.2, 0.3], [1.0, 2.0, None])
+    ((0.2, 0.1, 0.3, True), (0.2, 0.1, 0.3, False))
+    """
+    ok = [i for i, h in enumerate(heights) if h is not None]
     if not ok:
-        return None, -math.inf, math.inf
-    i = max(range(len(ok)), key=lambda j: ok[j][1])
-    xs = [x for x, _ in ok]
-    return xs[i], xs[i - 1] if i > 0 else xs[i], xs[i + 1] if i + 1 < len(xs) else xs[i]
+        return None, -math.inf, math.inf, False
+    i = max(ok, key=lambda j: heights[j])
+    lo, hi = max(i - 1, 0), min(i + 1, len(values) - 1)
+    resolved = 0 < i < len(values) - 1 and heights[lo] is not None and heights[hi] is not None
+    return values[i], values[lo], values[hi], resolved
 
 
 #: the Fig. 3.14 sweep searches start at tau_a = 0.05 (``synth.design.delay.sweeps.fig3_14_items``): a window
@@ -268,14 +279,19 @@ def _fig3_14(th, sweeps) -> list:
             ("windows reading (largest certified delay)", cert, "the largest certified τa, in any window"),
             ("thesis procedure (start small, increase until failure)", first,
              f"the window that starts at τa ≤ {num(PROCEDURE_START)}; 0 where the first window starts higher")):
-        x, left, right = _peak(xs, hs)
-        st = P.REPRODUCED if x is not None and left <= claim <= right else P.DIFFERS
+        x, left, right, resolved = _peak(xs, hs)
+        st = P.REPRODUCED if x is not None and resolved and left <= claim <= right else P.DIFFERS
         gaps = [num(v) for v, h in zip(xs, hs) if h is None]
+        where = (f"peak resolved to [{num(left)}, {num(right)}] by the grid" if resolved else
+                 f"largest at τc = {num(x)} of the certified points; not resolved (the curve may go on "
+                 f"rising towards τc = {num(right if right > x else left)})")
+        retried = any(p.info.get("warm_retries_failed") for p in pts)
         out.append(P.Comparison("Fig. 3.14", f"τc at which the tolerable τa peaks, {reading}", f"≈ {num(claim)}",
                                 num(x), P.gate(st, pts[0]) if x is not None else "failed",
-                                f"{how}; peak resolved to [{num(left)}, {num(right)}] by the grid"
+                                f"{how}; {where}"
                                 + (f"; no certified design at τc = {', '.join(gaps)} (the search found no "
-                                   f"stabilizing gains)" if gaps else ""),
+                                   f"stabilizing gains" + (", also not from its certified neighbours' designs"
+                                                           if retried else "") + ")" if gaps else ""),
                                 thesis_value=claim, synth_value=x))
     hits = [i for i, c in enumerate(out) if c.status == P.REPRODUCED]
     if len(hits) == 1:   # say which reading the thesis used
