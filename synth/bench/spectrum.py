@@ -246,7 +246,8 @@ def run(repeats: int = 5, quick: bool = False) -> list[dict]:
             ("certified count=6", lambda: rightmost_roots(s, count=6)),
         ):
             times, out = _per_call(fn, repeats, budget)
-            rr = rightmost_roots(s, count=6 if "count" in method else 1, certify="certified" in method)
+            # the row's flag comes from the same kind of call: spectral_abscissa's default is certified
+            rr = rightmost_roots(s, count=6 if "count" in method else 1, certify="certify=False" not in method)
             rows.append({
                 "case": name, "method": method, "n": s.n, "delays": len(s.delays), "times": times,
                 "degree": rr.degree, "abscissa": rr.abscissa, "certified": rr.certified,
