@@ -33,7 +33,7 @@ from scipy.linalg.lapack import dgeev as _dgeev
 from ..systems import DelaySystem
 from .collocation import generator_matrix, generator_size, generator_sparse
 
-__all__ = ["collocation_eigenvalues", "SPARSE_MIN_SIZE", "DENSE_MAX_SIZE"]
+__all__ = ["collocation_eigenvalues", "dense_eigvals", "SPARSE_MIN_SIZE", "DENSE_MAX_SIZE"]
 
 #: Matrix size ``n (N + 1)`` from which ``method="auto"`` uses the Arnoldi path.  Measured on
 #: the shared 2-core machine, one BLAS thread: a dense ``eigvals`` costs 0.06 / 0.35 / 0.87 /
@@ -46,14 +46,31 @@ SPARSE_MIN_SIZE = 2500
 DENSE_MAX_SIZE = 3000
 
 
-def _dense(system: DelaySystem, N: int) -> np.ndarray:
-    """All eigenvalues (LAPACK ``dgeev`` without vectors; ``numpy.linalg.eigvals``, which raises, if it fails)."""
-    M = generator_matrix(system, N)
-    if M.shape[0] <= 400 and np.isfinite(M).all():  # small: spare numpy's wrapper (about 9 us at size 12)
-        wr, wi, _, _, info = _dgeev(M, compute_vl=0, compute_vr=0, overwrite_a=1)
+def dense_eigvals(M: np.ndarray) -> np.ndarray:
+    """All eigenvalues of a real matrix ``M``.
+
+    Up to size 400 LAPACK ``dgeev`` (no vectors) is called directly, sparing numpy's wrapper
+    (about 9 us at size 12); it is the routine ``numpy.linalg.eigvals`` calls, with the same
+    result.  A non-finite matrix, a larger one, or a ``dgeev`` failure go to
+    ``numpy.linalg.eigvals``, which
+    raises ``LinAlgError`` where it fails.  (Before, a failed ``dgeev`` had already
+    overwritten the matrix that ``eigvals`` then read.)
+
+    Examples
+    --------
+    >>> dense_eigvals(np.array([[0.0, 1.0], [-2.0, -3.0]])).real.round(6).tolist()
+    [-1.0, -2.0]
+    """
+    if M.shape[0] <= 400 and np.isfinite(M).all():
+        wr, wi, _, _, info = _dgeev(M, compute_vl=0, compute_vr=0)  # works on a copy: M stays intact
         if info == 0:
             return wr + 1j * wi
     return np.linalg.eigvals(M).astype(complex)
+
+
+def _dense(system: DelaySystem, N: int) -> np.ndarray:
+    """All eigenvalues of the collocation matrix (:func:`dense_eigvals`)."""
+    return dense_eigvals(generator_matrix(system, N))
 
 
 def _cells(sigma: float, radius: float, per_side: int) -> tuple[np.ndarray, float]:

@@ -200,24 +200,17 @@ def refine_scalar(system: DelaySystem, lam0: np.ndarray, real: np.ndarray, tol: 
 def refine_lists(system: DelaySystem, lam0: list, real: list, tol: float, maxiter: int, norms, cap=None):
     """:func:`refine_scalar` on Python lists (starts, on-axis flags): three lists ``(lam, residual, converged)``."""
     n = system.n
-    if n == 2 and len(system.delays) == 1 and cap is None:
-        return _refine_one_delay(system, lam0, real, tol, maxiter, norms)
+    caps = [maxiter] * len(lam0) if cap is None else [min(maxiter, int(c)) for c in cap]
+    if n == 2 and len(system.delays) == 1:
+        return _refine_one_delay(system, lam0, real, tol, maxiter, norms, caps)
     data = _data(system, norms)
     a, mats, taus = data[:3]
-    poly = _one_delay(a, mats[0]) if n == 2 and len(taus) == 1 else None
-    if poly is not None:
-        (t0, t1, d0, b, q), tau = poly, taus[0]
     out, res, conv = [], [], []
-    caps = [maxiter] * len(lam0) if cap is None else [min(maxiter, int(c)) for c in cap]
     for z0, on_axis, steps in zip(lam0, real, caps):
         lam, ok, prev = z0, False, math.inf
         for it in range(steps):
             try:
-                if poly is not None:  # n = 2, one delay: f and f' of _one_delay
-                    e = cmath.exp(-lam * tau)
-                    w = b - t1 * lam + q * e
-                    step = -(lam * (lam - t0) + d0 + e * w) / (2.0 * lam - t0 - e * (t1 + tau * (w + q * e)))
-                elif n == 2:  # (the f and f' of _det, without ||Delta||_F)
+                if n == 2:  # (the f and f' of _det, without ||Delta||_F)
                     (d00, d01, d10, d11), (e00, e01, e10, e11) = _entries(lam, a, mats, taus)
                     step = -(d00 * d11 - d01 * d10) / (e00 * d11 + d00 * e11 - e01 * d10 - d01 * e10)
                 else:
@@ -250,9 +243,10 @@ def refine_lists(system: DelaySystem, lam0: list, real: list, tol: float, maxite
     return out, res, conv
 
 
-def _refine_one_delay(system: DelaySystem, lam0: list, real: list, tol: float, maxiter: int, norms):
-    """:func:`refine_lists` for ``n = 2``, one delay and no caps: the same steps, stops and residual
-    (Newton on the closed form of :func:`_one_delay`, :func:`_bordered` where it stalls) in one tight loop."""
+def _refine_one_delay(system: DelaySystem, lam0: list, real: list, tol: float, maxiter: int, norms, caps: list):
+    """:func:`refine_lists` for ``n = 2`` and one delay (``caps``: steps per start, at most ``maxiter``):
+    the same steps, stops and residual (Newton on the closed form of :func:`_one_delay`,
+    :func:`_bordered` where an uncapped start stalls) in one tight loop."""
     a, m = system.A0.ravel().tolist(), system.matrices[0].ravel().tolist()
     mats, taus = [m], list(system.delays)
     t0, t1, d0, b, q = _one_delay(a, m)
@@ -260,9 +254,9 @@ def _refine_one_delay(system: DelaySystem, lam0: list, real: list, tol: float, m
     data = a, mats, taus, a0, [ak0]
     m0, m1, m2, m3 = m
     out, res, conv = [], [], []
-    for z0, on_axis in zip(lam0, real):
+    for z0, on_axis, steps in zip(lam0, real, caps):
         lam, ok, prev = z0, False, math.inf
-        for it in range(maxiter):
+        for it in range(steps):
             try:
                 e = cmath.exp(-lam * tau)
                 qe = q * e
@@ -283,8 +277,8 @@ def _refine_one_delay(system: DelaySystem, lam0: list, real: list, tol: float, m
             if it >= 3 and size > 0.5 * prev:  # not quadratic: roundoff near a double root
                 break
             prev = size
-        if not ok and maxiter > 0:
-            lam, ok = _bordered(lam, on_axis, a, mats, taus, tol, maxiter)
+        if not ok and 0 < steps == maxiter:  # (a capped start is not worth it)
+            lam, ok = _bordered(lam, on_axis, a, mats, taus, tol, steps)
         try:  # _residual
             e = cmath.exp(-lam * tau)
             d00, d01, d10, d11 = lam - a[0] - e * m0, -a[1] - e * m1, -a[2] - e * m2, lam - a[3] - e * m3
@@ -295,9 +289,9 @@ def _refine_one_delay(system: DelaySystem, lam0: list, real: list, tol: float, m
             r = r if math.isfinite(r) else math.inf
         except OverflowError:
             r = math.inf
-        if not ok:  # report the better of the start and the last iterate
+        if not ok:  # report the better of the start and the last iterate (a capped start: the start)
             r0 = _residual(z0, data, 2)
-            if not r < r0:
+            if not r < r0 or steps < maxiter:
                 lam, r = z0, r0
         out.append(lam)
         res.append(r)

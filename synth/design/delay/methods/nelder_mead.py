@@ -17,12 +17,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg.lapack import dgeev as _dgeev
 from scipy.optimize import minimize
 
 from ....controllers import ArtificialDelayController, DynamicController, delay_closed_loop
 from ....errors import InvalidValueError
 from ....spectrum.collocation import generator_matrix
+from ....spectrum.eigs import dense_eigvals
 from ....systems import DelayedFeedbackPlant
 from .affine import AffineGenerator
 from .base import MethodOutput, Parameterization, Recorder, Status, is_minimize
@@ -104,18 +104,13 @@ class _Objective:
         self.affine = AffineGenerator.build(plant, par, degree)  # None: build each loop
 
     def _eig(self, q) -> np.ndarray:
-        """Eigenvalues of the collocation matrix at ``q`` (``dgeev`` directly: the same LAPACK
-        routine ``numpy.linalg.eigvals`` calls, without its wrapper; LinAlgError when it fails)."""
+        """Eigenvalues of the collocation matrix at ``q`` (:func:`synth.spectrum.eigs.dense_eigvals`;
+        LinAlgError where they fail, a non-finite matrix included)."""
         if self.affine is not None:
-            M = self.affine.matrix(q)  # a fresh array: dgeev may overwrite it
+            M = self.affine.matrix(q)
         else:
             M = generator_matrix(delay_closed_loop(self.plant, self.par.controller(q)), self.degree)
-        if not np.isfinite(M).all():
-            raise np.linalg.LinAlgError("non-finite collocation matrix")
-        wr, wi, _, _, info = _dgeev(M, compute_vl=0, compute_vr=0, overwrite_a=1)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"dgeev info {info}")
-        return wr + 1j * wi
+        return dense_eigvals(M)
 
     def eigenvalues(self, q) -> np.ndarray:
         ev = self._eig(q)
