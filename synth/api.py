@@ -8,8 +8,8 @@
   (no designs; the fact ``analysis``).
 * :func:`uncertain_plant` -- ``x' = (A + r dA) x + (B + r dB) u`` from NumPy
   arrays or a python-control ``StateSpace``.
-* :func:`delayed_plant` -- ``x' = A x + B u(t - tau_a)`` measured as
-  ``x(t - tau_s)``, likewise.
+* :func:`delayed_plant` -- ``x' = A x + sum_k A_k x(t - h_k) + B u(t - tau_a)``
+  measured as ``y = C x(t - tau_s)`` (optionally uncertain), likewise.
 
 Examples
 --------
@@ -225,17 +225,31 @@ def uncertain_plant(sys_or_A: Any, B: Any = None, dA: Any = None, dB: Any = None
     return UncertainPlant(A=A, B=B, dA=dA, dB=dB)
 
 
-def delayed_plant(sys_or_A: Any, B: Any = None, *, tau_a: float = 0.0, tau_s: float = 0.0) -> DelayedFeedbackPlant:
-    """``x' = A x + B u(t - tau_a)``, measured as ``x(t - tau_s)``.
+def delayed_plant(sys_or_A: Any, B: Any = None, *, C: Any = None, tau_a: float = 0.0, tau_s: float = 0.0,
+                  dA: Any = None, dB: Any = None, state_delays: Any = ()) -> DelayedFeedbackPlant:
+    """``x' = A x + sum_k A_k x(t - h_k) + B u(t - tau_a)``, measured as ``y = C x(t - tau_s)``.
 
     Parameters
     ----------
     sys_or_A : StateSpace or (n, n) array_like or float
-        A python-control ``StateSpace``, the matrix ``A`` or the scalar ``a``.
+        A python-control ``StateSpace`` (its ``A``, ``B`` and ``C``; ``D`` must
+        be zero), the matrix ``A`` or the scalar ``a``.
     B : array_like or float
         Required with an array/scalar ``A``; omitted with a ``StateSpace``.
+    C : (p, n) array_like, optional
+        Measurement matrix (default: a ``StateSpace``'s ``C``, else ``I``:
+        state feedback).
     tau_a, tau_s : float
-        Actuation and sensing delays, finite and ``>= 0``.
+        Actuation and sensing delays, finite and ``>= 0`` (0: none).
+    dA, dB : array_like, optional
+        Directions of an affine uncertainty ``(A + r dA, B + r dB)``.
+    state_delays : sequence of (A_k, h_k), optional
+        Delayed state terms.
+
+    Raises
+    ------
+    DimensionError, InvalidValueError
+        Shapes or values that do not fit (the message names the matrix).
 
     Examples
     --------
@@ -250,11 +264,22 @@ def delayed_plant(sys_or_A: Any, B: Any = None, *, tau_a: float = 0.0, tau_s: fl
     >>> lam = 2.0 + lambertw(-2.1 * 0.4 * np.exp(-0.8)) / 0.4
     >>> bool(abs(synth.spectral_abscissa(loop) - lam.real) < 1e-8), bool(lam.real < 0)
     (True, True)
+
+    Output feedback: a double integrator measuring its position only
+    (``p = 1 < n = 2``):
+
+    >>> delayed_plant([[0, 1], [0, 0]], [[0], [1]], C=[[1, 0]]).p
+    1
     """
     if not hasattr(sys_or_A, "A") and B is not None and np.ndim(sys_or_A) == 0 and np.ndim(B) == 0:
         sys_or_A, B = [[sys_or_A]], [[B]]  # the thesis's scalar plant a, b
+    if C is None and hasattr(sys_or_A, "A") and hasattr(sys_or_A, "C"):
+        D = np.asarray(getattr(sys_or_A, "D", 0.0), dtype=float)
+        if D.size and np.any(D):
+            raise InvalidValueError("the StateSpace plant must be strictly proper (D = 0) for delayed_plant")
+        C = sys_or_A.C
     A, B = _pair(sys_or_A, B)
-    return DelayedFeedbackPlant(A, B, tau_a, tau_s)
+    return DelayedFeedbackPlant(A, B, tau_a, tau_s, C=C, dA=dA, dB=dB, state_delays=state_delays)
 
 
 def _pair(sys_or_A: Any, B: Any):

@@ -2,8 +2,8 @@
 
 Controllers
 -----------
-* :class:`StaticGain` -- ``u = K x`` (with sensing delay: ``u = K x(t - tau_s)``).
-* :class:`DynamicController` -- ``z' = Ac z + Bc x, u = Cc z + Dc x`` of any order.
+* :class:`StaticGain` -- ``u = K y`` with ``y = C x(t - tau_s)`` (state feedback: ``C = I``).
+* :class:`DynamicController` -- ``z' = Ac z + Bc y, u = Cc z + Dc y`` of any order.
 * :class:`ArtificialDelayController` -- thesis eq. (3.11):
   ``xc' = Ac xc(t - tau_c) + Bc x(t - tau_s), u = Cc xc(t - tau_a)``.
 
@@ -43,7 +43,7 @@ __all__ = [
 
 @dataclass(frozen=True)
 class StaticGain:
-    """Static state feedback ``u = K x``.
+    """Static feedback ``u = K y`` (``K`` is m x p; state feedback ``u = K x`` when ``C = I``).
 
     Examples
     --------
@@ -77,14 +77,17 @@ class StaticGain:
 
 @dataclass(frozen=True)
 class DynamicController:
-    """Dynamic state feedback ``z' = Ac z + Bc x, u = Cc z + Dc x``.
+    """Dynamic feedback ``z' = Ac z + Bc y, u = Cc z + Dc y`` of the measurement ``y``.
+
+    With ``C = I`` (state feedback) ``y = x`` and ``p = n``; the property
+    :attr:`n` is the number of controller inputs (``p``).
 
     Parameters
     ----------
     Ac : (nc, nc) array_like
-    Bc : (nc, n) array_like
+    Bc : (nc, p) array_like
     Cc : (m, nc) array_like
-    Dc : (m, n) array_like
+    Dc : (m, p) array_like
 
     Examples
     --------
@@ -218,21 +221,25 @@ class ArtificialDelayController:
 Controller = Union[StaticGain, DynamicController, ArtificialDelayController]
 
 
-def _check_dims(n: int, m: int, controller: Controller) -> None:
+def _check_dims(n: int, m: int, controller: Controller, p: int | None = None) -> None:
+    """Check that ``controller`` maps ``p`` measurements (default ``n``: state feedback) to ``m`` inputs."""
+    p = n if p is None else p
+    what = "states" if p == n else "measurements"
     if isinstance(controller, StaticGain):
-        if controller.K.shape != (m, n):
-            raise DimensionError(f"static gain K has shape {controller.K.shape}; expected ({m}, {n}) for this plant")
+        if controller.K.shape != (m, p):
+            raise DimensionError(f"static gain K has shape {controller.K.shape}; expected ({m}, {p}) for this plant "
+                                 f"(m={m} inputs, p={p} {what})")
     elif isinstance(controller, DynamicController):
-        if controller.n != n or controller.m != m:
+        if controller.n != p or controller.m != m:
             raise DimensionError(
-                f"dynamic controller maps {controller.n} states to {controller.m} inputs; "
-                f"the plant has n={n}, m={m}"
+                f"dynamic controller maps {controller.n} {what} to {controller.m} inputs; "
+                f"the plant has {'n' if p == n else 'p'}={p}, m={m}"
             )
     elif isinstance(controller, ArtificialDelayController):
-        if controller.Bc.shape[1] != n or controller.Cc.shape[0] != m:
+        if controller.Bc.shape[1] != p or controller.Cc.shape[0] != m:
             raise DimensionError(
                 f"artificial-delay controller has Bc {controller.Bc.shape} and Cc {controller.Cc.shape}; "
-                f"expected Bc with {n} columns and Cc with {m} rows"
+                f"expected Bc with {p} columns (p {what}) and Cc with {m} rows"
             )
     else:
         raise TypeError(f"unknown controller type {type(controller).__name__}")
@@ -274,16 +281,25 @@ def uncertain_closed_loop(plant: UncertainPlant, controller: Controller) -> tupl
 def delay_closed_loop(plant: DelayedFeedbackPlant, controller: Controller) -> DelaySystem:
     """Closed loop of a delayed-feedback plant as a :class:`DelaySystem`.
 
-    * static (eq. 3.4): ``x' = A x + B K x(t - tau_a - tau_s)``;
+    The plant is ``x' = A x + sum_k A_k x(t - h_k) + B u(t - tau_a)``, measured
+    as ``y = C x(t - tau_s)`` (``C = I``: state feedback, the thesis's case);
+    the state-delay terms ``A_k x(t - h_k)`` enter every loop unchanged.
+
+    * static (eq. 3.4): ``x' = A x + B K C x(t - tau_a - tau_s)``;
     * dynamic (eqs. 3.8, 3.10), state ``(x, z)``::
 
-        x' = A x + B Cc z(t - tau_a) + B Dc x(t - tau_a - tau_s)
-        z' = Ac z + Bc x(t - tau_s)
+        x' = A x + B Cc z(t - tau_a) + B Dc C x(t - tau_a - tau_s)
+        z' = Ac z + Bc C x(t - tau_s)
 
     * artificial delay (eqs. 3.13, 3.24, 3.31), state ``(x, xc)``::
 
         x'  = A x + B Cc xc(t - tau_a)
-        xc' = Ac xc(t - tau_c) + Bc x(t - tau_s)
+        xc' = Ac xc(t - tau_c) + Bc C x(t - tau_s)
+
+    Raises
+    ------
+    DimensionError
+        The controller does not map ``p`` measurements to ``m`` inputs.
 
     Examples
     --------
@@ -295,39 +311,41 @@ def delay_closed_loop(plant: DelayedFeedbackPlant, controller: Controller) -> De
     >>> s = delay_closed_loop(p, c)
     >>> s.delays, s.A0.tolist(), s.matrices[0].tolist()
     ((0.3565,), [[2.0, 0.0], [0.0, 0.0]], [[0.0, 1.0], [-6.9719, -13.9439]])
+
+    Output feedback of a double integrator measuring position, no delay:
+    ``u = -y`` gives ``x' = [[0, 1], [-1, 0]] x``:
+
+    >>> q = DelayedFeedbackPlant([[0, 1], [0, 0]], [[0], [1]], C=[[1, 0]])
+    >>> delay_closed_loop(q, StaticGain([[-1.0]])).A0.tolist()
+    [[0.0, 1.0], [-1.0, 0.0]]
     """
     n, m = plant.n, plant.m
-    _check_dims(n, m, controller)
-    A, B, ta, ts = plant.A, plant.B, plant.tau_a, plant.tau_s
+    _check_dims(n, m, controller, plant.p)
+    A, B, C, ta, ts = plant.A, plant.B, plant.C, plant.tau_a, plant.tau_s
     if isinstance(controller, StaticGain):
-        return DelaySystem(A, [(B @ controller.K, ta + ts)])
+        return DelaySystem(A, [(B @ controller.K @ C, ta + ts)] + list(plant.state_delays))
+    nc = controller.order
+    N = n + nc
+
+    def block(top_left=None, top_right=None, bottom_left=None, bottom_right=None) -> np.ndarray:
+        M = np.zeros((N, N))
+        for (r, c), X in (((slice(0, n), slice(0, n)), top_left), ((slice(0, n), slice(n, N)), top_right),
+                          ((slice(n, N), slice(0, n)), bottom_left), ((slice(n, N), slice(n, N)), bottom_right)):
+            if X is not None:
+                M[r, c] = X
+        return M
+
+    state = [(block(top_left=Ak), h) for Ak, h in plant.state_delays]
     if isinstance(controller, DynamicController):
         c = controller
-        nc = c.order
-        N = n + nc
-        A0 = np.zeros((N, N))
-        A0[:n, :n] = A
-        A0[n:, n:] = c.Ac
-        Ta = np.zeros((N, N))
-        Ta[:n, n:] = B @ c.Cc
-        Tas = np.zeros((N, N))
-        Tas[:n, :n] = B @ c.Dc
-        Ts = np.zeros((N, N))
-        Ts[n:, :n] = c.Bc
-        return DelaySystem(A0, [(Ta, ta), (Tas, ta + ts), (Ts, ts)])
+        A0 = block(top_left=A, bottom_right=c.Ac)
+        return DelaySystem(A0, [(block(top_right=B @ c.Cc), ta), (block(top_left=B @ c.Dc @ C), ta + ts),
+                                (block(bottom_left=c.Bc @ C), ts)] + state)
     if isinstance(controller, ArtificialDelayController):
         c = controller
-        nc = c.order
-        N = n + nc
-        A0 = np.zeros((N, N))
-        A0[:n, :n] = A
-        Ta = np.zeros((N, N))
-        Ta[:n, n:] = B @ c.Cc
-        Tc = np.zeros((N, N))
-        Tc[n:, n:] = c.Ac
-        Ts = np.zeros((N, N))
-        Ts[n:, :n] = c.Bc
-        return DelaySystem(A0, [(Ta, ta), (Tc, c.tau_c), (Ts, ts)])
+        A0 = block(top_left=A)
+        return DelaySystem(A0, [(block(top_right=B @ c.Cc), ta), (block(bottom_right=c.Ac), c.tau_c),
+                                (block(bottom_left=c.Bc @ C), ts)] + state)
     raise TypeError(f"unknown controller type {type(controller).__name__}")
 
 
@@ -345,7 +363,10 @@ def delay_closed_loop_jacobian(plant: DelayedFeedbackPlant, controller: Controll
     >>> J[0].matrices[0].tolist()
     [[1.0]]
     """
-    zero_plant = DelayedFeedbackPlant(np.zeros_like(plant.A), plant.B, plant.tau_a, plant.tau_s)
+    # the plant's own terms (A and every state-delay matrix) are zeroed: the derivative systems keep the
+    # loop's delays (same tuple as delay_closed_loop(plant, controller)) and hold only what p_j moves
+    zero_plant = replace(plant, A=np.zeros_like(plant.A),
+                         state_delays=tuple((np.zeros_like(Ak), h) for Ak, h in plant.state_delays))
     p0 = controller.parameters
     # constant part (e.g. B Cc of the artificial-delay loop, where Cc is fixed)
     base = delay_closed_loop(zero_plant, controller.with_parameters(np.zeros(p0.size)))

@@ -2,20 +2,21 @@
 
 * :class:`UncertainPlant` -- ``x' = (A + r dA) x + (B + r dB) u`` (chapter 2).
 * :class:`DelaySystem` -- ``x' = A0 x(t) + sum_k A_k x(t - tau_k)`` (chapter 3).
-* :class:`DelayedFeedbackPlant` -- ``x' = A x + B u(t - tau_a)`` measured as
-  ``x(t - tau_s)`` (chapter 3 loops; closed by :mod:`synth.controllers`).
+* :class:`DelayedFeedbackPlant` -- ``x' = A x + sum_k A_k x(t - h_k) + B u(t - tau_a)``
+  measured as ``y = C x(t - tau_s)``, optionally uncertain ``(A + r dA, B + r dB)``
+  (any plant's loops; closed by :mod:`synth.controllers`).
 
 All are validated once in ``__post_init__`` and are immutable afterwards.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Iterable
 
 import numpy as np
 
-from ._validate import as_delay, as_matrix
+from ._validate import as_delay, as_matrix, as_scalar
 from .errors import DimensionError, InvalidValueError
 
 __all__ = ["UncertainPlant", "DelaySystem", "DelayedFeedbackPlant", "as_state_space"]
@@ -250,10 +251,12 @@ class DelaySystem:
 
 @dataclass(frozen=True)
 class DelayedFeedbackPlant:
-    """Plant with actuation and sensing delays.
+    """Plant with actuation, sensing and state delays, measured through ``C``.
 
-    ``x' = A x(t) + B u(t - tau_a)``, state measured as ``x(t - tau_s)``.
-    The thesis's chapter-3 plant is the scalar case ``A = [[a]], B = [[b]]``.
+    ``x' = (A + r dA) x(t) + sum_k A_k x(t - h_k) + (B + r dB) u(t - tau_a)``,
+    measured as ``y = C x(t - tau_s)``; the nominal plant is ``r = 0``.
+    The thesis's chapter-3 plant is the scalar case ``A = [[a]], B = [[b]]``
+    with ``C = I`` (state feedback) and no state delay.  Every delay may be 0.
 
     Parameters
     ----------
@@ -261,24 +264,69 @@ class DelayedFeedbackPlant:
     B : (n, m) array_like
     tau_a, tau_s : float
         Actuation and sensing delays, finite and non-negative.
+    C : (p, n) array_like, optional
+        Measurement matrix (default ``I_n``: state feedback).
+    dA : (n, n) array_like, optional
+        Direction of an affine uncertainty in ``A`` (default zero).
+    dB : (n, m) array_like, optional
+        Direction of an affine uncertainty in ``B`` (default zero).
+    state_delays : sequence of (A_k, h_k), optional
+        Delayed state terms ``A_k x(t - h_k)`` (``A_k`` n x n, ``h_k >= 0``).
+
+    Raises
+    ------
+    DimensionError
+        A matrix of the wrong shape (the message names it: ``C``, ``dA``,
+        ``dB``, ``state_delays[k].A``).
+    InvalidValueError
+        NaN/inf entries or a negative delay.
 
     Examples
     --------
     >>> p = DelayedFeedbackPlant.scalar(a=2.0, b=1.0, tau_a=0.3, tau_s=0.25)
-    >>> p.n, p.tau_a + p.tau_s
-    (1, 0.55)
+    >>> p.n, p.tau_a + p.tau_s, p.p
+    (1, 0.55, 1)
+    >>> q = DelayedFeedbackPlant([[0, 1], [0, 0]], [[0], [1]], C=[[1, 0]], dA=[[0, 0], [1, 0]])
+    >>> q.p, q.at(0.5).A.tolist(), q.at(0.5).uncertain
+    (1, [[0.0, 1.0], [0.5, 0.0]], False)
+    >>> DelayedFeedbackPlant([[0, 1], [0, 0]], [[0], [1]], C=[[1, 0, 0]])
+    Traceback (most recent call last):
+    ...
+    synth.errors.DimensionError: matrix C has the wrong number of columns; expected 2 instead of 3
     """
 
     A: np.ndarray
     B: np.ndarray
     tau_a: float = 0.0
     tau_s: float = 0.0
+    C: np.ndarray | None = None
+    dA: np.ndarray | None = None
+    dB: np.ndarray | None = None
+    state_delays: tuple = ()
 
     def __post_init__(self) -> None:
         A = as_matrix("A", self.A, square=True, nonempty=True)
-        B = as_matrix("B", self.B, rows=A.shape[0], cols=1 if np.ndim(self.B) == 1 else None)
-        object.__setattr__(self, "A", A)
-        object.__setattr__(self, "B", B)
+        n = A.shape[0]
+        B = as_matrix("B", self.B, rows=n, cols=1 if np.ndim(self.B) == 1 else None)
+        m = B.shape[1]
+        C = as_matrix("C", np.eye(n) if self.C is None else self.C, cols=n, nonempty=True)
+        dA = as_matrix("dA", np.zeros((n, n)) if self.dA is None else self.dA, rows=n, cols=n)
+        dB = as_matrix("dB", np.zeros((n, m)) if self.dB is None else self.dB, rows=n, cols=m)
+        try:
+            terms = list(self.state_delays)
+        except TypeError:
+            raise DimensionError("state_delays must be a sequence of (A_k, h_k) pairs") from None
+        out = []
+        for k, term in enumerate(terms, start=1):
+            try:
+                Ak, h = term
+            except (TypeError, ValueError):
+                raise DimensionError(f"state_delays[{k}] must be a pair (A_k, h_k)") from None
+            out.append((as_matrix(f"state_delays[{k}].A", Ak, rows=n, cols=n),
+                        as_delay(f"state_delays[{k}].h", h)))
+        for key, val in (("A", A), ("B", B), ("C", C), ("dA", dA), ("dB", dB)):
+            object.__setattr__(self, key, val)
+        object.__setattr__(self, "state_delays", tuple(out))
         object.__setattr__(self, "tau_a", as_delay("tau_a", self.tau_a))
         object.__setattr__(self, "tau_s", as_delay("tau_s", self.tau_s))
 
@@ -289,16 +337,46 @@ class DelayedFeedbackPlant:
 
     @property
     def n(self) -> int:
+        """State dimension."""
         return self.A.shape[0]
 
     @property
     def m(self) -> int:
+        """Input dimension."""
         return self.B.shape[1]
 
+    @property
+    def p(self) -> int:
+        """Measurement dimension (rows of ``C``)."""
+        return self.C.shape[0]
+
+    @property
+    def state_feedback(self) -> bool:
+        """Whether ``C`` is the identity (every state measured)."""
+        return self.C.shape == (self.n, self.n) and bool(np.array_equal(self.C, np.eye(self.n)))
+
+    @property
+    def uncertain(self) -> bool:
+        """Whether the plant has an uncertainty direction (``dA`` or ``dB`` non-zero)."""
+        return bool(np.any(self.dA) or np.any(self.dB))
+
+    def at(self, r: float) -> "DelayedFeedbackPlant":
+        """The plant at uncertainty ``r``: ``A + r dA``, ``B + r dB``, without uncertainty direction."""
+        r = as_scalar("r", r)
+        return replace(self, A=self.A + r * self.dA, B=self.B + r * self.dB, dA=None, dB=None)
+
     def with_delays(self, tau_a: float | None = None, tau_s: float | None = None) -> "DelayedFeedbackPlant":
-        """A copy with other delays."""
-        return DelayedFeedbackPlant(
-            self.A, self.B,
-            self.tau_a if tau_a is None else tau_a,
-            self.tau_s if tau_s is None else tau_s,
-        )
+        """A copy with other input / sensor delays (everything else kept)."""
+        return replace(self, tau_a=self.tau_a if tau_a is None else tau_a,
+                       tau_s=self.tau_s if tau_s is None else tau_s)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, DelayedFeedbackPlant):
+            return NotImplemented
+        return (self.tau_a == other.tau_a and self.tau_s == other.tau_s
+                and all(np.array_equal(getattr(self, k), getattr(other, k)) for k in ("A", "B", "C", "dA", "dB"))
+                and len(self.state_delays) == len(other.state_delays)
+                and all(h1 == h2 and np.array_equal(M1, M2)
+                        for (M1, h1), (M2, h2) in zip(self.state_delays, other.state_delays)))
+
+    __hash__ = None  # type: ignore[assignment]

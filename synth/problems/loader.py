@@ -12,7 +12,10 @@ key              type    notes
 ``title``        str     optional (default: ``name``)
 ``kind``         str     required; ``"uncertain"``, ``"delay"`` or ``"dde"``
 ``[plant]``      table   uncertain: ``A``, ``B``, optional ``dA``, ``dB``;
-                         delay: ``a``, ``b`` (numbers) or ``A``, ``B``
+                         delay: ``a``, ``b`` (numbers) or ``A``, ``B``;
+                         optional ``C`` (p x n measurement, default I),
+                         ``dA``, ``dB`` (affine uncertainty) and
+                         ``[[plant.state_delays]]`` entries ``h``, ``A``
 ``[system]``     table   dde only (instead of ``[plant]``): ``A0`` and
                          ``[[system.delays]]`` entries ``tau``, ``A``:
                          ``x' = A0 x + sum_k A_k x(t - tau_k)``
@@ -218,14 +221,38 @@ def _plant(where, kind: str, data: Mapping):
         if "dB" in plant_t:
             kw["dB"] = _matrix(where, "plant.dB", plant_t["dB"], rows=n, cols=B.shape[1])
         return UncertainPlant(**kw), 0.0
+    extra = {"C", "dA", "dB", "state_delays"}
     if "a" in plant_t or "b" in plant_t:
-        _check_keys(where, "plant", plant_t, {"a", "b"}, {"a", "b"})
+        _check_keys(where, "plant", plant_t, {"a", "b"} | extra, {"a", "b"})
         A = [[_number(where, "plant.a", plant_t["a"])]]
         B = [[_number(where, "plant.b", plant_t["b"])]]
     else:
-        _check_keys(where, "plant", plant_t, {"A", "B"}, {"A", "B"})
+        _check_keys(where, "plant", plant_t, {"A", "B"} | extra, {"A", "B"})
         A = _matrix(where, "plant.A", plant_t["A"], square=True)
         B = _matrix(where, "plant.B", plant_t["B"], rows=A.shape[0])
+    n, m = len(A), len(B[0])
+    kw = {}
+    if "C" in plant_t:
+        kw["C"] = _matrix(where, "plant.C", plant_t["C"], cols=n)
+    if "dA" in plant_t:
+        kw["dA"] = _matrix(where, "plant.dA", plant_t["dA"], rows=n, cols=n)
+    if "dB" in plant_t:
+        kw["dB"] = _matrix(where, "plant.dB", plant_t["dB"], rows=n, cols=m)
+    if "state_delays" in plant_t:
+        terms = plant_t["state_delays"]
+        if not isinstance(terms, list) or not all(isinstance(t, Mapping) for t in terms):
+            raise ProblemFileError(f"{_where(where, 'plant.state_delays')} must be an array of tables "
+                                   f"[[plant.state_delays]] with h and A; got {terms!r}")
+        out = []
+        for i, t in enumerate(terms, start=1):
+            label = f"plant.state_delays[{i}]"
+            _check_keys(where, label, t, {"h", "A"}, {"h", "A"})
+            h = t["h"]
+            if not _is_number(h) or not math.isfinite(h) or h < 0:
+                raise ProblemFileError(f"{_where(where, label + '.h')} must be a finite non-negative number; "
+                                       f"got {h!r}")
+            out.append((_matrix(where, f"{label}.A", t["A"], rows=n, cols=n), float(h)))
+        kw["state_delays"] = tuple(out)
     delays = data.get("delays", {})
     _check_keys(where, "delays", delays, {"tau_a", "tau_s", "tau_c"})
     taus = {}
@@ -236,7 +263,7 @@ def _plant(where, kind: str, data: Mapping):
                 f"{_where(where, 'delays.' + key)} must be a finite non-negative number; got {val!r}"
             )
         taus[key] = as_delay(key, val)
-    return DelayedFeedbackPlant(A, B, taus["tau_a"], taus["tau_s"]), taus["tau_c"]
+    return DelayedFeedbackPlant(A, B, taus["tau_a"], taus["tau_s"], **kw), taus["tau_c"]
 
 
 def problem_from_dict(data: Mapping, path: Path | None = None) -> Problem:
