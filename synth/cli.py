@@ -141,12 +141,31 @@ def _cmd_solve(args) -> int:
         result = solve(problem, method=args.method, executor=ex, progress=_progress(args))
     entry = example_entry(result, problem)
     validate_example(result.name, entry)
-    failed = result_failed(result)
+    outcomes = tuple(getattr(result, "outcomes", ()))
+    unmet = [o for o in outcomes if not o.met]
+    failed = result_failed(result) or bool(unmet)
+    structure = _structure_text(result)
     if args.json:
-        print(json.dumps({"name": result.name, "failed": failed, **entry}, indent=2, allow_nan=False))
+        print(json.dumps({"name": result.name, "failed": failed, "structure": structure,
+                          "outcomes": [o.to_json() for o in outcomes], **entry}, indent=2, allow_nan=False))
     else:
         print(_summary(result, entry, failed))
+        if structure:
+            print(f"structure: {structure}")
+        for o in outcomes:
+            print(o.line())
+    for o in unmet:
+        print(f"synth: objective {o.objective} {o.value}: {o.reason}", file=sys.stderr)
     return EXIT_FAILED if failed else EXIT_OK
+
+
+def _structure_text(result) -> str:
+    """The controller structure the objectives used (``info["structure"]["text"]`` of their records)."""
+    for d in result.designs:
+        text = (d.info.get("structure") or {}).get("text") if isinstance(d.info.get("structure"), dict) else None
+        if text:
+            return text
+    return ""
 
 
 def _cmd_sweep(args) -> int:

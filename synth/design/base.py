@@ -49,6 +49,10 @@ class ExampleResult:
         Wall-clock seconds of named stages.
     problem : Any
         The problem that produced this.
+    outcomes : tuple of synth.objectives.Outcome
+        One per requested objective (``met | not met | marginal`` with the
+        reason, derived from the certificates); ``synth solve`` exits 0 only
+        when every one is met.
     """
 
     name: str
@@ -58,6 +62,7 @@ class ExampleResult:
     artifacts: dict[str, Any] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     problem: Any = None
+    outcomes: tuple = ()
 
     def with_sweep(self, name: str, records: list[DesignRecord]) -> "ExampleResult":
         """A copy with ``sweeps[name] = records`` run elsewhere (see ``runner.sweep_plan``).

@@ -318,7 +318,7 @@ def problem_from_dict(data: Mapping, path: Path | None = None) -> Problem:
     if kind == "dde" and "thesis" in data:
         raise ProblemFileError(f"{where}: [thesis] is not allowed for kind = 'dde' (an analysis has no thesis claims)")
     thesis = check_thesis(where, kind, data["thesis"], plant.n, m) if "thesis" in data else {}
-    synthesis = validate_options(where, kind, data.get("synthesis", {}), plant.n, m)
+    synthesis = validate_options(where, kind, data.get("synthesis", {}), plant.n, m, p=getattr(plant, "p", None))
     return Problem(
         name=name,
         title=data.get("title", name),
@@ -409,5 +409,6 @@ def with_options(problem: Problem, **options: Any) -> Problem:
             )
     merged = {**problem.synthesis, **options}
     where = problem.path or problem.name
-    synthesis = validate_options(where, problem.kind, merged, problem.plant.n, problem.plant.m)
+    synthesis = validate_options(where, problem.kind, merged, problem.plant.n, problem.plant.m,
+                                 p=getattr(problem.plant, "p", None))
     return replace(problem, synthesis=MappingProxyType(synthesis))

@@ -41,13 +41,16 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping
+from typing import TYPE_CHECKING, Any, Callable, Mapping
+
+if TYPE_CHECKING:
+    from ..structure import Structure
 
 from ..errors import ProblemFileError
 
 __all__ = ["Option", "OPTIONS", "KINDS", "options_table", "check_value", "cross_checks",
            "start_gains_size", "LMI_SOLVERS", "DELAY_METHODS", "DELAY_FAMILIES", "DELAY_SWEEPS",
-           "UNCERTAIN_OBJECTIVES", "DELAY_OBJECTIVES", "MARGIN_SEARCHES", "validate_options"]
+           "UNCERTAIN_OBJECTIVES", "DELAY_OBJECTIVES", "MARGIN_SEARCHES", "validate_options", "structure_of"]
 
 #: CVXPY solvers of the chapter-2 quadratic-stability LMIs.
 LMI_SOLVERS = ("CLARABEL", "SCS")
@@ -58,7 +61,7 @@ DELAY_FAMILIES = ("static", "dynamic", "artificial-delay")
 #: Chapter-3 sweeps (``""``: none).
 DELAY_SWEEPS = ("", "fig3_10", "fig3_11", "fig3_11_swap", "fig3_14")
 UNCERTAIN_OBJECTIVES = ("max-uncertainty",)
-DELAY_OBJECTIVES = ("min-abscissa", "max-known-delay", "max-delay-margin")
+DELAY_OBJECTIVES = ("stabilize", "min-abscissa", "max-known-delay", "max-delay-margin")
 #: Searches of the max-delay-margin objective (``synth.design.objectives``).
 MARGIN_SEARCHES = ("nelder-mead", "powell", "differential-evolution")
 
@@ -181,6 +184,8 @@ def check_value(opt: Option, value: Any) -> str | None:
         if opt.nonzero and not any(x != 0 for x in value):
             return "must not be all zero"
         return None
+    if opt.type is dict:
+        return _fixed_problem(value)
     if opt.type in (int, float) and isinstance(value, bool):
         return f"must be of type {opt.type.__name__}; got {value!r}"
     if opt.type is float and _is_number(value):
@@ -188,6 +193,22 @@ def check_value(opt: Option, value: Any) -> str | None:
     elif not isinstance(value, opt.type):
         return f"must be of type {opt.type.__name__}; got {value!r}"
     return _scalar_problem(opt, value, opt.type)
+
+
+def _fixed_problem(value: Any) -> str | None:
+    """A table ``{matrix name: list of rows}`` of numbers or ``nan`` (nan = the entry stays free)."""
+    if not isinstance(value, Mapping):
+        return f"must be a table of matrices, e.g. [synthesis.fixed] Cc = [[1.0]]; got {value!r}"
+    for key, rows in value.items():
+        if not isinstance(rows, list) or not rows or not all(isinstance(r, list) and r for r in rows):
+            return f"entry {key!r} must be a matrix given as a list of rows (nan = free entry); got {rows!r}"
+        if len({len(r) for r in rows}) != 1:
+            return f"entry {key!r} has rows of different lengths: {rows!r}"
+        for r in rows:
+            for x in r:
+                if not _is_number(x) or math.isinf(x):
+                    return f"entry {key!r} must hold finite numbers or nan (free); got {x!r}"
+    return None
 
 
 def _o(name, typ, default, help, **kw) -> tuple[str, Option]:
@@ -227,11 +248,16 @@ _UNCERTAIN = dict([
 
 _DELAY = dict([
     _o("objective", str, "max-known-delay",
-       "what is optimized: min-abscissa (at the file's [delays]) | max-known-delay (largest delay along `ray` "
+       "what is asked: stabilize (abscissa <= -decay at the file's [delays]) | min-abscissa (at the file's [delays]) "
+       "| max-known-delay (largest delay along `ray` "
        "at which the structure is stabilizable) | max-delay-margin (controller stable for every delay in "
        "[0, margin])", choices=DELAY_OBJECTIVES),
     _o("family", str, "artificial-delay", "controller structure synthesized: static | dynamic | artificial-delay",
        choices=DELAY_FAMILIES),
+    _o("structure", str, "", "the same as `family` (either name may be used; '' = take `family`)",
+       choices=("",) + DELAY_FAMILIES),
+    _o("fixed", dict, {}, "fixed controller entries by matrix: [synthesis.fixed] Cc = [[1.0]], Dc = [[0.0]] "
+       "(nan = that entry stays free); {} = every entry free"),
     _o("method", str, "hybrid", "back-end of the design and maximal-delay search: " + " | ".join(DELAY_METHODS),
        choices=DELAY_METHODS),
     _o("design_at_delays", bool, True, "minimize the spectral abscissa at the file's [delays]"),
@@ -245,7 +271,7 @@ _DELAY = dict([
     _o("robust_decay", float, 0.0, "if > 0: repeat the maximal-delay search requiring abscissa < -robust_decay",
        minimum=0.0),
     _o("order", int, 1, "order of the dynamic controller (artificial-delay: the number of inputs m)", minimum=1),
-    _o("biproper", bool, False, "dynamic family: Dc is free too (biproper controller)"),
+    _o("biproper", bool, True, "dynamic family: Dc is free (biproper, default) or fixed at 0 (false: strictly proper)"),
     _o("start_gains", list, [],
        "starting free parameters (order of controller.parameter_names); [] = the structure's default "
        "(scalar: K = [-1, -1] as in thesis Appendix C)", items=float),
@@ -259,8 +285,8 @@ _DELAY = dict([
     _o("lmi_baseline", bool, False, "static family: also run the Lyapunov-Krasovskii LMI baseline (lmi_max_delay)"),
     _o("s_max", float, 4.0, "largest delay-scale factor examined by the delay margins", **_POSITIVE),
     _o("simulate", bool, True, "simulate the main design (figure data in artifacts['simulation'])"),
-    _o("decay", float, 0.0, "max-delay-margin: required decay, abscissa <= -decay for every loop delay in "
-       "[0, (1 - margin_frac) margin]", minimum=0.0),
+    _o("decay", float, 0.0, "stabilize: met iff the certified abscissa <= -decay; max-delay-margin: required "
+       "decay, abscissa <= -decay for every loop delay in [0, (1 - margin_frac) margin]", minimum=0.0),
     _o("margin_frac", float, 0.1, "max-delay-margin: the decay is not required on the last margin_frac of "
        "[0, margin]", minimum=0.0, maximum=1.0, exclusive=True),
     _o("max_gain", float, 20.0, "max-delay-margin: bound on the modulus of every controller parameter", **_POSITIVE),
@@ -293,7 +319,7 @@ def options_table(kind: str) -> list[Option]:
     --------
     >>> for o in options_table("delay")[:2]:
     ...     print(o.name, o.type_name, repr(o.default), o.constraint)
-    objective str 'max-known-delay' one of ['min-abscissa', 'max-known-delay', 'max-delay-margin']
+    objective str 'max-known-delay' one of ['stabilize', 'min-abscissa', 'max-known-delay', 'max-delay-margin']
     family str 'artificial-delay' one of ['static', 'dynamic', 'artificial-delay']
     """
     if kind not in OPTIONS:
@@ -301,43 +327,68 @@ def options_table(kind: str) -> list[Option]:
     return list(OPTIONS[kind].values())
 
 
-def start_gains_size(family: str, n: int, m: int, order: int = 1, biproper: bool = False,
-                     objective: str = "max-known-delay") -> int:
-    """Entries of ``synthesis.start_gains`` for a chapter-3 structure on an ``n``-state, ``m``-input plant.
+def structure_of(opts: Mapping) -> "Structure":
+    """The :class:`synth.structure.Structure` the ``[synthesis]`` options of a delay problem declare.
 
-    The free parameters of the runner's structures (``synth.design.delay.structure``):
-    ``static``: ``K`` (``m x n``); ``artificial-delay``: ``Ac`` (``m x m``) and
-    ``Bc`` (``m x n``); ``dynamic`` of order ``q``: ``Ac`` (``q x q``) and ``Bc``
-    (``q x n``), plus ``Dc`` (``m x n``) when ``biproper``.  For the thesis's
-    scalar plant ``[a_c, b_c]``.  The ``max-delay-margin`` objective tunes every
-    parameter: static ``K``; dynamic ``Ac, Bc, Cc, Dc``.
+    ``family`` (or its alias ``structure``), ``order`` (dynamic only; the
+    artificial-delay controller has ``n_c = m``), ``biproper`` and ``fixed``.
+
+    Examples
+    --------
+    >>> structure_of({"family": "dynamic", "order": 2, "biproper": False, "fixed": {}}).order
+    2
+    """
+    from ..structure import Structure
+
+    family = opts["family"]
+    return Structure(family, order=opts.get("order", 1) if family == "dynamic" else None,
+                     biproper=opts.get("biproper", True), fixed=opts.get("fixed", {}) or {})
+
+
+def _sizes(n: int, m: int, p: int):
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    return SimpleNamespace(n=n, m=m, p=p, B=np.zeros((n, m)), C=np.eye(p, n))
+
+
+def start_gains_size(family: str, n: int, m: int, order: int = 1, biproper: bool = True,
+                     objective: str = "max-known-delay", *, p: int | None = None, fixed: Mapping | None = None) -> int:
+    """Entries of ``synthesis.start_gains``: the free parameters of the structure on an ``(n, m, p)`` plant.
+
+    The structure (:class:`synth.structure.Structure`) frees every entry by
+    default: ``static``: ``K`` (``m x p``); ``artificial-delay``: ``Ac``
+    (``m x m``) and ``Bc`` (``m x p``); ``dynamic`` of order ``q``: ``Ac``,
+    ``Bc``, ``Cc`` and (``biproper``) ``Dc``; entries of ``fixed`` (not NaN)
+    are not counted.  ``p`` defaults to ``n`` (state feedback).
 
     Examples
     --------
     >>> start_gains_size("static", 1, 1), start_gains_size("artificial-delay", 1, 1)
     (1, 2)
-    >>> start_gains_size("dynamic", 3, 2, order=2, biproper=True)  # 4 + 6 + 6
-    16
-    >>> start_gains_size("dynamic", 1, 1, objective="max-delay-margin")  # Ac, Bc, Cc, Dc
-    4
+    >>> start_gains_size("dynamic", 3, 2, order=2)  # Ac 4 + Bc 6 + Cc 4 + Dc 6
+    20
+    >>> start_gains_size("dynamic", 1, 1, fixed={"Cc": [[1.0]], "Dc": [[0.0]]})  # the thesis's (3.6): a_c, b_c
+    2
     """
-    if objective == "max-delay-margin" and family == "dynamic":
-        return order * order + order * n + m * order + m * n
-    if family == "static":
-        return m * n
-    if family == "artificial-delay":
-        return m * m + m * n
-    return order * order + order * n + (m * n if biproper else 0)
+    opts = {"family": family, "order": order, "biproper": biproper, "fixed": fixed or {}}
+    return int(sum(structure_of(opts).mask(_sizes(n, m, n if p is None else p))))
 
 
-def _delay_relations(opts: dict, n: int, m: int, given=frozenset()) -> list[tuple[str, str]]:
+def _delay_relations(opts: dict, n: int, m: int, given=frozenset(), p: int | None = None) -> list[tuple[str, str]]:
     out = []
-    size = start_gains_size(opts["family"], n, m, opts.get("order", 1), opts.get("biproper", False),
-                            opts.get("objective", "max-known-delay"))
+    p = n if p is None else p
+    try:
+        size = start_gains_size(opts["family"], n, m, opts.get("order", 1), opts.get("biproper", True),
+                                opts.get("objective", "max-known-delay"), p=p, fixed=opts.get("fixed"))
+    except ValueError as exc:
+        return [("fixed", f"does not fit the {opts['family']} structure: {exc}")]
     # [] means the structure's default start; a given list must match the free parameters
     if opts["start_gains"] and len(opts["start_gains"]) != size:
         out.append(("start_gains", f"must have {size} entr{'y' if size == 1 else 'ies'} for family "
-                                   f"{opts['family']!r} on a plant with n={n}, m={m}; got {opts['start_gains']!r}"))
+                                   f"{opts['family']!r} on a plant with n={n}, m={m}{'' if p == n else f', p={p}'} "
+                                   f"(one per free parameter); got {opts['start_gains']!r}"))
     if opts["t_start"] > opts["t_upper"]:
         out.append(("t_start", f"must not exceed synthesis.t_upper = {opts['t_upper']!r}; got {opts['t_start']!r}"))
     if opts["sweep"] and not opts["sweep_values"]:
@@ -347,6 +398,11 @@ def _delay_relations(opts: dict, n: int, m: int, given=frozenset()) -> list[tupl
                                     f"got {opts['sweep_values']!r}"))
     if opts.get("objective") == "max-delay-margin" and opts["family"] == "artificial-delay":
         out.append(("family", "the max-delay-margin objective takes family 'static' or 'dynamic'"))
+    if opts.get("objective") == "max-delay-margin" and opts.get("fixed"):
+        out.append(("fixed", "the max-delay-margin search tunes every entry; fixed entries are not supported"))
+    if opts.get("objective") == "max-delay-margin" and opts["family"] == "dynamic" and not opts.get("biproper", True):
+        out.append(("biproper", "the max-delay-margin search tunes every entry (biproper); "
+                                "a strictly proper structure is not supported"))
     if opts["sweep"] and (n, m) != (1, 1):
         out.append(("sweep", f"the thesis sweeps need a scalar plant (a, b); got n={n}, m={m}"))
     return out
@@ -364,7 +420,7 @@ _RELATION_KEYS = {"uncertain": set(), "dde": set(), "delay": {"family", "order",
                                                       "sweep_values"}}
 
 
-def cross_checks(kind: str, opts: dict, n: int, m: int, given=frozenset()) -> list[tuple[str, str]]:
+def cross_checks(kind: str, opts: dict, n: int, m: int, given=frozenset(), p: int | None = None) -> list[tuple[str, str]]:
     """Checks that involve several options or the plant: ``[(option, problem), ...]``.
 
     ``given`` names the options the file set itself (a default is only
@@ -378,10 +434,13 @@ def cross_checks(kind: str, opts: dict, n: int, m: int, given=frozenset()) -> li
     """
     if not _RELATION_KEYS[kind] <= set(opts):
         return []
+    if kind == "delay":
+        return _delay_relations(opts, n, m, frozenset(given), p)
     return _RELATIONS[kind](opts, n, m, frozenset(given))
 
 
-def validate_options(where, kind: str, given: Mapping, n: int, m: int, table: str = "synthesis") -> dict:
+def validate_options(where, kind: str, given: Mapping, n: int, m: int, table: str = "synthesis",
+                     p: int | None = None) -> dict:
     """Check ``given`` against :data:`OPTIONS` ``[kind]`` for an ``n``-state, ``m``-input plant.
 
     Every value check a runner needs happens here -- types, choices, bounds,
@@ -433,6 +492,13 @@ def validate_options(where, kind: str, given: Mapping, n: int, m: int, table: st
         elif opt.type is list and opt.items is float:
             val = [float(x) for x in val]
         out[key] = copy.deepcopy(val)
-    for key, bad in cross_checks(kind, out, n, m, given=set(given)):
+    if out.get("structure"):  # the alias of family
+        if "family" in given and given["family"] != out["structure"]:
+            raise ProblemFileError(f"{where}: field '{table}.structure' is {out['structure']!r} but "
+                                   f"'{table}.family' is {given['family']!r}; give one of them")
+        out["family"] = out["structure"]
+    if "structure" in out:
+        out["structure"] = ""  # resolved into family (so with_options may override family alone)
+    for key, bad in cross_checks(kind, out, n, m, given=set(given), p=p):
         raise ProblemFileError(f"{where}: field '{table}.{key}' {bad}")
     return out

@@ -49,7 +49,7 @@ class BracketSearch:
         c0 = self.warm.with_tau_c(delays[2]) if isinstance(self.warm, ArtificialDelayController) else self.warm
         out = optimize(self.plant.with_delays(delays[0], delays[1]), c0, method=self.s.method,
                        target=-self.s.early_stop, options=self.s.options, max_gain=self.s.max_gain,
-                       seed=self.s.seed + len(self.evals))
+                       free=self.s.free, seed=self.s.seed + len(self.evals))
         self.iterations += out.iterations
         alpha = search_abscissa(closed_loop_at(self.plant, out.controller, delays))
         ok = bool(alpha < -self.s.certify_tol)

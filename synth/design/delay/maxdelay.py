@@ -78,6 +78,9 @@ class SearchSettings:
     ----------
     t_start, t_min, t_upper, tol, grow, max_steps : search geometry (see :func:`max_tolerable_delay`).
     method, options, seed, max_gain : passed to the back-end.
+    free : None or mask
+        The free parameters (``Parameterization.build``'s ``free``; the
+        structure's mask), passed to every solve of the search.
     certify_tol : float
         A point counts as stable when its abscissa is ``< -certify_tol``; the
         final certificate uses ``decay = certify_tol``.
@@ -102,6 +105,7 @@ class SearchSettings:
     scan_step: float | None = None
     options: Any = None
     max_gain: float | None = GAIN_BOUND
+    free: Any = None
 
     def __post_init__(self) -> None:
         for name in ("tol", "t_upper", "t_start"):
@@ -205,7 +209,8 @@ def max_tolerable_delay(plant: DelayedFeedbackPlant, controller0: Any, ray: Dela
         ``seed``, ``options``, ``max_gain`` (:data:`GAIN_BOUND`),
         ``certify_tol`` (0), ``max_steps`` (120), ``early_stop`` (0.05),
         ``scan_up`` (True: if nothing below ``t_start`` is stable, scan upwards),
-        ``secant`` (True), ``windows_scan`` (False: after the first window
+        ``secant`` (True), ``free`` (None: the back-end's default free
+        parameters), ``windows_scan`` (False: after the first window
         closes, scan for further windows), ``scan_step`` (None: geometric scans).
 
     Returns

@@ -51,7 +51,7 @@ from ..base import ExampleResult
 from . import stages
 from .loops import FAMILIES, DelayRay
 from .methods import METHODS
-from .structure import start_controller
+from .structure import start_controller, structure_of
 from .sweeps import (
     fig3_10_items,
     fig3_11_items,
@@ -198,32 +198,43 @@ def run(problem, *, executor=None, progress: bool = False, sweep: bool = True) -
 
 
 def _run(problem, executor, progress: bool, sweep: bool) -> ExampleResult:
+    from ...objectives import get as objective
+
     opts = _options(problem)
     plant = problem.plant
+    structure = structure_of(opts)
     say = (lambda msg: print(f"[{problem.name}] {msg}", flush=True)) if progress else (lambda msg: None)
-    designs, artifacts, timings, sweeps = [], {}, {}, {}
+    designs, artifacts, timings, sweeps, outcomes = [], {}, {}, {}, []
     designs += _timed(timings, "thesis_designs", stages.thesis_designs, problem, opts)
+    say(f"structure: {structure.describe(plant)}")
     if opts["objective"] == "max-delay-margin":
-        recs, artifacts["delay_margin"] = _timed(timings, "max_delay_margin", stages.max_delay_margin, problem, opts)
-        designs += recs
-        say(f"max delay margin: {recs[0].values['delay_margin']} ({recs[0].certificate.status.value})")
+        run = _timed(timings, "max_delay_margin", objective("max-delay-margin").run, problem, opts, structure)
+        designs += run.records
+        artifacts.update(run.artifacts)
+        outcomes.append(run.outcome)
+        say(run.outcome.line())
         return ExampleResult(name=problem.name, designs=designs, facts=_facts(problem, None), artifacts=artifacts,
-                             timings=timings, problem=problem)
+                             timings=timings, problem=problem, outcomes=tuple(outcomes))
     c0 = start_controller(plant, opts["family"], order=opts["order"], biproper=opts["biproper"],
-                          gains=opts["start_gains"] or None)
-    if opts["design_at_delays"] and plant.tau_a + plant.tau_s > 0:
-        rec, hist = _timed(timings, "design_at_delays", stages.design_at_delays, problem, opts, c0)
-        designs.append(rec)
-        artifacts.setdefault("histories", {})["design"] = hist
+                          gains=opts["start_gains"] or None, fixed=opts["fixed"])
+    at_delays = opts["objective"] in ("stabilize", "min-abscissa")
+    if at_delays or opts["design_at_delays"]:  # every delay may be 0: an ODE loop is designed too
+        name = opts["objective"] if at_delays else "min-abscissa"
+        run = _timed(timings, "design_at_delays", objective(name).run, problem, opts, structure)
+        designs += run.records
+        artifacts.setdefault("histories", {}).update(run.artifacts.get("histories", {}))
+        if at_delays:
+            outcomes.append(run.outcome)
+        rec = run.records[0]
         say(f"design at delays: abscissa {rec.values['spectral_abscissa']} ({rec.certificate.status.value})")
     if opts["max_delay"] and opts["objective"] == "max-known-delay":
-        recs, artifacts["max_delay"] = _timed(timings, "max_delay", stages.max_known_delay, problem, opts, c0)
-        designs += recs
-        say(f"max known delay: {[r.values.get('tau_max') for r in recs]}")
-        if opts["robust_decay"] > 0:
-            recs, artifacts["max_delay_robust"] = _timed(timings, "max_delay_robust", stages.max_known_delay,
-                                                         problem, opts, c0, decay=opts["robust_decay"])
-            designs += recs
+        run = _timed(timings, "max_delay", objective("max-known-delay").run, problem, opts, structure)
+        designs += run.records
+        artifacts.update(run.artifacts)
+        outcomes.append(run.outcome)
+        say(f"max known delay: {[r.values.get('tau_max') for r in run.records]}")
+    for o in outcomes:
+        say(o.line())
     facts = _facts(problem, artifacts.get("max_delay"))
     if opts["lmi_baseline"] and opts["family"] == "static":
         recs, facts["lmi_delay"] = _timed(timings, "lmi_baseline", stages.lmi_baseline, problem, opts)
@@ -241,4 +252,4 @@ def _run(problem, executor, progress: bool, sweep: bool) -> ExampleResult:
     a = float(plant.A[0, 0]) if plant.n == 1 else 0.0
     artifacts["fundamental_limit"] = 2.0 / a if a > 0 else None
     return ExampleResult(name=problem.name, designs=designs, sweeps=sweeps, facts=facts, artifacts=artifacts,
-                         timings=timings, problem=problem)
+                         timings=timings, problem=problem, outcomes=tuple(outcomes))

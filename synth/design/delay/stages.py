@@ -24,7 +24,7 @@ from ...systems import DelayedFeedbackPlant
 from .loops import DelayRay, certify_design, closed_loop_at, controller_of
 from .maxdelay import GAIN_BOUND, max_tolerable_delay, minimize_abscissa
 from .records import controller_fields, design_record, plant_fields
-from .structure import free_mask
+from .structure import free_of
 
 __all__ = ["thesis_designs", "design_at_delays", "max_known_delay", "lmi_baseline", "compare_methods",
            "figure_data", "history_artifact", "GAIN_FALLBACK"]
@@ -87,7 +87,7 @@ def design_at_delays(problem, opts, c0, *, method: str | None = None, comparison
     method = method or opts["method"]
     t0 = time.perf_counter()
     r = minimize_abscissa(plant, c0, delays, method=method, seed=opts["seed"], max_gain=GAIN_BOUND,
-                          free=free_mask(c0, opts["biproper"]))
+                          free=free_of(problem, opts))
     info = {"role": "min-abscissa", "method": method, "iterations": r.iterations, "seconds": time.perf_counter() - t0,
             "stop": r.stop.name, "result_status": r.status.name}
     if comparison:
@@ -129,7 +129,8 @@ def max_known_delay(problem, opts, c0, *, decay: float = 0.0) -> tuple[list[Desi
                 skipped.append({"gain_bound": bound, "reason": reason})
                 continue
         r = max_tolerable_delay(plant, c0, ray, t_start=opts["t_start"], t_upper=opts["t_upper"], tol=opts["tol"],
-                                method=opts["method"], seed=opts["seed"], certify_tol=decay, max_gain=bound)
+                                method=opts["method"], seed=opts["seed"], certify_tol=decay, max_gain=bound,
+                                free=free_of(problem, opts))
         entry = {"gain_bound": bound, "status": r.status.name, "t": r.t, "t_fail": r.t_fail,
                  "seconds": r.seconds, "evaluations": r.evaluations, "windows": [list(w) for w in r.windows]}
         same = next((b for b, old in done if _same_design(old, r)), None)

@@ -1,53 +1,38 @@
-"""Controller structures of the chapter-3 runner: start controllers for any plant size.
+"""Controller structures of the delay runner: the :class:`synth.structure.Structure` of a problem.
 
-The thesis's scalar loops start from ``K = [-1, -1]`` (Appendix C):
-``a_c, b_c`` with ``Cc = 1, Dc = 0``.  For a plant with ``n`` states and ``m``
-inputs the default starts are ``u = -B^T x`` (static), ``Ac = -I_q``,
-``Bc = -[B^T; 0]``, ``Cc = [I_m, 0]``, ``Dc = 0`` (dynamic of order ``q``;
-``Dc`` free when ``biproper``), ``Ac = -I_m``, ``Bc = -B^T`` (artificial
-delay).  ``start_gains`` overrides the free parameters (in the order of
+The structure comes from the ``[synthesis]`` options (``family``/``structure``,
+``order``, ``biproper``, ``fixed``; :func:`synth.problems.options.structure_of`).
+Every entry is free unless fixed; the default starts are those of
+:meth:`synth.structure.Structure.start` (for the thesis's scalar loops
+``K = [-1, -1]`` of Appendix C comes from ``start_gains``).
+``start_gains`` overrides the free parameters (in the order of
 ``controller.parameter_names``).
 """
 
 from __future__ import annotations
 
-import numpy as np
+from typing import Any, Mapping
 
-from ...controllers import ArtificialDelayController, DynamicController, StaticGain
 from ...errors import InvalidValueError
+from ...problems.options import structure_of
 from ...systems import DelayedFeedbackPlant
 from .loops import FAMILIES
-from .methods.base import Parameterization
 
-__all__ = ["start_controller", "free_mask", "SCALAR_START"]
+__all__ = ["start_controller", "free_of", "structure_of", "SCALAR_START"]
 
 #: the thesis's start (Appendix C) for the scalar structures
 SCALAR_START = (-1.0, -1.0)
 
 
-def _default(plant: DelayedFeedbackPlant, family: str, order: int):
-    n, m = plant.n, plant.m
-    Bt = plant.B.T
-    if family == "static":
-        return StaticGain(-Bt)
-    if family == "dynamic":
-        q = order
-        Bc = np.zeros((q, n))
-        Bc[:min(q, m)] = -Bt[:min(q, m)]
-        return DynamicController(-np.eye(q), Bc, np.eye(m, q), np.zeros((m, n)))
-    return ArtificialDelayController(Ac=-np.eye(m), Bc=-Bt)
+def free_of(problem_or_plant: Any, opts: Mapping) -> tuple[bool, ...]:
+    """The free-entry mask of the options' structure on the problem's plant."""
+    plant = getattr(problem_or_plant, "plant", problem_or_plant)
+    return structure_of(opts).mask(plant)
 
 
-def free_mask(controller, biproper: bool) -> tuple[bool, ...] | None:
-    """Free parameters: the default (:class:`~.methods.base.Parameterization`), plus ``Dc`` when biproper."""
-    if not (biproper and isinstance(controller, DynamicController)):
-        return None
-    return tuple(nm.startswith(("Ac[", "Bc[", "Dc[")) for nm in controller.parameter_names)
-
-
-def start_controller(plant: DelayedFeedbackPlant, family: str, *, order: int = 1, biproper: bool = False,
-                     gains=None):
-    """The start controller of ``family`` for ``plant`` (see the module docstring).
+def start_controller(plant: DelayedFeedbackPlant, family: str, *, order: int = 1, biproper: bool = True,
+                     gains=None, fixed: Mapping | None = None):
+    """The start controller of ``family`` for ``plant`` (:meth:`synth.structure.Structure.start`).
 
     Examples
     --------
@@ -59,14 +44,7 @@ def start_controller(plant: DelayedFeedbackPlant, family: str, *, order: int = 1
     """
     if family not in FAMILIES:
         raise InvalidValueError(f"synthesis.family must be one of {FAMILIES}; got {family!r}")
-    if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 1:
+    if isinstance(order, bool) or not isinstance(order, int) or order < 1:
         raise InvalidValueError(f"synthesis.order must be a positive integer; got {order!r}")
-    c = _default(plant, family, int(order))
-    if gains is None:
-        return c
-    par = Parameterization.build(c, free_mask(c, biproper))
-    g = np.asarray(gains, dtype=float).ravel()
-    if g.size != par.q0.size:
-        raise InvalidValueError(f"synthesis.start_gains must have {par.q0.size} entries for family {family!r} "
-                                f"(free parameters {list(par.names)}); got {list(gains)!r}")
-    return par.controller(g)
+    s = structure_of({"family": family, "order": order, "biproper": biproper, "fixed": fixed or {}})
+    return s.start(plant, gains)

@@ -207,5 +207,9 @@ def _run(problem, executor, progress: bool) -> ExampleResult:
     designs = [r for r in (st_rec, q_rec) if r is not None] + thesis + dyn
     facts["quadratic_bracket"] = to_jsonable({k: q_art[k] for k in ("status", "R", "R_upper", "solver", "message",
                                                                      "warnings")})
+    from ...objectives import get as objective
+
+    outcome = objective(o["objective"]).judge(designs, o, {})
     return ExampleResult(name=problem.name, designs=designs, facts=facts,
-                         artifacts={"quadratic": q_art, "dynamic": dyn_art}, timings=timings, problem=problem)
+                         artifacts={"quadratic": q_art, "dynamic": dyn_art}, timings=timings, problem=problem,
+                         outcomes=(outcome,))

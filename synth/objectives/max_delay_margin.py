@@ -1,0 +1,49 @@
+"""Objective ``max-delay-margin``: a controller stable for every loop delay in ``[0, margin]`` (notion ii).
+
+Search: :func:`synth.design.delay.stages.max_delay_margin`
+(:func:`synth.design.objectives.maximize_delay_margin`, certified by
+:func:`synth.verify.margin_design.certify_margin_design`).  Met iff the
+``delay-margin`` certificate is ``certified`` with a positive margin and the
+achieved decay meets ``synthesis.decay``; marginal when the achieved decay is
+within :data:`~.base.MARGINAL_TOL` of zero (a root parked near ``s = 0``:
+the supremum is approached, not attained).
+"""
+
+from __future__ import annotations
+
+from .base import MARGINAL, MARGINAL_TOL, MET, NOT_MET, Objective, Outcome
+
+__all__ = ["MaxDelayMargin"]
+
+
+class MaxDelayMargin(Objective):
+    name = "max-delay-margin"
+    criterion = ("a certified delay margin > 0 (stable for every loop delay in [0, margin]) with the required "
+                 "decay on [0, (1 - margin_frac) margin]")
+
+    def search(self, problem, opts, structure):
+        from ..design.delay import stages
+
+        recs, art = stages.max_delay_margin(problem, opts)
+        return recs, {"delay_margin": art}
+
+    def judge(self, records, opts, artifacts) -> Outcome:
+        if not records:
+            return Outcome(self.name, NOT_MET, "the search returned no design")
+        rec = records[0]
+        c, dm = rec.certificate, rec.values.get("delay_margin")
+        if c is None or not c.certified or dm is None:
+            why = "no certificate" if c is None else f"{c.status.value}: {c.message}"
+            return Outcome(self.name, NOT_MET, f"the delay margin is not certified ({why})")
+        if not dm > 0:
+            return Outcome(self.name, NOT_MET, f"certified delay margin {dm:g}: unstable at zero delay")
+        need, got = float(opts.get("decay", 0.0)), rec.info.get("decay_achieved")
+        if got is None or got < need:
+            return Outcome(self.name, NOT_MET, f"certified margin {dm:.6g}, but the achieved decay {got} is below "
+                                               f"the required {need:g}")
+        if got < MARGINAL_TOL:
+            return Outcome(self.name, MARGINAL, f"certified margin {dm:.6g}, but the achieved decay {got:.3g} < "
+                                                f"{MARGINAL_TOL:g}: a root is parked near the imaginary axis; "
+                                                "ask for synthesis.decay > 0")
+        return Outcome(self.name, MET, f"certified delay margin {dm:.6g} (total loop delay), decay {got:.3g} >= "
+                                       f"{need:g}")

@@ -1,0 +1,50 @@
+"""Objective ``min-abscissa``: minimize the certified spectral abscissa at the problem's delays.
+
+Search: :func:`synth.design.delay.stages.design_at_delays` (the back-end of
+``synthesis.method`` on the structure's free entries).  A dynamic structure
+starts from the decoupled best static design and keeps that start if the
+search ends above it (so it is never worse than static).  Met iff the certified
+abscissa is negative (:func:`~.base.judge_abscissa` with decay 0).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping
+
+from .base import Objective, Outcome, judge_abscissa
+from ._start import start_for
+
+__all__ = ["MinAbscissa", "design_min_abscissa"]
+
+
+def design_min_abscissa(problem: Any, opts: Mapping[str, Any], structure: Any) -> tuple[list, dict]:
+    """``([record], artifacts)`` of the minimum-abscissa design (role ``min-abscissa``)."""
+    from ..design.delay import stages
+    from ..design.delay.loops import certify_design
+    from ..design.delay.records import design_record
+
+    plant = problem.plant
+    c0, start = start_for(problem, opts, structure)
+    rec, hist = stages.design_at_delays(problem, opts, c0)
+    rec.info.update(start)
+    floor = start.get("static_abscissa")
+    val = rec.values.get("spectral_abscissa")
+    if floor is not None and math.isfinite(floor) and (not rec.verified or val is None or val > floor):
+        # the search ended above its decoupled start: keep the start (certified afresh)
+        cert = certify_design(plant, c0, (plant.tau_a, plant.tau_s, problem.tau_c))
+        rec = design_record(plant, c0, family=opts["family"], source="synth", certificate=cert, s_max=opts["s_max"],
+                            role="min-abscissa", method="decoupled static start kept (the search ended above it)",
+                            **start)
+    return [rec], {"histories": {"design": hist}}
+
+
+class MinAbscissa(Objective):
+    name = "min-abscissa"
+    criterion = "a design whose certified spectral abscissa at the problem's delays is < 0 (as small as found)"
+
+    def search(self, problem, opts, structure):
+        return design_min_abscissa(problem, opts, structure)
+
+    def judge(self, records, opts, artifacts) -> Outcome:
+        return judge_abscissa(self.name, records[0] if records else None, 0.0)
