@@ -172,7 +172,7 @@ def result_failed(result: Any) -> bool:
     True
     """
     if getattr(result.problem, "kind", None) == "dde":  # an analysis: failed unless every certificate decided
-        from .report.front import analysis_ok
+        from .verify.analyze import analysis_ok
 
         return not analysis_ok(result.facts["analysis"])
     roles: dict = {}

@@ -37,7 +37,9 @@ from .errors import InvalidValueError, SynthError
 
 __all__ = ["main", "parse_grid", "EXIT_OK", "EXIT_INPUT", "EXIT_FAILED", "EXIT_USAGE", "EXIT_INTERNAL"]
 
-EXIT_OK, EXIT_INPUT, EXIT_FAILED, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 64, 70, 130
+from ._cli_common import EXIT_FAILED, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
+from ._cli_common import _err as _err
+from ._cli_common import _progress as _progress
 
 SWEEPS = ("fig3_10", "fig3_11", "fig3_11_swap", "fig3_14")
 GRID_KEYS = ("a", "tau_a", "tau_s", "tau_c")
@@ -51,9 +53,6 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # one line, exit 64, no usage dump
         raise UsageError(f"{message} (see '{self.prog} --help')")
 
-
-def _err(msg: Any) -> None:
-    print("synth: error: " + " ".join(str(msg).split("\n")), file=sys.stderr)
 
 
 def parse_grid(specs: Sequence[str] | None) -> dict[str, list[float]] | None:
@@ -120,11 +119,6 @@ def _summary(result, entry: dict, failed: bool) -> str:
     from .report.front import summary_text
 
     return summary_text(result.name, entry, dict(getattr(result, "timings", {})), failed)
-
-
-def _progress(args) -> bool:
-    """Progress unless ``--no-progress`` or ``--json`` (a bar on a terminal, else one line per step)."""
-    return not getattr(args, "no_progress", False) and not getattr(args, "json", False)
 
 
 # ----------------------------------------------------------------------------- commands

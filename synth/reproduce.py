@@ -15,7 +15,7 @@ import time
 import traceback
 from pathlib import Path
 
-from .cli import EXIT_FAILED, EXIT_INTERNAL, EXIT_OK, _err, _progress
+from ._cli_common import EXIT_FAILED, EXIT_INTERNAL, EXIT_OK, _err, _progress
 from .errors import SynthError
 
 __all__ = ["cmd_reproduce", "run_examples"]

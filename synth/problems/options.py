@@ -16,14 +16,11 @@ Objectives
   designs.
 * ``kind = "dde"`` has no objective: ``synth analyze`` (and ``synth
   reproduce``) analyse the bare delay system (``s_max``, ``count``).
-* ``kind = "delay"``: ``"min-abscissa"`` (minimize the spectral abscissa at
-  the file's ``[delays]``), ``"max-known-delay"`` (the largest delay along
-  ``ray`` at which the structure is stabilizable with re-tuned gains, the
-  thesis's notion) or ``"max-delay-margin"`` (a controller stable for every
-  loop delay in ``[0, margin]``, maximizing the margin).  The default is
-  ``"max-known-delay"``: it is what the chapter-3 runner has always done
-  (``max_delay = true``; the minimum-abscissa design at the file's delays
-  still runs as well while ``design_at_delays = true``).
+* ``kind = "delay"``: ``"stabilize"`` (certified abscissa <= -decay),
+  ``"min-abscissa"``, ``"max-known-delay"`` (largest delay along ``ray``
+  at which the structure stabilizes, the thesis's notion; the default) or
+  ``"max-delay-margin"``; run through :mod:`synth.objectives`, each with
+  its outcome (met / not met / marginal).
 
 Examples
 --------
@@ -41,16 +38,14 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Callable, Mapping
-
-if TYPE_CHECKING:
-    from ..structure import Structure
+from typing import Any, Callable, Mapping
 
 from ..errors import ProblemFileError
+from .structures import start_gains_size, structure_of
 
-__all__ = ["Option", "OPTIONS", "KINDS", "options_table", "check_value", "cross_checks",
-           "start_gains_size", "LMI_SOLVERS", "DELAY_METHODS", "DELAY_FAMILIES", "DELAY_SWEEPS",
-           "UNCERTAIN_OBJECTIVES", "DELAY_OBJECTIVES", "MARGIN_SEARCHES", "validate_options", "structure_of"]
+__all__ = ["Option", "OPTIONS", "KINDS", "options_table", "check_value", "cross_checks", "start_gains_size",
+           "LMI_SOLVERS", "DELAY_METHODS", "DELAY_FAMILIES", "DELAY_SWEEPS", "UNCERTAIN_OBJECTIVES",
+           "DELAY_OBJECTIVES", "MARGIN_SEARCHES", "validate_options", "structure_of"]
 
 #: CVXPY solvers of the chapter-2 quadratic-stability LMIs.
 LMI_SOLVERS = ("CLARABEL", "SCS")
@@ -327,55 +322,6 @@ def options_table(kind: str) -> list[Option]:
     return list(OPTIONS[kind].values())
 
 
-def structure_of(opts: Mapping) -> "Structure":
-    """The :class:`synth.structure.Structure` the ``[synthesis]`` options of a delay problem declare.
-
-    ``family`` (or its alias ``structure``), ``order`` (dynamic only; the
-    artificial-delay controller has ``n_c = m``), ``biproper`` and ``fixed``.
-
-    Examples
-    --------
-    >>> structure_of({"family": "dynamic", "order": 2, "biproper": False, "fixed": {}}).order
-    2
-    """
-    from ..structure import Structure
-
-    family = opts["family"]
-    return Structure(family, order=opts.get("order", 1) if family == "dynamic" else None,
-                     biproper=opts.get("biproper", True), fixed=opts.get("fixed", {}) or {})
-
-
-def _sizes(n: int, m: int, p: int):
-    from types import SimpleNamespace
-
-    import numpy as np
-
-    return SimpleNamespace(n=n, m=m, p=p, B=np.zeros((n, m)), C=np.eye(p, n))
-
-
-def start_gains_size(family: str, n: int, m: int, order: int = 1, biproper: bool = True,
-                     objective: str = "max-known-delay", *, p: int | None = None, fixed: Mapping | None = None) -> int:
-    """Entries of ``synthesis.start_gains``: the free parameters of the structure on an ``(n, m, p)`` plant.
-
-    The structure (:class:`synth.structure.Structure`) frees every entry by
-    default: ``static``: ``K`` (``m x p``); ``artificial-delay``: ``Ac``
-    (``m x m``) and ``Bc`` (``m x p``); ``dynamic`` of order ``q``: ``Ac``,
-    ``Bc``, ``Cc`` and (``biproper``) ``Dc``; entries of ``fixed`` (not NaN)
-    are not counted.  ``p`` defaults to ``n`` (state feedback).
-
-    Examples
-    --------
-    >>> start_gains_size("static", 1, 1), start_gains_size("artificial-delay", 1, 1)
-    (1, 2)
-    >>> start_gains_size("dynamic", 3, 2, order=2)  # Ac 4 + Bc 6 + Cc 4 + Dc 6
-    20
-    >>> start_gains_size("dynamic", 1, 1, fixed={"Cc": [[1.0]], "Dc": [[0.0]]})  # the thesis's (3.6): a_c, b_c
-    2
-    """
-    opts = {"family": family, "order": order, "biproper": biproper, "fixed": fixed or {}}
-    return int(sum(structure_of(opts).mask(_sizes(n, m, n if p is None else p))))
-
-
 def _delay_relations(opts: dict, n: int, m: int, given=frozenset(), p: int | None = None) -> list[tuple[str, str]]:
     out = []
     p = n if p is None else p
@@ -398,11 +344,9 @@ def _delay_relations(opts: dict, n: int, m: int, given=frozenset(), p: int | Non
                                     f"got {opts['sweep_values']!r}"))
     if opts.get("objective") == "max-delay-margin" and opts["family"] == "artificial-delay":
         out.append(("family", "the max-delay-margin objective takes family 'static' or 'dynamic'"))
-    if opts.get("objective") == "max-delay-margin" and opts.get("fixed"):
-        out.append(("fixed", "the max-delay-margin search tunes every entry; fixed entries are not supported"))
-    if opts.get("objective") == "max-delay-margin" and opts["family"] == "dynamic" and not opts.get("biproper", True):
-        out.append(("biproper", "the max-delay-margin search tunes every entry (biproper); "
-                                "a strictly proper structure is not supported"))
+    strict = opts["family"] == "dynamic" and not opts.get("biproper", True)
+    if opts.get("objective") == "max-delay-margin" and (opts.get("fixed") or strict):
+        out.append(("fixed", "the max-delay-margin search tunes every entry (biproper, nothing fixed)"))
     if opts["sweep"] and (n, m) != (1, 1):
         out.append(("sweep", f"the thesis sweeps need a scalar plant (a, b); got n={n}, m={m}"))
     return out

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from ..verify.analyze import analysis_ok as analysis_ok  # the rule lives with the certificates
+from ..verify.analyze import margin_absent as margin_absent
 from .fmt import json_numbers, num, table
 
 __all__ = ["summary_text", "option_rows", "options_text", "analyze_problem", "analysis_lines", "analysis_ok",
@@ -110,18 +112,6 @@ def options_text(kind: str | None = None) -> str:
         parts.append(f"[synthesis] options of kind = \"{k}\"\n\n"
                      + table(["option", "type", "default", "choices", "meaning"], rows))
     return "\n\n".join(parts)
-
-
-def margin_absent(cert: dict) -> bool:
-    """The delay-margin certificate says "unstable at s = 0": there is no margin (a finding, not a failure)."""
-    return cert.get("status") == "failed" and (cert.get("figures") or {}).get("zero_delay_abscissa", -1.0) >= 0
-
-
-def analysis_ok(doc: dict) -> bool:
-    """Every certificate of an analysis certified (a margin absent because unstable at ``s = 0`` counts as decided)."""
-    certs = [doc["abscissa"], doc["stability_windows"]["certificate"]]
-    return all(c["status"] == "certified" for c in certs) and (
-        doc["delay_margin"]["status"] == "certified" or margin_absent(doc["delay_margin"]))
 
 
 def _root(z) -> str:

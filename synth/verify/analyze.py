@@ -24,7 +24,7 @@ from .margin import delay_margin
 from .ray import ray_delay_margin
 from .windows import StabilityWindows, stability_windows
 
-__all__ = ["certify_delay_margin", "DelayAnalysis", "analyze_delay_system"]
+__all__ = ["certify_delay_margin", "DelayAnalysis", "analyze_delay_system", "analysis_ok", "margin_absent"]
 
 
 def _check(system, s_max) -> float:
@@ -180,3 +180,21 @@ def analyze_delay_system(system: DelaySystem, *, s_max: float, count: int = 6) -
     win = stability_windows(system, s_max)
     return DelayAnalysis(system, tuple(complex(z) for z in rr.roots), certify_delay_loop(system, count=int(count)),
                          certify_delay_margin(system, s_max=s_max, windows=win), win)
+
+
+def margin_absent(cert: dict) -> bool:
+    """The delay-margin certificate (JSON) says "unstable at s = 0": there is no margin (a finding, not a failure).
+
+    Examples
+    --------
+    >>> margin_absent({"status": "failed", "figures": {"zero_delay_abscissa": 0.5}})
+    True
+    """
+    return cert.get("status") == "failed" and (cert.get("figures") or {}).get("zero_delay_abscissa", -1.0) >= 0
+
+
+def analysis_ok(doc: dict) -> bool:
+    """Every certificate of an analysis (``DelayAnalysis.to_json()``) decided: all certified, or no margin at s = 0."""
+    certs = [doc["abscissa"], doc["stability_windows"]["certificate"]]
+    return all(c["status"] == "certified" for c in certs) and (
+        doc["delay_margin"]["status"] == "certified" or margin_absent(doc["delay_margin"]))

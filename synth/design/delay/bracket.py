@@ -17,7 +17,7 @@ import numpy as np
 
 from ...controllers import ArtificialDelayController
 from .loops import DelayRay, certify_design, closed_loop_at, search_abscissa
-from .maxdelay import MaxDelayResult, MaxDelayStatus, SearchSettings
+from .search_types import MaxDelayResult, MaxDelayStatus, SearchSettings
 from .methods import optimize
 
 __all__ = ["BracketSearch"]
