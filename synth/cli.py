@@ -212,7 +212,25 @@ def _cmd_options(args) -> int:
     from .report.front import options_text
 
     print(options_text(args.kind))
+    if args.kind in (None, "delay", "uncertain"):
+        print(_objectives_text(args.kind))
     return EXIT_OK
+
+
+def _objectives_text(kind: str | None) -> str:
+    """The objectives of the registry (name, kinds, success criterion) and the controller structures."""
+    from .objectives import OBJECTIVES
+
+    lines = ["", "objectives (synthesis.objective; each run ends with an outcome: met | not met | marginal):"]
+    lines += [f"  {o.name:17s} [{', '.join(o.kinds)}] met iff {o.criterion}" for o in OBJECTIVES.values()
+              if kind is None or kind in o.kinds]
+    if kind in (None, "delay"):
+        lines += ["", "structures (synthesis.family or synthesis.structure; every entry free unless [synthesis.fixed]):",
+                  "  static            u = K y, K (m x p)",
+                  "  dynamic           z' = Ac z + Bc y, u = Cc z + Dc y of order `order`; biproper = false fixes Dc = 0",
+                  "  artificial-delay  xc' = Ac xc(t - tau_c) + Bc y, u = Cc xc(t - tau_a); Cc = I fixed",
+                  "  (synth solve prints the structure actually used: which entries are free, which fixed)"]
+    return "\n".join(lines)
 
 
 def _cmd_analyze(args) -> int:

@@ -185,3 +185,27 @@ def test_max_uncertainty_on_a_delay_free_general_plant():
     rec = run.records[0]
     assert rec.verified
     assert rec.values["r_min"] is None or rec.values["r_min"] < 0 < (rec.values["r_max"] or math.inf)
+
+
+def test_cli_exit_1_on_a_structure_that_does_not_fit_the_plant(tmp_path, capsys):
+    text = (PROBLEMS / "di_dynamic_output.toml").read_text() + "\n[synthesis.fixed]\nCc = [[1.0, 0.0]]\n"
+    path = tmp_path / "di_dynamic_output.toml"
+    path.write_text(text)
+    code, out, err = _solve_cli(path, capsys)
+    assert code == 1 and "synthesis.fixed" in err and "needs (1, 1)" in err
+
+
+def test_solve_json_carries_structure_and_outcomes(capsys):
+    import json
+
+    code = cli.main(["solve", str(PROBLEMS / "empty_delay_search.toml"), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert code == 2 and doc["failed"] is True
+    assert doc["outcomes"] == [{"objective": "max-known-delay", "value": NOT_MET,
+                                "reason": doc["outcomes"][0]["reason"]}]
+
+
+@pytest.mark.slow
+def test_max_uncertainty_problem_file_through_the_cli(capsys):
+    code, out, _ = _solve_cli(PROBLEMS / "unc_output_free.toml", capsys)
+    assert code == 0 and "outcome: max-uncertainty met" in out

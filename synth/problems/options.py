@@ -19,7 +19,7 @@ Objectives
 * ``kind = "delay"``: ``"stabilize"`` (certified abscissa <= -decay),
   ``"min-abscissa"``, ``"max-known-delay"`` (largest delay along ``ray``
   at which the structure stabilizes, the thesis's notion; the default) or
-  ``"max-delay-margin"``; run through :mod:`synth.objectives`, each with
+  ``"max-delay-margin"`` or ``"max-uncertainty"`` (no delay, ``C = I``, ``dA``/``dB``); run through :mod:`synth.objectives`, each with
   its outcome (met / not met / marginal).
 
 Examples
@@ -56,7 +56,7 @@ DELAY_FAMILIES = ("static", "dynamic", "artificial-delay")
 #: Chapter-3 sweeps (``""``: none).
 DELAY_SWEEPS = ("", "fig3_10", "fig3_11", "fig3_11_swap", "fig3_14")
 UNCERTAIN_OBJECTIVES = ("max-uncertainty",)
-DELAY_OBJECTIVES = ("stabilize", "min-abscissa", "max-known-delay", "max-delay-margin")
+DELAY_OBJECTIVES = ("stabilize", "min-abscissa", "max-known-delay", "max-delay-margin", "max-uncertainty")
 #: Searches of the max-delay-margin objective (``synth.design.objectives``).
 MARGIN_SEARCHES = ("nelder-mead", "powell", "differential-evolution")
 
@@ -314,7 +314,7 @@ def options_table(kind: str) -> list[Option]:
     --------
     >>> for o in options_table("delay")[:2]:
     ...     print(o.name, o.type_name, repr(o.default), o.constraint)
-    objective str 'max-known-delay' one of ['stabilize', 'min-abscissa', 'max-known-delay', 'max-delay-margin']
+    objective str 'max-known-delay' one of ['stabilize', 'min-abscissa', 'max-known-delay', 'max-delay-margin', 'max-uncertainty']
     family str 'artificial-delay' one of ['static', 'dynamic', 'artificial-delay']
     """
     if kind not in OPTIONS:

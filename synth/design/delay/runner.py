@@ -207,8 +207,9 @@ def _run(problem, executor, progress: bool, sweep: bool) -> ExampleResult:
     designs, artifacts, timings, sweeps, outcomes = [], {}, {}, {}, []
     designs += _timed(timings, "thesis_designs", stages.thesis_designs, problem, opts)
     say(f"structure: {structure.describe(plant)}")
-    if opts["objective"] == "max-delay-margin":
-        run = _timed(timings, "max_delay_margin", objective("max-delay-margin").run, problem, opts, structure)
+    if opts["objective"] in ("max-delay-margin", "max-uncertainty"):
+        key = opts["objective"].replace("-", "_")
+        run = _timed(timings, key, objective(opts["objective"]).run, problem, opts, structure)
         designs += run.records
         artifacts.update(run.artifacts)
         outcomes.append(run.outcome)
