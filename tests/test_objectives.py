@@ -126,8 +126,10 @@ def test_biproper_max_known_delay_returns_a_certified_design(capsys):
     r = solve(PROBLEMS / "biproper_max_delay.toml")
     recs = [d for d in r.designs if d.info.get("role") == "max-known-delay"]
     assert recs and all(d.verified for d in recs)
-    # biproper: Dc moved (the delay search used to ignore `biproper`)
-    assert recs[0].controller["Dc"] != [[0.0]]
+    # biproper: the search moved Dc away from its start, the static gain (it used to ignore `biproper`)
+    assert recs[0].info["start"] == "decoupled static max-known-delay design"
+    assert recs[0].values["tau_max"] >= recs[0].info["static_tau_max"]  # never below the static search
+    assert recs[0].controller["Dc"] != recs[0].info["static_K"]
     assert recs[0].values["tau_max"] > 1.0  # beyond the static supremum 1/a = 1
 
 

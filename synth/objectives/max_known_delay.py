@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .base import MARGINAL, MET, NOT_MET, Objective, Outcome
 from ._start import start_for
 
@@ -29,12 +31,23 @@ class MaxKnownDelay(Objective):
     def search(self, problem, opts, structure):
         from ..design.delay import stages
 
-        c0, start = start_for(problem, opts, structure)
+        static = None
+        if (structure.kind == "dynamic" and not opts.get("start_gains")
+                and structure.embed_static(problem.plant, np.zeros((problem.plant.m, problem.plant.p)), -1.0)
+                is not None):
+            static = _static_search(problem, opts)
+        if static is not None:  # start at the static maximum, from the static design with a decoupled state
+            c0, start = _embedded(problem, structure, static)
+            opts = {**opts, "t_start": min(max(static.values["tau_max"], opts["t_start"]), opts["t_upper"])}
+        else:
+            c0, start = start_for(problem, opts, structure)
         recs, art = stages.max_known_delay(problem, opts, c0)
         arts = {"max_delay": art}
         if opts.get("robust_decay", 0.0) > 0:  # the same search again, requiring abscissa < -robust_decay
             more, arts["max_delay_robust"] = stages.max_known_delay(problem, opts, c0, decay=opts["robust_decay"])
             recs = recs + more
+        if static is not None and not _reaches(recs, static.values["tau_max"]):
+            recs = recs + [_kept(problem, opts, structure, static, c0)]
         for r in recs:
             r.info.update(start)
         return recs, arts
@@ -67,3 +80,41 @@ class MaxKnownDelay(Objective):
         return Outcome(self.name, MET, f"certified stabilizing design at ray parameter t = {t:.6g} "
                                        f"(delays {rec.controller.get('tau_a'):.6g}, {rec.controller.get('tau_s'):.6g}); "
                                        f"search fails at {rec.info.get('t_fail', float('nan')):.6g}")
+
+
+def _static_search(problem, opts):
+    """The certified static max-known-delay record (decay 0), or None."""
+    from ..design.delay import stages
+    from ..structure import Structure
+
+    so = {**opts, "family": "static", "fixed": {}, "start_gains": []}
+    recs, _ = stages.max_known_delay(problem, so, Structure("static").start(problem.plant))
+    ok = [r for r in recs if r.verified and r.values.get("tau_max") is not None and r.values["tau_max"] > 0]
+    return max(ok, key=lambda r: r.values["tau_max"]) if ok else None
+
+
+def _embedded(problem, structure, static):
+    """The static design at its maximal delay with a decoupled controller state."""
+    K = np.atleast_2d(np.asarray(static.controller["k"], dtype=float))
+    c0 = structure.embed_static(problem.plant, K, float(static.values["spectral_abscissa"]))
+    return c0, {"start": "decoupled static max-known-delay design", "static_tau_max": static.values["tau_max"],
+                "static_K": K.tolist()}
+
+
+def _reaches(records, t: float) -> bool:
+    return any(r.verified and r.values.get("tau_max") is not None and r.values["tau_max"] >= t for r in records
+               if float(r.info.get("required_decay", 0.0)) == 0.0)
+
+
+def _kept(problem, opts, structure, static, c0):
+    """The decoupled static design at the static maximum, certified afresh (the dynamic search ended below it)."""
+    from ..design.delay.loops import certify_design
+    from ..design.delay.records import design_record
+
+    ta, ts = static.controller["tau_a"], static.controller["tau_s"]
+    cert = certify_design(problem.plant, c0, (ta, ts, 0.0))
+    info = {k: static.info[k] for k in ("t_fail", "search_status", "ray_base", "ray_direction") if k in static.info}
+    return design_record(problem.plant.with_delays(ta, ts), c0, family="dynamic", source="synth", certificate=cert,
+                         s_max=opts["s_max"], tau_max=static.values["tau_max"], role="max-known-delay",
+                         required_decay=0.0, method="decoupled static design kept (the dynamic search ended below it)",
+                         **info)

@@ -92,6 +92,8 @@ def design_record(plant: DelayedFeedbackPlant, controller, *, family: str, sourc
     else:
         values.update(delay_margin=None, delay_margin_scaled=None)
     values["rhp_roots"] = unstable_root_count(delay_closed_loop(plant, controller)).count
+    if not plant.state_feedback:  # output feedback: the measurement matrix the controller saw
+        info.setdefault("C", plant.C.tolist())
     a = float(plant.A[0, 0]) if plant.n == 1 else None
     info.setdefault("fundamental_limit", 2.0 / a if a is not None and a > 0 else None)
     return DesignRecord(family, source, controller=fields, values=values, certificate=certificate,

@@ -36,7 +36,7 @@ CHOICES = {"family": ("static", "dynamic"), "method": tuple(sorted(METHODS))}
 
 
 def default_start(plant: DelayedFeedbackPlant, family: str, order: int = 1):
-    """A start stabilizing at zero delay: the LQR gain ``K`` (``Q = I``, ``R = I``); dynamic: ``Dc = K``.
+    """A start: the LQR gain ``K`` (``Q = I``, ``R = I``; output feedback ``K C^+``); dynamic: ``Dc = K``.
 
     Examples
     --------
@@ -46,9 +46,12 @@ def default_start(plant: DelayedFeedbackPlant, family: str, order: int = 1):
     A, B = plant.A, plant.B
     P = sla.solve_continuous_are(A, B, np.eye(plant.n), np.eye(plant.m))
     K = -B.T @ P
+    C = getattr(plant, "C", np.eye(plant.n))
+    if C.shape[0] != plant.n or not np.array_equal(C, np.eye(plant.n)):  # output feedback: K C^+ (a start only)
+        K = K @ np.linalg.pinv(C)
     if family == "static":
         return StaticGain(K)
-    return DynamicController(Ac=-np.eye(order), Bc=0.1 * np.ones((order, plant.n)),
+    return DynamicController(Ac=-np.eye(order), Bc=0.1 * np.ones((order, K.shape[1])),
                              Cc=0.1 * np.ones((plant.m, order)), Dc=K)
 
 
