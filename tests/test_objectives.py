@@ -211,3 +211,30 @@ def test_solve_json_carries_structure_and_outcomes(capsys):
 def test_max_uncertainty_problem_file_through_the_cli(capsys):
     code, out, _ = _solve_cli(PROBLEMS / "unc_output_free.toml", capsys)
     assert code == 0 and "outcome: max-uncertainty met" in out
+
+
+_GENERAL = {"A": [[0.5, 1.0, 0.0], [0.0, -1.0, 1.0], [1.0, 0.0, 0.2]], "B": [[1.0, 0.0], [0.0, 0.0], [0.0, 1.0]],
+            "C": [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]}  # n = 3, m = 2, p = 2 < n, open loop unstable
+
+
+@pytest.mark.parametrize("objective, extra", [
+    ("stabilize", {}),
+    ("min-abscissa", {}),
+    pytest.param("max-known-delay", {"ray": [1.0, 0.0, 0.0], "t_start": 0.2, "tol": 0.05, "design_at_delays": False},
+                 marks=pytest.mark.slow),
+    pytest.param("max-delay-margin", {"decay": 0.05, "max_evals": 150, "restarts": 0}, marks=pytest.mark.slow),
+])
+def test_every_objective_on_a_general_output_feedback_plant_without_delay(objective, extra):
+    pr = problem_from_dict({"name": "g", "kind": "delay", "plant": _GENERAL,
+                            "synthesis": {"objective": objective, "structure": "static", "simulate": False, **extra}})
+    assert (pr.plant.n, pr.plant.m, pr.plant.p, pr.plant.tau_a, pr.plant.tau_s) == (3, 2, 2, 0.0, 0.0)
+    r = solve(pr)
+    (out,) = r.outcomes
+    assert out.objective == objective and out.value == MET, out.reason
+    rec = next(d for d in r.designs if d.info.get("objective") == objective)
+    assert rec.verified and rec.info["C"] == _GENERAL["C"] and np.shape(rec.controller["k"]) == (2, 2)
+    if objective in ("stabilize", "min-abscissa"):  # no delay: the loop's eigenvalues are the oracle
+        K = np.asarray(rec.controller["k"])
+        A, B, C = (np.asarray(_GENERAL[k]) for k in "ABC")
+        assert math.isclose(np.linalg.eigvals(A + B @ K @ C).real.max(), rec.values["spectral_abscissa"],
+                            abs_tol=1e-8)

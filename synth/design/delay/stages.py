@@ -251,6 +251,8 @@ def max_delay_margin(problem, opts) -> tuple[list[DesignRecord], dict]:
             "omega": r.omega, "start_margin": r.start_margin, "max_gain": r.max_gain,
             "evaluations": r.evaluations, "seconds": r.seconds,
             "fundamental_limit": 2.0 / a if a is not None and a > 0 else None}
+    if not plant.state_feedback:
+        info["C"] = plant.C.tolist()
     rec = DesignRecord(opts["family"], "synth", {**plant_fields(plant), **controller_fields(r.controller)},
                        {"delay_margin": r.delay_margin, "tau_total": plant.tau_a + plant.tau_s},
                        r.certificate, info)
