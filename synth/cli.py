@@ -37,7 +37,9 @@ from .errors import InvalidValueError, SynthError
 
 __all__ = ["main", "parse_grid", "EXIT_OK", "EXIT_INPUT", "EXIT_FAILED", "EXIT_USAGE", "EXIT_INTERNAL"]
 
-EXIT_OK, EXIT_INPUT, EXIT_FAILED, EXIT_USAGE, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 64, 70, 130
+from ._cli_common import EXIT_FAILED, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
+from ._cli_common import _err as _err
+from ._cli_common import _progress as _progress
 
 SWEEPS = ("fig3_10", "fig3_11", "fig3_11_swap", "fig3_14")
 GRID_KEYS = ("a", "tau_a", "tau_s", "tau_c")
@@ -51,9 +53,6 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # one line, exit 64, no usage dump
         raise UsageError(f"{message} (see '{self.prog} --help')")
 
-
-def _err(msg: Any) -> None:
-    print("synth: error: " + " ".join(str(msg).split("\n")), file=sys.stderr)
 
 
 def parse_grid(specs: Sequence[str] | None) -> dict[str, list[float]] | None:
@@ -122,11 +121,6 @@ def _summary(result, entry: dict, failed: bool) -> str:
     return summary_text(result.name, entry, dict(getattr(result, "timings", {})), failed)
 
 
-def _progress(args) -> bool:
-    """Progress unless ``--no-progress`` or ``--json`` (a bar on a terminal, else one line per step)."""
-    return not getattr(args, "no_progress", False) and not getattr(args, "json", False)
-
-
 # ----------------------------------------------------------------------------- commands
 
 
@@ -141,12 +135,31 @@ def _cmd_solve(args) -> int:
         result = solve(problem, method=args.method, executor=ex, progress=_progress(args))
     entry = example_entry(result, problem)
     validate_example(result.name, entry)
-    failed = result_failed(result)
+    outcomes = tuple(getattr(result, "outcomes", ()))
+    unmet = [o for o in outcomes if not o.met]
+    failed = result_failed(result) or bool(unmet)
+    structure = _structure_text(result)
     if args.json:
-        print(json.dumps({"name": result.name, "failed": failed, **entry}, indent=2, allow_nan=False))
+        print(json.dumps({"name": result.name, "failed": failed, "structure": structure,
+                          "outcomes": [o.to_json() for o in outcomes], **entry}, indent=2, allow_nan=False))
     else:
         print(_summary(result, entry, failed))
+        if structure:
+            print(f"structure: {structure}")
+        for o in outcomes:
+            print(o.line())
+    for o in unmet:
+        print(f"synth: objective {o.objective} {o.value}: {o.reason}", file=sys.stderr)
     return EXIT_FAILED if failed else EXIT_OK
+
+
+def _structure_text(result) -> str:
+    """The controller structure the objectives used (``info["structure"]["text"]`` of their records)."""
+    for d in result.designs:
+        text = (d.info.get("structure") or {}).get("text") if isinstance(d.info.get("structure"), dict) else None
+        if text:
+            return text
+    return ""
 
 
 def _cmd_sweep(args) -> int:
@@ -199,7 +212,25 @@ def _cmd_options(args) -> int:
     from .report.front import options_text
 
     print(options_text(args.kind))
+    if args.kind in (None, "delay", "uncertain"):
+        print(_objectives_text(args.kind))
     return EXIT_OK
+
+
+def _objectives_text(kind: str | None) -> str:
+    """The objectives of the registry (name, kinds, success criterion) and the controller structures."""
+    from .objectives import OBJECTIVES
+
+    lines = ["", "objectives (synthesis.objective; each run ends with an outcome: met | not met | marginal):"]
+    lines += [f"  {o.name:17s} [{', '.join(o.kinds)}] met iff {o.criterion}" for o in OBJECTIVES.values()
+              if kind is None or kind in o.kinds]
+    if kind in (None, "delay"):
+        lines += ["", "structures (synthesis.family or synthesis.structure; every entry free unless [synthesis.fixed]):",
+                  "  static            u = K y, K (m x p)",
+                  "  dynamic           z' = Ac z + Bc y, u = Cc z + Dc y of order `order`; biproper = false fixes Dc = 0",
+                  "  artificial-delay  xc' = Ac xc(t - tau_c) + Bc y, u = Cc xc(t - tau_a); Cc = I fixed",
+                  "  (synth solve prints the structure actually used: which entries are free, which fixed)"]
+    return "\n".join(lines)
 
 
 def _cmd_analyze(args) -> int:
