@@ -18,6 +18,8 @@ from .margin import DelayMarginResult as DelayMarginResult
 from .margin import delay_margin as delay_margin
 from .ray import ray_delay_margin as ray_delay_margin
 from .simulate import SimulationResult as SimulationResult
+from .supremum import ToleranceSupremum as ToleranceSupremum
+from .supremum import tolerable_supremum as tolerable_supremum
 from .simulate import simulate as simulate
 from .windows import Crossing as Crossing
 from .windows import StabilityWindows as StabilityWindows
@@ -40,6 +42,8 @@ __all__ = [
     "delay_margin",
     "ray_delay_margin",
     "simulate",
+    "ToleranceSupremum",
     "tolerable_bound",
+    "tolerable_supremum",
     "tolerable_interval",
 ]
