@@ -72,6 +72,13 @@ def test_runner_contract(tmp_path):
     assert abs(float(f["order_limits"]["1"]) - 2.0) < 1e-6
     json.dumps(f, allow_nan=False)
     assert "total" in res.timings
+    sup, sup_d = f["supremum"]["all_lti"], f["supremum"]["decay"]
+    assert sup["certificate"]["status"] == "certified" and sup["attained"] is False
+    assert abs(sup["value"] - (2 * 2 ** 0.5 - 1)) < 1e-8 and sup_d["decay"] == 1e-3 and sup_d["value"] < sup["value"]
+    for d in res.designs:
+        db = d.info["decay_bound"]
+        assert db["decay"] == 1e-3 and db["certificate"]["status"] == "certified"
+        assert db["symmetric_bound"] <= d.values["symmetric_bound"] and db["symmetric_bound"] <= sup_d["value"]
 
 
 def test_design_stage_writes_no_status_words():

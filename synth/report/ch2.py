@@ -210,7 +210,10 @@ def objective_lines(result) -> list[str]:
             out.append(f"- dynamic order {o}: no certified design.")
             continue
         b, lo = d.values.get("symmetric_bound"), limits.get(str(o))
-        gap = f" (LP limit for any order-{o} controller {num(lo)}: {100 * b / lo:.1f} % of it)" if lo and b else ""
+        gap = (f" (necessary condition (LP on characteristic coefficients) for any order-{o} controller {num(lo)})"
+               if lo and b else "")
+        sup = ((facts.get("supremum") or {}).get("all_lti") or {}).get("value")
+        gap += f"; {100 * b / sup:.2f} % of the supremum over all LTI controllers {num(sup)}" if sup and b else ""
         out.append(f"- dynamic order {o}: |r| < {num(b)}{gap}, largest |entry| "
                    f"{num(d.info.get('max_abs_entry'), 4)}: a supremum approached with growing gains.")
     return out

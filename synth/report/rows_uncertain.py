@@ -8,7 +8,8 @@ except the last static one) and ``figures``; the records by
 ``info["role"]`` (``thesis-printed``, ``best-static``, ``quadratic``,
 ``dynamic``); the facts ``algorithm21`` (``applies``, ``applies_except_a4``,
 ``conditions``, ``coefficients``), ``static_limit`` (``supremum``,
-``exact``) and ``order_limits`` (``{"1": bound}``).  Remark 2.1's bound is
+``exact``), ``order_limits`` (``{"1": bound}``) and ``supremum`` (``all_lti``,
+``decay``: :func:`synth.verify.tolerable_supremum`).  Remark 2.1's bound is
 evaluated *as printed* (signed) on the fact's coefficients: the runner's
 ``remark21_bound`` fact is its absolute value.
 """
@@ -180,8 +181,40 @@ def _point_rows(th, recs, ref) -> list:
     return out
 
 
+def _sup_text(facts, val, rec) -> str:
+    """``; supremum over all LTI controllers S (synth at x %); with every eigenvalue <= -d: ...`` (facts["supremum"])."""
+    sup = facts.get("supremum") or {}
+    a, d = sup.get("all_lti") or {}, sup.get("decay") or {}
+    if a.get("value") is None or not val:
+        return ""
+    db = (rec.info.get("decay_bound") or {}).get("symmetric_bound")
+    dec = (f"; with every eigenvalue <= -{num(d.get('decay'))} inside the interval: |r| < {num(db)}"
+           + (f" ({100 * db / d['value']:.2f} % of that decay's supremum {num(d['value'])})" if d.get("value") else "")
+           if db else f"; its nominal loop has an eigenvalue above -{num(d.get('decay'))} (marginal)"
+           if db is not None else "")
+    return f"; supremum over all LTI controllers {num(a['value'])} (synth at {100 * val / a['value']:.2f} % of it){dec}"
+
+
+def _supremum(facts, ref) -> list:
+    sup = (facts.get("supremum") or {}).get("all_lti")
+    if not sup:
+        return []
+    d = (facts.get("supremum") or {}).get("decay") or {}
+    if sup.get("value") is None and not sup.get("infinite"):
+        return [P.Comparison(ref, "supremum over all LTI controllers", "— (not in the thesis)", "—", P.RESULT,
+                             f"not covered: {sup.get('reason')}")]
+    shown = "∞" if sup.get("infinite") else num(sup["value"])
+    fig = (sup.get("certificate") or {}).get("figures") or {}
+    ev = (f"Pick matrix of psi(R T) at {fig.get('points', 0)} interpolation point(s): positive definite at "
+          f"R = {num(fig.get('R_lo'), 10)}, indefinite at R = {num(fig.get('R_hi'), 10)}; not attained (the optimal T has "
+          f"imaginary-axis poles); with every eigenvalue <= -{num(d.get('decay'))}: {num(d.get('value'))}"
+          if fig.get("R_hi") is not None else (sup.get("certificate") or {}).get("message", ""))
+    return [P.Comparison(ref, "supremum over all LTI controllers of the symmetric bound", "— (not in the thesis)",
+                         shown, P.gate(P.RESULT, sup), ev, synth_value=sup.get("value"))]
+
+
 def _orders(th, recs, facts, ref) -> list:
-    out = []
+    out = _supremum(facts, ref)
     limits = {int(k): v for k, v in (facts.get("order_limits") or {}).items()}
     claims = {int(e.get("order", 1)): min(-_end(e.get("r_min"), -1), _end(e.get("r_max"), 1))
               for e in th.get("designs", []) if e.get("family", "dynamic") == "dynamic" and "r_max" in e}
@@ -193,8 +226,8 @@ def _orders(th, recs, facts, ref) -> list:
     for order in sorted(by_order):
         best = max(by_order[order], key=lambda r: _sym(r) or 0.0)
         val, lim, claim = _sym(best), limits.get(order), claims.get(order)
-        gap = f"; LP limit for any order-{order} controller {num(lim)} (synth at {100 * val / lim:.1f} % of it)" \
-            if lim and val else ""
+        gap = (f"; necessary condition (LP on characteristic coefficients) for any order-{order} controller "
+               f"{num(lim)}" if lim and val else "") + _sup_text(facts, val, best)
         gains = f"; largest |entry| {num(best.info.get('max_abs_entry'), 4)}" if "max_abs_entry" in best.info else ""
         if claim is None:
             status, shown = P.RESULT, "— (no order-%d result in the thesis)" % order

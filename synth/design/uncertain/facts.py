@@ -7,7 +7,13 @@
   (single input), with the Farkas certificate just above it and, when a
   value is given, at that value;
 * ``order_limits`` -- ``{order: bound}``, the LP bound of
-  :func:`~synth.design.uncertain.limits.order_limit` per controller order.
+  :func:`~synth.design.uncertain.limits.order_limit` per controller order
+  (a necessary condition: coefficient positivity);
+* ``supremum`` -- the supremum over *all* LTI controllers
+  (:func:`synth.verify.tolerable_supremum`, Pick matrix) with no decay
+  requirement (``all_lti``) and with every eigenvalue ``<= -SUPREMUM_DECAY``
+  (``decay``), each with its certificate; ``reason`` when the uncertainty
+  is not rank one.
 
 The runner adds ``quadratic_bracket`` (the LMI bisection's ``[R, R_upper]``
 with its status, :mod:`.lmi`).  Every entry is JSON-ready; certificates are
@@ -22,11 +28,14 @@ import numpy as np
 
 from ..._json import to_jsonable
 from .algorithm21 import algorithm21, farkas_certificate, static_limit_lp, static_supremum_lp
+from ...verify.supremum import tolerable_supremum
 from .limits import order_limit
 
-__all__ = ["analysis_facts", "in_class_24"]
+__all__ = ["analysis_facts", "in_class_24", "supremum_fact", "SUPREMUM_DECAY"]
 
 _ABOVE = 1e-6   # the Farkas certificate is computed at R = sup (1 + _ABOVE)
+#: Decay rate of the second supremum fact (and of the designs' second bound).
+SUPREMUM_DECAY = 1e-3
 
 
 def in_class_24(plant) -> bool:
@@ -49,6 +58,23 @@ def _static_limit(plant, at: float | None) -> dict:
     return out
 
 
+def supremum_fact(plant) -> dict:
+    """The ``supremum`` fact: :func:`synth.verify.tolerable_supremum` at decay 0 and ``SUPREMUM_DECAY``.
+
+    Examples
+    --------
+    >>> from synth import UncertainPlant
+    >>> f = supremum_fact(UncertainPlant(A=[[1.0]], B=[[2.0]], dB=[[1.0]]))
+    >>> round(f["all_lti"]["value"], 9), f["all_lti"]["attained"], f["decay"]["decay"]
+    (2.0, False, 0.001)
+    """
+    out = {"all_lti": tolerable_supremum(plant).to_json(),
+           "decay": tolerable_supremum(plant, SUPREMUM_DECAY).to_json(),
+           "method": "Nevanlinna-Pick: the Pick matrix of psi(R T) at the invariant zeros of "
+                     "[[sI - A, -B], [f^T, g^T]] in the region (exact over all LTI controllers)"}
+    return to_jsonable(out)
+
+
 def analysis_facts(plant, orders, *, static_at: float | None = None) -> dict:
     """The facts of one plant (see the module docstring); only those that apply.
 
@@ -65,7 +91,9 @@ def analysis_facts(plant, orders, *, static_at: float | None = None) -> dict:
     >>> from synth import UncertainPlant
     >>> f = analysis_facts(UncertainPlant(A=[[1, -1], [1, 2]], B=[[-1], [-2]], dB=[[1], [0]]), [1])
     >>> sorted(f), round(f["order_limits"]["1"], 6), f["static_limit"]["certificate"]["status"]
-    (['algorithm21', 'order_limits', 'remark21_bound', 'static_limit'], 2.0, 'certified')
+    (['algorithm21', 'order_limits', 'remark21_bound', 'static_limit', 'supremum'], 2.0, 'certified')
+    >>> round(f["supremum"]["all_lti"]["value"], 6), f["supremum"]["all_lti"]["certificate"]["status"]
+    (1.828427, 'certified')
     """
     facts: dict = {}
     if in_class_24(plant):
@@ -76,6 +104,7 @@ def analysis_facts(plant, orders, *, static_at: float | None = None) -> dict:
         }
         facts["remark21_bound"] = {"value": a21.remark_bound,
                                    "formula": "|(b1 (a4 - 1) - a2 b2) / (1 + a4)|"}
+    facts["supremum"] = supremum_fact(plant)
     if plant.m == 1:
         facts["static_limit"] = _static_limit(plant, static_at)
         facts["order_limits"] = {str(k): order_limit(plant, k).bound for k in sorted(set(orders))}

@@ -19,10 +19,12 @@ from ...controllers import DynamicController, StaticGain, uncertain_closed_loop
 from ...records import DesignRecord
 from ...verify.certificate import Certificate, Status
 from ...verify.certify import certify_interval
+from ...verify.lemma21 import tolerable_interval
 from .checks import simulation_check
 from .common import jsonable_end, symmetric, verified_bound
 
-__all__ = ["controller_fields", "controller_from_fields", "certify_design", "design_record", "downgrade"]
+__all__ = ["controller_fields", "controller_from_fields", "certify_design", "decay_interval", "design_record",
+           "downgrade"]
 
 
 def controller_fields(controller) -> dict:
@@ -62,6 +64,32 @@ def certify_design(plant, controller) -> tuple[tuple[float, float], Certificate]
         return None
     M0, M1 = uncertain_closed_loop(plant, controller)
     return bound, certify_interval(M0, M1, bound[0], bound[1])
+
+
+def decay_interval(plant, controller, decay: float) -> dict:
+    """Lemma 2.1 interval with every eigenvalue ``<= -decay``: of ``M0 + decay I + r M1``, certified.
+
+    Returns ``{"decay", "r_min", "r_max", "symmetric_bound", "certificate"}`` (``symmetric_bound`` 0
+    and no certificate when the nominal loop itself is not that fast).
+
+    Examples
+    --------
+    >>> from synth import UncertainPlant
+    >>> p = UncertainPlant(A=[[1.0]], B=[[1.0]], dB=[[1.0]])
+    >>> d = decay_interval(p, StaticGain([[-2.0]]), 0.5)   # x' = (-1 - 2 r) x <= -0.5 x for r >= -0.25
+    >>> d["r_min"], d["r_max"], d["certificate"]["status"]
+    (-0.25, None, 'certified')
+    """
+    M0, M1 = uncertain_closed_loop(plant, controller)
+    shifted = M0 + decay * np.eye(len(M0))
+    out = {"decay": float(decay), "r_min": None, "r_max": None, "symmetric_bound": 0.0, "certificate": None}
+    if np.max(np.linalg.eigvals(shifted).real) >= 0:
+        return out
+    iv = tolerable_interval(shifted, M1)
+    cert = certify_interval(shifted, M1, iv.r_min, iv.r_max)
+    out.update(r_min=jsonable_end(iv.r_min), r_max=jsonable_end(iv.r_max),
+               symmetric_bound=jsonable_end(symmetric((iv.r_min, iv.r_max))), certificate=cert.to_json())
+    return out
 
 
 def downgrade(cert: Certificate, why: str) -> Certificate:

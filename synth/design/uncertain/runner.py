@@ -15,6 +15,7 @@ the records and facts with the problem's ``[thesis]`` table.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -29,9 +30,9 @@ from ...verify.certificate import Certificate, Status
 from ..base import ExampleResult
 from .checks import rounding_sensitivity
 from .common import quick_bound, spectral_abscissa_matrix, symmetric
-from .facts import analysis_facts
+from .facts import SUPREMUM_DECAY, analysis_facts
 from .lmi import quadratic_bound
-from .records import controller_from_fields, design_record
+from .records import controller_from_fields, decay_interval, design_record
 from .tolerable import maximize_tolerable_bound
 
 __all__ = ["run", "thesis_controllers"]
@@ -152,6 +153,31 @@ def _check_order_limits(name, records, facts) -> None:
                                  f"{rec.values['symmetric_bound']} exceeds the LP limit {limit}")
 
 
+def _check_supremum(name, records, facts) -> None:
+    """The Pick-matrix supremum over all LTI controllers bounds every certified design (another independent pair)."""
+    for key in ("all_lti", "decay"):
+        sup = (facts.get("supremum") or {}).get(key) or {}
+        if sup.get("value") is None:
+            continue
+        field = "symmetric_bound" if key == "all_lti" else "decay_bound"
+        for rec in records:
+            v = rec.values.get(field) if key == "all_lti" else (rec.info.get(field) or {}).get("symmetric_bound")
+            if rec.verified and v is not None and v > sup["value"] * (1 + 1e-9):
+                raise AssertionError(f"{name}: certified order-{rec.controller['order']} {field} {v} exceeds "
+                                     f"the supremum over all LTI controllers {sup['value']} ({key})")
+
+
+def _add_decay_bounds(plant, records) -> list[DesignRecord]:
+    """Every verified design's interval with every eigenvalue <= -SUPREMUM_DECAY (``info["decay_bound"]``)."""
+    out = []
+    for rec in records:
+        if rec.verified:
+            ctrl = controller_from_fields(rec.controller)
+            rec = replace(rec, info={**rec.info, "decay_bound": decay_interval(plant, ctrl, SUPREMUM_DECAY)})
+        out.append(rec)
+    return out
+
+
 def run(problem, *, executor=None, progress: bool = False) -> ExampleResult:
     """Run the chapter-2 pipeline on one problem (see the module docstring).
 
@@ -203,8 +229,9 @@ def _run(problem, executor, progress: bool) -> ExampleResult:
     dyn, dyn_art, dyn_t = _dynamic_stage(problem, o, static, lmi_gain, executor, t_all, say)
     timings.update(dyn_t)
     _check_order_limits(problem.name, dyn, facts)
+    designs = _add_decay_bounds(plant, [r for r in (st_rec, q_rec) if r is not None] + thesis + dyn)
+    _check_supremum(problem.name, designs, facts)
     timings["total"] = time.perf_counter() - t_all
-    designs = [r for r in (st_rec, q_rec) if r is not None] + thesis + dyn
     facts["quadratic_bracket"] = to_jsonable({k: q_art[k] for k in ("status", "R", "R_upper", "solver", "message",
                                                                      "warnings")})
     return ExampleResult(name=problem.name, designs=designs, facts=facts,
