@@ -46,6 +46,8 @@ _LAZY = {
     "unstable_root_count": "synth.spectrum",
     "tolerable_bound": "synth.verify",
     "tolerable_interval": "synth.verify",
+    "tolerable_supremum": "synth.verify",
+    "ToleranceSupremum": "synth.verify",
     "ToleranceInterval": "synth.verify",
     "delay_margin": "synth.verify",
     "ray_delay_margin": "synth.verify",
