@@ -187,8 +187,13 @@ def test_several_delays_use_the_ray_margin():
 def test_bad_input_raises(kw, match):
     with pytest.raises(InvalidValueError, match=match):
         maximize_delay_margin(DelayedFeedbackPlant.scalar(a=1.0, b=1.0), StaticGain([[-2.0]]), **kw)
-    with pytest.raises(TypeError):  # decay must be stated
-        maximize_delay_margin(DelayedFeedbackPlant.scalar(a=1.0, b=1.0), StaticGain([[-2.0]]))
+
+
+def test_decay_defaults_to_documented_value():
+    from synth.design.objectives.delay_margin import DEFAULT_DECAY
+    d = maximize_delay_margin(DelayedFeedbackPlant.scalar(a=1.0, b=1.0), StaticGain([[-2.0]]), restarts=0,
+                              max_evals=60, n_decay=4)
+    assert DEFAULT_DECAY == 0.01 and d.decay == DEFAULT_DECAY and d.decay_achieved >= DEFAULT_DECAY - 1e-6
 
 
 def test_problem_file_declares_only_known_options(tmp_path):

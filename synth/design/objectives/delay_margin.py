@@ -12,8 +12,8 @@ the exact Chen-Gu-Nett margin when the loop has one delay, the ray margin
 otherwise; it is a nonsmooth function of ``p`` (minimum over crossings).
 Without the decay requirement the optimum drifts to designs that park a root
 at ``s -> 0`` (the constant coefficient of the characteristic polynomial
-going to 0 -- a supremum, not a design); ``decay`` is therefore a required
-argument (``0.0`` must be asked for explicitly).
+going to 0 -- a supremum, not a design); ``decay`` therefore defaults to
+:data:`DEFAULT_DECAY` ``= 0.01`` (``0.0`` must be asked for explicitly).
 
 Method (:mod:`._search`): derivative-free search (SciPy Nelder-Mead or
 Powell, with bounds; optionally a differential-evolution stage first) on a
@@ -50,7 +50,10 @@ from ...verify.loop_family import LoopFamily, loop_margin
 from ._search import METHODS, make_merit, pd_seeds, search
 from ...verify.margin_design import certify_margin_design
 
-__all__ = ["DelayMarginDesign", "maximize_delay_margin", "METHODS"]
+__all__ = ["DelayMarginDesign", "maximize_delay_margin", "METHODS", "DEFAULT_DECAY"]
+
+#: Default required decay rate of :func:`maximize_delay_margin` (keeps the optimum off a root parked at 0).
+DEFAULT_DECAY = 0.01
 
 
 
@@ -142,7 +145,7 @@ def maximize_delay_margin(
     plant: DelayedFeedbackPlant,
     controller0,
     *,
-    decay: float,
+    decay: float = DEFAULT_DECAY,
     margin_frac: float = 0.1,
     max_gain: float = 20.0,
     tau_bar_hint: float | None = None,
@@ -166,6 +169,7 @@ def maximize_delay_margin(
         Structure and starting parameters (need not stabilize).
     decay : float
         Required decay rate ``>= 0``: ``alpha(t) <= -decay`` on ``[0, (1 - margin_frac) tau_bar]``.
+        Default :data:`DEFAULT_DECAY` (0.01); ``0.0`` lets the optimum drift to a root parked at 0.
     margin_frac : float
         In ``(0, 1)``; the decay is not required on the last fraction of ``[0, tau_bar]``.
     max_gain : float
