@@ -96,3 +96,13 @@ def test_runner_bad_options():
     pr = _quick("ex2_1")
     with pytest.raises(InvalidValueError, match="problem.kind must be 'uncertain'"):
         runner.run(dataclasses.replace(pr, kind="delay"))
+
+
+def test_runner_polish_option():
+    res = runner.run(_quick("ex2_1", polish_maxfev=150))
+    dyn = next(d for d in res.designs if d.info["role"] == "dynamic")
+    pol = dyn.info["polish"]
+    assert dyn.verified and pol["after"] >= pol["before"] and pol["evaluations"] > 0
+    assert abs(dyn.values["symmetric_bound"] - pol["after"]) < 1e-9
+    assert dyn.info["max_abs_entry"] <= 100.0 + 1e-9          # the _quick p_max
+    assert "polish_order_1" in res.timings

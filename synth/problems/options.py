@@ -223,6 +223,8 @@ _UNCERTAIN = dict([
     _o("rounding_samples", int, 200, "samples of the rounding check", minimum=1),
     _o("time_budget", float, 0.0, "seconds after which further dynamic orders are skipped (0: none)",
        minimum=0.0),
+    _o("polish_maxfev", int, 0, "Nelder-Mead evaluations per round of the p + r q polish of each dynamic "
+       "design (single input; 0: off)", minimum=0),
 ])
 
 _DELAY = dict([

@@ -32,6 +32,7 @@ from .checks import rounding_sensitivity
 from .common import quick_bound, spectral_abscissa_matrix, symmetric
 from .facts import SUPREMUM_DECAY, analysis_facts
 from .lmi import quadratic_bound
+from .polish import polish_fixed_order
 from .records import controller_from_fields, decay_interval, design_record
 from .tolerable import maximize_tolerable_bound
 
@@ -136,9 +137,20 @@ def _dynamic_stage(problem, o, static, quadratic, executor, t_all, say) -> tuple
         kept = max((s for s in res.search.starts if s.success), key=lambda s: s.value).rounds == 0
         method = ("seed kept: exact embedding of a static or lower-order design (no CasADi/IPOPT start improved it)"
                   if kept else "CasADi/IPOPT, Lienard-Chipart at sampled r + Lemma 2.1 cutting points")
-        rec = design_record(plant, res.controller, family="dynamic", source="synth", role="dynamic",
-                            sim_delta=o["sim_delta"], certified=((res.r_min, res.r_max), res.certificate),
-                            info={"method": method, "seconds": res.seconds, "p_max": o["p_max"], "seed_kept": kept})
+        certified, polish = ((res.r_min, res.r_max), res.certificate), None
+        if o["polish_maxfev"] and plant.m == 1:
+            pol = polish_fixed_order(plant, res.controller, p_max=o["p_max"], maxfev=o["polish_maxfev"])
+            timings[f"polish_order_{order}"] = pol.seconds
+            polish = {"before": pol.start_bound, "after": pol.symmetric_bound, "rounds": pol.rounds,
+                      "converged": pol.converged, "evaluations": pol.evaluations, "seconds": pol.seconds}
+            if pol.controller is not res.controller:
+                lower, certified = pol.controller, None
+                method += "; then Nelder-Mead on the p + r q coefficients (polish_fixed_order)"
+            say(f"[{problem.name}] polish order {order}: {pol.start_bound:.6f} -> {pol.symmetric_bound:.6f}")
+        rec = design_record(plant, lower, family="dynamic", source="synth", role="dynamic",
+                            sim_delta=o["sim_delta"], certified=certified,
+                            info={"method": method, "seconds": res.seconds, "p_max": o["p_max"], "seed_kept": kept,
+                                  **({"polish": polish} if polish else {})})
         records.append(rec)
     return records, art, timings
 
