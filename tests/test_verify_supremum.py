@@ -311,3 +311,12 @@ def test_bad_input_raises():
         tolerable_supremum(EX21, -1.0)
     with pytest.raises(InvalidValueError, match="plant"):
         tolerable_supremum(([[1.0]], [[1.0]]))
+
+
+def test_uncontrollable_stable_mode_and_unstabilizable_plant():
+    """A stable uncontrollable mode at -0.5 is no obstacle; an unstable one makes the plant not stabilizable."""
+    ok = UncertainPlant(A=[[1.0, 0.0], [0.0, -0.5]], B=[[1.0], [0.0]], dB=[[0.5], [0.0]])
+    np.testing.assert_allclose(tolerable_supremum(ok).value, 2.0, rtol=1e-9)   # |b / db| of the first state
+    bad = UncertainPlant(A=[[1.0, 0.0], [0.0, 0.5]], B=[[1.0], [0.0]], dB=[[0.5], [0.0]])
+    s = tolerable_supremum(bad)
+    assert math.isnan(s.value) and "not stabilizable" in s.reason

@@ -148,17 +148,21 @@ def _rank_one(plant: UncertainPlant):
 
 
 def _stabilizing_gain(A, B, decay):
-    """``F`` with ``A + B F`` having every eigenvalue left of ``-decay - 1`` (LQR on the shifted ``A``)."""
+    """``F`` with every eigenvalue of ``A + B F`` left of ``-decay`` (LQR on ``A`` shifted by ``decay + h``).
+
+    Any such ``F`` gives the same fixed values of ``T``; the shifts ``h = 1, 0.1, 1e-3`` are tried in turn
+    (an uncontrollable stable mode near ``-decay`` needs a small one).
+    """
     n, m = B.shape
-    As = A + (decay + 1.0) * np.eye(n)
-    try:
-        X = sla.solve_continuous_are(As, B, np.eye(n), np.eye(m))
-    except (np.linalg.LinAlgError, ValueError):
-        return None
-    F = -B.T @ X
-    if not np.all(np.isfinite(F)) or np.max(np.linalg.eigvals(A + B @ F).real) >= -decay:
-        return None
-    return F
+    for h in (1.0, 0.1, 1e-3):
+        try:
+            X = sla.solve_continuous_are(A + (decay + h) * np.eye(n), B, np.eye(n), np.eye(m))
+        except (np.linalg.LinAlgError, ValueError):
+            continue
+        F = -B.T @ X
+        if np.all(np.isfinite(F)) and np.max(np.linalg.eigvals(A + B @ F).real) < -decay:
+            return F
+    return None
 
 
 def _invariant_zeros(A, B, f, g):
