@@ -170,15 +170,15 @@ def test_machine_info_fields():
 def test_summary_and_assembly():
     doc = _doc()
     table = markdown.summary_table(doc)
-    assert table.startswith("1 beaten.")
-    assert "| ex2_1 | (2.25) | r_max | 1.2 | 1.5 | **beaten** | Lemma 2.1 |" in table
-    assert "| ex3_4 | — | (no [thesis] table: results only) |" in table
+    assert table.startswith("1 beaten, ")
+    assert "| [ex2_1](sections/ex2_1.md) | (2.25) | r_max | 1.2 | 1.5 | **beaten** | Lemma 2.1 |" in table
     text = markdown.assemble(doc, {"ex2_1": "### ex2_1\n\nbody2\n"})
-    order = ["## How statuses are decided", "## Summary", "## Errata", "## Coverage of the thesis", "## Chapter 2",
-             "body2", "## Chapter 3"]
+    order = ["## How statuses are decided", "## Thesis claims", "## Errata", "## Coverage of the thesis",
+             "## Per-example detail"]
     assert [text.index(h) for h in order] == sorted(text.index(h) for h in order)
     assert "git commit `abc`" in text and "command: `synth reproduce`" in text and "bench.md" in text
-    assert "### ex3_4\n\n(section not rendered)" in text
+    # the sections are linked, not inlined: no row is printed twice
+    assert "body2" not in text and "[ex3_4](sections/ex3_4.md)" in text
 
 
 def test_render_section_with_renderer_and_relinks(tmp_path, monkeypatch):
@@ -222,7 +222,8 @@ def test_render_section_fallback_and_cache(tmp_path, monkeypatch):
     path = markdown.write_report(doc, [res], tmp_path)
     assert (tmp_path / "sections" / "ex3_4.md").exists()
     text = path.read_text()
-    assert "Sweep `fig3_10`: 1 points." in text
+    assert "Sweep `fig3_10`: 1 points." in (tmp_path / "sections" / "ex3_4.md").read_text()
+    assert "[ex3_4](sections/ex3_4.md)" in text
     assert "| artificial-delay | synth | min-abscissa |" in body
 
 

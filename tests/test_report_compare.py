@@ -103,9 +103,10 @@ def test_fig3_14_peak_under_both_readings():
                                                                                         [first + 0.1, hi, hi + 1e-3]]})
     pts = [point(0.4, 0.50, 0.50), point(0.49, 0.59, 0.59), point(0.6, 0.70, 0.30), point(0.7, 0.80, 0.20)]
     rows = compare("delay", {"fig3_14_peak_tau_c": 0.49}, [], {"fig3_14": pts})
-    windows, procedure = rows
-    assert windows.status == "differs" and windows.synth_value == 0.7
+    # one claim, one row: the reading the thesis used (its procedure); the windows reading is evidence
+    (procedure,) = rows
     assert procedure.status == "reproduced" and procedure.synth_value == 0.49
+    assert "the other reading (windows reading" in procedure.evidence and "peaks at τc = 0.7" in procedure.evidence
 
 
 def _unc(role, r_min, r_max, order=0, status=Status.CERTIFIED, **info):
@@ -138,11 +139,44 @@ def test_chapter2_like_with_like_and_errata():
     quad = by_item(rows, "quadratic")[0]
     assert quad.status == "result" and quad.thesis_value is None  # the thesis ran no LMI
     assert status["printed controller (2.32): Lemma 2.1 interval"] == "erratum"
-    end = by_item(rows, "static gain at r = 1")[0]
-    assert end.marginal and end.status == "differs"  # r = 1 is the interval end: not "stable"
+    end = by_item(rows, "at r = 1")[0]
+    # r = 1 is the interval end of synth's gain, and the thesis's gain is not printed: neither confirmed nor refuted
+    assert end.marginal and end.status == "not proven" and "not like with like" in end.evidence
+    assert by_item(rows, "at r = 0")[0].status == "reproduced"   # a static gain stable at r = 0 exists
     assert by_item(rows, "(2.32) at r = 1.11")[0].status == "erratum"
     assert status["best certified dynamic controller of order 1"] == "beaten"
     assert status["best certified dynamic controller of order 2"] == "result"  # not compared with order 1
+    assert by_item(rows, "Algorithm 2.1")[0].erratum   # one erratum line
+
+
+def test_chapter2_decay_gate_typo_reading_and_padding():
+    th = {"algorithm21_applies": True, "static_limit": 1.0, "static_test_points": [0.0, 1.1],
+          "designs": [{"family": "dynamic", "order": 1, "equation": "(2.25)", "r_min": -1.1709, "r_max": 1.2655}]}
+    dyn = lambda order, Ac, Bc, Cc, sym, **kw: DesignRecord(
+        "dynamic", "synth", {"order": order, "Ac": Ac, "Bc": Bc, "Cc": Cc, "Dc": [[1.0, 2.0]]},
+        {"r_min": -sym, "r_max": sym, "symmetric_bound": sym}, Certificate("uncertain-interval", Status.CERTIFIED,
+                                                                           sym, "hand-made"), {"role": "dynamic", **kw})
+    one = dyn(1, [[-3.0]], [[1.0, 2.0]], [[4.0]], 1.79, abscissa_r0=-0.04, decay_interval=[-1.85, 1.1008])
+    two = dyn(2, [[-3.0, 0.0], [0.0, -1.0]], [[1.0, 2.0], [0.0, 0.0]], [[4.0, 0.0]], 1.79, abscissa_r0=-0.04,
+              decay_interval=[-1.85, 1.1008])
+    facts = {"algorithm21": {"applies": False, "applies_except_a4": True, "applies_typo_reading": True,
+                             "conditions": {"2_a4_eq_1": False, "2_a1_eq_1": True},
+                             "coefficients": {"a1": 1.0, "a2": -1.0, "a3": 1.0, "a4": 3.0, "b1": 1.0, "b2": 2.0}},
+             "static_limit": {"supremum": 1.0, "exact": False}}
+    static = _unc("best-static", -1.0, 1.0, abscissa_r0=-2.8e-7, decay_interval=None)
+    rows = compare("uncertain", th, [static, one, two], facts=facts)
+    alg = by_item(rows, "Algorithm 2.1")[0]
+    assert alg.status == "reproduced" and "typo for a1 = +1" in alg.evidence
+    # beaten at bare stability (1.79 > 1.1709) but not with abscissa <= -0.01 (1.1008): differs, marginal
+    o1 = by_item(rows, "order 1")[0]
+    assert o1.status == "differs" and o1.marginal and "not called beaten" in o1.evidence
+    o2 = by_item(rows, "order 2")[0]
+    assert "(the order-1 design, padded)" in o2.synth and "padded with 1 state(s)" in o2.evidence
+    # an impossibility claim without a proof (inexact LP) is not proven; the static gain barely decays
+    lim = by_item(rows, "static feedback")[0]
+    assert lim.status == "not proven" and lim.marginal
+    p0 = by_item(rows, "at r = 0")[0]
+    assert p0.status == "reproduced" and p0.marginal   # outside its decay-rate interval: stable only just
 
 
 def test_comparison_json_round_trip_with_infinity():
@@ -157,7 +191,7 @@ def test_comparison_json_round_trip_with_infinity():
 def test_a_test_point_at_an_interval_end_is_never_reproduced():
     th = {"static_test_points": [-1.0, 1.5], "figures": ["Fig. 2.1"]}   # the text: all stable but the last
     row = compare("uncertain", th, [_unc("best-static", -1.0, 1.0)])[0]
-    assert row.marginal and row.status == "differs" and "end" in row.evidence
+    assert row.marginal and row.status == "not proven" and "end" in row.evidence
 
 
 def test_coverage_names_every_thesis_figure_example_algorithm_and_remark():
@@ -191,7 +225,8 @@ def test_supremum_claims_and_the_record_a_row_stands_on():
     assert compare("delay", th, [rec("dynamic", 0.52)])[0].status == "erratum"
     # the gain-bound fallback: the row stands on the certified record, the larger uncertified one is named
     rows = compare("delay", th, [rec("dynamic", 0.49965, Status.INACCURATE), rec("dynamic", 0.4977, bound=1e3)])
-    assert rows[0].status == "reproduced" and rows[0].synth_value == 0.4977
+    # an impossibility claim without a proof for this structure: not proven (it is reproduced only with one)
+    assert rows[0].status == "not proven" and rows[0].synth_value == 0.4977
     assert "not proven" in rows[0].evidence and "reached 0.49965 but that design is inaccurate" in rows[0].evidence
 
 
@@ -203,9 +238,9 @@ def test_fig3_14_peak_next_to_a_gap_is_not_resolved():
                             {"role": "max-known-delay", "sweep_value": tc,
                              "windows": [[0.05, hi, hi + 1e-3]] if ok else [], "warm_retries_failed": [] if ok else [0.49]})
     th = {"fig3_14_peak_tau_c": 0.49}
-    windows, _ = compare("delay", th, [], {"fig3_14": [point(0.4, 0.5), point(0.49, 0.6), point(0.55, None)]})
+    (windows,) = compare("delay", th, [], {"fig3_14": [point(0.4, 0.5), point(0.49, 0.6), point(0.55, None)]})
     # the largest certified point 0.49 matches the claim, but 0.55 has no design: the curve may go on rising
     assert windows.status == "differs" and "not resolved" in windows.evidence
     assert "also not from its certified neighbours' designs" in windows.evidence
-    windows, _ = compare("delay", th, [], {"fig3_14": [point(0.4, 0.5), point(0.49, 0.6), point(0.55, 0.55)]})
+    (windows,) = compare("delay", th, [], {"fig3_14": [point(0.4, 0.5), point(0.49, 0.6), point(0.55, 0.55)]})
     assert windows.status == "reproduced" and "resolved to [0.4, 0.55]" in windows.evidence

@@ -63,7 +63,7 @@ def _mk(name_tau, tau_a, tau_s, status="certified", decay=0.0, alpha=-1e-4):
 
 
 def test_reading_erratum_is_derived_from_the_two_searches():
-    from synth.report.coverage import errata_section
+    from synth.report.coverage import text_errata
 
     designs = {"ex3_5_swap": [_mk(0.3487, 0.3487, 0.724)],
                "ex3_5": [_mk(0.845, 0.348, 0.845, "inaccurate"), _mk(0.639, 0.348, 0.639, decay=0.01)]}
@@ -74,7 +74,7 @@ def test_reading_erratum_is_derived_from_the_two_searches():
     assert "(0.8449 (certified, abscissa —) in its fig3_11 sweep)" in with_sweep
     assert "0.0007 s from the curve the caption names" in text
     assert text.endswith("it is a point of the caption's curve")
-    line = next(ln for ln in errata_section(doc_with([], [], designs)).splitlines() if "before Fig. 3.11" in ln)
+    line = next(ev for where, _, ev in text_errata(doc_with([], [], designs)) if "before Fig. 3.11" in where)
     assert "point of the caption's curve" in line
     # if the pair were far from the caption's curve too, no conclusion is drawn
     designs["ex3_5_swap"] = [_mk(0.5, 0.5, 0.724)]

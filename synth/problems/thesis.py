@@ -113,6 +113,9 @@ THESIS_SWEEP_POINT: dict[str, Option] = dict([
        choices=("tau", "tau_total")),
     _k("decimals", int, "printed decimals of tau_max when they differ from its TOML digits", minimum=0),
     _k("source", str, "where the value comes from (text quote or figure)"),
+    _k("same_claim_as", str, "the point states the same claim as the [thesis] key named here (one report row; "
+                             "the row stands on this point when that key's own record is not certified)",
+       choices=("max_delay",)),
 ])
 
 _REQUIRED_DESIGN = {

@@ -22,6 +22,7 @@ import scipy.linalg as sla
 
 from ..controllers import DynamicController, StaticGain, uncertain_closed_loop
 from .compare import compare
+from .fmt import section_rows  # the claims live on the front page
 from .fmt import interval, num
 from .fmt import table as _table
 
@@ -236,12 +237,7 @@ def render(result, outdir: Path) -> tuple[str, list[str]]:
     title = getattr(result.problem, "title", result.name)
     md = [f"### {result.name}: {title}", ""]
     rows = compare("uncertain", result.problem.thesis, result.designs, result.sweeps, result.facts)
-    if rows:
-        md += ["**Thesis vs synth** (statuses: `synth.report.compare`)", "",
-               _table(["where", "item", "thesis", "synth", "status", "evidence"],
-                      [[c.ref, c.item, c.thesis, c.synth, c.label, c.evidence] for c in rows]), ""]
-    else:
-        md += ["No `[thesis]` table: synth's results only (no comparison rows).", ""]
+    md += section_rows(rows)
     md += ["**Results of the max-uncertainty objective** (largest symmetric Lemma 2.1 interval |r| < R; "
            "certified)", ""] + objective_lines(result) + [""]
     md += ["**Designs** (Lemma 2.1 interval of the closed loop; certificate: eigenvalues just inside and outside "

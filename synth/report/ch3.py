@@ -17,6 +17,7 @@ from typing import Any
 
 from . import ch3_figures as F
 from .compare import MARGINAL_DECAY, compare
+from .fmt import section_rows  # the claims live on the front page
 from .fmt import num, table as _table
 
 __all__ = ["render", "objective_lines"]
@@ -194,12 +195,7 @@ def render(result, outdir: Path) -> tuple[str, list[str]]:
     delays = {"tau_a": getattr(problem.plant, "tau_a", 0.0), "tau_s": getattr(problem.plant, "tau_s", 0.0),
               "tau_c": getattr(problem, "tau_c", 0.0)} if problem else {}
     rows = compare("delay", getattr(problem, "thesis", None), result.designs, result.sweeps, result.facts, delays)
-    if rows:
-        md += ["**Thesis vs synth** (statuses: `synth.report.compare`)", "",
-               _table(["where", "item", "thesis", "synth", "status", "evidence"],
-                      [[c.ref, c.item, c.thesis, c.synth, c.label, c.evidence] for c in rows]), ""]
-    else:
-        md += ["No `[thesis]` table: synth's results only (no comparison rows).", ""]
+    md += section_rows(rows)
     lines = objective_lines(result)
     if lines:
         md += ["**Results by objective** (certified numbers; the certificate of each design is in the table "

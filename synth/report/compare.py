@@ -36,6 +36,12 @@ functions of this module).  A row's ``status`` is one of
     numbers do not add up.
 ``result``
     no thesis claim to compare with: synth's result only.
+``not proven``
+    an impossibility claim ("nothing stabilizes beyond ...") that synth's
+    computations are consistent with but do not prove (no certified design
+    beyond it, and no proof that none exists); an impossibility claim is
+    ``reproduced`` only with a proof.  Also a claim about a thesis design
+    that is not printed, which synth's own (different) design cannot decide.
 ``inaccurate`` / ``failed`` / ``uncertified``
     the record behind the row is not certified (its certificate's status, or
     no certificate at all): no agreement or disagreement is claimed.
@@ -64,15 +70,16 @@ from typing import Any, Mapping
 from .fmt import json_number
 
 __all__ = [
-    "REPRODUCED", "BEATEN", "DIFFERS", "ERRATUM", "RESULT", "STATUSES", "ROUNDING", "EXACT_RTOL",
+    "REPRODUCED", "BEATEN", "DIFFERS", "ERRATUM", "RESULT", "NOT_PROVEN", "STATUSES", "ROUNDING", "EXACT_RTOL",
     "MARGINAL_DECAY", "END_RTOL", "Comparison", "unit", "round_agrees", "compare_values", "bracket_status",
     "same_boundary",
     "gate", "is_marginal", "compare", "compare_entry",
 ]
 
 REPRODUCED, BEATEN, DIFFERS, ERRATUM, RESULT = "reproduced", "beaten", "differs", "erratum", "result"
+NOT_PROVEN = "not proven"
 #: every status a row may carry (the last three come from a certificate that is not CERTIFIED)
-STATUSES = (REPRODUCED, BEATEN, DIFFERS, ERRATUM, RESULT, "inaccurate", "failed", "uncertified")
+STATUSES = (REPRODUCED, BEATEN, DIFFERS, ERRATUM, RESULT, NOT_PROVEN, "inaccurate", "failed", "uncertified")
 
 #: a printed number is matched to half a unit of its last printed digit (it *rounds* to the print)
 ROUNDING = 0.5
@@ -107,6 +114,11 @@ class Comparison:
         The verdict rests on a near-zero decay rate or an interval end.
     thesis_value, synth_value : float or None
         The numbers behind ``thesis`` / ``synth`` (``inf`` allowed).
+    erratum : str
+        For an ``erratum`` row: the thesis error in one line.  Rows that
+        share it are one erratum (the same printed gains at two delays, a
+        printed interval and the figure point it implies); the report counts
+        distinct errors, not rows.
     """
 
     ref: str
@@ -118,10 +130,13 @@ class Comparison:
     marginal: bool = False
     thesis_value: float | None = None
     synth_value: float | None = None
+    erratum: str = ""
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
             raise ValueError(f"Comparison.status must be one of {STATUSES}; got {self.status!r}")
+        if self.erratum and self.status != ERRATUM:
+            raise ValueError(f"Comparison.erratum is only for status 'erratum'; got status {self.status!r}")
 
     @property
     def label(self) -> str:
@@ -131,6 +146,8 @@ class Comparison:
     def to_json(self) -> dict:
         out = {"ref": self.ref, "item": self.item, "thesis": self.thesis, "synth": self.synth,
                "status": self.status, "evidence": self.evidence, "marginal": self.marginal}
+        if self.erratum:
+            out["erratum"] = self.erratum
         json_number(out, "thesis_value", self.thesis_value)
         return json_number(out, "synth_value", self.synth_value)
 
@@ -141,7 +158,7 @@ class Comparison:
             return math.copysign(math.inf, inf) if inf else d.get(key)
 
         return cls(d["ref"], d["item"], d["thesis"], d["synth"], d["status"], d["evidence"],
-                   bool(d.get("marginal", False)), val("thesis_value"), val("synth_value"))
+                   bool(d.get("marginal", False)), val("thesis_value"), val("synth_value"), d.get("erratum", ""))
 
 
 # ----------------------------------------------------------------------------- deciding functions

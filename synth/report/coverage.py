@@ -17,7 +17,8 @@ from typing import Any, Mapping
 from .crosscheck import cross_rows, reading_evidence, rows_of
 from .fmt import table
 
-__all__ = ["COVERAGE", "TEXT_ERRATA", "ARITHMETIC", "coverage_table", "errata_section"]
+__all__ = ["COVERAGE", "TEXT_ERRATA", "ARITHMETIC", "coverage_table", "errata_section", "text_errata",
+           "rounding_notes"]
 
 _FIG = "figure in the section"
 #: placeholder evidence of a text erratum, replaced by computed numbers (:func:`.crosscheck.reading_evidence`)
@@ -85,6 +86,10 @@ COVERAGE: list[tuple[str, list[tuple[str, str]], str]] = [
 
 #: errors in the thesis's text itself: (where, what is wrong, evidence)
 TEXT_ERRATA = [
+    ("Algorithm 2.1, condition 2", "'a4 = +1' cannot hold together with condition 4, which divides by a4 − 1; both "
+     "examples have a1 = 1 (and a4 = 2, 3), and (2.11) gives r = b1 exactly when a1 = 1: likely a typo for a1 = +1",
+     "Algorithm 2.1 evaluated on Examples 2.1 and 2.2 under both readings (rows of ex2_1, ex2_2): as printed "
+     "condition 2 fails; read as a1 = +1 every condition holds"),
     ("Example 2.3, text before Fig. 2.5", "'stable at r = 0, 0.9 and 1 but unstable for a chosen r ≥ 1' "
      "contradicts itself at r = 1", "the sentence as printed; synth's best static gain has r = 1 at its interval end"),
     ("Sec. 3.5.3, before (3.32)", "'The characteristics equation of the closed loop system (3.17)' refers to the "
@@ -106,16 +111,21 @@ ARITHMETIC = [
 ]
 
 
-def _arithmetic_rows() -> list[list[str]]:
-    rows = []
+def rounding_notes() -> list[str]:
+    """Last-digit differences of the printed closed loops: rounding of unrounded gains, *not* errata."""
+    out = []
     for where, what, terms, printed in ARITHMETIC:
         value = sum(c * x for c, x in terms)
         if abs(value - printed) > 1e-9:
             expr = " + ".join(f"{c:g}·{x:g}" if c != 1.0 else f"{x:g}" for c, x in terms)
-            rows.append(["text", where, f"{what}: printed {printed!r}",
-                         f"{expr} = {value:.4f}: the printed closed loop does not follow from the printed controller "
-                         f"in the last digit (consistent with a closed loop computed from unrounded gains)"])
-    return rows
+            out.append(f"{where} {what}: printed {printed!r}, {expr} = {value:.4f}")
+    return out
+
+
+def text_errata(doc: Mapping[str, Any] | None = None) -> list[tuple[str, str, str]]:
+    """The errors visible in the text itself: ``(where, what is wrong, evidence)``."""
+    reading = reading_evidence(doc) if doc else ""
+    return [(where, what, f"{ev}; {reading}" if ev is READING and reading else ev) for where, what, ev in TEXT_ERRATA]
 
 
 def _rows_for(doc: Mapping[str, Any], needles, cross) -> list[dict]:
@@ -143,16 +153,14 @@ def coverage_table(doc: Mapping[str, Any]) -> str:
 
 
 def errata_section(doc: Mapping[str, Any]) -> str:
-    """Every erratum: computed ones (status ``erratum``, with their evidence) and the text errata."""
-    rows, cross = [], cross_rows(doc)
-    for name in doc.get("examples", {}):
-        for c in rows_of(doc, name, cross):
-            if c["status"] == "erratum":
-                rows.append([name, c["ref"] or "—", f"{c['item']}: thesis {c['thesis']}, computed {c['synth']}",
-                             c["evidence"]])
-    reading = reading_evidence(doc)
-    rows += [["text", where, what, f"{ev}; {reading}" if ev is READING and reading else ev]
-             for where, what, ev in TEXT_ERRATA] + _arithmetic_rows()
-    return ("Places where the thesis's own statement is wrong. Computed errata rest on a certified computation "
-            "with the thesis's own printed numbers; text errata quote the text.\n\n"
-            + table(["example", "where", "what", "evidence"], rows))
+    """The errata's place on the front page: the list opens the verdict (one line each); here, what is *not* one."""
+    from .markdown import errata
+
+    n = len(errata(doc)) + len(text_errata(doc))
+    lines = [f"{n} distinct thesis errors, listed one line each at the top of the verdict ([What is wrong in the "
+             f"thesis](#errata)); the erratum rows of the claims table give the computed numbers."]
+    notes = rounding_notes()
+    if notes:
+        lines += ["", "Not errata (rounding in the last printed digit, consistent with a closed loop computed from "
+                      "unrounded gains): " + "; ".join(notes) + "."]
+    return "\n".join(lines)

@@ -100,3 +100,24 @@ def json_numbers(obj: Any) -> Any:
     if isinstance(obj, (list, tuple)):
         return [json_numbers(v) for v in obj]
     return to_jsonable(obj)
+
+
+def section_rows(rows) -> list[str]:
+    """A section's comparison rows: the thesis claims are on the front page (linked), synth-only results here.
+
+    The front page's claims table is the one place a claim row is printed; a section lists only the
+    rows with status ``result`` (no thesis claim).
+    """
+    claims = [c for c in rows if c.status != "result"]
+    own = [c for c in rows if c.status == "result"]
+    out = []
+    if claims:
+        out += [f"Thesis claims of this example: {len(claims)} row(s) in the [claims table of the front page]"
+                f"(../README.md#thesis-claims).", ""]
+    elif not rows:
+        out += ["No `[thesis]` table: synth's results only (no comparison rows).", ""]
+    if own:
+        out += ["**synth's results without a thesis claim**", "",
+                table(["where", "item", "synth", "status", "evidence"],
+                      [[c.ref, c.item, c.synth, c.label, c.evidence] for c in own]), ""]
+    return out

@@ -18,7 +18,8 @@ import os
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-__all__ = ["write_section", "RENDERERS", "render_section", "summary_table", "assemble", "write_report"]
+__all__ = ["write_section", "RENDERERS", "render_section", "summary_table", "assemble", "write_report",
+           "claim_rows", "errata", "status_counts", "uncertified", "RESULT_ONLY"]
 
 #: problem kind -> module with ``render(result, outdir)``
 RENDERERS = {"uncertain": "synth.report.ch2", "delay": "synth.report.ch3", "dde": "synth.report.dde"}
@@ -26,6 +27,7 @@ RENDERERS = {"uncertain": "synth.report.ch2", "delay": "synth.report.ch3", "dde"
 
 
 from .fmt import cell as _cell  # noqa: E402  (one rendering of numbers: ∞ and —)
+from .fmt import num  # noqa: E402
 from .fmt import table as _table  # noqa: E402
 
 
@@ -105,8 +107,8 @@ def status_rule() -> str:
         f"delay), the printed number lies in synth's certified bracket [last certified, first failed]; an exact "
         f"analytic claim (|r| < 1, τ < 1/a) within a relative {P.EXACT_RTOL:g} (the searches' bracket width).",
         f"- **beaten**: like with like (same structure, order and criterion), synth is better by more than that "
-        f"tolerance, and still better with a required decay rate (abscissa ≤ -{P.MARGINAL_DECAY:g}); otherwise "
-        f"**differs**, and the evidence says the gain is marginal.",
+        f"tolerance, and still better with a required decay rate (abscissa ≤ -{P.MARGINAL_DECAY:g}; in chapter 2 "
+        f"on the whole interval); otherwise **differs**, and the evidence says the gain is marginal.",
         "- **differs**: synth's certified value disagrees and the thesis's statement is not shown wrong by it.",
         "- a claim that two computed curves coincide (the τc = τa symmetry) is **reproduced** at a point when the "
         "two certified brackets overlap; such cross-example rows are computed from results.json "
@@ -116,38 +118,121 @@ def status_rule() -> str:
         "- **result**: no thesis claim; synth's result only.",
         "- **inaccurate / failed / uncertified**: the record behind the row has no CERTIFIED certificate; no "
         "verdict is drawn.",
-        f"- **(marginal)**: the verdict rests on |abscissa| < {P.MARGINAL_DECAY:g} or on a test point at an "
-        f"interval end (within {P.END_RTOL:g}).",
+        "- **not proven**: an impossibility claim ('nothing stabilizes beyond', 'no static gain tolerates') that "
+        "synth's computations are consistent with but do not prove -- such a claim is *reproduced* only with a "
+        "proof; also a claim about a thesis design that is not printed, which synth's own different design "
+        "cannot decide (not like with like).",
+        f"- **(marginal)**: the verdict rests on |abscissa| < {P.MARGINAL_DECAY:g} (in chapter 2: the closed loop at "
+        f"the test point, or the nominal loop of a design), or on a test point at an interval end (within "
+        f"{P.END_RTOL:g}); the same rule and the same decay gate of *beaten* apply in both chapters.",
+        "- an **erratum** is counted once per distinct thesis error; a difference in the last printed digit that "
+        "rounding explains is not an erratum.",
         "",
         "∞ is infinity; — means not applicable.",
     ])
 
 
-def summary_table(doc: Mapping) -> str:
-    """Thesis claim vs synth for every comparison row of every example, with the status counts."""
+#: statuses of rows that state no thesis claim: they live in the sections, not in the front page's claims table
+RESULT_ONLY = ("result",)
+
+
+def _label(c: Mapping) -> str:
+    return c["status"] + (" (marginal)" if c.get("marginal") else "")
+
+
+def claim_rows(doc: Mapping) -> list[tuple[str, dict]]:
+    """``(example, row)`` of every comparison row that states a thesis claim (status other than ``result``)."""
     from .crosscheck import cross_rows, rows_of
 
-    rows, cross = [], cross_rows(doc)
+    cross = cross_rows(doc)
+    return [(name, c) for name in doc.get("examples", {}) for c in rows_of(doc, name, cross)
+            if c["status"] not in RESULT_ONLY]
+
+
+def errata(doc: Mapping) -> list[tuple[str, list[tuple[str, dict]]]]:
+    """Distinct thesis errors: ``(one line, [(example, row), ...])`` (rows sharing ``erratum`` are one error)."""
+    groups: dict[str, list] = {}
+    for name, c in claim_rows(doc):
+        if c["status"] == "erratum":
+            key = c.get("erratum") or f"{c.get('ref') or name}: {c['item']}: thesis {c['thesis']}, computed {c['synth']}"
+            groups.setdefault(key, []).append((name, c))
+    return list(groups.items())
+
+
+def status_counts(doc: Mapping) -> dict[str, int]:
+    """Row counts by status label, with ``erratum`` counting distinct errors (text errata included)."""
+    from .coverage import text_errata
+
     counts: dict[str, int] = {}
-    for name in doc.get("examples", {}):
-        comps = rows_of(doc, name, cross)
-        if not comps:
-            rows.append([name, "—", "(no [thesis] table: results only)", "—", "—", "—", "—"])
-        for c in comps:
-            counts[c["status"]] = counts.get(c["status"], 0) + 1
-            label = c["status"] + (" (marginal)" if c.get("marginal") else "")
-            rows.append([name, c.get("ref") or "—", c["item"], c["thesis"], c["synth"],
-                         f"**{label}**" if c["status"] != "reproduced" else label, c["evidence"]])
+    for _, c in claim_rows(doc):
+        if c["status"] != "erratum":
+            counts[_label(c)] = counts.get(_label(c), 0) + 1
+    n_err = len(errata(doc)) + len(text_errata(doc))
+    if n_err:
+        counts["erratum (distinct thesis errors)"] = n_err
+    return counts
+
+
+def summary_table(doc: Mapping) -> str:
+    """One table of the thesis's claims (every comparison row except synth-only results), with the counts."""
+    rows = []
+    for name, c in claim_rows(doc):
+        label = _label(c)
+        rows.append([f"[{name}](sections/{name}.md)", c.get("ref") or "—", c["item"], c["thesis"], c["synth"],
+                     f"**{label}**" if c["status"] != "reproduced" else label, c["evidence"]])
+    counts = status_counts(doc)
     head = ", ".join(f"{v} {k}" for k, v in sorted(counts.items())) or "no comparison rows"
-    return f"{head}.\n\n" + _table(["example", "where", "item", "thesis", "synth", "status", "evidence"], rows)
+    n_rows = sum(1 for _, c in claim_rows(doc) if c["status"] == "erratum")
+    note = (f" ({n_rows} erratum rows below; an error shown by several rows -- the same printed gains at two "
+            f"delays, a printed interval and its figure point -- counts once)" if n_rows else "")
+    return (f"{head}{note}. synth-only results (no thesis claim) are in the sections.\n\n"
+            + _table(["example", "where", "claim", "thesis", "synth", "status", "evidence"], rows))
+
+
+def uncertified(doc: Mapping) -> list[str]:
+    """Every synth number of results.json that does not come from a CERTIFIED certificate, one phrase each.
+
+    A record whose certificate is not ``certified``, a sub-result with its own status (the LMI of a
+    quadratic design), a fact with a status, and sweep points without a certified design.
+    """
+    out = []
+    for name, e in doc.get("examples", {}).items():
+        for d in e.get("designs", []):
+            if d.get("source") != "synth":
+                continue
+            st = (d.get("certificate") or {}).get("status", "uncertified")
+            what = d.get("role") or d.get("family")
+            val = next((d.get(k) for k in ("tau_max", "symmetric_bound", "spectral_abscissa") if d.get(k) is not None),
+                       None)
+            if st != "certified":
+                out.append(f"{name} {what} {num(val)} ({st})")
+            for k, v in d.items():
+                if k != "certificate" and isinstance(v, Mapping) and v.get("status") in ("inaccurate", "failed"):
+                    sub = v.get("R", v.get("value"))
+                    out.append(f"{name} {what}: its {k.upper()} bound {num(sub)} ({v['status']})")
+        for k, f in e.get("facts", {}).items():
+            if isinstance(f, Mapping) and f.get("status") in ("inaccurate", "failed") and not any(
+                    k.startswith(x) for x in ("quadratic",)):
+                out.append(f"{name} fact {k} ({f['status']})")
+        for sweep, pts in e.get("sweeps", {}).items():
+            bad = [p for p in pts if (p.get("certificate") or {}).get("status") != "certified"]
+            if bad:
+                out.append(f"{name} {sweep}: {len(bad)} of {len(pts)} sweep point(s) without a certified design "
+                           f"(drawn as gaps)")
+    return out
 
 
 def _header(doc: Mapping) -> str:
+    bad = uncertified(doc)
+    cert = ("Every synth number below comes from a design certified by the independent verifiers "
+            "(`synth.spectrum`, `synth.verify`)" if not bad else
+            "Every synth number below comes from a design certified by the independent verifiers "
+            "(`synth.spectrum`, `synth.verify`), except these, which the rows mark with their status: "
+            + "; ".join(bad))
     return "\n".join([
         "# synth — comparison with the thesis",
         "",
-        "Regenerated by `synth reproduce`; do not edit by hand. Every synth number below comes from a design "
-        "certified by the independent verifiers (`synth.spectrum`, `synth.verify`); thesis numbers are quoted "
+        f"Regenerated by `synth reproduce`; do not edit by hand. {cert}. Thesis numbers are quoted "
         "for comparison only. Machine-readable: [results.json](results.json) "
         "([schema](results.schema.json)); wall-clock timings and the machine are in `timings.json` "
         "(not committed: they change on every run); benchmarks: [bench.md](bench.md).",
@@ -157,8 +242,27 @@ def _header(doc: Mapping) -> str:
     ])
 
 
-def assemble(doc: Mapping, sections: Mapping[str, str]) -> str:
-    """The full report: header, verdict, status rule, summary, errata, coverage, then the chapter sections."""
+def _section_links(doc: Mapping) -> str:
+    chapters = (("uncertain", "Chapter 2 (tolerable uncertainty)"), ("delay", "Chapter 3 (feedback delays)"),
+                ("dde", "Delay systems (analysis)"))
+    lines = ["## Per-example detail", "",
+             "Designs, figures, searches and synth-only results of each example (the claims table above is not "
+             "repeated there):", ""]
+    known = {k for k, _ in chapters}
+    for kind, heading in chapters + ((None, "Other problems"),):
+        names = [n for n, e in doc.get("examples", {}).items()
+                 if (e.get("kind") == kind if kind else e.get("kind") not in known)]
+        if names:
+            lines.append(f"- {heading}: " + ", ".join(f"[{n}](sections/{n}.md)" for n in names))
+    return "\n".join(lines)
+
+
+def assemble(doc: Mapping, sections: Mapping[str, str] | None = None) -> str:
+    """The front page: header, verdict, status rule, the thesis claims, errata, coverage, links to the sections.
+
+    The per-example sections (``sections/<name>.md``) are separate pages; ``sections`` is accepted for
+    compatibility and not inlined (no row is printed twice).
+    """
     from .coverage import coverage_table, errata_section
     from .verdict import verdict
 
@@ -166,21 +270,11 @@ def assemble(doc: Mapping, sections: Mapping[str, str]) -> str:
     v = verdict(doc)
     if v:
         parts += [v]
-    parts += [status_rule(), "", "## Summary", "", summary_table(doc), "", "## Errata", "", errata_section(doc),
-              "", "## Coverage of the thesis", "", coverage_table(doc)]
+    parts += [status_rule(), "", "## Thesis claims", "", summary_table(doc), "", "## Errata", "",
+              errata_section(doc), "", "## Coverage of the thesis", "", coverage_table(doc), "", _section_links(doc)]
     if doc.get("crashed"):
         parts += ["", "## Crashed examples", "", "These raised an unexpected exception; they have no results:", ""]
         parts += [f"- `{n}`: {_cell(msg)}" for n, msg in doc["crashed"].items()]
-    chapters = (("uncertain", "## Chapter 2 — tolerable uncertainty bounds"),
-                ("delay", "## Chapter 3 — feedback delays"), ("dde", "## Delay systems (analysis)"))
-    known = {k for k, _ in chapters}
-    others = [n for n, e in doc.get("examples", {}).items() if e.get("kind") not in known]
-    for kind, heading in chapters + ((None, "## Other problems"),):
-        names = ([n for n, e in doc.get("examples", {}).items() if e.get("kind") == kind] if kind else others)
-        if names:
-            parts += ["", heading]
-            for n in names:
-                parts += ["", sections.get(n, f"### {n}\n\n(section not rendered)\n").strip()]
     return "\n".join(parts) + "\n"
 
 

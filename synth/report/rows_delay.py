@@ -23,7 +23,7 @@ from typing import Any, Mapping
 from . import compare as P
 from .fmt import num
 
-__all__ = ["rows", "procedure_reading", "PROCEDURE_START"]
+__all__ = ["rows", "procedure_reading", "PROCEDURE_START", "ITERATION"]
 
 
 def _role(recs, role, decay=False):
@@ -42,6 +42,32 @@ def _bracket(rec) -> tuple[float | None, float | None]:
     return rec.values.get("tau_max"), rec.info.get("t_fail")
 
 
+def _rounds_to_printed(rec) -> tuple[bool, str]:
+    """The printed gains are stable up to delays that round to the printed delays (gains fixed, delays scaled).
+
+    ``delay_margin_scaled`` is the largest total loop delay along the ray through the printed delays
+    (artificial delay scaled with them) up to which the loop is stable; each delay scaled back to it is
+    compared with its printed value at the printed digits (:func:`~.compare.round_agrees`).
+    """
+    m = rec.values.get("delay_margin_scaled")
+    ta, ts = float(rec.controller.get("tau_a", 0) or 0), float(rec.controller.get("tau_s", 0) or 0)
+    if m is None or not m > 0 or ta + ts <= 0:
+        return False, ""
+    k = float(m) / (ta + ts)
+    keys = [(n, v) for n, v in (("tau_a", ta), ("tau_s", ts), ("tau_c", float(rec.controller.get("tau_c", 0) or 0)))
+            if v > 0]
+    ok = all(P.round_agrees(k * v, v) for _, v in keys)
+    at = ", ".join(f"{n} = {num(k * v)}" for n, v in keys)
+    return ok, at
+
+
+def _gains(rec) -> str:
+    c = rec.controller
+    if "a_c" in c:
+        return f"a_c = {num(c.get('a_c'))}, b_c = {num(c.get('b_c'))}"
+    return f"k = {num(c.get('k'))}"
+
+
 def _printed(th, recs) -> list:
     out = []
     entries = {e.get("reading"): e for e in th.get("designs", [])}
@@ -50,12 +76,23 @@ def _printed(th, recs) -> list:
         a = _alpha(rec)
         stable = a is not None and a < 0
         delays = ", ".join(f"{k} = {num(rec.controller.get(k))}" for k in ("tau_a", "tau_s", "tau_c"))
+        ev = "certified spectral abscissa of the printed gains"
+        status, err = (P.REPRODUCED if stable else P.ERRATUM), ""
+        if stable and P.is_marginal(a):
+            ev += "; stable only with a decay rate near zero"
+        if not stable:
+            ok, at = _rounds_to_printed(rec)
+            if ok and P.is_marginal(a):
+                status = P.REPRODUCED
+                ev += (f"; unstable at the printed delays, but only just: the gains are stable for every loop delay "
+                       f"up to {at} (gains fixed, delays scaled together), which rounds to the printed delays: the "
+                       f"stated delay is reproduced to its printed digits")
+            else:
+                err = f"the printed gains ({_gains(rec)}) do not stabilize the loop at the printed delays"
+                ev += "; unstable, but only just" if P.is_marginal(a) else ""
         out.append(P.Comparison("printed gains", f"gains ({reading}) stabilize at {delays}", "stable",
-                                f"abscissa {num(a, 4)}", P.gate(P.REPRODUCED if stable else P.ERRATUM, rec),
-                                "certified spectral abscissa of the printed gains"
-                                + ("; stable only with a decay rate near zero" if stable and P.is_marginal(a) else "")
-                                + ("; unstable, but only just" if not stable and P.is_marginal(a) else ""),
-                                marginal=P.is_marginal(a), synth_value=a))
+                                f"abscissa {num(a, 4)}", P.gate(status, rec), ev, marginal=P.is_marginal(a),
+                                synth_value=a, erratum=err if P.gate(status, rec) == P.ERRATUM else ""))
         claim = entries.get(reading, {}).get("delay_margin")
         got = rec.values.get("delay_margin")
         if claim is not None:
@@ -113,15 +150,32 @@ def _sup_row(th, main, lo, hi, ev, facts) -> P.Comparison:
         st, why = P.REPRODUCED, (f"; proven: static feedback stabilizes iff {proof.get('criterion')}, so "
                                  f"{num(proof.get('supremum_total_delay'))} is the supremum (not attained)")
     else:
-        st = P.REPRODUCED if lo is not None and P.round_agrees(lo, sup) else P.DIFFERS
-        why = "; consistent (no certified design beyond it) but not proven for this structure"
+        agrees = lo is not None and P.bracket_status(lo, hi, sup, decimals=th.get("max_delay_decimals")) == P.REPRODUCED
+        st = P.NOT_PROVEN if agrees else P.DIFFERS
+        why = (f"; as a searched maximum the printed {num(sup)} lies in synth's certified bracket, but that nothing "
+               f"stabilizes beyond it is an impossibility claim, consistent with the search (no certified design "
+               f"beyond it) and not proven for this structure" if agrees else
+               "; synth's certified bracket does not contain the printed value")
     return P.Comparison("maximal delay", "supremum of stabilizable delays (nothing stabilizes beyond it)",
                         f"sup = {num(sup)}", num(lo), P.gate(st, main),
                         ev + why + "; the gains grow without bound as it is approached",
                         thesis_value=sup, synth_value=lo)
 
 
-def _max_delay(th, recs, facts) -> list:
+def _same_claim_point(th, sweeps):
+    """The certified sweep point that the ``[thesis] sweep_points`` entry ``same_claim_as = "max_delay"`` names."""
+    for t in th.get("sweep_points", []):
+        if t.get("same_claim_as") != "max_delay":
+            continue
+        for pts in (sweeps or {}).values():
+            for p in pts:
+                if (p.family == t.get("family") and p.verified and p.info.get("sweep_value") is not None
+                        and abs(float(p.info["sweep_value"]) - float(t["value"])) < 1e-9):
+                    return p
+    return None
+
+
+def _max_delay(th, recs, facts, sweeps=None) -> list:
     out = []
     main, rob = _main_of(_role(recs, "max-known-delay")), _main_of(_role(recs, "max-known-delay", decay=True))
     if main is not None:
@@ -130,7 +184,15 @@ def _max_delay(th, recs, facts) -> list:
         ev = (f"{how} {num(lo)} (abscissa {num(_alpha(main), 3)}, gain bound "
               f"{num(main.info.get('gain_bound'), 3)}), search failed at {num(hi)}"
               + _others(main, _role(recs, "max-known-delay")))
-        if "max_delay" in th:
+        alt = _same_claim_point(th, sweeps) if not main.verified else None
+        if alt is not None:   # the same claim computed by a certified sweep point: the row stands on it
+            first = ev
+            main = alt
+            lo, hi = _bracket(alt)
+            ev = (f"certified at {num(lo)} (abscissa {num(_alpha(alt), 3)}; the {alt.info.get('sweep', 'sweep')} "
+                  f"point at {num(alt.info.get('sweep_value'))}), search failed at {num(hi)}; the main search "
+                  f"{first.replace('reached (not certified)', 'reached')}, but that design is not certified")
+        if "max_delay" in th and "max_delay_sup" not in th:
             claim = th["max_delay"]
             dec = th.get("max_delay_decimals")
             st, marg, why = _beaten_with_decay(P.bracket_status(lo, hi, claim, decimals=dec), main, rob, claim)
@@ -138,7 +200,7 @@ def _max_delay(th, recs, facts) -> list:
                                     "stabilizable (gains re-tuned, notion i)",
                                     num(claim) if dec is None else f"{claim:.{dec}f}", num(lo),
                                     P.gate(st, main), ev + why, marginal=marg, thesis_value=claim, synth_value=lo))
-        if "max_delay_sup" in th:
+        if "max_delay_sup" in th:   # one claim: the stated value is the supremum (ex3_2, ex3_3: both keys)
             out.append(_sup_row(th, main, lo, hi, ev, facts))
         if not ("max_delay" in th or "max_delay_sup" in th):
             out.append(P.Comparison("maximal delay", "largest stabilizable delay along the ray (notion i)", "—",
@@ -183,16 +245,20 @@ def _totals(th, delays) -> list:
         if key in th:
             claim = th[key]
             st = P.REPRODUCED if P.round_agrees(total, claim) else P.ERRATUM
+            err = (f"the {where} states τ_total = {num(claim)}, but τa + τs = {num(delays.get('tau_a'))} + "
+                   f"{num(delays.get('tau_s'))} = {num(total)}" if st == P.ERRATUM else "")
             out.append(P.Comparison(f"stated total ({where})", "τ_total = τa + τs of the stated delays", num(claim),
                                     num(total), st, f"{num(delays.get('tau_a'))} + {num(delays.get('tau_s'))} "
                                     f"= {num(total)} (arithmetic on the thesis's own numbers)",
-                                    thesis_value=claim, synth_value=total))
+                                    thesis_value=claim, synth_value=total, erratum=err))
     return out
 
 
 def _sweep_points(th, sweeps) -> list:
     out = []
     for t in th.get("sweep_points", []):
+        if t.get("same_claim_as"):
+            continue   # the same thesis sentence as another row (it stands on this point when needed)
         cands = [p for pts in sweeps.values() for p in pts
                  if p.family == t.get("family") and p.info.get("sweep_value") is not None
                  and abs(float(p.info["sweep_value"]) - float(t["value"])) < 1e-9]
@@ -205,18 +271,21 @@ def _sweep_points(th, sweeps) -> list:
         lo, hi = _bracket(p)
         dec = t.get("decimals")
         st = P.bracket_status(lo, hi, t["tau_max"], decimals=dec)
-        why = ""
+        why, err = "", ""
         if t.get("quantity") == "tau_total" and lo:
             k = (float(p.controller.get("tau_a", 0)) + float(p.controller.get("tau_s", 0))) / float(lo)
             st_total = P.bracket_status(k * lo, None if hi is None else k * hi, t["tau_max"], decimals=dec)
             if st == P.REPRODUCED and st_total != P.REPRODUCED:
                 st, why = P.ERRATUM, (f"; the text calls it τ_total, but τ_total = τa + τs = {num(k * lo)}: "
                                       f"the stated number is the per-delay τ that the figure plots")
+                err = (f"the text calls {num(t['tau_max'])} ({label}) τ_total, but it is the per-delay τ the "
+                       f"figure plots (τ_total = τa + τs = {num(k * lo)})")
         st, marg, w2 = _beaten_with_decay(st, p, None, t["tau_max"])
         out.append(P.Comparison(name, f"{label}: largest tolerable delay", num(t["tau_max"]), num(lo),
                                 P.gate(st, p), f"certified {num(lo)}, failed at {num(hi)}; thesis: "
                                 f"{t.get('source', 'text')}{why}{w2}", marginal=marg,
-                                thesis_value=t["tau_max"], synth_value=lo))
+                                thesis_value=t["tau_max"], synth_value=lo,
+                                erratum=err if P.gate(st, p) == P.ERRATUM else ""))
     return out
 
 
@@ -274,33 +343,31 @@ def _fig3_14(th, sweeps) -> list:
     xs = [float(p.info["sweep_value"]) for p in pts]
     cert = [p.values.get("tau_max") if p.verified else None for p in pts]
     first = [procedure_reading(p) if h is not None else None for p, h in zip(pts, cert)]
-    out = []
+    readings = []
     for reading, hs, how in (
-            ("windows reading (largest certified delay)", cert, "the largest certified τa, in any window"),
             ("thesis procedure (start small, increase until failure)", first,
-             f"the window that starts at τa ≤ {num(PROCEDURE_START)}; 0 where the first window starts higher")):
+             f"the window that starts at τa ≤ {num(PROCEDURE_START)}"),
+            ("windows reading (largest certified delay in any window)", cert, "the largest certified τa, in any window")):
         x, left, right, resolved = _peak(xs, hs)
         st = P.REPRODUCED if x is not None and resolved and left <= claim <= right else P.DIFFERS
-        gaps = [num(v) for v, h in zip(xs, hs) if h is None]
         where = (f"peak resolved to [{num(left)}, {num(right)}] by the grid" if resolved else
                  f"largest at τc = {num(x)} of the certified points; not resolved (the curve may go on "
                  f"rising towards τc = {num(right if right > x else left)})")
-        retried = any(p.info.get("warm_retries_failed") for p in pts)
-        out.append(P.Comparison("Fig. 3.14", f"τc at which the tolerable τa peaks, {reading}", f"≈ {num(claim)}",
-                                num(x), P.gate(st, pts[0]) if x is not None else "failed",
-                                f"{how}; {where}"
-                                + (f"; no certified design at τc = {', '.join(gaps)} (the search found no "
-                                   f"stabilizing gains" + (", also not from its certified neighbours' designs"
-                                                           if retried else "") + ")" if gaps else ""),
-                                thesis_value=claim, synth_value=x))
-    hits = [i for i, c in enumerate(out) if c.status == P.REPRODUCED]
-    if len(hits) == 1:   # say which reading the thesis used
-        from dataclasses import replace
-
-        c = out[hits[0]]
-        out[hits[0]] = replace(c, evidence=c.evidence + "; the thesis's peak matches this reading only: it is "
-                                                         "the reading the thesis used")
-    return out
+        readings.append((reading, how, x, st, where))
+    gaps = [num(v) for v, h in zip(xs, cert) if h is None]
+    retried = any(p.info.get("warm_retries_failed") for p in pts)
+    gap_txt = (f"; no certified design at τc = {', '.join(gaps)} (the search found no stabilizing gains"
+               + (", also not from its certified neighbours' designs" if retried else "") + ")" if gaps else "")
+    # one row: the reading the thesis used (its procedure, Sec. 3.5.3); the other reading is evidence
+    (r0, how0, x0, st0, where0), (r1, how1, x1, st1, where1) = readings
+    zeros = [num(v) for v, h, c in zip(xs, first, cert) if h == 0.0 and c is not None]
+    ev = (f"read as the {r0}: {how0}, {where0}"
+          + (f"; the procedure fails at once (no window starting at τa ≤ {num(PROCEDURE_START)}) at τc = "
+             f"{', '.join(zeros)}" if zeros else "")
+          + f"; the other reading ({r1}) peaks at τc = {num(x1)}: {where1}" + gap_txt)
+    return [P.Comparison("Fig. 3.14", "τc at which the tolerable τa peaks", f"≈ {num(claim)}", num(x0),
+                         P.gate(st0, pts[0]) if x0 is not None else "failed", ev, thesis_value=claim,
+                         synth_value=x0)]
 
 
 def _sentences(th, recs, facts) -> list:
@@ -338,34 +405,51 @@ def _total(r) -> float:
     return float(r.controller.get("tau_a", 0)) + float(r.controller.get("tau_s", 0))
 
 
+#: what one iteration is, stated once for the report, the figures and bench.md
+ITERATION = ("one iteration = one accepted update of the gains (Algorithm 3.1's step from Λd = -0.1 Re(λ), "
+             "Appendix C); a count runs from the start to the first iterate whose rightmost roots lie in the left "
+             "half-plane (stabilize mode, as the thesis counts)")
+
+
 def _iterations(th, recs) -> list:
-    """Algorithm 3.1's stated iteration count against synth's ``cpp`` back-end from the same kind of start."""
+    """Algorithm 3.1's stated iteration count against synth's ``cpp`` back-end in stabilize mode, same start."""
     claim = th.get("cpp_iterations")
     cpp = [r for r in recs if r.info.get("role") == "min-abscissa" and r.info.get("method") == "cpp"]
     if claim is None or not cpp:
         return []
     rec = cpp[0]
-    it = rec.info.get("iterations")
-    a = _alpha(rec)
-    st = P.compare_values(it, claim) if a is not None and a < 0 else P.DIFFERS
+    it = rec.info.get("stabilize_iterations")
+    if it is None:
+        return [P.Comparison("Algorithm 3.1", "iterations of continuous pole placement until the rightmost roots "
+                             "are in the left half-plane", f"≈ {claim}", "—", "failed",
+                             "no stabilize-mode run of the cpp back-end recorded (rerun the example)",
+                             thesis_value=float(claim))]
+    a = rec.info.get("stabilize_abscissa")
+    ok = rec.info.get("stabilize_certificate") == "certified" and a is not None and a < 0
+    st = P.compare_values(it, claim) if ok else rec.info.get("stabilize_certificate", "uncertified")
+    if st not in P.STATUSES:
+        st = "failed"
     return [P.Comparison("Algorithm 3.1", "iterations of continuous pole placement until the rightmost roots are "
-                         "in the left half-plane (at the file's delays)", f"≈ {claim}", str(it), P.gate(st, rec),
-                         f"synth's cpp back-end from K = start_gains, certified abscissa {num(a, 3)}; the thesis's "
-                         f"step rule and start are not printed, so iteration counts compare algorithms only loosely",
-                         thesis_value=float(claim), synth_value=None if it is None else float(it))]
+                         "in the left half-plane (at the file's delays)", f"≈ {claim}", str(it), st,
+                         f"synth's cpp back-end in stabilize mode from the thesis's start (Appendix C: K = "
+                         f"start_gains, Λd = -0.1 Re(λ)), stopped at the first iterate in the left half-plane, "
+                         f"certified abscissa {num(a, 3)}; {ITERATION}; the minimize run from the same start takes "
+                         f"{rec.info.get('iterations')} iterations to converge (a different stop, not compared)",
+                         thesis_value=float(claim), synth_value=float(it))]
 
 
 def _with_ref(ref: str, rows: list) -> list:
     """Prefix every row's ``ref`` with the example's place in the thesis (``[thesis] ref``)."""
     from dataclasses import replace
 
-    return [replace(c, ref=f"{ref}, {c.ref}" if c.ref else ref) for c in rows] if ref else rows
+    return [replace(c, ref=f"{ref}, {c.ref}" if c.ref else ref, erratum=f"{ref}: {c.erratum}" if c.erratum else "")
+            for c in rows] if ref else rows
 
 
 def rows(th: Mapping[str, Any], recs: list, sweeps: Mapping[str, list], facts: Mapping[str, Any],
          delays: Mapping[str, float]) -> list:
     """All rows of one chapter-3 example (``ref`` prefixed with ``[thesis] ref``)."""
     return _with_ref(str(th.get("ref", "")),
-                     _printed(th, recs) + _max_delay(th, recs, facts) + _sentences(th, recs, facts) + _totals(th, delays)
+                     _printed(th, recs) + _max_delay(th, recs, facts, sweeps) + _sentences(th, recs, facts) + _totals(th, delays)
                      + _iterations(th, recs) + _sweep_points(th, sweeps) + _fig3_14(th, sweeps)
                      + _results(recs, facts))

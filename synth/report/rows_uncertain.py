@@ -21,7 +21,7 @@ from typing import Any, Mapping
 from . import compare as P
 from .fmt import interval, num
 
-__all__ = ["rows", "remark21_signed"]
+__all__ = ["rows", "remark21_signed", "padded_from"]
 
 
 def _role(recs, role):
@@ -39,6 +39,36 @@ def _sym(rec) -> float | None:
     return v
 
 
+def _decay_sym(rec) -> float | None:
+    """Symmetric bound of the record's decay-rate interval (abscissa <= -decay on it); ``None`` if unknown."""
+    if "decay_interval" not in rec.info:
+        return None
+    iv = rec.info.get("decay_interval")
+    if iv is None:
+        return 0.0
+    return min(-_end(iv[0], -1), _end(iv[1], 1))
+
+
+def _marginal_design(rec) -> bool:
+    """The design's nominal loop (r = 0) decays slower than the marginal decay rate."""
+    return P.is_marginal(rec.info.get("abscissa_r0"))
+
+
+def _decay_note(rec) -> str:
+    a0 = rec.info.get("abscissa_r0")
+    if a0 is None or not P.is_marginal(a0):
+        return ""
+    return f"; abscissa {num(a0, 2)} at r = 0: stable only with a decay rate near zero"
+
+
+def _in_decay(rec, r: float) -> bool | None:
+    """``r`` lies in the record's decay-rate interval (``None``: not recorded)."""
+    if "decay_interval" not in rec.info:
+        return None
+    iv = rec.info.get("decay_interval")
+    return iv is not None and _end(iv[0], -1) < r < _end(iv[1], 1)
+
+
 def _fact_value(fact) -> Any:
     return fact.get("value", fact.get("supremum")) if isinstance(fact, Mapping) else fact
 
@@ -47,15 +77,28 @@ def _algorithm21(th, facts, ref) -> list:
     fact = facts.get("algorithm21")
     if "algorithm21_applies" not in th or not isinstance(fact, Mapping):
         return []
-    failing = [k for k, v in fact.get("conditions", {}).items() if v is not True]
+    conds = fact.get("conditions", {})
+    failing = [k for k, v in conds.items() if v is not True and k != "2_a1_eq_1"]
     claim = bool(th["algorithm21_applies"])
-    applies = bool(fact.get("applies"))
-    status = P.REPRODUCED if applies == claim else (P.ERRATUM if claim else P.DIFFERS)
-    synth = "all four conditions hold" if applies else "fails condition(s) " + ", ".join(failing)
-    extra = " (conditions other than a4 = +1 hold)" if fact.get("applies_except_a4") else ""
+    applies, typo = bool(fact.get("applies")), bool(fact.get("applies_typo_reading"))
+    a4 = (fact.get("coefficients") or {}).get("a4")
+    if applies:
+        status, synth, ev = (P.REPRODUCED if claim else P.DIFFERS), "all four conditions hold", ""
+    elif typo:
+        status = P.REPRODUCED if claim else P.DIFFERS
+        synth = "applies with condition 2 read as a1 = +1"
+        ev = (f"; condition 2 as printed (a4 = +1) fails (a4 = {num(a4)}) and cannot hold with condition 4, which "
+              "divides by a4 - 1; (2.11) gives r = b1 exactly when a1 = 1, and a1 = 1 here: read as a typo for "
+              "a1 = +1 (text erratum), every condition holds")
+    else:
+        status = P.ERRATUM if claim else P.DIFFERS
+        synth = "fails condition(s) " + ", ".join(failing)
+        ev = " (conditions other than a4 = +1 hold)" if fact.get("applies_except_a4") else ""
     return [P.Comparison(", ".join(x for x in (ref, "Algorithm 2.1") if x), "Algorithm 2.1 (method of contradiction) applies",
                          "applies" if claim else "does not apply", synth, status,
-                         f"conditions evaluated on the thesis's own plant{extra}")]
+                         f"conditions evaluated on the thesis's own plant{ev}",
+                         erratum="Algorithm 2.1's conditions fail on the thesis's own example"
+                         if status == P.ERRATUM else "")]
 
 
 def remark21_signed(coefficients: Mapping[str, float]) -> float | None:
@@ -80,7 +123,10 @@ def _remark21(th, facts, ref) -> list:
     limit = _fact_value(facts.get("static_limit"))
     if signed is None:
         return []
+    err = ""
     if signed <= 0:
+        err = (f"Remark 2.1's bound (b1 (a4 - 1) - a2 b2) / (1 + a4) is {num(signed)} on {ref or 'this example'}: "
+               f"not positive, so |r| < it is empty (its sign is reversed)")
         status, ev = P.ERRATUM, (f"the printed bound (b1 (a4 - 1) - a2 b2) / (1 + a4) = {num(signed)} is not positive, "
                                  f"so |r| < it is empty; its absolute value {num(abs(signed))} is the static limit"
                                  f" ({num(limit)}) only with the sign reversed")
@@ -89,7 +135,7 @@ def _remark21(th, facts, ref) -> list:
         ev = f"formula on the plant; static limit (LP) {num(limit)}"
     return [P.Comparison(", ".join(x for x in (ref, "Remark 2.1") if x), "Remark 2.1 static bound (formula)",
                          "|r| < (b1 (a4 - 1) - a2 b2) / (1 + a4)", num(signed), status, ev, thesis_value=None,
-                         synth_value=signed)]
+                         synth_value=signed, erratum=err)]
 
 
 def _static(th, recs, facts, ref) -> list:
@@ -103,14 +149,18 @@ def _static(th, recs, facts, ref) -> list:
     exact = bool(fact.get("exact")) if isinstance(fact, Mapping) else False
     if best:
         b = best[0]
-        status = P.gate(P.compare_values(_sym(b), claim, exact=True), b)
+        status = P.compare_values(_sym(b), claim, exact=True)
+        if status == P.REPRODUCED and not exact:
+            status = P.NOT_PROVEN   # "no static gain tolerates |r| >= 1" is an impossibility claim: needs a proof
+        status = P.gate(status, b)
         lp_txt = (f"LP on the characteristic coefficients proves no static gain exceeds {num(lp)}"
                   + ("" if exact else " (a necessary condition only for n > 2 or dA != 0: not a proof of the claim)")
                   if lp is not None else "no LP limit")
         out.append(P.Comparison(ref, "static feedback: largest symmetric bound |r| < R",
                                 f"|r| < {num(claim)}", num(_sym(b)), status,
                                 f"best certified static gain (Lemma 2.1 interval {interval(b.values.get('r_min'), b.values.get('r_max'))}); "
-                                + lp_txt, thesis_value=claim, synth_value=_sym(b)))
+                                + lp_txt + _decay_note(b), marginal=_marginal_design(b), thesis_value=claim,
+                                synth_value=_sym(b)))
     for q in _role(recs, "quadratic"):
         out.append(P.Comparison(ref, "quadratic stability (one Lyapunov matrix, LMI)", "— (not in the thesis)",
                                 num(q.values.get("quadratic_R", _sym(q))), P.gate(P.RESULT, q),
@@ -134,14 +184,21 @@ def _printed(th, recs, ref) -> list:
         got = (_end(rec.values.get("r_min"), -1), _end(rec.values.get("r_max"), 1))
         agree = all(c is not None and P.compare_values(g, c) == P.REPRODUCED for c, g in zip(claim, got))
         status = P.gate(P.REPRODUCED if agree else P.ERRATUM, rec)
+        err = _printed_erratum(eq, claim, got) if status == P.ERRATUM else ""
         ev = "Lemma 2.1 on the printed digits, each end rounded to the printed decimals"
         rnd = rec.info.get("rounding")
         if isinstance(rnd, Mapping) and "r_max_range" in rnd:
             ev += (f"; every entry perturbed within its printed rounding gives r_max in "
                    f"[{num(rnd['r_max_range'][0])}, {num(rnd['r_max_range'][1])}]")
         out.append(P.Comparison(where, f"printed controller {eq}: Lemma 2.1 interval", interval(*claim),
-                                interval(*got), status, ev, thesis_value=claim[1], synth_value=got[1]))
+                                interval(*got), status, ev, thesis_value=claim[1], synth_value=got[1], erratum=err))
     return out
+
+
+def _printed_erratum(eq, claim, got) -> str:
+    """One line for a printed controller whose interval is not the printed one (its figure points share it)."""
+    return (f"{eq}: the printed controller's Lemma 2.1 interval is {interval(*got)}, not the printed "
+            f"{interval(*claim)}")
 
 
 def _test_points(th) -> list[dict]:
@@ -159,9 +216,11 @@ def _test_points(th) -> list[dict]:
 def _point_rows(th, recs, ref) -> list:
     out = []
     printed = {r.info.get("equation"): r for r in _role(recs, "thesis-printed")}
+    claims = {e.get("equation", ""): (e.get("r_min"), e.get("r_max")) for e in th.get("designs", [])}
     best = _role(recs, "best-static")
     for t in _test_points(th):
-        rec = best[0] if t["controller"] == "static" and best else printed.get(t["controller"])
+        static = t["controller"] == "static"
+        rec = best[0] if static and best else printed.get(t["controller"])
         if rec is None:
             continue
         lo, hi, r = _end(rec.values.get("r_min"), -1), _end(rec.values.get("r_max"), 1), float(t["r"])
@@ -169,15 +228,78 @@ def _point_rows(th, recs, ref) -> list:
         stable = lo < r < hi
         verdict = "at an interval end" if near else ("stable" if stable else "unstable")
         agree = stable == bool(t["stable"]) and not near
-        # a printed controller's wrong verdict is the thesis's error; the best static gain stands for "any static gain"
-        status = P.REPRODUCED if agree else (P.ERRATUM if t["controller"] != "static" and not near else P.DIFFERS)
-        who = "best certified static gain" if t["controller"] == "static" else f"printed controller {t['controller']}"
+        slow = stable and not near and _in_decay(rec, r) is False
+        ev = f"certified Lemma 2.1 interval {interval(lo, hi)}"
+        ev += "; r is an end of it: the abscissa is 0 to rounding there" if near else ""
+        ev += "; abscissa > -%s at this r: stable only with a decay rate near zero" % num(P.MARGINAL_DECAY) \
+            if slow else ""
+        err = ""
+        if static:
+            # the thesis's static gain is not printed: synth's gain is another gain (the symmetric optimum)
+            if agree and t["stable"]:
+                status = P.REPRODUCED
+                ev += "; the thesis's gain is not printed: synth's symmetric-optimal gain shows that a static gain " \
+                      "stable here exists"
+            else:
+                status = P.NOT_PROVEN
+                ev += ("; the thesis's gain is not printed and synth's symmetric-optimal gain is another gain: not "
+                       "like with like, so the thesis's verdict on its own gain is neither confirmed nor refuted")
+            who = "static gain (the thesis's is not printed)"
+        else:
+            status = P.REPRODUCED if agree else (P.ERRATUM if not near else P.DIFFERS)
+            if status == P.ERRATUM:
+                err = _printed_erratum(t["controller"], claims.get(t["controller"], (None, None)), (lo, hi))
+                ev += " (the same error as the printed interval)"
+            who = f"printed controller {t['controller']}"
         out.append(P.Comparison(", ".join(x for x in (ref, t.get("ref", "")) if x), f"{who} at r = {num(r)}",
-                                "stable" if t["stable"] else "unstable", verdict, P.gate(status, rec),
-                                f"certified Lemma 2.1 interval {interval(lo, hi)}"
-                                + ("; r is an end of it: the abscissa is 0 to rounding there" if near else ""),
-                                marginal=bool(near), synth_value=r))
+                                "stable" if t["stable"] else "unstable", verdict, P.gate(status, rec), ev,
+                                marginal=bool(near) or slow, synth_value=r, erratum=err))
     return out
+
+
+def padded_from(rec, lower: Mapping[int, Any], rtol: float = 1e-6) -> tuple[int, float] | None:
+    """``(k, coupling)`` when ``rec`` is the order-``k`` design of ``lower`` padded with extra states.
+
+    Padded: the leading ``k`` states of ``rec`` (``Ac[:k, :k]``, ``Bc[:k]``,
+    ``Cc[:, :k]``, ``Dc``) equal the order-``k`` design to ``rtol``, and the
+    Lemma 2.1 interval is the same to :data:`~.compare.EXACT_RTOL`; ``coupling``
+    is the largest |entry| coupling the extra states to the loop (``Bc[k:]``,
+    ``Cc[:, k:]``, ``Ac[:k, k:]``, ``Ac[k:, :k]``).  The smallest such ``k`` is returned.
+
+    Examples
+    --------
+    >>> from synth.records import DesignRecord
+    >>> d = lambda c, v: DesignRecord("dynamic", "synth", c, {"symmetric_bound": v}, None, {})
+    >>> one = d({"order": 1, "Ac": [[-1.0]], "Bc": [[2.0]], "Cc": [[3.0]], "Dc": [[4.0]]}, 1.5)
+    >>> two = d({"order": 2, "Ac": [[-1.0, 0.0], [0.0, -1.0]], "Bc": [[2.0], [0.0]], "Cc": [[3.0, 0.0]],
+    ...          "Dc": [[4.0]]}, 1.5)
+    >>> padded_from(two, {1: one}), padded_from(one, {1: one})
+    ((1, 0.0), None)
+    """
+    import numpy as np
+
+    c = rec.controller
+    n = int(c.get("order", 0))
+    keys = ("Ac", "Bc", "Cc", "Dc")
+    if not all(x in c for x in keys):
+        return None
+    for k in sorted(lower):
+        if k >= n or lower[k] is None or not all(x in lower[k].controller for x in ("Dc",) + (keys if k else ())):
+            continue
+        lc = lower[k].controller
+        if k == 0:
+            same = np.allclose(c["Dc"], lc["Dc"], rtol=rtol, atol=0)
+            coup = max(float(np.max(np.abs(c["Bc"]))), float(np.max(np.abs(c["Cc"]))))
+        else:
+            A, B, C = (np.asarray(c[x], dtype=float) for x in ("Ac", "Bc", "Cc"))
+            same = all(np.allclose(x, np.asarray(lc[y], dtype=float), rtol=rtol, atol=rtol * (1 + np.max(np.abs(x))))
+                       for x, y in ((A[:k, :k], "Ac"), (B[:k], "Bc"), (C[:, :k], "Cc"),
+                                    (np.asarray(c["Dc"], dtype=float), "Dc")))
+            coup = max(float(np.max(np.abs(blk))) for blk in (B[k:], C[:, k:], A[:k, k:], A[k:, :k]))
+        v, w = _sym(rec), _sym(lower[k])
+        if same and v is not None and w is not None and abs(v - w) <= P.EXACT_RTOL * max(1.0, abs(w)):
+            return k, coup
+    return None
 
 
 def _orders(th, recs, facts, ref) -> list:
@@ -190,20 +312,38 @@ def _orders(th, recs, facts, ref) -> list:
     by_order: dict[int, list] = {}
     for rec in _role(recs, "dynamic"):
         by_order.setdefault(int(rec.controller.get("order", 0)), []).append(rec)
+    bests: dict[int, Any] = {}
     for order in sorted(by_order):
         best = max(by_order[order], key=lambda r: _sym(r) or 0.0)
+        bests[order] = best
         val, lim, claim = _sym(best), limits.get(order), claims.get(order)
         gap = f"; LP limit for any order-{order} controller {num(lim)} (synth at {100 * val / lim:.1f} % of it)" \
             if lim and val else ""
         gains = f"; largest |entry| {num(best.info.get('max_abs_entry'), 4)}" if "max_abs_entry" in best.info else ""
+        pad = padded_from(best, {k: v for k, v in bests.items() if k < order})
+        shown_val = num(val)
+        if pad is not None:
+            shown_val = f"{num(val)} (the order-{pad[0]} design, padded)"
+            gains += (f"; it is the order-{pad[0]} design padded with {order - pad[0]} state(s) coupled to the loop by "
+                      f"at most {num(pad[1], 2)}: no order-{order} improvement was found")
+        marginal, extra = _marginal_design(best), _decay_note(best)
         if claim is None:
             status, shown = P.RESULT, "— (no order-%d result in the thesis)" % order
         else:
             status, shown = P.compare_values(val, claim, higher_is_better=True), f"|r| < {num(claim)}"
-        out.append(P.Comparison(ref, f"best certified dynamic controller of order {order}", shown, num(val),
+            dec = _decay_sym(best)
+            if status == P.BEATEN and dec is not None:
+                if P.compare_values(dec, claim, higher_is_better=True) == P.BEATEN:
+                    extra += f"; with abscissa ≤ -{num(P.MARGINAL_DECAY)} on the interval still |r| < {num(dec)}"
+                else:
+                    status, marginal = P.DIFFERS, True
+                    extra += (f"; with abscissa ≤ -{num(P.MARGINAL_DECAY)} on the interval this design tolerates only "
+                              f"|r| < {num(dec)}, not more than the thesis (no decay-rate search was run): not called "
+                              f"beaten")
+        out.append(P.Comparison(ref, f"best certified dynamic controller of order {order}", shown, shown_val,
                                 P.gate(status, best),
                                 f"Lemma 2.1 interval {interval(best.values.get('r_min'), best.values.get('r_max'))}"
-                                f"{gains}{gap}", thesis_value=claim, synth_value=val))
+                                f"{gains}{gap}{extra}", marginal=marginal, thesis_value=claim, synth_value=val))
     return out
 
 

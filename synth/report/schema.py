@@ -83,7 +83,9 @@ def build_schema() -> dict:
                        "synth": {"type": "string"}, "status": {"enum": list(STATUSES)},
                        "evidence": {"type": "string"}, "marginal": {"type": "boolean"},
                        "thesis_value": _NUM, "synth_value": _NUM, "thesis_value_infinite": _INF_FLAG,
-                       "synth_value_infinite": _INF_FLAG},
+                       "synth_value_infinite": _INF_FLAG,
+                       "erratum": {"type": "string", "description": "the thesis error in one line; rows sharing "
+                                                                     "it are one erratum"}},
         "additionalProperties": False,
     }
     example = {

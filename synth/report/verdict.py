@@ -63,11 +63,37 @@ def _ch2(doc) -> list[str]:
             parts.append("dynamic feedback reaches " + ", ".join(
                 f"{num(v)} at order {o}" + (f" (of at most {num(limits[o], 4)})" if limits.get(o) is not None else "")
                 for o, v in sorted(dyn.items())))
+            slow = _decay_bounds(doc, name)
+            if slow:
+                parts.append(f"with abscissa ≤ -{num(MARGINAL_DECAY)} on the interval these designs tolerate "
+                             + ", ".join(f"{'nothing (r = 0 already decays slower)' if v is None else num(v)} "
+                                         f"(order {o})" for o, v in sorted(slow.items()))
+                             + " (no decay-rate search was run)")
         if parts:
             out.append(f"- **{name}**: " + "; ".join(parts) + ".")
     if out:
         out.append("- Every dynamic bound is a supremum approached with growing gains (largest |entry| in the "
                    "sections); the order limits are upper bounds for *any* controller of that order.")
+    return out
+
+
+def _decay_bounds(doc, name) -> dict[int, float | None]:
+    """Symmetric bound of each order's best design on its decay-rate interval (abscissa <= -MARGINAL_DECAY)."""
+    best: dict[int, Mapping] = {}
+    for d in _recs(doc, name, "dynamic"):
+        o = int(d.get("order", 0))
+        if d.get("verified") and (o not in best or (d.get("symmetric_bound") or 0) > (best[o].get("symmetric_bound") or 0)):
+            best[o] = d
+    out = {}
+    for o, d in best.items():
+        if "decay_interval" not in d:
+            continue
+        iv = d.get("decay_interval")
+        if iv is None:
+            out[o] = None   # the nominal loop itself decays slower
+            continue
+        lo, hi = iv
+        out[o] = min(float("inf") if lo is None else -lo, float("inf") if hi is None else hi)
     return out
 
 
@@ -131,14 +157,44 @@ def _ch3(doc) -> list[str]:
     return out
 
 
+def _opening(doc) -> list[str]:
+    """What reproduces, and what is wrong in the thesis (one line per distinct error), from the rows."""
+    from .coverage import text_errata
+    from .markdown import claim_rows, errata
+
+    rows = claim_rows(doc)
+    if not rows:
+        return []
+    n = {k: sum(1 for _, c in rows if c["status"] == k) for k in ("reproduced", "beaten", "differs", "not proven")}
+    marg = sum(1 for _, c in rows if c["status"] == "reproduced" and c.get("marginal"))
+    other = sorted({c["status"] for _, c in rows} - {"reproduced", "beaten", "differs", "not proven", "erratum"})
+    out = [f"**What reproduces.** Of {len(rows)} thesis claims checked, {n['reproduced']} are reproduced "
+           f"({marg} of them only marginally: a decay rate near zero), {n['beaten']} beaten, {n['differs']} differ "
+           f"and {n['not proven']} are not proven (impossibility claims without a proof, or claims about an "
+           f"unprinted thesis design)" + (f"; the rest are {', '.join(other)}" if other else "") + ".", "",
+           "<a id=\"errata\"></a>**What is wrong in the thesis** (the errata: one line per distinct error; "
+           "computed ones name the examples whose claims-table rows give the numbers, text errata quote the text):",
+           ""]
+    for what, rs in errata(doc):
+        names = sorted({nm for nm, _ in rs})
+        out.append(f"- {what} [{', '.join(names)}" + (f", {len(rs)} rows" if len(rs) > 1 else "") + "]")
+    out += [f"- {where}: {what} [text; {ev}]" for where, what, ev in text_errata(doc)]
+    return out + [""]
+
+
 def verdict(doc: Mapping[str, Any]) -> str:
-    """The Markdown verdict section (empty when results.json has no thesis example)."""
+    """The Markdown verdict section (empty when results.json has no thesis example).
+
+    It opens with what reproduces and the thesis's errors (one line each), then answers the thesis's
+    question, static against dynamic feedback.
+    """
     ch2, ch3 = _ch2(doc), _ch3(doc)
     if not ch2 and not ch3:
         return ""
-    parts = ["## Verdict", "",
-             "Does dynamic state feedback tolerate more than static feedback? Answered from results.json "
-             "(every number certified; 'a supremum' means not attained):", ""]
+    parts = ["## Verdict", ""] + _opening(doc) + [
+             "**Static against dynamic feedback.** Does dynamic state feedback tolerate more than static feedback? "
+             "Answered from results.json (every number certified unless the header says otherwise; 'a supremum' "
+             "means not attained):", ""]
     if ch2:
         parts += ["**Uncertainty (chapter 2)** -- largest symmetric interval |r| < R:", ""] + ch2 + [""]
     if ch3:

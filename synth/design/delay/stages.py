@@ -23,11 +23,12 @@ from ...spectrum import rightmost_roots
 from ...systems import DelayedFeedbackPlant
 from .loops import DelayRay, certify_design, closed_loop_at, controller_of
 from .maxdelay import GAIN_BOUND, max_tolerable_delay, minimize_abscissa
+from .methods import stabilize
 from .records import controller_fields, design_record, plant_fields
 from .structure import free_mask
 
 __all__ = ["thesis_designs", "design_at_delays", "max_known_delay", "lmi_baseline", "compare_methods",
-           "figure_data", "history_artifact", "GAIN_FALLBACK"]
+           "figure_data", "history_artifact", "GAIN_FALLBACK", "stabilize_count"]
 
 #: Gain bounds tried, largest first, until the max-known-delay design certifies (with norm
 #: bounds alone, the root count's default budget of 20,000 samples resolves loops with gains
@@ -80,7 +81,8 @@ def _roots(system, count: int = 12) -> list[list[float]]:
     return [[float(z.real), float(z.imag)] for z in rr.roots]
 
 
-def design_at_delays(problem, opts, c0, *, method: str | None = None, comparison: bool = False):
+def design_at_delays(problem, opts, c0, *, method: str | None = None, comparison: bool = False,
+                     extra_info: dict | None = None):
     """Minimize the abscissa at the file's delays: ``(record, history artifact)``."""
     plant = problem.plant
     delays = (plant.tau_a, plant.tau_s, problem.tau_c)
@@ -92,6 +94,7 @@ def design_at_delays(problem, opts, c0, *, method: str | None = None, comparison
             "stop": r.stop.name, "result_status": r.status.name}
     if comparison:
         info["comparison"] = True
+    info.update(extra_info or {})
     rec = design_record(plant, r.controller, family=opts["family"], source="synth", certificate=r.certificate,
                         s_max=opts["s_max"], **info)
     return rec, history_artifact(r)
@@ -193,11 +196,31 @@ def lmi_baseline(problem, opts) -> tuple[list[DesignRecord], dict]:
     return [rec], fact
 
 
+def stabilize_count(problem, opts, c0, method: str = "cpp") -> dict:
+    """Iterations of ``method`` in stabilize mode (stop at the first iterate with abscissa < 0).
+
+    This is how the thesis counts Algorithm 3.1's iterations ("near about 64",
+    "an iteration of 70"): from the start, one iteration per accepted update of
+    the gains, until the rightmost roots first lie in the left half-plane.  The
+    final loop is certified (:func:`synth.verify.certify.certify_delay_loop`).
+    """
+    plant = problem.plant
+    c = c0.with_tau_c(problem.tau_c) if isinstance(c0, ArtificialDelayController) else c0
+    r = stabilize(plant, c, method=method, target=0.0, max_gain=GAIN_BOUND, free=free_mask(c0, opts["biproper"]),
+                  seed=opts["seed"])
+    return {"stabilize_iterations": int(r.iterations), "stabilize_status": r.status.name,
+            "stabilize_abscissa": float(r.abscissa), "stabilize_certificate": r.certificate.status.value}
+
+
 def compare_methods(problem, opts, c0) -> tuple[list[DesignRecord], dict]:
-    """Every back-end of ``compare_methods`` from the same start at the file's delays."""
+    """Every back-end of ``compare_methods`` from the same start at the file's delays.
+
+    The ``cpp`` record (Algorithm 3.1) also carries its stabilize-mode count (:func:`stabilize_count`).
+    """
     records, hist = [], {}
     for m in opts["compare_methods"]:
-        rec, h = design_at_delays(problem, opts, c0, method=m, comparison=True)
+        extra = stabilize_count(problem, opts, c0, m) if m == "cpp" else None
+        rec, h = design_at_delays(problem, opts, c0, method=m, comparison=True, extra_info=extra)
         records.append(rec)
         hist[m] = h
     return records, hist

@@ -12,7 +12,11 @@ contradiction" applies:
 and Remark 2.1 gives the static bound ``|r| < (b1 (a4 - 1) - a2 b2) / (1 + a4)``.
 Condition 2 makes condition 4 divide by zero, and both thesis examples have
 ``a4 != 1`` (Example 2.1: ``a4 = 2``; Example 2.2: ``a4 = 3``), so the
-conditions are evaluated one by one and reported separately.
+conditions are evaluated one by one and reported separately.  Both examples
+have ``a1 = 1``, and (2.11) gives ``r = b1`` exactly when ``a1 = 1``: the
+likely reading of condition 2 is a typo for ``a1 = +1``.  The algorithm is
+also evaluated under that reading (``conditions["2_a1_eq_1"]``,
+``applies_typo_reading``).
 
 Independently of the thesis's algebra, :func:`static_limit_lp` decides, for a
 single-input plant, whether some static gain makes every characteristic
@@ -56,6 +60,9 @@ class Algorithm21Result:
         All conditions hold (the thesis's literal reading).
     applies_except_a4 : bool
         Conditions 1, 3 and 4 hold (condition 2 ignored).
+    applies_typo_reading : bool
+        Conditions 1, 3 and 4 hold and ``a1 = +1`` (condition 2 read as a typo
+        for ``a1 = +1``, the value for which (2.11) gives ``r = b1``).
     remark_bound : float
         ``|(b1 (a4 - 1) - a2 b2) / (1 + a4)|`` (``nan`` if ``a4 = -1``).
     coefficients : dict
@@ -67,6 +74,7 @@ class Algorithm21Result:
     applies_except_a4: bool
     remark_bound: float
     coefficients: dict
+    applies_typo_reading: bool = False
 
 
 def _close(x, y, tol):
@@ -96,8 +104,8 @@ def algorithm21(plant: UncertainPlant, *, tol: float = 1e-9) -> Algorithm21Resul
 
     >>> p = UncertainPlant(A=[[1, -1], [1, 2]], B=[[-1], [-2]], dB=[[1], [0]])
     >>> res = algorithm21(p)
-    >>> res.applies, res.applies_except_a4, round(res.remark_bound, 12)
-    (False, True, 1.0)
+    >>> res.applies, res.applies_except_a4, res.applies_typo_reading, round(res.remark_bound, 12)
+    (False, True, True, 1.0)
     """
     if plant.n != 2 or plant.m != 1:
         raise DimensionError(f"algorithm21 needs a 2-state single-input plant; got n={plant.n}, m={plant.m}")
@@ -106,7 +114,7 @@ def algorithm21(plant: UncertainPlant, *, tol: float = 1e-9) -> Algorithm21Resul
     (a1, a2), (a3, a4) = (map(float, row) for row in plant.A)
     b1, b2 = (float(v) for v in plant.B[:, 0])
     cond: dict = {"1_trace_eq_det": _close(a1 + a4, a1 * a4 - a2 * a3, tol),
-                  "2_a4_eq_1": _close(a4, 1.0, tol)}
+                  "2_a4_eq_1": _close(a4, 1.0, tol), "2_a1_eq_1": _close(a1, 1.0, tol)}
     den3 = a4 - 1 - a3 * (a4 + 1)
     cond["3_a2_excluded"] = True if den3 == 0 else not _close(a2, (a4 + 1) / den3, tol)
     cond["4a_a1"] = None if a4 == 1 else _close(a1, (a4 + a2 * a3) / (a4 - 1), tol)
@@ -119,6 +127,7 @@ def algorithm21(plant: UncertainPlant, *, tol: float = 1e-9) -> Algorithm21Resul
         conditions=cond, applies=ok and cond["2_a4_eq_1"], applies_except_a4=ok,
         remark_bound=bound,
         coefficients={"a1": a1, "a2": a2, "a3": a3, "a4": a4, "b1": b1, "b2": b2},
+        applies_typo_reading=ok and cond["2_a1_eq_1"],
     )
 
 

@@ -71,7 +71,8 @@ def analysis_facts(plant, orders, *, static_at: float | None = None) -> dict:
     if in_class_24(plant):
         a21 = algorithm21(plant)
         facts["algorithm21"] = {
-            "applies": a21.applies, "applies_except_a4": a21.applies_except_a4, "conditions": a21.conditions,
+            "applies": a21.applies, "applies_except_a4": a21.applies_except_a4,
+            "applies_typo_reading": a21.applies_typo_reading, "conditions": a21.conditions,
             "failing": [k for k, v in a21.conditions.items() if v is not True], "coefficients": a21.coefficients,
         }
         facts["remark21_bound"] = {"value": a21.remark_bound,

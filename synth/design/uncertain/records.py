@@ -22,7 +22,12 @@ from ...verify.certify import certify_interval
 from .checks import simulation_check
 from .common import jsonable_end, symmetric, verified_bound
 
-__all__ = ["controller_fields", "controller_from_fields", "certify_design", "design_record", "downgrade"]
+__all__ = ["controller_fields", "controller_from_fields", "certify_design", "design_record", "downgrade",
+           "DECAY", "decay_fields"]
+
+#: the decay rate of the decay-rate interval (the report's ``MARGINAL_DECAY``: a verdict resting on a smaller
+#: decay rate is marginal, and a thesis result is *beaten* only if also beaten with this decay)
+DECAY = 1e-2
 
 
 def controller_fields(controller) -> dict:
@@ -62,6 +67,36 @@ def certify_design(plant, controller) -> tuple[tuple[float, float], Certificate]
         return None
     M0, M1 = uncertain_closed_loop(plant, controller)
     return bound, certify_interval(M0, M1, bound[0], bound[1])
+
+
+def decay_fields(plant, controller, decay: float = DECAY) -> dict:
+    """Nominal abscissa and the interval of ``r`` with abscissa ``<= -decay``.
+
+    ``abscissa_r0`` is the spectral abscissa of the closed loop at ``r = 0``;
+    ``decay_interval`` is Lemma 2.1 applied to ``M0 + decay I`` (``M(r) + decay I``
+    Hurwitz iff every eigenvalue of ``M(r)`` has real part ``< -decay``), ends
+    ``None`` where infinite, or ``None`` when the nominal loop has no such decay.
+
+    Examples
+    --------
+    >>> from synth import UncertainPlant
+    >>> p = UncertainPlant(A=[[1.0]], B=[[1.0]], dB=[[1.0]])   # x' = (1 - 2 (1 + r)) x = (-1 - 2 r) x
+    >>> d = decay_fields(p, StaticGain([[-2.0]]), decay=0.5)
+    >>> d["abscissa_r0"], d["decay_interval"]
+    (-1.0, [-0.25, None])
+    """
+    from ...errors import NotHurwitzError
+    from ...verify.lemma21 import tolerable_interval
+
+    M0, M1 = uncertain_closed_loop(plant, controller)
+    a0 = float(np.max(np.linalg.eigvals(M0).real))
+    out = {"abscissa_r0": a0, "decay": float(decay), "decay_interval": None}
+    try:
+        iv = tolerable_interval(M0 + decay * np.eye(M0.shape[0]), M1)
+    except (NotHurwitzError, np.linalg.LinAlgError):
+        return out
+    out["decay_interval"] = [jsonable_end(iv.r_min), jsonable_end(iv.r_max)]
+    return out
 
 
 def downgrade(cert: Certificate, why: str) -> Certificate:
@@ -108,6 +143,6 @@ def design_record(plant, controller, *, family: str, source: str, role: str, sim
     vals = {"r_min": jsonable_end(bound[0]), "r_max": jsonable_end(bound[1]),
             "symmetric_bound": jsonable_end(symmetric(bound)), **(values or {})}
     extra = {"role": role, "max_abs_entry": float(np.max(np.abs(controller.parameters))), "simulation": sim,
-             **(info or {})}
+             **decay_fields(plant, controller), **(info or {})}
     return DesignRecord(family, source, controller=controller_fields(controller), values=vals,
                         certificate=cert, info=extra)
