@@ -25,8 +25,8 @@ from .common import jsonable_end, symmetric, verified_bound
 __all__ = ["controller_fields", "controller_from_fields", "certify_design", "design_record", "downgrade",
            "DECAY", "decay_fields"]
 
-#: the decay rate of the decay-rate interval (the report's ``MARGINAL_DECAY``: a verdict resting on a smaller
-#: decay rate is marginal, and a thesis result is *beaten* only if also beaten with this decay)
+#: the decay rate of the decay-rate interval (the report's ``MARGINAL_DECAY``; the report's status policy
+#: reads it, the design stage only measures it)
 DECAY = 1e-2
 
 
