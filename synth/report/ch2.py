@@ -4,9 +4,11 @@
 example.  It reads the certified design records of the
 :class:`~synth.design.base.ExampleResult`; the figures' own data (the
 spectral abscissa of ``M0 + r M1`` on a grid, a matrix-exponential
-trajectory) are computed here from the records' controllers and drawn
-without clipping (symlog axis; a diverging trajectory stops at 1e6 with a
-marker).  Interval ends are marked; thesis test points are drawn on the
+trajectory) are computed here from the records' controllers
+(:func:`abscissa_data`, :func:`simulation_data`: what is drawn) and drawn on
+linear axes with a zoom on the near-zero abscissas (a diverging trajectory
+stops at 1e6 with a marker; simulation horizons follow the slowest decay
+rate).  Interval ends are marked; thesis test points are drawn on the
 curves they refer to.
 """
 
@@ -26,7 +28,7 @@ from .fmt import section_rows  # the claims live on the front page
 from .fmt import interval, num
 from .fmt import table as _table
 
-__all__ = ["render", "abscissa_curve", "objective_lines"]
+__all__ = ["render", "abscissa_curve", "objective_lines", "abscissa_data", "simulation_data", "ZOOM"]
 
 _FIGS = {"ex2_1": ("Fig. 2.1", "Fig. 2.2"), "ex2_2": ("Fig. 2.3", "Fig. 2.4"), "ex2_3": ("Fig. 2.5", "Fig. 2.6")}
 
@@ -78,33 +80,68 @@ def _thesis_marks(ax, result, span: float) -> None:
                 label=f"thesis: static limit |r| < {num(lim)}")
 
 
-def _abscissa_figure(result, outdir: Path) -> str:
-    plt = _plt()
+#: half-height of the zoom panel of the abscissa figure: near-zero abscissas (marginal designs) are read there
+ZOOM = 0.05
+
+
+def abscissa_data(result) -> dict:
+    """What the abscissa figure draws: the grid, each design's curve, its interval ends, and the two axes.
+
+    The left panel is linear over the whole range; the right panel is linear on ``|abscissa| <= ZOOM``
+    (with the decay line ``-MARGINAL_DECAY``), so that a curve that barely dips below zero is visible
+    (no symlog axis, which compresses exactly those values).
+    """
+    from .compare import MARGINAL_DECAY
+
     plant = result.problem.plant
     ends = [abs(e) for d in result.designs for e in (_end(d.values.get("r_min"), -1), _end(d.values.get("r_max"), 1))
             if math.isfinite(e)]
     span = min(max([2.0] + [1.25 * e for e in ends if e < 10]), 10.0)
     r = np.linspace(-span, span, 801)
-    fig, ax = plt.subplots(figsize=(9.5, 4.2))
+    curves = [{"label": _label(d), "y": abscissa_curve(plant, d, r),
+               "ends": [e for e in (_end(d.values.get("r_min"), -1), _end(d.values.get("r_max"), 1))
+                        if math.isfinite(e) and abs(e) <= span]} for d in result.designs]
+    finite = np.concatenate([c["y"][np.isfinite(c["y"])] for c in curves]) if curves else np.array([0.0])
+    top = float(np.max(finite)) if finite.size else 1.0
+    low = float(np.min(finite)) if finite.size else -1.0
+    pad = 0.05 * max(top - low, 1e-3)
+    return {"r": r, "curves": curves, "yscale": "linear", "ylim_full": (low - pad, top + pad),
+            "ylim_zoom": (-ZOOM, ZOOM), "decay": MARGINAL_DECAY}
+
+
+def _abscissa_figure(result, outdir: Path) -> str:
+    plt = _plt()
+    data = abscissa_data(result)
+    r = data["r"]
+    fig, (ax, az) = plt.subplots(1, 2, figsize=(12, 4.2))
     styles = ["-", "--", "-.", ":"]
     marks = ["o", "s", "^", "v", "D", "x", "<", ">"]
-    for i, d in enumerate(result.designs):
+    for i, c in enumerate(data["curves"]):
         # distinct markers, offset per curve, keep curves that coincide (e.g. orders 2 and 3) distinguishable
-        ln = ax.plot(r, abscissa_curve(plant, d, r), ls=styles[i % 4], lw=1.2, marker=marks[i % len(marks)],
-                     ms=4, mfc="none", markevery=(7 * i, 60), label=_label(d))[0]
-        for e in (_end(d.values.get("r_min"), -1), _end(d.values.get("r_max"), 1)):
-            if math.isfinite(e) and abs(e) <= span:
-                ax.plot([e], [0.0], "|", ms=14, mew=2, color=ln.get_color(), zorder=6)
-    _thesis_marks(ax, result, span)
-    ax.axhline(0.0, color="k", lw=0.6)
-    ax.set_yscale("symlog", linthresh=0.1)
-    ax.set_xlabel("uncertain parameter r (dimensionless)")
+        for a in (ax, az):
+            ln = a.plot(r, c["y"], ls=styles[i % 4], lw=1.2, marker=marks[i % len(marks)], ms=4, mfc="none",
+                        markevery=(7 * i, 60), label=c["label"] if a is ax else None)[0]
+            for e in c["ends"]:
+                a.plot([e], [0.0], "|", ms=14, mew=2, color=ln.get_color(), zorder=6)
+    _thesis_marks(ax, result, float(r[-1]))
+    for a in (ax, az):
+        a.axhline(0.0, color="k", lw=0.6)
+        a.set_yscale(data["yscale"])
+        a.set_xlabel("uncertain parameter r (dimensionless)")
+        a.grid(alpha=0.3)
+    az.axhline(-data["decay"], color="gray", ls="--", lw=0.8, label=f"abscissa -{num(data['decay'])} (marginal "
+                                                                       f"above it)")
+    ax.set_ylim(*data["ylim_full"])
+    az.set_ylim(*data["ylim_zoom"])
     ax.set_ylabel("spectral abscissa max Re λ(M0 + r M1) [1/s]")
     figs = [f for f in _FIGS.get(result.name, ()) if f]
     ref = f"the intervals behind thesis {' and '.join(figs)}" if figs else "no thesis figure"
-    ax.set_title(f"{result.name}: max Re λ(M0 + r M1) of each design; | = certified interval ends\n({ref})",
+    ax.set_title(f"{result.name}: max Re λ(M0 + r M1) of each design (linear); | = certified interval ends\n({ref})",
                  fontsize=8)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))   # outside: it hides no curve
+    az.set_title(f"zoom on |abscissa| ≤ {num(ZOOM)}: designs that are stable only with a decay rate near zero",
+                 fontsize=8)
+    az.legend(fontsize=7, loc="lower right")
+    fig.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.995, 0.95))   # outside: it hides no curve
     fig.tight_layout()
     return _save(fig, plt, outdir, f"{result.name}_abscissa.png")
 
@@ -113,14 +150,17 @@ def _norm_trajectory(M: np.ndarray, t: np.ndarray, cap: float = 1e6) -> np.ndarr
     """``||exp(M t) x0||`` on ``t``; NaN (a gap) after the norm first exceeds ``cap``."""
     n = M.shape[0]
     x = np.ones(n) / math.sqrt(n)
-    step = sla.expm(M * (t[1] - t[0]))
+    with np.errstate(over="ignore", invalid="ignore"):   # a fast-growing step overflows: the cap below cuts it
+        step = sla.expm(M * (t[1] - t[0]))
     out = np.full(len(t), np.nan)
     for i in range(len(t)):
-        v = float(np.linalg.norm(x))
+        with np.errstate(over="ignore", invalid="ignore"):
+            v = float(np.linalg.norm(x))
         if not math.isfinite(v) or v > cap:
             break
         out[i] = v
-        x = step @ x
+        with np.errstate(over="ignore", invalid="ignore"):
+            x = step @ x
     return out
 
 
@@ -145,36 +185,67 @@ def _panels(result):
 
 #: lower end of the simulation axes: below it a decaying trace leaves the axis (the title says so)
 FLOOR = 1e-9
+#: the horizon shows a decay by this factor at the slowest rate of the panel's stable points (exp(-4.6) = 1 %)
+DECAY_E_FOLDS = 4.6
+#: horizon bounds [s]
+HORIZON = (20.0, 1e9)
 
 
-def _simulation_figure(result, outdir: Path, t_final: float = 20.0) -> tuple[str | None, list[list]]:
-    panels = _panels(result)
+def simulation_data(result) -> list[dict]:
+    """What the simulation figure draws, per panel: the design, the points, each point's abscissa, the horizon.
+
+    Each point's abscissa ``max Re λ(M0 + r M1)`` is the exact decay (growth) rate of its linear
+    trace.  The horizon is ``DECAY_E_FOLDS / |slowest decay rate|`` of the panel's stable points (a
+    stable trace visibly falls to 1 %), bounded by ``HORIZON``; a stable point that decays slower than
+    the bound allows is named in the panel's caption.
+    """
+    out = []
+    for d, pts, what in _panels(result):
+        M0, M1 = uncertain_closed_loop(result.problem.plant, _controller(d))
+        lo, hi = _end(d.values.get("r_min"), -1), _end(d.values.get("r_max"), 1)
+        rates = [float(np.max(np.linalg.eigvals(M0 + r * M1).real)) for r in pts]
+        stable_rates = [-a for a, r in zip(rates, pts) if lo < r < hi and a < 0]
+        slow = min(stable_rates) if stable_rates else None
+        t_final = HORIZON[0] if not slow else float(np.clip(DECAY_E_FOLDS / slow, *HORIZON))
+        short = slow is not None and slow * t_final < DECAY_E_FOLDS * (1 - 1e-9)
+        t = np.linspace(0.0, t_final, 401)
+        traces = [_norm_trajectory(M0 + r * M1, t) for r in pts]
+        out.append({"design": d, "points": list(pts), "rates": rates, "t": t, "traces": traces, "what": what,
+                    "interval": (lo, hi), "slowest_decay": slow, "horizon_short": short})
+    return out
+
+
+def _simulation_figure(result, outdir: Path) -> tuple[str | None, list[list]]:
+    panels = simulation_data(result)
     if not panels:
         return None, []
     plt = _plt()
-    t = np.linspace(0.0, t_final, 401)
-    fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 3.4), squeeze=False)
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.3 * len(panels), 3.6), squeeze=False)
     rows = []
-    for ax, (d, pts, what) in zip(axes[0], panels):
-        M0, M1 = uncertain_closed_loop(result.problem.plant, _controller(d))
-        lo, hi = _end(d.values.get("r_min"), -1), _end(d.values.get("r_max"), 1)
-        for j, r in enumerate(pts):
-            y = _norm_trajectory(M0 + r * M1, t)
+    for ax, P in zip(axes[0], panels):
+        d, t, (lo, hi) = P["design"], P["t"], P["interval"]
+        what = P["what"]
+        for j, (r, y, a) in enumerate(zip(P["points"], P["traces"], P["rates"])):
             # traces that coincide (e.g. r = ±b of a symmetric loop) stay visible: own line style each
-            ln = ax.semilogy(t, y, lw=1.1 + 0.5 * (j == 0), ls=("-", "--", "-.", ":")[j % 4], label=f"r={r:.4g}")[0]
+            ln = ax.semilogy(t, y, lw=1.1 + 0.5 * (j == 0), ls=("-", "--", "-.", ":")[j % 4],
+                             label=f"r={r:.4g} (abscissa {num(a, 2)})")[0]
             if np.isnan(y[-1]):
                 k = int(np.argmax(np.isnan(y))) - 1
                 ax.plot(t[max(k, 0)], y[max(k, 0)], "x", color=ln.get_color())
             verdict = "stable" if lo < r < hi else "unstable"
-            rows.append([_label(d), r, verdict, interval(lo, hi)])
+            rows.append([_label(d), r, verdict, interval(lo, hi), a])
         lo_y = min((ln.get_ydata()[np.isfinite(ln.get_ydata())].min() for ln in ax.get_lines()
                     if np.isfinite(ln.get_ydata()).any()), default=1.0)
         if lo_y < FLOOR:   # a fast decay would stretch the axis over dozens of decades: it leaves the axis instead
             ax.set_ylim(bottom=FLOOR)
             what += f"; axis cut at {FLOOR:g}"
-        ax.set_title(f"{_label(d)}\n{what}", fontsize=8)
+        horizon = (f"horizon {num(t[-1], 3)} s = {num(DECAY_E_FOLDS)}/|slowest decay rate {num(P['slowest_decay'], 2)}|"
+                   if P["slowest_decay"] else f"horizon {num(t[-1], 3)} s")
+        if P["horizon_short"]:
+            horizon += " (capped: the slowest stable trace cannot visibly decay)"
+        ax.set_title(f"{_label(d)}\n{what}\n{horizon}", fontsize=7)
         ax.set_xlabel("t [s]")
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=6)
     axes[0][0].set_ylabel("‖x(t)‖ from ‖x(0)‖ = 1 (×: above 1e6, cut)")
     return _save(fig, plt, outdir, f"{result.name}_simulations.png"), rows
 
@@ -253,5 +324,6 @@ def render(result, outdir: Path) -> tuple[str, list[str]]:
     if sim:
         figs.append(sim)
         md += [f"![simulations]({sim})", "",
-               _table(["design", "r", "verdict from the certified interval", "interval"], sim_rows), ""]
+               _table(["design", "r", "verdict from the certified interval", "interval",
+                       "abscissa at r (decay rate of the trace)"], sim_rows), ""]
     return "\n".join(md), figs

@@ -29,7 +29,7 @@ import numpy as np
 from .fmt import num
 
 __all__ = ["FIGS", "roots_figure", "history_figure", "simulation_figure", "search_figure", "margin_figure",
-           "sweep_figure"]
+           "sweep_figure", "roots_data", "procedure_data"]
 
 #: thesis figures reproduced by each example's sections
 FIGS = {"ex3_4": {"roots": "Figs. 3.4-3.6", "convergence": "Fig. 3.7", "simulation": "Fig. 3.8", "search": "Fig. 3.9"},
@@ -42,18 +42,27 @@ def _ref(result, key: str, fallback: str = "no thesis figure") -> str:
     return f"thesis {ref}" if ref else fallback
 
 
+def roots_data(result) -> dict:
+    """What the roots figure draws: ``{stage: (roots (k, 2) array, history row)}`` for start, during, final."""
+    hist = (result.artifacts.get("histories") or {}).get("design") or {}
+    stages, rows = hist.get("stage_roots") or {}, hist.get("stage_iterations") or {}
+    return {label: (np.asarray(stages.get(label) or [], dtype=float).reshape(-1, 2), rows.get(label))
+            for label in ("start", "during", "final") if stages.get(label)}
+
+
 def roots_figure(result, outdir: Path) -> tuple[str | None, str]:
     """Rightmost roots at the start, during and at the end of the design run (Figs. 3.4-3.6)."""
     hist = (result.artifacts.get("histories") or {}).get("design")
-    stages = (hist or {}).get("stage_roots") or {}
-    if not stages:
+    data = roots_data(result)
+    if not data:
         return None, ""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6, 4))
     for label, mk, ms in (("start", "x", 8), ("during", "+", 10), ("final", "o", 6)):
-        R = np.asarray(stages.get(label) or [], dtype=float).reshape(-1, 2)
+        R, row = data.get(label, (np.zeros((0, 2)), None))
         if len(R):
-            ax.plot(R[:, 0], R[:, 1], mk, ms=ms, mfc="none", label=f"{label} of the run ({len(R)} rightmost roots)")
+            at = f", iteration {row}" if row is not None else ""
+            ax.plot(R[:, 0], R[:, 1], mk, ms=ms, mfc="none", label=f"{label} of the run{at} ({len(R)} rightmost roots)")
     ax.axvline(0, color="k", lw=0.8)
     ax.set_xlabel("Re λ [1/s]")
     ax.set_ylabel("Im λ [rad/s]")
@@ -82,10 +91,17 @@ def history_figure(result, outdir: Path) -> tuple[str | None, str]:
                     label=f"{key}: next rightmost (thin)" if j == 1 else None)
     it = ((result.problem.thesis or {}) if result.problem is not None else {}).get("cpp_iterations")
     if it is not None:
-        ax.axvline(float(it), color="k", ls="-.", lw=1.0, label=f"thesis: Algorithm 3.1 converged after ≈ {it} "
-                                                                f"iterations (text; compare cpp)")
+        ax.axvline(float(it), color="k", ls="-.", lw=1.0, label=f"thesis: Algorithm 3.1 in the LHP after ≈ {it} "
+                                                                f"iterations (text; stabilize mode)")
+    cpp = next((d for d in result.designs if d.info.get("method") == "cpp" and "stabilize_iterations" in d.info), None)
+    if cpp is not None:
+        ax.axvline(float(cpp.info["stabilize_iterations"]), color="tab:red", ls=":", lw=1.0,
+                   label=f"synth cpp, stabilize mode: in the LHP after {cpp.info['stabilize_iterations']} iterations")
     ax.axhline(0, color="k", lw=0.8)
-    ax.set_xlabel("iteration (one accepted step of the back-end)")
+    from .rows_delay import ITERATION
+
+    ax.set_xlabel(f"iteration ({ITERATION.split(';')[0].replace('one iteration = ', '')}); minimize runs "
+                  f"from the same start", fontsize=7)
     ax.set_ylabel("Re λ of the 3 rightmost roots [1/s] (symlog)")
     ax.set_yscale("symlog", linthresh=1e-3)
     ax.set_title(f"{result.name} ({_ref(result, 'convergence')}): convergence at the file's delays, same start",
@@ -234,6 +250,19 @@ def _series(pts, family):
     return x, y, x[np.isnan(y)]
 
 
+def procedure_data(pts) -> dict:
+    """What Fig. 3.14's thesis-procedure curve draws: ``x``, ``y`` where the procedure finds a window
+    connected to τa ≈ 0 (NaN gaps elsewhere), and ``fails_at_once``: the τc where it fails at the start
+    (drawn as ticks on the axis, not as a tolerable τa = 0)."""
+    from .rows_delay import procedure_reading
+
+    P = sorted((p for p in pts if p.verified), key=lambda p: p.info["sweep_value"])
+    x = np.array([float(p.info["sweep_value"]) for p in P])
+    vals = [procedure_reading(p) for p in P]
+    y = np.array([np.nan if v is None or v == 0.0 else v for v in vals], dtype=float)
+    return {"x": x, "y": y, "fails_at_once": np.array([xi for xi, v in zip(x, vals) if v == 0.0])}
+
+
 def sweep_figure(result, name: str, pts: list, outdir: Path) -> str:
     """τ_max along the sweep; uncertified points are gaps marked on the axis; thesis text values as stars."""
     plt = _plt()
@@ -257,11 +286,13 @@ def sweep_figure(result, name: str, pts: list, outdir: Path) -> str:
         ax.plot(t["value"], t["tau_max"], "k*", ms=11, label=f"thesis (text): {var} = {num(t['value'])} → "
                 f"{num(t['tau_max'])}" if len(stated) <= 2 else "thesis: values stated in the text (thesis vs synth table)")
     if name == "fig3_14":
-        from .rows_delay import procedure_reading
-
-        P = sorted((p for p in pts if p.verified), key=lambda p: p.info["sweep_value"])
-        ax.plot([p.info["sweep_value"] for p in P], [procedure_reading(p) for p in P], "v--", ms=4, lw=0.9,
-                color="tab:purple", label="synth, thesis procedure: window connected to τa ≈ 0")
+        proc = procedure_data(pts)
+        ax.plot(proc["x"], proc["y"], "v--", ms=4, lw=0.9, color="tab:purple",
+                label="synth, thesis procedure: window connected to τa ≈ 0")
+        if len(proc["fails_at_once"]):
+            ax.plot(proc["fails_at_once"], np.zeros(len(proc["fails_at_once"])), "|", color="tab:purple", ms=14,
+                    mew=2, clip_on=False, label="thesis procedure fails at once (first window starts above "
+                                                "τa ≈ 0; no tolerable τa to draw)")
     if name == "fig3_14" and th.get("fig3_14_peak_tau_c"):
         ax.axvline(th["fig3_14_peak_tau_c"], color="gray", ls="-.",
                    label=f"thesis: peak near τc = {th['fig3_14_peak_tau_c']} (text)")

@@ -28,7 +28,7 @@ from .records import controller_fields, design_record, plant_fields
 from .structure import free_mask
 
 __all__ = ["thesis_designs", "design_at_delays", "max_known_delay", "lmi_baseline", "compare_methods",
-           "figure_data", "history_artifact", "GAIN_FALLBACK", "stabilize_count"]
+           "figure_data", "history_artifact", "GAIN_FALLBACK", "stabilize_count", "during_index"]
 
 #: Gain bounds tried, largest first, until the max-known-delay design certifies (with norm
 #: bounds alone, the root count's default budget of 20,000 samples resolves loops with gains
@@ -52,21 +52,44 @@ def thesis_designs(problem, opts) -> list[DesignRecord]:
     return out
 
 
+def during_index(abscissa) -> int | None:
+    """Row of a run's history that shows its intermediate state: the first iterate whose abscissa is at most
+    half-way from the start's to the final one (``None`` if the run has fewer than three rows).
+
+    Examples
+    --------
+    >>> during_index([2.0, 1.5, 0.9, 0.1, -0.5]), during_index([1.0, -1.0])
+    (3, None)
+    """
+    a = np.asarray(abscissa, dtype=float)
+    if a.size < 3 or not np.all(np.isfinite(a[[0, -1]])):
+        return None
+    half = 0.5 * (a[0] + a[-1])
+    idx = [i for i in range(1, a.size - 1) if np.isfinite(a[i]) and a[i] <= half]
+    return idx[0] if idx else a.size // 2
+
+
 def history_artifact(r) -> dict:
-    """A :class:`~.methods.StabilizationResult`'s run as figure data (see ``runner`` docstring)."""
+    """A :class:`~.methods.StabilizationResult`'s run as figure data (see ``runner`` docstring).
+
+    ``stage_roots`` holds the rightmost roots at the start, during (:func:`during_index`: half-way in
+    abscissa) and at the end; ``stage_iterations`` the history rows they were taken at.
+    """
     h = r.history
     P = h.parameters
-    stages = {}
-    for label, p in (("start", P[0] if len(P) else None), ("during", P[len(P) // 3] if len(P) else None),
-                     ("final", r.controller.parameters)):
+    stages, rows = {}, {}
+    mid = during_index(h.abscissa)
+    for label, row in (("start", 0 if len(P) else None), ("during", mid), ("final", None)):
+        p = r.controller.parameters if label == "final" else (P[row] if row is not None else None)
         if p is None:
             continue
+        rows[label] = len(P) - 1 if label == "final" else int(row)
         c = r.controller.with_parameters(np.asarray(p, dtype=float))
         stages[label] = _roots(closed_loop_at(r.plant, c, (r.plant.tau_a, r.plant.tau_s, _tau_c(c))))
     return {"method": r.method, "abscissa": h.abscissa.tolist(), "rightmost": h.rightmost.tolist(),
             "parameters": P.tolist(), "final_parameters": r.controller.parameters.tolist(),
             "certified_abscissa": r.abscissa, "certificate": r.certificate.to_json(), "status": r.status.name,
-            "iterations": r.iterations, "seconds": r.seconds, "stage_roots": stages}
+            "iterations": r.iterations, "seconds": r.seconds, "stage_roots": stages, "stage_iterations": rows}
 
 
 def _tau_c(c) -> float:

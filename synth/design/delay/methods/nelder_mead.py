@@ -102,6 +102,9 @@ class _Objective:
         self.plant, self.par, self.degree = plant, par, degree
         self.nfev = 0
         self.affine = AffineGenerator.build(plant, par, degree)  # None: build each loop
+        #: the last evaluations: q bytes -> (value, three rightmost eigenvalues), so that the per-iteration
+        #: record of the best vertex costs no second eigen-solve
+        self.recent: dict[bytes, tuple[float, np.ndarray]] = {}
 
     def _eig(self, q) -> np.ndarray:
         """Eigenvalues of the collocation matrix at ``q`` (:func:`synth.spectrum.eigs.dense_eigvals`;
@@ -121,10 +124,26 @@ class _Objective:
         if not self.par.inside(q):
             return _PENALTY
         try:
-            val = float(self._eig(q).real.max())
+            ev = self._eig(q)
+            val = float(ev.real.max())
         except (ValueError, np.linalg.LinAlgError):
             return _PENALTY
-        return val if np.isfinite(val) else _PENALTY
+        if not np.isfinite(val):
+            return _PENALTY
+        if len(self.recent) > 64:
+            self.recent.pop(next(iter(self.recent)))
+        top = ev[np.argpartition(-ev.real, min(3, ev.size - 1))[:3]] if ev.size > 3 else ev
+        self.recent[np.asarray(q, dtype=float).tobytes()] = (val, top[np.argsort(-top.real)])
+        return val
+
+    def lookup(self, q) -> tuple[float, np.ndarray]:
+        """Value and rightmost eigenvalues at ``q`` (from :attr:`recent`, else evaluated)."""
+        q = np.asarray(q, dtype=float)
+        got = self.recent.get(q.tobytes())
+        if got is None:
+            f = self(q)
+            got = self.recent.get(q.tobytes(), (f, np.array([])))
+        return got
 
 
 class _Stop(Exception):
@@ -132,16 +151,24 @@ class _Stop(Exception):
         self.q, self.f = q, f
 
 
-def _run(obj, start, opts: NelderMeadOptions, maxiter: int, stop: float) -> tuple[np.ndarray, float, Status]:
-    """One Nelder-Mead run; ends early (``target_reached``) once the objective is below ``stop``."""
+def _run(obj, start, opts: NelderMeadOptions, maxiter: int, stop: float,
+         on_iteration=None) -> tuple[np.ndarray, float, Status]:
+    """One Nelder-Mead run; ends early (``target_reached``) once the objective is below ``stop``.
+
+    ``on_iteration(q)`` is called with the best vertex after every simplex iteration.
+    """
     def f(q):
         v = obj(q)
         if v < stop:
             raise _Stop(np.array(q, dtype=float), v)
         return v
 
+    def callback(xk):
+        if on_iteration is not None:
+            on_iteration(np.array(xk, dtype=float))
+
     try:
-        r = minimize(f, start, method="Nelder-Mead",
+        r = minimize(f, start, method="Nelder-Mead", callback=callback,
                      options={"xatol": opts.xatol, "fatol": opts.fatol, "maxiter": maxiter,
                               "adaptive": np.size(start) > 2})
     except _Stop as s:
@@ -159,32 +186,41 @@ def _starts(plant, par, q0, opts, rng) -> list[np.ndarray]:
 
 def run_nelder_mead(plant, par: Parameterization, *, target, options: NelderMeadOptions,
                     rng: np.random.Generator) -> MethodOutput:
-    """Multistart Nelder-Mead on the collocation abscissa (stabilize: stop below ``target``)."""
+    """Multistart Nelder-Mead on the collocation abscissa (stabilize: stop below ``target``).
+
+    The history has one row per simplex iteration (the best vertex so far, over every run: an
+    iteration is one accepted update of the best point, as for the other back-ends);
+    ``iterations`` counts those iterations (the objective evaluations are in ``detail``).
+    """
     stop = -np.inf if is_minimize(target) else float(target)
     obj = _Objective(plant, par, int(options.degree))
     rec = Recorder(par)
     q0 = par.q0.astype(float)
+    best = {"f": np.inf}
 
-    def record(q, f):
-        rec.add_values(q, f, obj.eigenvalues(q) if f < _PENALTY else np.array([]))
+    def record(q, f=None):
+        val, top = obj.lookup(q) if f is None else (f, obj.eigenvalues(q) if f < _PENALTY else np.array([]))
+        if val < best["f"] or not rec.absc:   # the best point over all runs: a restart does not undo progress
+            best.update(f=val, q=q, top=top)
+        rec.add_values(best["q"], best["f"], best["top"] if best["f"] < _PENALTY else np.array([]))
 
     record(q0, obj(q0))  # row 0 = the start, as for the other back-ends
-    best_q, best_f, status = _run(obj, q0, options, options.maxiter, stop)
-    record(best_q, best_f)
+    best_q, best_f, status = _run(obj, q0, options, options.maxiter, stop, record)
     if best_f >= 0 and status is not Status.target_reached:
         for s in _starts(plant, par, q0, options, rng):
-            q, f, st = _run(obj, s, options, max(60, options.maxiter // 4), stop)
-            record(q, f)
+            q, f, st = _run(obj, s, options, max(60, options.maxiter // 4), stop, record)
             if f < best_f:
                 best_q, best_f, status = q, f, st
             if best_f < 0:
                 break
     if stop < best_f < options.polish_below and status is not Status.target_reached:
-        q, f, st = _run(obj, best_q, options, options.maxiter, stop)
+        q, f, st = _run(obj, best_q, options, options.maxiter, stop, record)
         if f < best_f:
             best_q, best_f = q, f
         status = st
-        record(best_q, best_f)
+    if status is Status.target_reached or len(rec.absc) == 1:
+        record(best_q, best_f)   # the stopping point (a target reached inside an iteration)
     if best_f >= _PENALTY:
         status = Status.numerical_failure
-    return MethodOutput(best_q, status, obj.nfev, rec.history(), f"{len(rec.absc)} run(s), degree {options.degree}")
+    return MethodOutput(best_q, status, len(rec.absc) - 1, rec.history(),
+                        f"{obj.nfev} objective evaluations, degree {options.degree}")
