@@ -71,7 +71,8 @@ def run(repeats: int = 3, quick: bool = False) -> list[dict]:
                     times.append(time.perf_counter() - t0)
                 rows.append({
                     "case": name, "method": method, "mode": mode, "times": times,
-                    "optimizer_s": r.seconds, "iterations": r.iterations, "abscissa": r.abscissa,
+                    "optimizer_s": r.seconds, "iterations": r.iterations,
+                    "iteration_unit": "accepted parameter updates", "abscissa": r.abscissa,
                     "success": r.success, "certified": r.certified, "status": r.status.name,
                     "parameters": [float(x) for x in r.controller.parameters],
                 })

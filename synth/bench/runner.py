@@ -25,7 +25,7 @@ from ..errors import InvalidValueError
 
 __all__ = ["BenchReport", "discover_pieces", "run_benchmarks", "write_bench", "bench_markdown"]
 
-_NOT_PIECES = {"runner"}
+_NOT_PIECES = {"runner", "render"}
 
 
 @dataclass(frozen=True)
@@ -121,82 +121,27 @@ def run_benchmarks(*, repeats: int = 5, quick: bool = False, only: list[str] | N
     return BenchReport(machine_info(), repeats, quick, pieces, errors, seconds)
 
 
-def _fmt(x: Any) -> str:
-    if x is None:
-        return "—"
-    if isinstance(x, float):
-        return f"{x:.4g}"
-    if isinstance(x, list):
-        return f"[{len(x)} values]" if len(x) > 4 else "[" + ", ".join(_fmt(v) for v in x) + "]"
-    return str(x).replace("|", "\\|")
+def _doc(report: BenchReport, command: str) -> dict:
+    return {"command": command, "repeats": report.repeats, "quick": report.quick, "machine": report.machine,
+            "pieces": report.pieces, "errors": report.errors, "seconds": report.seconds}
 
 
-#: what one "iteration" counts, per method (the benchmark tables' ``iterations`` column)
-ITERATIONS = {
-    "casadi (chapter 3)": "outer trust-region iterations, one NLP solve each, per start",
-    "nelder-mead": "evaluations of the spectral abscissa (function evaluations, not simplex steps)",
-    "bfgs": "BFGS iterations (one line search each) plus gradient-sampling iterations",
-    "hybrid": "Nelder-Mead evaluations (<= 2 free parameters) or BFGS + gradient-sampling iterations",
-    "cpp": "continuous pole placement steps (one gain update from the root sensitivities, Algorithm 3.1)",
-    "LMI (chapter 2)": "conic-solver iterations summed over the bisection's SDP solves (`solves` counts the solves)",
-}
+def bench_markdown(report: BenchReport, *, command: str = "synth bench", outdir: str | Path | None = None) -> str:
+    """``bench.md``: machine, definitions, per-piece tables (:func:`synth.bench.render.render_markdown`)."""
+    from .render import render_markdown
 
-
-def bench_markdown(report: BenchReport, *, command: str = "synth bench") -> str:
-    """``bench.md``: machine, then one table per piece (columns = union of row keys)."""
-    m = report.machine
-    pk = ", ".join(f"{k} {v}" for k, v in m.get("packages", {}).items() if v)
-    blas = m.get("blas", {})
-    lines = [
-        "# synth benchmarks",
-        "",
-        f"- command: `{command}`; repeats: {report.repeats}{' (quick)' if report.quick else ''}; "
-        "times are medians over the repeats",
-        f"- machine: {m.get('cpu')}, {m.get('cores')} cores ({m.get('usable_cores')} usable), "
-        f"Python {m.get('python')}, {m.get('platform')}",
-        f"- BLAS: {blas.get('library')}; threads: "
-        + ", ".join(f"{k}={blas.get(k)}" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")),
-        f"- packages: {pk}",
-        "- the machine is shared (2 cores, several jobs): absolute times are noisy; compare ratios of rows "
-        "measured side by side in one run",
-        "",
-        "**Definitions.** `repeats`: how many times each case was run (median_s / min_s over them). "
-        + " ".join(f"`iterations` ({k}): {v}." for k, v in ITERATIONS.items()),
-        "",
-    ]
-    for name, rows in report.pieces.items():
-        lines += [f"## {name}", "", f"({report.seconds.get(name, 0.0):.1f} s wall clock)", ""]
-        cols: list[str] = []
-        for r in rows:
-            cols += [k for k in r if k not in cols and k != "times"]
-        first = [c for c in ("case", "method", "n", "median_s", "min_s", "repeats") if c in cols]
-        cols = first + [c for c in cols if c not in first]
-        if not rows:
-            lines += ["No rows.", ""]
-            continue
-        lines.append("| " + " | ".join(cols) + " |")
-        lines.append("|" + "---|" * len(cols))
-        lines += ["| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |" for r in rows]
-        lines.append("")
-    if report.errors:
-        lines += ["## Failed pieces", ""]
-        lines += [f"- `{n}`: {e}" for n, e in report.errors.items()]
-        lines.append("")
-    if not report.pieces and not report.errors:
-        lines += ["No benchmark pieces found in synth/bench/.", ""]
-    return "\n".join(lines)
+    return render_markdown(_doc(report, command), command=command, outdir=outdir)
 
 
 def write_bench(report: BenchReport, outdir: str | Path, *, command: str = "synth bench") -> tuple[Path, Path]:
-    """Write ``outdir/bench.md`` and ``outdir/bench.json``; return their paths."""
+    """Write ``outdir/bench.md`` (with its performance-profile figure) and ``outdir/bench.json``; return their paths."""
     from ..report.results import to_jsonable
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     md = outdir / "bench.md"
     js = outdir / "bench.json"
-    md.write_text(bench_markdown(report, command=command))
-    doc = {"command": command, "repeats": report.repeats, "quick": report.quick, "machine": report.machine,
-           "pieces": report.pieces, "errors": report.errors, "seconds": report.seconds}
+    md.write_text(bench_markdown(report, command=command, outdir=outdir))
+    doc = _doc(report, command)
     js.write_text(json.dumps(to_jsonable(doc), indent=2, allow_nan=False) + "\n")
     return md, js
