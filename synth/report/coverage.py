@@ -98,7 +98,18 @@ TEXT_ERRATA = [
      "is equal to 0.3480' maximizes τs, while the sentence before it ('maximum tolerable τa w.r.t. variation of "
      "τs') and the caption ('Variation of τa w.r.t. τs') maximize τa", READING),
     ("Example 3.6, text before Fig. 3.15", "'τ_d = 0.25': no τ_d is defined; τ_s is meant",
-     "Example 3.6 and Appendix C.3 use τ_s (0.25 in the text, 0.2565 in the code)"),
+     "Example 3.6 and Appendix C.3 use τ_s"),
+    ("Example 3.6 vs Appendix C.3", "the text states τs = 0.25 ('stable at τa = 0.30, τc = 0.34 and τs = 0.25'); "
+     "the code that computed the gains sets tau_s=0.2565", "both values as printed; the printed gains are "
+     "evaluated at both (rows of ex3_6): the error in the gains is the same at either delay"),
+    ("Example 2.1, text after Fig. 2.1", "'consider a dynamic state feedback controller for system (2.25)': "
+     "(2.25) is the controller; the plant is (2.16)", "equation numbers as printed"),
+    ("(3.26) and (3.32)", "the characteristic equations are printed as '{λ I − A − ...} = 0', a matrix set to "
+     "zero; the determinant (as in (3.5), det(λ I − A − A_d e^{−λτ}) = 0) is missing",
+     "the equations as printed"),
+    ("Appendix C.1.1 vs C.1.3", "sys_tau returns tau=[9] (its comment lists 9 parameters, τ the 9th), while "
+     "sys_derim lists 11 (par(9) = k1, par(10) = k2, par(11) = tau): the delay's index differs between the two "
+     "files of one model", "the listings as printed"),
 ]
 
 
