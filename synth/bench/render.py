@@ -272,6 +272,8 @@ def _header(doc: Mapping, command: str) -> list[str]:
     m = doc.get("machine", {})
     pk = ", ".join(f"{k} {v}" for k, v in m.get("packages", {}).items() if v)
     blas = m.get("blas", {})
+    from ..report.rows_delay import ITERATION
+
     return [
         "# synth benchmarks",
         "",
@@ -285,9 +287,8 @@ def _header(doc: Mapping, command: str) -> list[str]:
         "- the machine is shared (2 cores, several jobs): absolute times are noisy; compare rows measured side by "
         "side in one run",
         "",
-        "**Definitions.** One *iteration* is one accepted update of the controller parameters; counts run from "
-        "the start to the stop of the mode (stabilize: the first iterate in the left half-plane, as the thesis "
-        "counts; minimize: convergence). Per back-end: "
+        f"**Definitions.** *Iteration* (as in the report and its figures): {ITERATION}; in minimize mode the count "
+        "runs to convergence instead. Per back-end: "
         + " ".join(f"`{k}`: {v}." for k, v in ITERATION_UNITS.items())
         + " A *peer* comparison times two tools only where both reached the goal (a certified stable loop, or an "
           "abscissa accurate to 1e-6); otherwise the row says who failed.",

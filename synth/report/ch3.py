@@ -206,8 +206,10 @@ def render(result, outdir: Path) -> tuple[str, list[str]]:
                        "margin (τc held)", "margin (τc scaled)", "certificate"], _design_rows(result)), ""]
     backends = _backend_rows(result)
     if backends:
-        md += ["**Back-ends at the file's delays** (same start; an iteration is one accepted step of the "
-               "back-end; wall-clock seconds are in `timings.json`)", "",
+        from .rows_delay import ITERATION
+
+        md += [f"**Back-ends at the file's delays** (same start, minimize mode: counts run to convergence; "
+               f"{ITERATION}; wall-clock seconds are in `timings.json`)", "",
                _table(["back-end", "method", "iterations", "stop", "certified abscissa", "certificate"], backends),
                ""]
     figs, fig_md = _figures(result, outdir)

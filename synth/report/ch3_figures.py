@@ -98,10 +98,9 @@ def history_figure(result, outdir: Path) -> tuple[str | None, str]:
         ax.axvline(float(cpp.info["stabilize_iterations"]), color="tab:red", ls=":", lw=1.0,
                    label=f"synth cpp, stabilize mode: in the LHP after {cpp.info['stabilize_iterations']} iterations")
     ax.axhline(0, color="k", lw=0.8)
-    from .rows_delay import ITERATION
+    from .rows_delay import ITERATION_SHORT
 
-    ax.set_xlabel(f"iteration ({ITERATION.split(';')[0].replace('one iteration = ', '')}); minimize runs "
-                  f"from the same start", fontsize=7)
+    ax.set_xlabel(f"iteration ({ITERATION_SHORT}); minimize runs from the same start", fontsize=8)
     ax.set_ylabel("Re λ of the 3 rightmost roots [1/s] (symlog)")
     ax.set_yscale("symlog", linthresh=1e-3)
     ax.set_title(f"{result.name} ({_ref(result, 'convergence')}): convergence at the file's delays, same start",

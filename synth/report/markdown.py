@@ -96,6 +96,7 @@ def render_section(result: Any, report_dir: str | Path) -> tuple[str, list[str]]
 def status_rule() -> str:
     """The one status rule, stated with the tolerances of :mod:`synth.report.compare`."""
     from . import compare as P
+    from .rows_delay import ITERATION as ITER
 
     return "\n".join([
         "## How statuses are decided",
@@ -127,6 +128,8 @@ def status_rule() -> str:
         f"{P.END_RTOL:g}); the same rule and the same decay gate of *beaten* apply in both chapters.",
         "- an **erratum** is counted once per distinct thesis error; a difference in the last printed digit that "
         "rounding explains is not an erratum.",
+        "",
+        f"- **iteration** (Algorithm 3.1 and every back-end, here, in the figures and in bench.md): {ITER}.",
         "",
         "∞ is infinity; — means not applicable.",
     ])

@@ -23,7 +23,7 @@ from typing import Any, Mapping
 from . import compare as P
 from .fmt import num
 
-__all__ = ["rows", "procedure_reading", "PROCEDURE_START", "ITERATION"]
+__all__ = ["rows", "procedure_reading", "PROCEDURE_START", "ITERATION", "ITERATION_SHORT"]
 
 
 def _role(recs, role, decay=False):
@@ -406,9 +406,12 @@ def _total(r) -> float:
 
 
 #: what one iteration is, stated once for the report, the figures and bench.md
-ITERATION = ("one iteration = one accepted update of the gains (Algorithm 3.1's step from Λd = -0.1 Re(λ), "
-             "Appendix C); a count runs from the start to the first iterate whose rightmost roots lie in the left "
-             "half-plane (stabilize mode, as the thesis counts)")
+#: the short form of :data:`ITERATION` (axis labels)
+ITERATION_SHORT = "one accepted update of the controller's gains"
+ITERATION = ("one iteration = one accepted update of the controller's gains (Algorithm 3.1: one step "
+             "ΔK = S⁺ ΔΛd with ΔΛd = -0.1 Re(λ), Appendix C; Nelder-Mead: one simplex iteration); a thesis-style "
+             "count runs from the start (Appendix C: K = [-1, -1]) to the first iterate whose rightmost roots lie "
+             "in the left half-plane (stabilize mode)")
 
 
 def _iterations(th, recs) -> list:
