@@ -370,10 +370,17 @@ def _fig3_14(th, sweeps) -> list:
                          synth_value=x0)]
 
 
-def _sentences(th, recs, facts) -> list:
-    """The quantitative sentences ('nearly 40 % enhancement', 'almost twice'), from synth's maximal delay."""
+def _sentences(th, recs, facts, sweeps=None) -> list:
+    """The quantitative sentences ('nearly 40 % enhancement', 'almost twice'), from synth's maximal delay.
+
+    They stand on the same record as the maximal-delay row (the certified same-claim sweep point when
+    the main search's design is not certified), so that one quantity has one number.
+    """
     out = []
     main, rob = _main_of(_role(recs, "max-known-delay")), _main_of(_role(recs, "max-known-delay", decay=True))
+    if main is not None and not main.verified:
+        alt = _same_claim_point(th, sweeps)
+        main = alt if alt is not None else main
     a = float(main.controller.get("a", 0) or 0) if main is not None else 0.0
     if a <= 0:
         return out
@@ -453,6 +460,6 @@ def rows(th: Mapping[str, Any], recs: list, sweeps: Mapping[str, list], facts: M
          delays: Mapping[str, float]) -> list:
     """All rows of one chapter-3 example (``ref`` prefixed with ``[thesis] ref``)."""
     return _with_ref(str(th.get("ref", "")),
-                     _printed(th, recs) + _max_delay(th, recs, facts, sweeps) + _sentences(th, recs, facts) + _totals(th, delays)
+                     _printed(th, recs) + _max_delay(th, recs, facts, sweeps) + _sentences(th, recs, facts, sweeps) + _totals(th, delays)
                      + _iterations(th, recs) + _sweep_points(th, sweeps) + _fig3_14(th, sweeps)
                      + _results(recs, facts))

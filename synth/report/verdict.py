@@ -133,6 +133,12 @@ def _ch3(doc) -> list[str]:
                     f"(total {num(_total(r), 4)})")
         out.append(txt + ".")
     m5, r5 = _first(doc, "ex3_5", "max-known-delay"), _first(doc, "ex3_5", "max-known-delay", decay=True)
+    if m5 is None:   # the main search's design is not certified: its certified sweep point at the same tau_a
+        main = next((d for d in _recs(doc, "ex3_5", "max-known-delay", decay=False)), None)
+        pts = [p for p in doc.get("examples", {}).get("ex3_5", {}).get("sweeps", {}).get("fig3_11", [])
+               if main is not None and p.get("verified") and p.get("tau_max") is not None
+               and abs(float(p.get("sweep_value", -1)) - float(main.get("tau_a", -2))) < 1e-9]
+        m5 = max(pts, key=lambda p: p["tau_max"]) if pts else None
     if m5 is not None:
         txt = (f"- **Unequal delays (τc = τs)**: at τa = {num(m5['tau_a'])} synth certifies τs up to "
                f"{num(m5['tau_s'], 4)} (total {num(_total(m5), 4)}) with abscissa "
