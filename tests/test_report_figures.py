@@ -93,3 +93,18 @@ def test_nelder_mead_trace_has_every_iteration_and_the_roots_figure_shows_an_int
     rightmost = {k: float(np.max(data[k][0][:, 0])) for k in data}
     assert rightmost["final"] < rightmost["during"] < rightmost["start"]
     assert abs(rightmost["during"] - rightmost["final"]) > 1e-3
+
+
+def test_stabilize_count_stops_at_the_first_iterate_in_the_left_half_plane():
+    from synth.design.delay import runner as R
+    from synth.design.delay.stages import stabilize_count
+
+    pr = load_problem(ROOT / "problems" / "ex3_6.toml")
+    opts = R._options(pr)
+    c0 = R.start_controller(pr.plant, opts["family"], order=opts["order"], biproper=opts["biproper"],
+                            gains=opts["start_gains"] or None)
+    info, hist = stabilize_count(pr, opts, c0)
+    a = np.asarray(hist["abscissa"])
+    # the count is the thesis's: every earlier iterate is in the closed right half-plane, the last one is not
+    assert info["stabilize_iterations"] == len(a) - 1 and a[-1] < 0 and np.all(a[:-1] >= 0)
+    assert info["stabilize_certificate"] == "certified" and info["stabilize_abscissa"] < 0

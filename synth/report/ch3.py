@@ -208,8 +208,9 @@ def render(result, outdir: Path) -> tuple[str, list[str]]:
     if backends:
         from .rows_delay import ITERATION
 
-        md += [f"**Back-ends at the file's delays** (same start, minimize mode: counts run to convergence; "
-               f"{ITERATION}; wall-clock seconds are in `timings.json`)", "",
+        md += [f"**Back-ends at the file's delays** (same start; minimize mode: counts run to convergence, "
+               f"stabilize mode: to the first iterate in the left half-plane; {ITERATION}; wall-clock seconds are "
+               f"in `timings.json`)", "",
                _table(["back-end", "method", "iterations", "stop", "certified abscissa", "certificate"], backends),
                ""]
     figs, fig_md = _figures(result, outdir)

@@ -226,13 +226,18 @@ def stabilize_count(problem, opts, c0, method: str = "cpp") -> dict:
     "an iteration of 70"): from the start, one iteration per accepted update of
     the gains, until the rightmost roots first lie in the left half-plane.  The
     final loop is certified (:func:`synth.verify.certify.certify_delay_loop`).
+    Returns the record fields and the run's history (figure data).
     """
     plant = problem.plant
     c = c0.with_tau_c(problem.tau_c) if isinstance(c0, ArtificialDelayController) else c0
     r = stabilize(plant, c, method=method, target=0.0, max_gain=GAIN_BOUND, free=free_mask(c0, opts["biproper"]),
                   seed=opts["seed"])
-    return {"stabilize_iterations": int(r.iterations), "stabilize_status": r.status.name,
+    info = {"stabilize_iterations": int(r.iterations), "stabilize_status": r.status.name,
             "stabilize_abscissa": float(r.abscissa), "stabilize_certificate": r.certificate.status.value}
+    hist = {"method": method, "mode": "stabilize", "abscissa": r.history.abscissa.tolist(),
+            "rightmost": r.history.rightmost.tolist(), "certified_abscissa": r.abscissa,
+            "certificate": r.certificate.to_json(), "status": r.status.name, "iterations": r.iterations}
+    return info, hist
 
 
 def compare_methods(problem, opts, c0) -> tuple[list[DesignRecord], dict]:
@@ -242,7 +247,9 @@ def compare_methods(problem, opts, c0) -> tuple[list[DesignRecord], dict]:
     """
     records, hist = [], {}
     for m in opts["compare_methods"]:
-        extra = stabilize_count(problem, opts, c0, m) if m == "cpp" else None
+        extra = None
+        if m == "cpp":
+            extra, hist[f"{m}, stabilize mode"] = stabilize_count(problem, opts, c0, m)
         rec, h = design_at_delays(problem, opts, c0, method=m, comparison=True, extra_info=extra)
         records.append(rec)
         hist[m] = h
