@@ -113,7 +113,7 @@ def _abscissa_figure(result, outdir: Path) -> str:
     plt = _plt()
     data = abscissa_data(result)
     r = data["r"]
-    fig, (ax, az) = plt.subplots(1, 2, figsize=(12, 4.2))
+    fig, (ax, az) = plt.subplots(1, 2, figsize=(12, 5.2))
     styles = ["-", "--", "-.", ":"]
     marks = ["o", "s", "^", "v", "D", "x", "<", ">"]
     for i, c in enumerate(data["curves"]):
@@ -138,11 +138,11 @@ def _abscissa_figure(result, outdir: Path) -> str:
     ref = f"the intervals behind thesis {' and '.join(figs)}" if figs else "no thesis figure"
     ax.set_title(f"{result.name}: max Re λ(M0 + r M1) of each design (linear); | = certified interval ends\n({ref})",
                  fontsize=8)
-    az.set_title(f"zoom on |abscissa| ≤ {num(ZOOM)}: designs that are stable only with a decay rate near zero",
+    az.set_title(f"zoom: |abscissa| ≤ {num(ZOOM)} (stable only with a decay rate near zero)",
                  fontsize=8)
     az.legend(fontsize=7, loc="lower right")
-    fig.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.995, 0.95))   # outside: it hides no curve
-    fig.tight_layout()
+    # one legend below both panels (an axes artist, so the layout makes room for it): it hides no curve
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, -0.13), ncol=2)
     return _save(fig, plt, outdir, f"{result.name}_abscissa.png")
 
 
@@ -220,7 +220,7 @@ def _simulation_figure(result, outdir: Path) -> tuple[str | None, list[list]]:
     if not panels:
         return None, []
     plt = _plt()
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.3 * len(panels), 3.6), squeeze=False)
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.5 * len(panels), 4.0), squeeze=False)
     rows = []
     for ax, P in zip(axes[0], panels):
         d, t, (lo, hi) = P["design"], P["t"], P["interval"]
@@ -239,14 +239,15 @@ def _simulation_figure(result, outdir: Path) -> tuple[str | None, list[list]]:
         if lo_y < FLOOR:   # a fast decay would stretch the axis over dozens of decades: it leaves the axis instead
             ax.set_ylim(bottom=FLOOR)
             what += f"; axis cut at {FLOOR:g}"
-        horizon = (f"horizon {num(t[-1], 3)} s = {num(DECAY_E_FOLDS)}/|slowest decay rate {num(P['slowest_decay'], 2)}|"
+        horizon = (f"horizon {num(t[-1], 3)} s = {num(DECAY_E_FOLDS)}/(slowest decay {num(P['slowest_decay'], 2)})"
                    if P["slowest_decay"] else f"horizon {num(t[-1], 3)} s")
         if P["horizon_short"]:
-            horizon += " (capped: the slowest stable trace cannot visibly decay)"
+            horizon += "\ncapped: the slowest stable trace cannot visibly decay"
         ax.set_title(f"{_label(d)}\n{what}\n{horizon}", fontsize=7)
         ax.set_xlabel("t [s]")
         ax.legend(fontsize=6)
     axes[0][0].set_ylabel("‖x(t)‖ from ‖x(0)‖ = 1 (×: above 1e6, cut)")
+    fig.tight_layout()
     return _save(fig, plt, outdir, f"{result.name}_simulations.png"), rows
 
 
