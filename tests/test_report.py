@@ -315,6 +315,8 @@ def test_ch3_section_draws_the_runner_artifacts(tmp_path):
     assert "0 (unstable at zero loop delay)" in body
     assert "| bfgs | bfgs | 3 | CONVERGED |" in body and "| cpp | cpp | 7 |" in body
     assert "12.3" not in body and "9.9" not in body                               # no wall-clock seconds
+    rows = [ln for ln in body.splitlines() if ln.startswith("| ") and "---" not in ln]
+    assert len(rows) == len(set(rows))                                            # no row printed twice
     again, _ = ch3.render(_ch3_result(), tmp_path / "again")
     assert again == body
     assert all((tmp_path / f).read_bytes() == (tmp_path / "again" / f).read_bytes() for f in figs)

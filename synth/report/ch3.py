@@ -123,8 +123,11 @@ def _margin(v) -> Any:
 
 
 def _design_rows(result) -> list:
+    """One row per design; the back-ends' runs from the same start are the back-end table's rows, not here."""
     rows = []
     for d in result.designs:
+        if d.info.get("comparison"):
+            continue
         v = d.values
         rows.append([d.source, d.family, d.info.get("reading", d.info.get("role", "")), _gains(d.controller),
                      d.controller.get("tau_a"), d.controller.get("tau_s"), d.controller.get("tau_c"),
