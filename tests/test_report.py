@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import sys
 import types
@@ -300,7 +301,9 @@ def _ch3_result(thesis=None):
                      {"gain_bound": 1e5, "t_fail": 0.3566, "evaluations": [{"t": 0.3, "abscissa": -0.01},
                                                                          {"t": 0.3566, "abscissa": 2e-4}]}]},
                  "fundamental_limit": 1.0}
-    return ExampleResult("ex3_4", designs=[slow], artifacts=artifacts, timings={"x": 1.0}, problem=problem)
+    twin = dataclasses.replace(slow, info={**slow.info, "comparison": True})   # a back-end run from the same start
+    artifacts["design_roots"] = artifacts["design_roots"] * 2
+    return ExampleResult("ex3_4", designs=[slow, twin], artifacts=artifacts, timings={"x": 1.0}, problem=problem)
 
 
 def test_ch3_section_draws_the_runner_artifacts(tmp_path):
