@@ -149,13 +149,16 @@ def test_reproduce_writes_results_report_and_merges(fake_runner, fake_renderers,
     assert set(doc["examples"]) == {"ex_a", "ex_b"}
     assert (out / "results.schema.json").exists()
     report = (out / "README.md").read_text()
-    assert "## Summary" in report and "| ex_a | — | static feedback: largest symmetric bound" in report
-    assert "| ex_b | — | (no [thesis] table: results only) |" in report
+    # the front page: one claims table (linked sections), no results-only filler rows
+    assert "## Thesis claims" in report
+    assert "| [ex_a](sections/ex_a.md) | — | static feedback: largest symmetric bound" in report
+    assert "[ex_b](sections/ex_b.md)" in report and "(no [thesis] table: results only)" not in report
     timings = json.loads((out / "timings.json").read_text())
     assert set(timings["examples"]) == {"ex_a", "ex_b"} and timings["machine"]["cores"] >= 1
     assert "seconds" not in json.dumps(doc) and "machine" not in doc
-    assert "## Chapter 2" in report and "## Chapter 3" in report
-    assert "![ex_a_fake.png](figures/ex_a_fake.png)" in report and (out / "figures" / "ex_a_fake.png").exists()
+    assert "Chapter 2 (tolerable uncertainty)" in report and "Chapter 3 (feedback delays)" in report
+    section = (out / "sections" / "ex_a.md").read_text()   # figures live in the linked section
+    assert "![ex_a_fake.png](figures/ex_a_fake.png)" in section and (out / "figures" / "ex_a_fake.png").exists()
     assert doc["command"].startswith("synth reproduce")
     # --only reruns one example and keeps the other
     old_b = doc["examples"]["ex_b"]
