@@ -244,3 +244,19 @@ def test_fig3_14_peak_next_to_a_gap_is_not_resolved():
     assert "also not from its certified neighbours' designs" in windows.evidence
     (windows,) = compare("delay", th, [], {"fig3_14": [point(0.4, 0.5), point(0.49, 0.6), point(0.55, 0.55)]})
     assert windows.status == "reproduced" and "resolved to [0.4, 0.55]" in windows.evidence
+
+
+def test_printed_gains_unstable_only_at_the_last_printed_digit_are_reproduced_marginal():
+    def printed(margin, absc=1.9e-4, reading="swapped"):
+        return DesignRecord("dynamic", "thesis", {"a": 2.0, "b": 1.0, "a_c": -24262.0, "b_c": -48525.0,
+                                                  "tau_a": 0.5, "tau_s": 0.0, "tau_c": 0.0},
+                            {"spectral_abscissa": absc, "delay_margin": margin, "delay_margin_scaled": margin},
+                            cert(absc), {"role": "thesis-printed", "reading": reading})
+    th = {"ref": "Ex. 3.2", "max_delay": 0.5}
+    # stable for every delay up to 0.49995, which rounds to the printed 0.5: the stated delay is reproduced
+    row = compare("delay", th, [printed(0.49995)])[0]
+    assert row.status == "reproduced" and row.marginal and "rounds to the printed delays" in row.evidence
+    # up to 0.44 only (or far from marginal): an erratum, with its one-line description
+    bad = compare("delay", th, [printed(0.44)])[0]
+    assert bad.status == "erratum" and bad.erratum.startswith("Ex. 3.2: the printed gains")
+    assert compare("delay", th, [printed(0.0, absc=1.8, reading="as printed")])[0].status == "erratum"
