@@ -100,8 +100,7 @@ def history_figure(result, outdir: Path) -> tuple[str | None, str]:
     ax.axhline(0, color="k", lw=0.8)
     from .rows_delay import ITERATION_SHORT
 
-    ax.set_xlabel(f"iteration ({ITERATION_SHORT}); same start; minimize runs, and cpp in stabilize mode "
-                  f"(stops in the LHP)", fontsize=8)
+    ax.set_xlabel(f"iteration ({ITERATION_SHORT}); same start", fontsize=8)
     ax.set_ylabel("Re λ of the 3 rightmost roots [1/s] (symlog)")
     ax.set_yscale("symlog", linthresh=1e-3)
     ax.set_title(f"{result.name} ({_ref(result, 'convergence')}): convergence at the file's delays, same start",
