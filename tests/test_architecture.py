@@ -172,13 +172,7 @@ def test_import_cycle_finder_sees_a_cycle():
 
 #: Cycles still present, each with the reason it is left: remove the entry with the cycle (the test fails
 #: when an entry is stale, and on any cycle not listed).
-KNOWN_CYCLES = {
-    # compare.py (the status policy) dispatches to rows_*.py, which import the policy back; results.py and
-    # schema.py read the policy's STATUSES and call compare().  Splitting the policy from the dispatch is part
-    # of the report restructuring of issue 21b, in flight on another branch.
-    ("synth.report.compare", "synth.report.results", "synth.report.rows_delay", "synth.report.rows_uncertain",
-     "synth.report.schema"),
-}
+KNOWN_CYCLES: set[tuple[str, ...]] = set()
 
 
 def test_no_import_cycles_among_synth_modules():

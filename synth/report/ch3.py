@@ -16,7 +16,9 @@ from pathlib import Path
 from typing import Any
 
 from . import ch3_figures as F
-from .compare import MARGINAL_DECAY, compare
+from .claims import compare
+from .compare import MARGINAL_DECAY
+from .fmt import section_rows  # the claims live on the front page
 from .fmt import num, table as _table
 
 __all__ = ["render", "objective_lines"]
@@ -122,8 +124,11 @@ def _margin(v) -> Any:
 
 
 def _design_rows(result) -> list:
+    """One row per design; the back-ends' runs from the same start are the back-end table's rows, not here."""
     rows = []
     for d in result.designs:
+        if d.info.get("comparison"):
+            continue
         v = d.values
         rows.append([d.source, d.family, d.info.get("reading", d.info.get("role", "")), _gains(d.controller),
                      d.controller.get("tau_a"), d.controller.get("tau_s"), d.controller.get("tau_c"),
@@ -194,12 +199,7 @@ def render(result, outdir: Path) -> tuple[str, list[str]]:
     delays = {"tau_a": getattr(problem.plant, "tau_a", 0.0), "tau_s": getattr(problem.plant, "tau_s", 0.0),
               "tau_c": getattr(problem, "tau_c", 0.0)} if problem else {}
     rows = compare("delay", getattr(problem, "thesis", None), result.designs, result.sweeps, result.facts, delays)
-    if rows:
-        md += ["**Thesis vs synth** (statuses: `synth.report.compare`)", "",
-               _table(["where", "item", "thesis", "synth", "status", "evidence"],
-                      [[c.ref, c.item, c.thesis, c.synth, c.label, c.evidence] for c in rows]), ""]
-    else:
-        md += ["No `[thesis]` table: synth's results only (no comparison rows).", ""]
+    md += section_rows(rows)
     lines = objective_lines(result)
     if lines:
         md += ["**Results by objective** (certified numbers; the certificate of each design is in the table "
@@ -210,8 +210,11 @@ def render(result, outdir: Path) -> tuple[str, list[str]]:
                        "margin (τc held)", "margin (τc scaled)", "certificate"], _design_rows(result)), ""]
     backends = _backend_rows(result)
     if backends:
-        md += ["**Back-ends at the file's delays** (same start; an iteration is one accepted step of the "
-               "back-end; wall-clock seconds are in `timings.json`)", "",
+        from .rows_delay import ITERATION
+
+        md += [f"**Back-ends at the file's delays** (same start; minimize mode: counts run to convergence, "
+               f"stabilize mode: to the first iterate in the left half-plane; {ITERATION}; wall-clock seconds are "
+               f"in `timings.json`)", "",
                _table(["back-end", "method", "iterations", "stop", "certified abscissa", "certificate"], backends),
                ""]
     figs, fig_md = _figures(result, outdir)

@@ -37,6 +37,7 @@ import numpy as np
 
 from ..errors import SynthError
 from .._json import to_jsonable as to_jsonable  # re-exported: synth.report.to_jsonable
+from .jsonrec import record_from_json as record_from_json  # re-exported
 
 __all__ = [
     "SCHEMA_PATH", "ResultsSchemaError", "to_jsonable", "machine_info", "git_commit", "inputs_commit",
@@ -169,20 +170,6 @@ def record_json(record: Any) -> dict:
     return to_jsonable(out)
 
 
-def record_from_json(data: Mapping) -> Any:
-    """Inverse of :func:`record_json` (infinite flags restored; ``verified`` recomputed)."""
-    import math
-
-    from ..records import VALUE_KEYS, DesignRecord
-
-    data = dict(data)
-    for key in VALUE_KEYS:
-        flag = data.pop(f"{key}_infinite", 0)
-        if flag:
-            data[key] = math.copysign(math.inf, flag)
-    return DesignRecord.from_json(data)
-
-
 def _delays(problem: Any) -> dict:
     plant = getattr(problem, "plant", None)
     return {"tau_a": float(getattr(plant, "tau_a", 0.0) or 0.0), "tau_s": float(getattr(plant, "tau_s", 0.0) or 0.0),
@@ -191,7 +178,7 @@ def _delays(problem: Any) -> dict:
 
 def example_entry(result: Any, problem: Any = None) -> dict:
     """The results.json entry of one :class:`~synth.design.base.ExampleResult` (comparisons included)."""
-    from .compare import compare
+    from .claims import compare
     from .fmt import json_numbers
 
     problem = problem if problem is not None else result.problem

@@ -17,13 +17,13 @@ records by ``info["role"]`` (``thesis-printed``, ``min-abscissa``,
 
 from __future__ import annotations
 
-import math
 from typing import Any, Mapping
 
 from . import compare as P
 from .fmt import num
+from .rows_fig314 import PROCEDURE_START, _fig3_14, _peak, procedure_reading  # noqa: F401  (re-exported)
 
-__all__ = ["rows", "procedure_reading", "PROCEDURE_START"]
+__all__ = ["rows", "procedure_reading", "PROCEDURE_START", "ITERATION", "ITERATION_SHORT"]
 
 
 def _role(recs, role, decay=False):
@@ -42,6 +42,32 @@ def _bracket(rec) -> tuple[float | None, float | None]:
     return rec.values.get("tau_max"), rec.info.get("t_fail")
 
 
+def _rounds_to_printed(rec) -> tuple[bool, str]:
+    """The printed gains are stable up to delays that round to the printed delays (gains fixed, delays scaled).
+
+    ``delay_margin_scaled`` is the largest total loop delay along the ray through the printed delays
+    (artificial delay scaled with them) up to which the loop is stable; each delay scaled back to it is
+    compared with its printed value at the printed digits (:func:`~.compare.round_agrees`).
+    """
+    m = rec.values.get("delay_margin_scaled")
+    ta, ts = float(rec.controller.get("tau_a", 0) or 0), float(rec.controller.get("tau_s", 0) or 0)
+    if m is None or not m > 0 or ta + ts <= 0:
+        return False, ""
+    k = float(m) / (ta + ts)
+    keys = [(n, v) for n, v in (("tau_a", ta), ("tau_s", ts), ("tau_c", float(rec.controller.get("tau_c", 0) or 0)))
+            if v > 0]
+    ok = all(P.round_agrees(k * v, v) for _, v in keys)
+    at = ", ".join(f"{n} = {num(k * v)}" for n, v in keys)
+    return ok, at
+
+
+def _gains(rec) -> str:
+    c = rec.controller
+    if "a_c" in c:
+        return f"a_c = {num(c.get('a_c'))}, b_c = {num(c.get('b_c'))}"
+    return f"k = {num(c.get('k'))}"
+
+
 def _printed(th, recs) -> list:
     out = []
     entries = {e.get("reading"): e for e in th.get("designs", [])}
@@ -50,12 +76,23 @@ def _printed(th, recs) -> list:
         a = _alpha(rec)
         stable = a is not None and a < 0
         delays = ", ".join(f"{k} = {num(rec.controller.get(k))}" for k in ("tau_a", "tau_s", "tau_c"))
+        ev = "certified spectral abscissa of the printed gains"
+        status, err = (P.REPRODUCED if stable else P.ERRATUM), ""
+        if stable and P.is_marginal(a):
+            ev += "; stable only with a decay rate near zero"
+        if not stable:
+            ok, at = _rounds_to_printed(rec)
+            if ok and P.is_marginal(a):
+                status = P.REPRODUCED
+                ev += (f"; unstable at the printed delays, but only just: the gains are stable for every loop delay "
+                       f"up to {at} (gains fixed, delays scaled together), which rounds to the printed delays: the "
+                       f"stated delay is reproduced to its printed digits")
+            else:
+                err = f"the printed gains ({_gains(rec)}) do not stabilize the loop at the printed delays"
+                ev += "; unstable, but only just" if P.is_marginal(a) else ""
         out.append(P.Comparison("printed gains", f"gains ({reading}) stabilize at {delays}", "stable",
-                                f"abscissa {num(a, 4)}", P.gate(P.REPRODUCED if stable else P.ERRATUM, rec),
-                                "certified spectral abscissa of the printed gains"
-                                + ("; stable only with a decay rate near zero" if stable and P.is_marginal(a) else "")
-                                + ("; unstable, but only just" if not stable and P.is_marginal(a) else ""),
-                                marginal=P.is_marginal(a), synth_value=a))
+                                f"abscissa {num(a, 4)}", P.gate(status, rec), ev, marginal=P.is_marginal(a),
+                                synth_value=a, erratum=err if P.gate(status, rec) == P.ERRATUM else ""))
         claim = entries.get(reading, {}).get("delay_margin")
         got = rec.values.get("delay_margin")
         if claim is not None:
@@ -113,15 +150,32 @@ def _sup_row(th, main, lo, hi, ev, facts) -> P.Comparison:
         st, why = P.REPRODUCED, (f"; proven: static feedback stabilizes iff {proof.get('criterion')}, so "
                                  f"{num(proof.get('supremum_total_delay'))} is the supremum (not attained)")
     else:
-        st = P.REPRODUCED if lo is not None and P.round_agrees(lo, sup) else P.DIFFERS
-        why = "; consistent (no certified design beyond it) but not proven for this structure"
+        agrees = lo is not None and P.bracket_status(lo, hi, sup, decimals=th.get("max_delay_decimals")) == P.REPRODUCED
+        st = P.NOT_PROVEN if agrees else P.DIFFERS
+        why = (f"; as a searched maximum the printed {num(sup)} lies in synth's certified bracket, but that nothing "
+               f"stabilizes beyond it is an impossibility claim, consistent with the search (no certified design "
+               f"beyond it) and not proven for this structure" if agrees else
+               "; synth's certified bracket does not contain the printed value")
     return P.Comparison("maximal delay", "supremum of stabilizable delays (nothing stabilizes beyond it)",
                         f"sup = {num(sup)}", num(lo), P.gate(st, main),
                         ev + why + "; the gains grow without bound as it is approached",
                         thesis_value=sup, synth_value=lo)
 
 
-def _max_delay(th, recs, facts) -> list:
+def _same_claim_point(th, sweeps):
+    """The certified sweep point that the ``[thesis] sweep_points`` entry ``same_claim_as = "max_delay"`` names."""
+    for t in th.get("sweep_points", []):
+        if t.get("same_claim_as") != "max_delay":
+            continue
+        for pts in (sweeps or {}).values():
+            for p in pts:
+                if (p.family == t.get("family") and p.verified and p.info.get("sweep_value") is not None
+                        and abs(float(p.info["sweep_value"]) - float(t["value"])) < 1e-9):
+                    return p
+    return None
+
+
+def _max_delay(th, recs, facts, sweeps=None) -> list:
     out = []
     main, rob = _main_of(_role(recs, "max-known-delay")), _main_of(_role(recs, "max-known-delay", decay=True))
     if main is not None:
@@ -130,7 +184,15 @@ def _max_delay(th, recs, facts) -> list:
         ev = (f"{how} {num(lo)} (abscissa {num(_alpha(main), 3)}, gain bound "
               f"{num(main.info.get('gain_bound'), 3)}), search failed at {num(hi)}"
               + _others(main, _role(recs, "max-known-delay")))
-        if "max_delay" in th:
+        alt = _same_claim_point(th, sweeps) if not main.verified else None
+        if alt is not None:   # the same claim computed by a certified sweep point: the row stands on it
+            first = ev
+            main = alt
+            lo, hi = _bracket(alt)
+            ev = (f"certified at {num(lo)} (abscissa {num(_alpha(alt), 3)}; the {alt.info.get('sweep', 'sweep')} "
+                  f"point at {num(alt.info.get('sweep_value'))}), search failed at {num(hi)}; the main search "
+                  f"{first.replace('reached (not certified)', 'reached')}, but that design is not certified")
+        if "max_delay" in th and "max_delay_sup" not in th:
             claim = th["max_delay"]
             dec = th.get("max_delay_decimals")
             st, marg, why = _beaten_with_decay(P.bracket_status(lo, hi, claim, decimals=dec), main, rob, claim)
@@ -138,7 +200,7 @@ def _max_delay(th, recs, facts) -> list:
                                     "stabilizable (gains re-tuned, notion i)",
                                     num(claim) if dec is None else f"{claim:.{dec}f}", num(lo),
                                     P.gate(st, main), ev + why, marginal=marg, thesis_value=claim, synth_value=lo))
-        if "max_delay_sup" in th:
+        if "max_delay_sup" in th:   # one claim: the stated value is the supremum (ex3_2, ex3_3: both keys)
             out.append(_sup_row(th, main, lo, hi, ev, facts))
         if not ("max_delay" in th or "max_delay_sup" in th):
             out.append(P.Comparison("maximal delay", "largest stabilizable delay along the ray (notion i)", "—",
@@ -183,16 +245,20 @@ def _totals(th, delays) -> list:
         if key in th:
             claim = th[key]
             st = P.REPRODUCED if P.round_agrees(total, claim) else P.ERRATUM
+            err = (f"the {where} states τ_total = {num(claim)}, but τa + τs = {num(delays.get('tau_a'))} + "
+                   f"{num(delays.get('tau_s'))} = {num(total)}" if st == P.ERRATUM else "")
             out.append(P.Comparison(f"stated total ({where})", "τ_total = τa + τs of the stated delays", num(claim),
                                     num(total), st, f"{num(delays.get('tau_a'))} + {num(delays.get('tau_s'))} "
                                     f"= {num(total)} (arithmetic on the thesis's own numbers)",
-                                    thesis_value=claim, synth_value=total))
+                                    thesis_value=claim, synth_value=total, erratum=err))
     return out
 
 
 def _sweep_points(th, sweeps) -> list:
     out = []
     for t in th.get("sweep_points", []):
+        if t.get("same_claim_as"):
+            continue   # the same thesis sentence as another row (it stands on this point when needed)
         cands = [p for pts in sweeps.values() for p in pts
                  if p.family == t.get("family") and p.info.get("sweep_value") is not None
                  and abs(float(p.info["sweep_value"]) - float(t["value"])) < 1e-9]
@@ -205,108 +271,35 @@ def _sweep_points(th, sweeps) -> list:
         lo, hi = _bracket(p)
         dec = t.get("decimals")
         st = P.bracket_status(lo, hi, t["tau_max"], decimals=dec)
-        why = ""
+        why, err = "", ""
         if t.get("quantity") == "tau_total" and lo:
             k = (float(p.controller.get("tau_a", 0)) + float(p.controller.get("tau_s", 0))) / float(lo)
             st_total = P.bracket_status(k * lo, None if hi is None else k * hi, t["tau_max"], decimals=dec)
             if st == P.REPRODUCED and st_total != P.REPRODUCED:
                 st, why = P.ERRATUM, (f"; the text calls it τ_total, but τ_total = τa + τs = {num(k * lo)}: "
                                       f"the stated number is the per-delay τ that the figure plots")
+                err = (f"the text calls {num(t['tau_max'])} ({label}) τ_total, but it is the per-delay τ the "
+                       f"figure plots (τ_total = τa + τs = {num(k * lo)})")
         st, marg, w2 = _beaten_with_decay(st, p, None, t["tau_max"])
         out.append(P.Comparison(name, f"{label}: largest tolerable delay", num(t["tau_max"]), num(lo),
                                 P.gate(st, p), f"certified {num(lo)}, failed at {num(hi)}; thesis: "
                                 f"{t.get('source', 'text')}{why}{w2}", marginal=marg,
-                                thesis_value=t["tau_max"], synth_value=lo))
+                                thesis_value=t["tau_max"], synth_value=lo,
+                                erratum=err if P.gate(st, p) == P.ERRATUM else ""))
     return out
 
 
-def _peak(values: list[float], heights: list[float | None]) -> tuple[float | None, float, float, bool]:
-    """Argmax of a sampled curve, the neighbouring grid values, and whether the peak is resolved.
+def _sentences(th, recs, facts, sweeps=None) -> list:
+    """The quantitative sentences ('nearly 40 % enhancement', 'almost twice'), from synth's maximal delay.
 
-    The neighbours are grid values whether or not they have a value; the peak is *resolved*
-    only when both neighbours exist and have one (a peak next to a gap or at the end of the grid
-    may continue into it).
-
-    Examples
-    --------
-    >>> _peak([0.1, 0.2, 0.3], [1.0, 2.0, 1.5]), _peak([0.1, 0.2, 0.3], [1.0, 2.0, None])
-    ((0.2, 0.1, 0.3, True), (0.2, 0.1, 0.3, False))
+    They stand on the same record as the maximal-delay row (the certified same-claim sweep point when
+    the main search's design is not certified), so that one quantity has one number.
     """
-    ok = [i for i, h in enumerate(heights) if h is not None]
-    if not ok:
-        return None, -math.inf, math.inf, False
-    i = max(ok, key=lambda j: heights[j])
-    lo, hi = max(i - 1, 0), min(i + 1, len(values) - 1)
-    resolved = 0 < i < len(values) - 1 and heights[lo] is not None and heights[hi] is not None
-    return values[i], values[lo], values[hi], resolved
-
-
-#: the Fig. 3.14 sweep searches start at tau_a = 0.05 (``synth.design.delay.sweeps.fig3_14_items``): a window
-#: starting there (or below) is the one the thesis's procedure finds, "start small, increase until failure"
-PROCEDURE_START = 0.05
-
-
-def procedure_reading(point) -> float | None:
-    """Tolerable τa of a Fig. 3.14 sweep point under the thesis's procedure (the window connected to τa ≈ 0).
-
-    ``info["windows"]`` lists ``(first stable, last certified, first failure)`` per window; when the
-    first window starts above :data:`PROCEDURE_START` the procedure fails at once (0.0); ``None`` when the
-    point has no certified design at all.
-
-    Examples
-    --------
-    >>> from synth.records import DesignRecord
-    >>> pt = lambda w: DesignRecord("artificial-delay", "synth", {}, {"tau_max": 0.7}, None, {"windows": w})
-    >>> procedure_reading(pt([[0.6, 0.7, 0.71]])), procedure_reading(pt([[0.0125, 0.02, 0.021], [0.5, 0.7, 0.71]]))
-    (0.0, 0.02)
-    """
-    wins = sorted(point.info.get("windows") or [], key=lambda w: w[0])
-    if not wins:
-        return point.values.get("tau_max")
-    return float(wins[0][1]) if wins[0][0] <= PROCEDURE_START * (1 + 1e-9) else 0.0
-
-
-def _fig3_14(th, sweeps) -> list:
-    claim = th.get("fig3_14_peak_tau_c")
-    pts = sorted(sweeps.get("fig3_14", []), key=lambda p: float(p.info.get("sweep_value", 0)))
-    if claim is None or not pts:
-        return []
-    xs = [float(p.info["sweep_value"]) for p in pts]
-    cert = [p.values.get("tau_max") if p.verified else None for p in pts]
-    first = [procedure_reading(p) if h is not None else None for p, h in zip(pts, cert)]
-    out = []
-    for reading, hs, how in (
-            ("windows reading (largest certified delay)", cert, "the largest certified τa, in any window"),
-            ("thesis procedure (start small, increase until failure)", first,
-             f"the window that starts at τa ≤ {num(PROCEDURE_START)}; 0 where the first window starts higher")):
-        x, left, right, resolved = _peak(xs, hs)
-        st = P.REPRODUCED if x is not None and resolved and left <= claim <= right else P.DIFFERS
-        gaps = [num(v) for v, h in zip(xs, hs) if h is None]
-        where = (f"peak resolved to [{num(left)}, {num(right)}] by the grid" if resolved else
-                 f"largest at τc = {num(x)} of the certified points; not resolved (the curve may go on "
-                 f"rising towards τc = {num(right if right > x else left)})")
-        retried = any(p.info.get("warm_retries_failed") for p in pts)
-        out.append(P.Comparison("Fig. 3.14", f"τc at which the tolerable τa peaks, {reading}", f"≈ {num(claim)}",
-                                num(x), P.gate(st, pts[0]) if x is not None else "failed",
-                                f"{how}; {where}"
-                                + (f"; no certified design at τc = {', '.join(gaps)} (the search found no "
-                                   f"stabilizing gains" + (", also not from its certified neighbours' designs"
-                                                           if retried else "") + ")" if gaps else ""),
-                                thesis_value=claim, synth_value=x))
-    hits = [i for i, c in enumerate(out) if c.status == P.REPRODUCED]
-    if len(hits) == 1:   # say which reading the thesis used
-        from dataclasses import replace
-
-        c = out[hits[0]]
-        out[hits[0]] = replace(c, evidence=c.evidence + "; the thesis's peak matches this reading only: it is "
-                                                         "the reading the thesis used")
-    return out
-
-
-def _sentences(th, recs, facts) -> list:
-    """The quantitative sentences ('nearly 40 % enhancement', 'almost twice'), from synth's maximal delay."""
     out = []
     main, rob = _main_of(_role(recs, "max-known-delay")), _main_of(_role(recs, "max-known-delay", decay=True))
+    if main is not None and not main.verified:
+        alt = _same_claim_point(th, sweeps)
+        main = alt if alt is not None else main
     a = float(main.controller.get("a", 0) or 0) if main is not None else 0.0
     if a <= 0:
         return out
@@ -338,34 +331,54 @@ def _total(r) -> float:
     return float(r.controller.get("tau_a", 0)) + float(r.controller.get("tau_s", 0))
 
 
+#: what one iteration is, stated once for the report, the figures and bench.md
+#: the short form of :data:`ITERATION` (axis labels)
+ITERATION_SHORT = "one accepted update of the controller's gains"
+ITERATION = ("one iteration = one accepted update of the controller's gains (Algorithm 3.1: one step "
+             "ΔK = S⁺ ΔΛd with ΔΛd = -0.1 Re(λ), Appendix C; Nelder-Mead: one simplex iteration); a thesis-style "
+             "count runs from the start (Appendix C: K = [-1, -1]) to the first iterate whose rightmost roots lie "
+             "in the left half-plane (stabilize mode)")
+
+
 def _iterations(th, recs) -> list:
-    """Algorithm 3.1's stated iteration count against synth's ``cpp`` back-end from the same kind of start."""
+    """Algorithm 3.1's stated iteration count against synth's ``cpp`` back-end in stabilize mode, same start."""
     claim = th.get("cpp_iterations")
     cpp = [r for r in recs if r.info.get("role") == "min-abscissa" and r.info.get("method") == "cpp"]
     if claim is None or not cpp:
         return []
     rec = cpp[0]
-    it = rec.info.get("iterations")
-    a = _alpha(rec)
-    st = P.compare_values(it, claim) if a is not None and a < 0 else P.DIFFERS
+    it = rec.info.get("stabilize_iterations")
+    if it is None:
+        return [P.Comparison("Algorithm 3.1", "iterations of continuous pole placement until the rightmost roots "
+                             "are in the left half-plane", f"≈ {claim}", "—", "failed",
+                             "no stabilize-mode run of the cpp back-end recorded (rerun the example)",
+                             thesis_value=float(claim))]
+    a = rec.info.get("stabilize_abscissa")
+    ok = rec.info.get("stabilize_certificate") == "certified" and a is not None and a < 0
+    st = P.compare_values(it, claim) if ok else rec.info.get("stabilize_certificate", "uncertified")
+    if st not in P.STATUSES:
+        st = "failed"
     return [P.Comparison("Algorithm 3.1", "iterations of continuous pole placement until the rightmost roots are "
-                         "in the left half-plane (at the file's delays)", f"≈ {claim}", str(it), P.gate(st, rec),
-                         f"synth's cpp back-end from K = start_gains, certified abscissa {num(a, 3)}; the thesis's "
-                         f"step rule and start are not printed, so iteration counts compare algorithms only loosely",
-                         thesis_value=float(claim), synth_value=None if it is None else float(it))]
+                         "in the left half-plane (at the file's delays)", f"≈ {claim}", str(it), st,
+                         f"synth's cpp back-end in stabilize mode from the thesis's start (Appendix C: K = "
+                         f"start_gains, Λd = -0.1 Re(λ)), stopped at the first iterate in the left half-plane, "
+                         f"certified abscissa {num(a, 3)}; {ITERATION}; the minimize run from the same start takes "
+                         f"{rec.info.get('iterations')} iterations to converge (a different stop, not compared)",
+                         thesis_value=float(claim), synth_value=float(it))]
 
 
 def _with_ref(ref: str, rows: list) -> list:
     """Prefix every row's ``ref`` with the example's place in the thesis (``[thesis] ref``)."""
     from dataclasses import replace
 
-    return [replace(c, ref=f"{ref}, {c.ref}" if c.ref else ref) for c in rows] if ref else rows
+    return [replace(c, ref=f"{ref}, {c.ref}" if c.ref else ref, erratum=f"{ref}: {c.erratum}" if c.erratum else "")
+            for c in rows] if ref else rows
 
 
 def rows(th: Mapping[str, Any], recs: list, sweeps: Mapping[str, list], facts: Mapping[str, Any],
          delays: Mapping[str, float]) -> list:
     """All rows of one chapter-3 example (``ref`` prefixed with ``[thesis] ref``)."""
     return _with_ref(str(th.get("ref", "")),
-                     _printed(th, recs) + _max_delay(th, recs, facts) + _sentences(th, recs, facts) + _totals(th, delays)
+                     _printed(th, recs) + _max_delay(th, recs, facts, sweeps) + _sentences(th, recs, facts, sweeps) + _totals(th, delays)
                      + _iterations(th, recs) + _sweep_points(th, sweeps) + _fig3_14(th, sweeps)
                      + _results(recs, facts))

@@ -23,11 +23,12 @@ from ...spectrum import rightmost_roots
 from ...systems import DelayedFeedbackPlant
 from .loops import DelayRay, certify_design, closed_loop_at, controller_of
 from .maxdelay import GAIN_BOUND, max_tolerable_delay, minimize_abscissa
+from .methods import stabilize
 from .records import controller_fields, design_record, plant_fields
 from .structure import free_of
 
 __all__ = ["thesis_designs", "design_at_delays", "max_known_delay", "lmi_baseline", "compare_methods",
-           "figure_data", "history_artifact", "GAIN_FALLBACK"]
+           "figure_data", "history_artifact", "GAIN_FALLBACK", "stabilize_count", "during_index"]
 
 #: Gain bounds tried, largest first, until the max-known-delay design certifies (with norm
 #: bounds alone, the root count's default budget of 20,000 samples resolves loops with gains
@@ -51,21 +52,44 @@ def thesis_designs(problem, opts) -> list[DesignRecord]:
     return out
 
 
+def during_index(abscissa) -> int | None:
+    """Row of a run's history that shows its intermediate state: the first iterate whose abscissa is at most
+    half-way from the start's to the final one (``None`` if the run has fewer than three rows).
+
+    Examples
+    --------
+    >>> during_index([2.0, 1.5, 0.9, 0.1, -0.5]), during_index([1.0, -1.0])
+    (3, None)
+    """
+    a = np.asarray(abscissa, dtype=float)
+    if a.size < 3 or not np.all(np.isfinite(a[[0, -1]])):
+        return None
+    half = 0.5 * (a[0] + a[-1])
+    idx = [i for i in range(1, a.size - 1) if np.isfinite(a[i]) and a[i] <= half]
+    return idx[0] if idx else a.size // 2
+
+
 def history_artifact(r) -> dict:
-    """A :class:`~.methods.StabilizationResult`'s run as figure data (see ``runner`` docstring)."""
+    """A :class:`~.methods.StabilizationResult`'s run as figure data (see ``runner`` docstring).
+
+    ``stage_roots`` holds the rightmost roots at the start, during (:func:`during_index`: half-way in
+    abscissa) and at the end; ``stage_iterations`` the history rows they were taken at.
+    """
     h = r.history
     P = h.parameters
-    stages = {}
-    for label, p in (("start", P[0] if len(P) else None), ("during", P[len(P) // 3] if len(P) else None),
-                     ("final", r.controller.parameters)):
+    stages, rows = {}, {}
+    mid = during_index(h.abscissa)
+    for label, row in (("start", 0 if len(P) else None), ("during", mid), ("final", None)):
+        p = r.controller.parameters if label == "final" else (P[row] if row is not None else None)
         if p is None:
             continue
+        rows[label] = len(P) - 1 if label == "final" else int(row)
         c = r.controller.with_parameters(np.asarray(p, dtype=float))
         stages[label] = _roots(closed_loop_at(r.plant, c, (r.plant.tau_a, r.plant.tau_s, _tau_c(c))))
     return {"method": r.method, "abscissa": h.abscissa.tolist(), "rightmost": h.rightmost.tolist(),
             "parameters": P.tolist(), "final_parameters": r.controller.parameters.tolist(),
             "certified_abscissa": r.abscissa, "certificate": r.certificate.to_json(), "status": r.status.name,
-            "iterations": r.iterations, "seconds": r.seconds, "stage_roots": stages}
+            "iterations": r.iterations, "seconds": r.seconds, "stage_roots": stages, "stage_iterations": rows}
 
 
 def _tau_c(c) -> float:
@@ -80,7 +104,8 @@ def _roots(system, count: int = 12) -> list[list[float]]:
     return [[float(z.real), float(z.imag)] for z in rr.roots]
 
 
-def design_at_delays(problem, opts, c0, *, method: str | None = None, comparison: bool = False):
+def design_at_delays(problem, opts, c0, *, method: str | None = None, comparison: bool = False,
+                     extra_info: dict | None = None):
     """Minimize the abscissa at the file's delays: ``(record, history artifact)``."""
     plant = problem.plant
     delays = (plant.tau_a, plant.tau_s, problem.tau_c)
@@ -92,6 +117,7 @@ def design_at_delays(problem, opts, c0, *, method: str | None = None, comparison
             "stop": r.stop.name, "result_status": r.status.name}
     if comparison:
         info["comparison"] = True
+    info.update(extra_info or {})
     rec = design_record(plant, r.controller, family=opts["family"], source="synth", certificate=r.certificate,
                         s_max=opts["s_max"], **info)
     return rec, history_artifact(r)
@@ -194,11 +220,38 @@ def lmi_baseline(problem, opts) -> tuple[list[DesignRecord], dict]:
     return [rec], fact
 
 
+def stabilize_count(problem, opts, c0, method: str = "cpp") -> dict:
+    """Iterations of ``method`` in stabilize mode (stop at the first iterate with abscissa < 0).
+
+    This is how the thesis counts Algorithm 3.1's iterations ("near about 64",
+    "an iteration of 70"): from the start, one iteration per accepted update of
+    the gains, until the rightmost roots first lie in the left half-plane.  The
+    final loop is certified (:func:`synth.verify.certify.certify_delay_loop`).
+    Returns the record fields and the run's history (figure data).
+    """
+    plant = problem.plant
+    c = c0.with_tau_c(problem.tau_c) if isinstance(c0, ArtificialDelayController) else c0
+    r = stabilize(plant, c, method=method, target=0.0, max_gain=GAIN_BOUND, free=free_of(problem, opts),
+                  seed=opts["seed"])
+    info = {"stabilize_iterations": int(r.iterations), "stabilize_status": r.status.name,
+            "stabilize_abscissa": float(r.abscissa), "stabilize_certificate": r.certificate.status.value}
+    hist = {"method": method, "mode": "stabilize", "abscissa": r.history.abscissa.tolist(),
+            "rightmost": r.history.rightmost.tolist(), "certified_abscissa": r.abscissa,
+            "certificate": r.certificate.to_json(), "status": r.status.name, "iterations": r.iterations}
+    return info, hist
+
+
 def compare_methods(problem, opts, c0) -> tuple[list[DesignRecord], dict]:
-    """Every back-end of ``compare_methods`` from the same start at the file's delays."""
+    """Every back-end of ``compare_methods`` from the same start at the file's delays.
+
+    The ``cpp`` record (Algorithm 3.1) also carries its stabilize-mode count (:func:`stabilize_count`).
+    """
     records, hist = [], {}
     for m in opts["compare_methods"]:
-        rec, h = design_at_delays(problem, opts, c0, method=m, comparison=True)
+        extra = None
+        if m == "cpp":
+            extra, hist[f"{m}, stabilize mode"] = stabilize_count(problem, opts, c0, m)
+        rec, h = design_at_delays(problem, opts, c0, method=m, comparison=True, extra_info=extra)
         records.append(rec)
         hist[m] = h
     return records, hist

@@ -24,7 +24,11 @@ from .checks import simulation_check
 from .common import jsonable_end, symmetric, verified_bound
 
 __all__ = ["controller_fields", "controller_from_fields", "certify_design", "decay_interval", "design_record",
-           "downgrade"]
+           "downgrade", "DECAY", "decay_fields"]
+
+#: the decay rate of the decay-rate interval (the report's ``MARGINAL_DECAY``; the report's status policy
+#: reads it, the design stage only measures it)
+DECAY = 1e-2
 
 
 def controller_fields(controller) -> dict:
@@ -92,6 +96,31 @@ def decay_interval(plant, controller, decay: float) -> dict:
     return out
 
 
+def decay_fields(plant, controller, decay: float = DECAY) -> dict:
+    """Nominal abscissa and the interval of ``r`` with abscissa ``<= -decay`` (from :func:`decay_interval`).
+
+    ``abscissa_r0`` is the spectral abscissa of the closed loop at ``r = 0``;
+    ``decay_interval`` is Lemma 2.1 applied to ``M0 + decay I`` (``M(r) + decay I``
+    Hurwitz iff every eigenvalue of ``M(r)`` has real part ``< -decay``), ends
+    ``None`` where infinite, or ``None`` when the nominal loop has no such decay.
+
+    Examples
+    --------
+    >>> from synth import UncertainPlant
+    >>> p = UncertainPlant(A=[[1.0]], B=[[1.0]], dB=[[1.0]])   # x' = (1 - 2 (1 + r)) x = (-1 - 2 r) x
+    >>> d = decay_fields(p, StaticGain([[-2.0]]), decay=0.5)
+    >>> d["abscissa_r0"], d["decay_interval"]
+    (-1.0, [-0.25, None])
+    """
+    M0, _ = uncertain_closed_loop(plant, controller)
+    a0 = float(np.max(np.linalg.eigvals(M0).real))
+    out = {"abscissa_r0": a0, "decay": float(decay), "decay_interval": None}
+    d = decay_interval(plant, controller, decay)
+    if d["certificate"] is not None:
+        out["decay_interval"] = [d["r_min"], d["r_max"]]
+    return out
+
+
 def downgrade(cert: Certificate, why: str) -> Certificate:
     """``cert`` as ``INACCURATE`` with ``why`` appended (a certificate is never upgraded)."""
     if cert.status is Status.FAILED:
@@ -136,6 +165,6 @@ def design_record(plant, controller, *, family: str, source: str, role: str, sim
     vals = {"r_min": jsonable_end(bound[0]), "r_max": jsonable_end(bound[1]),
             "symmetric_bound": jsonable_end(symmetric(bound)), **(values or {})}
     extra = {"role": role, "max_abs_entry": float(np.max(np.abs(controller.parameters))), "simulation": sim,
-             **(info or {})}
+             **decay_fields(plant, controller), **(info or {})}
     return DesignRecord(family, source, controller=controller_fields(controller), values=vals,
                         certificate=cert, info=extra)
