@@ -130,3 +130,57 @@ def test_singular_and_bad_inputs():
         stability_windows(DelaySystem(np.zeros((0, 0))), 1.0)
     with pytest.raises(InvalidValueError, match="DelaySystem"):
         stability_windows(np.eye(1), 1.0)
+
+
+class _Deadline:
+    """Turn a run that would not end into a failure (SIGALRM; issue 21: s_max = 1e12 never returned)."""
+
+    def __init__(self, seconds):
+        self.seconds = seconds
+
+    def __enter__(self):
+        import signal
+
+        def _fire(signum, frame):
+            raise TimeoutError(f"still running after {self.seconds} s")
+
+        self._old = signal.signal(signal.SIGALRM, _fire)
+        signal.setitimer(signal.ITIMER_REAL, self.seconds)
+
+    def __exit__(self, *exc):
+        import signal
+
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, self._old)
+        return False
+
+
+def test_huge_s_max_is_refused_at_once_with_the_s_max_that_fits():
+    """x' = 0.5 x - 2 x(t - s): crossings at s = (t0 + 2 pi k)/w, w = sqrt(3.75), t0 = arccos(0.25)/w."""
+    sys_ = DelaySystem([[0.5]], [([[-2.0]], 1.0)])
+    w0 = np.sqrt(3.75)
+    t0 = np.arccos(0.25) / w0
+    for s_max in (1e12, 1e5):
+        with _Deadline(5.0), pytest.raises(InvalidValueError, match=r"s_max = .* more than max_crossings = 10000"):
+            stability_windows(sys_, s_max)
+    # with a small cap, the s_max the message names fits exactly: the cap-th crossing is its last
+    with _Deadline(5.0), pytest.raises(InvalidValueError, match=r"gives 51 .* max_crossings = 50; s_max <= ") as e:
+        stability_windows(sys_, t0 + 50 * 2 * np.pi / w0 + 0.01, max_crossings=50)
+    s_fit = float(str(e.value).split("s_max <= ")[1].split(" ")[0])
+    ok = stability_windows(sys_, s_fit, max_crossings=50)
+    assert len(ok.crossings) == 50
+    assert_allclose(ok.crossings[-1].s, t0 + 49 * 2 * np.pi / w0, rtol=1e-10)
+
+
+def test_long_ray_lists_every_analytic_crossing_without_quadratic_cost():
+    """s_max = 3000: the analytic count floor((s_max - t0) w / 2 pi) + 1 crossings, each at its closed form."""
+    sys_ = DelaySystem([[0.5]], [([[-2.0]], 1.0)])
+    w0 = np.sqrt(3.75)
+    t0 = np.arccos(0.25) / w0
+    s_max = 3000.0
+    with _Deadline(4.0):   # the quadratic de-duplication took ~0.6 s here, ~6 s at s_max = 1e4
+        w = stability_windows(sys_, s_max)
+    n = int(np.floor((s_max - t0) * w0 / (2 * np.pi))) + 1
+    assert len(w.crossings) == n
+    assert_allclose([c.s for c in w.crossings], t0 + 2 * np.pi * np.arange(n) / w0, rtol=1e-9)
+    assert w.windows[0] == (0.0, w.crossings[0].s)

@@ -138,11 +138,31 @@ def _direction(system: DelaySystem, omega: float, s: float, scale: float) -> tup
     return rate, float(sv[-1]) / (scale + omega)
 
 
-def _pencil_crossings(system: DelaySystem, s_max: float) -> tuple[list[tuple[float, float]], bool]:
-    """One delay: all ``(s, omega)`` with ``s <= s_max`` from the Chen-Gu-Nett pencil."""
+def _too_many(s_max: float, found: int, max_crossings: int, s_fit: float | None) -> InvalidValueError:
+    fit = f"; s_max <= {s_fit:.6g} fits" if s_fit is not None else ""
+    return InvalidValueError(
+        f"s_max = {s_max:g} gives {found} imaginary-axis crossings on this ray, more than "
+        f"max_crossings = {max_crossings}{fit} (or raise max_crossings: the work grows with the count)")
+
+
+def _pencil_crossings(system: DelaySystem, s_max: float,
+                      max_crossings: int) -> tuple[list[tuple[float, float]], bool]:
+    """One delay: all ``(s, omega)`` with ``s <= s_max`` from the Chen-Gu-Nett pencil.
+
+    The crossings of each base pair recur with period ``2 pi / (omega tau_1)``
+    in ``s``, so their number is known before they are listed: more than
+    ``max_crossings`` raises (before any work that grows with ``s_max``).
+    """
     A0, A1, t1 = system.A0, system.matrices[0], system.delays[0]
     pairs = _exact_pairs(A0, A1, unit_tol=1e-5, axis_tol=1e-5)
     base, ok = _polish(A0, A1, pairs, res_tol=1e-8)
+    per_pair = [math.floor((s_max * t1 - tau) * w / TWO_PI) + 1 if tau / t1 <= s_max else 0 for tau, w in base]
+    if sum(per_pair) > max_crossings:
+        # the max_crossings-th crossing in s order bounds the s_max that fits
+        s_fit = sorted((tau + TWO_PI * k / w) / t1 for tau, w in base
+                       for k in range(max_crossings + 1))[max_crossings]
+        e10 = 10.0 ** (math.floor(math.log10(s_fit)) - 5)   # 6 digits, rounded down so that it fits
+        raise _too_many(s_max, sum(per_pair), max_crossings, math.floor(np.nextafter(s_fit, 0.0) / e10) * e10)
     out = []
     for tau, w in base:
         k = 0
@@ -199,9 +219,22 @@ def _sweep_crossings(system: DelaySystem, s_max: float, max_steps: int) -> tuple
 
 
 def _dedup(raw: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """Drop repeats (same ``s`` to 1e-9, same ``omega`` to 1e-7); sorted by ``s``.
+
+    Only the kept crossings within the ``s`` tolerance are compared (a scan
+    back from the end of the sorted list), so the cost is linear in the count
+    rather than quadratic.
+    """
     out: list[tuple[float, float]] = []
     for s, w in sorted(raw):
-        if not any(abs(s - t) <= 1e-9 * max(1.0, s) and abs(w - o) <= 1e-7 * max(1.0, w) for t, o in out):
+        tol_s, dup = 1e-9 * max(1.0, s), False
+        for t, o in reversed(out):
+            if s - t > tol_s:
+                break
+            if abs(w - o) <= 1e-7 * max(1.0, w):
+                dup = True
+                break
+        if not dup:
             out.append((s, w))
     return out
 
@@ -224,7 +257,8 @@ def _pieces(n0: int, crossings: list[Crossing], s_max: float):
 
 
 def stability_windows(system: DelaySystem, s_max: float, *, max_steps: int = 200000,
-                      max_counts: int = 40, max_points: int = 40000) -> StabilityWindows:
+                      max_counts: int = 40, max_points: int = 40000,
+                      max_crossings: int = 10000) -> StabilityWindows:
     """Every interval of ``s`` in ``[0, s_max]`` on which ``x' = A0 x + sum_k A_k x(t - s tau_k)`` is stable.
 
     Solves ``det(j omega I - A0 - sum_k A_k e^{-j omega s tau_k}) = 0`` for all
@@ -245,6 +279,9 @@ def stability_windows(system: DelaySystem, s_max: float, *, max_steps: int = 200
         (windows first); more pieces leave the certificate ``INACCURATE``.
     max_points : int
         Sample budget of each count.
+    max_crossings : int
+        At most this many imaginary-axis crossings are handled (the work grows
+        with their number, which grows linearly with ``s_max``); more raise.
 
     Returns
     -------
@@ -259,7 +296,9 @@ def stability_windows(system: DelaySystem, s_max: float, *, max_steps: int = 200
     Raises
     ------
     InvalidValueError
-        ``system`` not a DelaySystem, bad ``s_max`` or budgets.
+        ``system`` not a DelaySystem, bad ``s_max`` or budgets; an ``s_max``
+        with more than ``max_crossings`` crossings (the message names the
+        largest ``s_max`` that fits, for one delay).
     DimensionError
         A 0x0 system.
 
@@ -278,13 +317,22 @@ def stability_windows(system: DelaySystem, s_max: float, *, max_steps: int = 200
     >>> osc = DelaySystem([[0.0, 1.0], [-4.0, 0.05]], [([[0.0, 0.0], [0.5, 0.0]], 1.0)])
     >>> [tuple(round(x, 3) for x in win) for win in stability_windows(osc, 8.0).windows]
     [(0.101, 1.382), (3.455, 4.348), (6.809, 7.313)]
+
+    A ray so long that it crosses the axis more than ``max_crossings`` times
+    is refused at once, with the ``s_max`` that fits:
+
+    >>> stability_windows(DelaySystem([[0.5]], [([[-2.0]], 1.0)]), 1e12)
+    Traceback (most recent call last):
+    ...
+    synth.errors.InvalidValueError: s_max = 1e+12 gives 308202222031 imaginary-axis crossings on this ray, more than max_crossings = 10000; s_max <= 32446.9 fits (or raise max_crossings: the work grows with the count)
     """
     if not isinstance(system, DelaySystem):
         raise InvalidValueError(f"system must be a synth.DelaySystem; got {type(system).__name__}")
     if system.n == 0:
         raise DimensionError("system.A0 must be at least 1x1; got a 0x0 system")
     s_max = as_scalar("s_max", s_max, positive=True)
-    for name, v in (("max_steps", max_steps), ("max_counts", max_counts), ("max_points", max_points)):
+    for name, v in (("max_steps", max_steps), ("max_counts", max_counts), ("max_points", max_points),
+                    ("max_crossings", max_crossings)):
         if isinstance(v, bool) or int(v) != v or v < 1:
             raise InvalidValueError(f"{name} must be a positive integer; got {v!r}")
     A_sum = system.at_zero_delay()
@@ -301,10 +349,12 @@ def stability_windows(system: DelaySystem, s_max: float, *, max_steps: int = 200
         method, raw, ok = "ode", [], True
     elif len(system.delays) == 1:
         method = "pencil"
-        raw, ok = _pencil_crossings(system, s_max)
+        raw, ok = _pencil_crossings(system, s_max, int(max_crossings))
     else:
         method = "sweep"
         raw, ok = _sweep_crossings(system, s_max, int(max_steps))
+    if len(raw) > max_crossings:
+        raise _too_many(s_max, len(raw), int(max_crossings), None)
     problems = [] if ok else [f"crossing search incomplete ({method}: a Newton refinement failed or budget hit)"]
     crossings = []
     for s, w in _dedup(raw):
