@@ -186,3 +186,37 @@ def test_interval_reports_the_crossing_eigenvalue():
     assert_allclose(real.mu_max, 0.0, atol=1e-12)
     assert np.isnan(real.mu_min)
     assert real.candidates == (1.0, 3.0)
+
+
+@pytest.mark.parametrize("spurious", [-4.33e8, -5e10, -2e12])
+def test_a_rounding_zero_candidate_is_not_a_crossing(spurious):
+    """Mutation input: a far candidate 1/lambda from a rounding zero that slipped past the zero filter.
+
+    The printed Ex. 2.3 loop is Hurwitz for every r < 0 (scan in the test above); a far
+    candidate used to pass the axis test, whose tolerance grows with ||M(r)|| (the
+    kronecker form returned r_min = -4.33e8 on a BLAS whose rounding zeros were larger).
+    """
+    from synth.verify.lemma21 import first_crossing
+
+    M0, M1 = ex23()
+    r, mu = first_crossing(M0, M1, np.array([spurious]), 1e-7, -1.0)
+    assert r == -np.inf and np.isnan(mu.real)
+    for x in (spurious, 0.1 * spurious):
+        assert abscissa(M0 + x * M1) < 0
+
+
+def test_kronecker_agrees_on_a_marginal_static_design():
+    """synth's best static gain of Ex. 2.3 (abscissa -2.8e-7 at r = 0): the kronecker form stopped at
+    r = 0.8918 (a debris candidate accepted by the axis test on a loop whose roots sit 3e-8 left of it).
+    """
+    p = synth.UncertainPlant(A=[[1, -1, -1], [1, 2, -2], [0, 0, 0]], B=[[0], [0], [1]],
+                             dA=[[0, 0, 1], [0, 0, 0], [0, 0, 0]])
+    M0, M1 = synth.uncertain_closed_loop(p, synth.StaticGain([[1.5000097377900543, 31.403271101196456,
+                                                               -21.935514393074012]]))
+    bi = tolerable_bound(M0, M1)
+    kr = tolerable_bound(M0, M1, method="kronecker")
+    assert_allclose(kr, bi, rtol=1e-10)
+    assert kr[0] == -np.inf and 0.999 < kr[1] < 1.0
+    for r in (0.5, 0.8918, 0.95, 0.999):   # Hurwitz, if only just: every root left of the axis
+        assert abscissa(M0 + r * M1) < 0
+    assert abscissa(M0 + 1.0001 * M1) > 0

@@ -26,15 +26,16 @@ those zeros into ``~1e-11`` and would report spurious crossings at
 ``|r| ~ 1e10``.  Eigenvalues with ``|lambda| <= zero_tol * rho`` (``rho`` the
 largest eigenvalue modulus) are therefore "no crossing", and every remaining
 candidate is *validated*: a candidate ``r``, polished by Newton on the guardian
-polynomial ``det M(r)`` or ``det(M(r) (.) M(r))``, is a crossing only if
-``M(r)`` has an eigenvalue on the imaginary axis (``|Re mu| <= check_tol (1 +
+polynomial ``det M(r)`` or ``det(M(r) (.) M(r))`` (a candidate at which
+neither Newton run converges is not a root of either, hence no crossing), is
+a crossing only if ``M(r)`` has an eigenvalue on the imaginary axis (``|Re mu| <= check_tol (1 +
 ||M(r)||)``); the first candidate of each sign that passes is the end of the
 interval (:func:`first_crossing`: the candidates decide, there is no
 bisection on the abscissa).  ``bialternate`` is the
 default: the Kronecker form lists every complex-pair crossing twice (a double
 eigenvalue of ``H``), carries ``n`` more rounding zeros per zero of ``M1``
-(Example 2.3: spurious candidates at ``r ~ -5e10`` and ``-2e12`` that only
-the zero filter removes; the bialternate form has none), and is slower:
+(Example 2.3: spurious candidates at ``r ~ -5e10`` and ``-2e12``; the
+bialternate form has none), and is slower:
 measured single-threaded, 0.43 / 0.36 ms at ``n = 3``, 10 / 1.7 ms at
 ``n = 12``, 90 / 19 ms at ``n = 20`` (Kronecker / bialternate,
 ``python -m synth.bench.verify``).
@@ -199,7 +200,11 @@ def first_crossing(M0, M1, cands: np.ndarray, check_tol: float, sign: float,
     ``r``: robust where eigenvalues collide; the Kronecker form loses digits
     there, e.g. a candidate 7 % late on a near-double real crossing), keeping
     a polished value of the candidate's sign with ``|r| <= (1 + rel_step)
-    |candidate|``; the smallest validated ``|r|`` of the candidate wins.  The candidate is a crossing when ``M(r)`` has
+    |candidate|``; the smallest validated ``|r|`` of the candidate wins.  The
+    raw candidate itself is never tested: the axis test is relative to
+    ``||M(r)||``, which at a rounding-zero candidate ``|r| ~ 1e8`` admits any
+    bounded eigenvalue (Example 2.3's printed loop: ``r = -4.33e8`` passed with
+    ``Re mu = -0.0134``), so only a root of a guardian polynomial may win.  The candidate is a crossing when ``M(r)`` has
     an eigenvalue with ``|Re mu| <= check_tol (1 + ||M(r)||_2)`` there -- a
     test on the spectrum at one point, no bisection and no sign test of the
     abscissa.  Other candidates are debris (rounding zeros, ``mu_i = -mu_j``
@@ -213,7 +218,7 @@ def first_crossing(M0, M1, cands: np.ndarray, check_tol: float, sign: float,
     cands = np.asarray(cands, dtype=float)
     pencils = _guardian_pairs(M0, M1)
     for rc in cands[np.argsort(np.abs(cands))]:
-        tries = [float(rc)]
+        tries = []  # only roots of a guardian polynomial: a raw candidate is never validated by itself
         for K0, K1 in pencils:
             r, conv = _newton_det(K0, K1, float(rc))
             if conv and np.sign(r) == np.sign(rc) and abs(r) <= (1.0 + rel_step) * abs(rc):
