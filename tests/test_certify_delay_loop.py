@@ -55,7 +55,10 @@ def test_broken_root_locator_is_caught(monkeypatch):
                         lambda system, count, certify: rightmost_roots(system, count, degree=2, certify=False))
     bad = certify_delay_loop(s)
     assert good.certified and not bad.certified
-    assert abs(bad.value - good.value) > 1e-3
+    assert abs(bad.figures["abscissa"] - good.value) > 1e-3      # the misplaced estimate ...
+    assert bad.value is None and "withheld" in bad.message        # ... is not passed on as the value
+    lo, hi = bad.figures["abscissa_bracket"]
+    assert (lo is None or lo <= good.value) and (hi is None or good.value <= hi) and (lo, hi) != (None, None)
 
 
 def test_missed_rightmost_pair_is_caught(monkeypatch):
@@ -70,6 +73,30 @@ def test_missed_rightmost_pair_is_caught(monkeypatch):
     c = certify_delay_loop(DelaySystem([[0.0]], [([[-1.0]], 1.0)]))   # pairs -0.318 +- 1.337j, -2.062 +- 7.589j
     assert c.status is Status.INACCURATE and c.figures["count_above"] == 2
     assert c.figures["stable"] is True          # the verdict still follows from the count at -decay
+    # the located -2.062 is 6x too far left: withheld; the counts bracket the true -0.3181 in [-2.062, 0]
+    assert c.value is None
+    lo, hi = c.figures["abscissa_bracket"]
+    assert_allclose(lo, -2.0623, atol=1e-4)
+    assert hi == 0.0 and lo < lambert_abscissa(0.0, -1.0, 1.0) < hi
+
+
+@pytest.mark.slow
+def test_spurious_high_gain_root_is_withheld():
+    """An artificial-delay loop with a_c = -1.2e5 (three delays, so no 2 x 2 root box applies): the
+    collocation's rightmost pair 23.016 +- 72.1j is spurious (Newton did not converge; no root in
+    Re >= 23.016), the true abscissa is 17.418 (a root with sigma_min(Delta) = 5e-16), 32 % left of it.
+    The certificate used to carry 23.016 as its value (~13 s)."""
+    a, ac, bc = 1.5162758418703166, -123852.73796890062, -1256.1856955876517
+    ta, ts, tc = 0.502488454099826, 0.27846122055417355, 0.5063921919029565
+    s = DelaySystem([[a, 0.0], [0.0, 0.0]], [([[0.0, 1.0], [0.0, 0.0]], ta), ([[0.0, 0.0], [0.0, ac]], tc),
+                                            ([[0.0, 0.0], [bc, 0.0]], ts)])
+    z = 17.41796194442393 + 5.5905486231468196j
+    assert np.linalg.svd(s.char_matrix(z), compute_uv=False)[-1] < 1e-12     # a genuine root, right of 0
+    c = certify_delay_loop(s)
+    assert c.status is Status.INACCURATE and c.figures["count_below"] == 0
+    assert c.value is None and c.figures["abscissa"] > 23.0
+    lo, hi = c.figures["abscissa_bracket"]
+    assert lo is None and z.real < hi < c.figures["abscissa"]
 
 
 def test_bad_inputs():

@@ -68,7 +68,13 @@ def certify_delay_loop(
         disagrees, or the verdict is marginal -- a third count in ``Re >=
         -decay`` (``count_at_decay``) then still settles ``stable=True`` when
         it finds no root; ``FAILED`` when no root could be located or the
-        norms overflow a count.
+        norms overflow a count.  When a count *disproves* the located
+        abscissa (a root in ``Re >= alpha + eps``, or none in ``Re >= alpha -
+        eps``), ``value`` is ``None`` and ``figures["abscissa_bracket"] = [lo,
+        hi]`` holds what the counts prove (``None`` for an open end;
+        ``figures["abscissa"]`` keeps the disproven estimate); an
+        ``INACCURATE`` value that no count contradicts (a count unresolved, or
+        a marginal verdict) is kept.
 
     Raises
     ------
@@ -135,6 +141,19 @@ def certify_delay_loop(
         if at.count is not None:
             problems.append(f"a count finds {at.count} root(s) in Re >= {-decay:.6g}: "
                             f"{'' if at.count == 0 else 'not '}stable with decay {decay:g}")
+    lo = alpha + eps if above.count else None            # a root right of the located abscissa
+    hi = alpha - eps if below.count == 0 else None        # the located root is not there
+    if lo is not None or hi is not None:  # alpha is disproven: it must not travel as a value
+        at = figures.get("count_at_decay")
+        if at == 0:
+            hi = -decay if hi is None else min(hi, -decay)
+        elif at:
+            lo = -decay if lo is None else max(lo, -decay)
+        figures["abscissa_bracket"] = [lo, hi]
+        problems.append(f"value withheld (None): the counts place the abscissa in "
+                        f"[{'-inf' if lo is None else f'{lo:.6g}'}, {'inf' if hi is None else f'{hi:.6g}'}], "
+                        f"not at the located {alpha:.6g}")
+        return Certificate("delay-loop", Status.INACCURATE, None, "; ".join(problems), figures)
     if problems:
         return Certificate("delay-loop", Status.INACCURATE, alpha, "; ".join(problems), figures)
     verdict = f"stable with decay {decay:g}" if stable else f"not stable with decay {decay:g}"
