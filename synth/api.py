@@ -136,6 +136,7 @@ def analyze(problem_or_path: Any, *, progress: bool = False):
     >>> a["abscissa"]["status"], round(a["delay_margin"]["value"] * 0.3, 4), a["stability_windows"]["windows"][0][0]
     ('certified', 0.4839, 0.0)
     """
+    import sys
     import time
 
     from .design.base import ExampleResult
@@ -148,7 +149,7 @@ def analyze(problem_or_path: Any, *, progress: bool = False):
     seconds = time.perf_counter() - t0
     if progress:
         print(f"[{problem.name}] analysis: {len(res.windows.windows)} stability window(s) ({seconds:.1f} s)",
-              flush=True)
+              file=sys.stderr, flush=True)
     return ExampleResult(name=problem.name, designs=[], facts={"analysis": res.to_json()},
                          artifacts={"analysis": res}, timings={"analysis": seconds}, problem=problem)
 

@@ -274,12 +274,16 @@ def build_parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                         help="show the traceback of internal errors")
-    par = argparse.ArgumentParser(add_help=False)
-    par.add_argument("--workers", type=_positive_int, default=None, metavar="N",
-                     help="local worker processes (default: serial)")
-    par.add_argument("--scheduler", default=None, metavar="ADDR",
-                     help="Dask scheduler tcp://host:port, or 'local' for a new LocalCluster")
-    par.add_argument("--no-progress", action="store_true", help="no progress bars")
+    def parallel(workers_default: str) -> argparse.ArgumentParser:
+        par = argparse.ArgumentParser(add_help=False)
+        par.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                         help=f"local worker processes (default: {workers_default})")
+        par.add_argument("--scheduler", default=None, metavar="ADDR",
+                         help="Dask scheduler tcp://host:port, or 'local' for a new LocalCluster")
+        par.add_argument("--no-progress", action="store_true", help="no progress bars")
+        return par
+
+    par = parallel("serial")
 
     p = _Parser(prog="synth", description="Robust controller synthesis: static vs dynamic state feedback "
                 "under uncertainty and feedback delay (problem -> synthesis -> verification -> report).",
@@ -293,7 +297,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--method", default=None, help="override synthesis.method (where the runner declares it)")
     s.add_argument("--json", action="store_true", help="print the result as JSON")
 
-    r = sub.add_parser("reproduce", parents=[common, par], help="run every problem; write reports/")
+    r = sub.add_parser("reproduce", parents=[common, parallel("min(2, CPU count), see synth.reproduce.default_workers; "
+                                                              "1 runs serially")],
+                       help="run every problem; write reports/")
     r.add_argument("--only", nargs="+", metavar="NAME", help="run only these examples (merged into results.json)")
     r.add_argument("--problems", default="problems", metavar="DIR", help="problem files (default: problems)")
     r.add_argument("--out", default="reports", metavar="DIR", help="output directory (default: reports)")

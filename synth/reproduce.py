@@ -224,6 +224,11 @@ def run_examples(problems, args, old_timings, on_done=None):
         yield (problem, *done[problem.name])
 
 
+def default_workers() -> int:
+    """``synth reproduce``'s default ``--workers``: ``min(2, os.cpu_count())`` (1 = serial)."""
+    return min(2, os.cpu_count() or 1)
+
+
 def cmd_reproduce(args, command: str) -> int:
     from .api import result_failed, uncertified_designs, uncertified_points
     from .problems import load_problems
@@ -238,7 +243,7 @@ def cmd_reproduce(args, command: str) -> int:
     entries, times, results, failed, crashed = {}, {}, [], [], {}
     t_all = time.perf_counter()
     if args.workers is None and not args.scheduler:  # whole examples on every core by default
-        args.workers = min(2, os.cpu_count() or 1)
+        args.workers = default_workers()
     tpath = out / "timings.json"
     order_t = json.loads(tpath.read_text()) if tpath.exists() else None
     rendered = set()

@@ -32,7 +32,10 @@ def test_two_delay_scalar_commensurate_margin():
 
 def test_unstable_at_zero_and_never_lost():
     bad = certify_delay_margin(DelaySystem([[1.0]], [([[0.5]], 1.0)]))
-    assert bad.status is Status.FAILED and "unstable at s = 0" in bad.message
+    # x' = x + 0.5 x(t - s): a + b = 1.5 > 0, so no margin: s* = 0 is a decided fact, not a failure
+    assert bad.status is Status.CERTIFIED and bad.value == 0.0 and "unstable at s = 0" in bad.message
+    marginal = certify_delay_margin(DelaySystem([[1.0]], [([[-1.0]], 1.0)]))   # a + b = 0: root at 0 for all s
+    assert marginal.status is Status.FAILED and "marginal at s = 0" in marginal.message
     inf = certify_delay_margin(DelaySystem([[-2.0]], [([[1.0]], 1.0)]))
     assert inf.certified and inf.value == np.inf
 
@@ -44,4 +47,5 @@ def test_analyze_json_round_trip():
     assert len(wins) == 2 and wins[0][0] > 0                # unstable without delay, two windows on [0, 4]
     assert wins[0][0] < 1.0 < wins[0][1]                     # s = 1 (the system itself) lies in the first
     assert data["abscissa"]["status"] == "certified" and data["abscissa"]["value"] < 0
-    assert data["delay_margin"]["status"] == "failed"       # no margin: unstable at s = 0
+    assert data["delay_margin"]["status"] == "certified"    # no margin: unstable at s = 0 (decided)
+    assert data["delay_margin"]["value"] == 0.0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import re
 import subprocess
 import sys
@@ -381,3 +382,50 @@ def test_analyze_finds_the_windows_of_a_system_unstable_without_delay(capsys):
     assert np.allclose(ends, crossings, rtol=1e-8)
     assert doc["stability_windows"]["certificate"]["status"] == "certified"
     assert doc["delay_margin"]["figures"]["zero_delay_abscissa"] > 0  # unstable at s = 0: no margin
+
+
+def test_analyze_text_and_json_give_the_same_statuses(tmp_path, capsys):
+    """x' = x + 0.5 x(t - s) is unstable at s = 0 (a + b = 1.5): "no margin" is decided in both outputs.
+
+    The JSON used to say "failed" for the margin where the text said "decided" (issue 21).
+    """
+    path = tmp_path / "unstable.toml"
+    path.write_text('name = "unstable"\ntitle = "x\' = x + 0.5 x(t - s)"\nkind = "dde"\n[system]\nA0 = [[1.0]]\n'
+                    '[[system.delays]]\ntau = 1.0\nA = [[0.5]]\n[synthesis]\ns_max = 2.0\ncount = 2\n')
+    code, out, err = run(["analyze", path, "--json"], capsys)
+    assert code == 0, err
+    doc = json.loads(out)
+    code2, text, _ = run(["analyze", path], capsys)
+    assert code2 == code
+    margin_line = next(ln for ln in text.splitlines() if ln.startswith("delay margin along the ray"))
+    assert doc["delay_margin"]["status"] == "certified" and doc["delay_margin"]["value"] == 0.0
+    assert margin_line.endswith(f"[{doc['delay_margin']['status']}]")
+    assert f"[{doc['abscissa']['status']}:" in text
+    assert f"[{doc['stability_windows']['certificate']['status']}:" in text
+    assert doc["status"] == "ok" and text.rstrip().endswith("status: ok (every certificate decided)")
+
+
+def test_reproduce_help_states_the_default_it_uses(capsys):
+    """--workers: reproduce defaults to synth.reproduce.default_workers() (min(2, cores)), solve to serial."""
+    from synth.reproduce import default_workers
+
+    with pytest.raises(SystemExit):
+        cli.build_parser().parse_args(["reproduce", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "default: min(2, CPU count)" in text and "default: serial" not in text
+    assert default_workers() == min(2, os.cpu_count() or 1)
+    with pytest.raises(SystemExit):
+        cli.build_parser().parse_args(["solve", "--help"])
+    assert "(default: serial)" in " ".join(capsys.readouterr().out.split())
+
+
+def test_progress_lines_go_to_stderr(tmp_path, capsys):
+    """synth.analyze(progress=True): the progress line is on stderr; stdout stays for results."""
+    from synth.api import analyze
+
+    path = tmp_path / "p.toml"
+    path.write_text('name = "p"\ntitle = "x\' = -x(t - s)"\nkind = "dde"\n[system]\nA0 = [[0.0]]\n'
+                    '[[system.delays]]\ntau = 1.0\nA = [[-1.0]]\n[synthesis]\ns_max = 1.0\ncount = 2\n')
+    analyze(path, progress=True)
+    out, err = capsys.readouterr()
+    assert out == "" and "[p] analysis: 1 stability window(s)" in err

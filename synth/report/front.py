@@ -113,15 +113,14 @@ def options_text(kind: str | None = None) -> str:
 
 
 def margin_absent(cert: dict) -> bool:
-    """The delay-margin certificate says "unstable at s = 0": there is no margin (a finding, not a failure)."""
-    return cert.get("status") == "failed" and (cert.get("figures") or {}).get("zero_delay_abscissa", -1.0) >= 0
+    """The delay-margin certificate proves "unstable at s = 0": there is no margin (a finding, not a failure)."""
+    return cert.get("status") == "certified" and (cert.get("figures") or {}).get("zero_delay_abscissa", -1.0) > 0
 
 
 def analysis_ok(doc: dict) -> bool:
     """Every certificate of an analysis certified (a margin absent because unstable at ``s = 0`` counts as decided)."""
-    certs = [doc["abscissa"], doc["stability_windows"]["certificate"]]
-    return all(c["status"] == "certified" for c in certs) and (
-        doc["delay_margin"]["status"] == "certified" or margin_absent(doc["delay_margin"]))
+    certs = [doc["abscissa"], doc["delay_margin"], doc["stability_windows"]["certificate"]]
+    return all(c["status"] == "certified" for c in certs)
 
 
 def _root(z) -> str:
@@ -132,7 +131,7 @@ def _root(z) -> str:
 def _margin_text(cert: dict) -> str:
     if margin_absent(cert):
         return (f"none: unstable at s = 0 (abscissa of A0 + sum A_k = "
-                f"{num(cert['figures']['zero_delay_abscissa'], 4)}) [decided]")
+                f"{num(cert['figures']['zero_delay_abscissa'], 4)}) [{cert['status']}]")
     val = num(float("inf")) if cert.get("value_infinite") else num(cert.get("value"))
     return f"s* = {val} [{cert['status']}: {cert['message']}]"
 
@@ -165,6 +164,7 @@ def analyze_problem(path) -> tuple[str, dict, bool]:
     result = analyze(problem)
     doc = {"name": problem.name, "title": problem.title, **json_numbers(result.facts["analysis"])}
     ok = analysis_ok(doc)
+    doc["status"] = "ok" if ok else "not certified"   # the text's status line reads the same verdict
     text = "\n".join([f"{problem.name}: {problem.title} (kind dde)"] + analysis_lines(doc)
                      + [f"status: {'ok (every certificate decided)' if ok else 'NOT CERTIFIED (see above)'}"])
     return text, doc, ok

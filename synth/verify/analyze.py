@@ -68,8 +68,10 @@ def certify_delay_margin(system: DelaySystem, *, s_max: float = 100.0, gap: floa
     Certificate
         ``kind="delay-margin"``, ``value = s*`` (``inf`` when no crossing up to
         ``s_max``); ``figures``: ``scale``, ``delays_at_margin``, ``omega``,
-        the two methods' values, ``count_below``/``count_above``.  ``FAILED``
-        when unstable at ``s = 0``.
+        the two methods' values, ``count_below``/``count_above``.  Unstable
+        at ``s = 0`` (abscissa of ``A0 + sum A_k`` above ``1e-9 (1 + ||A0 +
+        sum A_k||)``) is a decided ``s* = 0``: ``CERTIFIED``, value 0;
+        ``FAILED`` when that abscissa is within the tolerance of 0.
 
     Examples
     --------
@@ -83,11 +85,16 @@ def certify_delay_margin(system: DelaySystem, *, s_max: float = 100.0, gap: floa
     gap = as_scalar("gap", gap, positive=True)
     A_sum = system.at_zero_delay()
     alpha0 = float(np.max(np.linalg.eigvals(A_sum).real))
+    clear = 1e-9 * (1.0 + float(np.linalg.norm(A_sum, 2)))   # eigenvalues of a finite matrix: decided beyond this
     if alpha0 >= 0 or not system.delays:
-        why = (f"unstable at s = 0 (abscissa of A0 + sum A_k is {alpha0:.6g})" if alpha0 >= 0
-               else "no delays: the ray is constant")
-        return Certificate("delay-margin", Status.FAILED if alpha0 >= 0 else Status.CERTIFIED,
-                           0.0 if alpha0 >= 0 else math.inf, why, {"zero_delay_abscissa": alpha0})
+        if alpha0 > clear:
+            why, st = f"no margin (s* = 0): unstable at s = 0 (abscissa of A0 + sum A_k is {alpha0:.6g})", Status.CERTIFIED
+        elif alpha0 >= 0:
+            why, st = (f"marginal at s = 0 (abscissa of A0 + sum A_k is {alpha0:.3g}, within {clear:.1e} of 0): "
+                       "no margin can be decided"), Status.FAILED
+        else:
+            why, st = "no delays: the ray is constant", Status.CERTIFIED
+        return Certificate("delay-margin", st, 0.0 if alpha0 >= 0 else math.inf, why, {"zero_delay_abscissa": alpha0})
     if len(system.delays) == 1:
         t1 = system.delays[0]
         ex = delay_margin(system.A0, system.matrices[0], method="exact")

@@ -40,6 +40,7 @@ The ``[synthesis]`` keys are declared in :mod:`synth.problems.options`
 
 from __future__ import annotations
 
+import sys
 import time
 
 import numpy as np
@@ -200,7 +201,7 @@ def run(problem, *, executor=None, progress: bool = False, sweep: bool = True) -
 def _run(problem, executor, progress: bool, sweep: bool) -> ExampleResult:
     opts = _options(problem)
     plant = problem.plant
-    say = (lambda msg: print(f"[{problem.name}] {msg}", flush=True)) if progress else (lambda msg: None)
+    say = (lambda msg: print(f"[{problem.name}] {msg}", file=sys.stderr, flush=True)) if progress else (lambda msg: None)
     designs, artifacts, timings, sweeps = [], {}, {}, {}
     designs += _timed(timings, "thesis_designs", stages.thesis_designs, problem, opts)
     if opts["objective"] == "max-delay-margin":
