@@ -351,3 +351,26 @@ def test_summary_status_names_uncertified_findings():
     assert "ok with findings (1 synth design(s) certified" in text and "1 not certified" in text
     entry["designs"] = entry["designs"][:1] + entry["designs"][2:]
     assert "status: ok (every synth design certified" in summary_text("x", entry, {}, failed=False)
+
+
+def test_solve_summary_prints_every_controller_in_full_precision():
+    """synth solve used to print 6 digits and no Ac, Bc, Cc (issue 21): a dynamic design is not reusable then."""
+    from synth.report.front import summary_text
+
+    dyn = {"family": "dynamic", "source": "synth", "role": "dynamic", "order": 1, "r_min": -1.8500331463838782,
+           "r_max": 1.7905936460195364, "verified": True, "Ac": [[-825.073467700433]],
+           "Bc": [[826.2319354118642, -837.3163419529074]], "Cc": [[885.3680822372028]],
+           "Dc": [[-889.7694343351501, 900.0546668107805]]}
+    static = {"family": "static", "source": "synth", "role": "best-static", "order": 0, "r_min": -1.0,
+              "r_max": 0.9999993487100951, "verified": True, "Dc": [[1.5000097377900543, 31.403271101196456]]}
+    entry = {"title": "t", "kind": "uncertain", "designs": [static, dyn], "sweeps": {}, "comparisons": []}
+    text = summary_text("x", entry, {}, failed=False)
+    assert "1.790593646" in text and "0.9999993487" in text          # 10 significant digits in the table
+    assert "[1] dynamic dynamic order 1: Ac = [[-825.073467700433]], Bc = [[826.2319354118642, " \
+           "-837.3163419529074]], Cc = [[885.3680822372028]], Dc = [[-889.7694343351501, 900.0546668107805]]" in text
+    assert "[0] best-static static order 0: Dc = [[1.5000097377900543, 31.403271101196456]]" in text
+    for d in (static, dyn):   # what is printed is the design itself, to the last bit
+        line = next(ln for ln in text.splitlines() if f"order {d['order']}: " in ln)
+        for k in ("Ac", "Bc", "Cc", "Dc"):
+            if k in d:
+                assert f"{k} = {d[k]!r}" in line

@@ -13,10 +13,17 @@ from typing import Any
 
 from .fmt import json_numbers, num, table
 
-__all__ = ["summary_text", "option_rows", "options_text", "analyze_problem", "analysis_lines", "analysis_ok",
+__all__ = ["summary_text", "controller_lines", "option_rows", "options_text", "analyze_problem", "analysis_lines", "analysis_ok",
            "margin_absent", "sweep_points", "KINDS"]
 
 KINDS = ("uncertain", "delay", "dde")
+
+
+#: significant digits of the ``synth solve`` table (bounds and abscissas near a supremum differ past 6)
+SOLVE_DIGITS = 10
+
+#: controller matrices printed in full (``repr`` of each float) under the ``synth solve`` table
+MATRICES = ("Ac", "Bc", "Cc", "Dc", "k")
 
 
 def _cell(d: dict, key: str) -> str:
@@ -26,7 +33,26 @@ def _cell(d: dict, key: str) -> str:
     v = d.get(key)
     if isinstance(v, list):
         return "[" + ", ".join(_cell({"x": x}, "x") for x in v) + "]"
-    return num(v) if isinstance(v, (int, float)) or v is None else str(v)
+    return num(v, SOLVE_DIGITS) if isinstance(v, (int, float)) or v is None else str(v)
+
+
+def controller_lines(designs: list[dict]) -> list[str]:
+    """Every design's controller matrices at full precision (``repr`` floats), one line per design.
+
+    Examples
+    --------
+    >>> controller_lines([{"family": "dynamic", "order": 1, "Ac": [[-2.3592]], "Bc": [[-122.5501, 1 / 3]],
+    ...                    "Cc": [[0.8173]], "Dc": [[-40.8416, 51.1517]]}])
+    ['  [0] dynamic order 1: Ac = [[-2.3592]], Bc = [[-122.5501, 0.3333333333333333]], Cc = [[0.8173]], Dc = [[-40.8416, 51.1517]]']
+    """
+    out = []
+    for i, d in enumerate(designs):
+        mats = [f"{k} = {d[k]!r}" for k in MATRICES if isinstance(d.get(k), list)]
+        if mats:
+            head = " ".join(str(d[k]) for k in ("role", "family") if d.get(k))
+            order = f" order {d['order']}" if d.get("order") is not None else ""
+            out.append(f"  [{i}] {head}{order}: " + ", ".join(mats))
+    return out
 
 
 def summary_text(name: str, entry: dict, timings: dict, failed: bool) -> str:
@@ -47,6 +73,10 @@ def summary_text(name: str, entry: dict, timings: dict, failed: bool) -> str:
         lines.append("designs:")
         lines.append("  " + "  ".join(c.ljust(w) for c, w in zip(cols, widths)))
         lines += ["  " + "  ".join(v.ljust(w) for v, w in zip(r, widths)) for r in rows]
+        mats = controller_lines(designs)
+        if mats:
+            lines.append("controllers (design index as in the table; full precision):")
+            lines += mats
     else:
         lines.append("designs: none")
     for sweep, pts in entry.get("sweeps", {}).items():
