@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from . import problems as _problems
-from .errors import InvalidValueError, ProblemFileError
+from .errors import DelayScaleError, InvalidValueError, ProblemFileError
 from .systems import DelayedFeedbackPlant, UncertainPlant, as_state_space
 
 __all__ = ["solve", "analyze", "uncertain_plant", "delayed_plant", "result_failed", "uncertified_designs",
@@ -104,9 +104,17 @@ def solve(problem_or_path: Any, *, method: str | None = None, executor: Any = No
     if method is not None:
         problem = _problems.with_options(problem, method=method)
     runner = _problems.runner_for(problem.kind)
-    if not sweep and hasattr(runner, "sweep_plan"):
-        return runner.run(problem, executor=executor, progress=progress, sweep=False)
-    return runner.run(problem, executor=executor, progress=progress)
+    try:
+        if not sweep and hasattr(runner, "sweep_plan"):
+            return runner.run(problem, executor=executor, progress=progress, sweep=False)
+        return runner.run(problem, executor=executor, progress=progress)
+    except DelayScaleError as exc:  # a loop of this problem's delays and gains: name the file and its fields
+        if problem.kind != "delay":
+            raise
+        p = problem.plant
+        raise DelayScaleError(
+            f"{problem.path or problem.name}: fields 'delays.tau_a' = {p.tau_a:g}, 'delays.tau_s' = {p.tau_s:g}, "
+            f"'delays.tau_c' = {problem.tau_c:g}: a closed loop of these delays is out of range ({exc})") from None
 
 
 def analyze(problem_or_path: Any, *, progress: bool = False):

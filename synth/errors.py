@@ -10,6 +10,7 @@ __all__ = [
     "SynthError",
     "DimensionError",
     "InvalidValueError",
+    "DelayScaleError",
     "NotHurwitzError",
     "ProblemFileError",
     "SolverError",
@@ -27,6 +28,10 @@ class DimensionError(SynthError, ValueError):
 
 class InvalidValueError(SynthError, ValueError):
     """A value is NaN/inf, negative where it must not be, or out of range."""
+
+
+class DelayScaleError(InvalidValueError):
+    """A delay times the matrix norms (``tau_max (||A0|| + sum ||A_k||)``) exceeds the range the root finder handles."""
 
 
 class NotHurwitzError(SynthError, ValueError):

@@ -399,3 +399,33 @@ def test_dde_errors_name_the_field(change, match):
         d.pop("system")
     with pytest.raises(ProblemFileError, match=match):
         problem_from_dict(d)
+
+
+def test_huge_delays_are_rejected_at_load_naming_file_and_field(tmp_path):
+    """tau * ||A|| beyond MAX_SCALE = 1e5 used to fail mid-run with "system: tau_max * ..." (no file, no field)."""
+    dde = tmp_path / "big.toml"
+    dde.write_text('name = "big"\nkind = "dde"\n[system]\nA0 = [[0.0, 1.0], [-4.0, 0.05]]\n'
+                   '[[system.delays]]\ntau = 1.0\nA = [[0.0, 0.0], [0.5, 0.0]]\n'
+                   '[[system.delays]]\ntau = 1e6\nA = [[0.0, 0.0], [0.1, 0.0]]\n')
+    with pytest.raises(ProblemFileError, match=r"big\.toml: field 'system\.delays\[2\]\.tau' = 1e\+06 is too large"):
+        load_problem(dde)
+    dde.write_text(dde.read_text().replace("tau = 1e6", "tau = 2.0"))
+    assert load_problem(dde).system.delays == (1.0, 2.0)
+    with pytest.raises(ProblemFileError, match=r"<problem>: field 'delays\.tau_s' = 1e\+06 is too large for this plant"):
+        problem_from_dict({"name": "d", "kind": "delay", "plant": {"a": 2.0, "b": 1.0},
+                           "delays": {"tau_a": 0.1, "tau_s": 1e6}})
+
+
+def test_a_loop_out_of_range_at_run_time_names_the_delay_fields(tmp_path):
+    """Ex. 3.2's printed gains (~5e4) at tau_a = 3: the plant passes the load check (3 * 2 < 1e5), the
+    printed loop does not (3 * 5.4e4); the error from the root finder now names the file and the fields."""
+    from synth.errors import DelayScaleError
+
+    path = tmp_path / "hi.toml"
+    path.write_text('name = "hi"\nkind = "delay"\n[plant]\na = 2.0\nb = 1.0\n[delays]\ntau_a = 3.0\n'
+                    '[synthesis]\nfamily = "dynamic"\nstart_gains = [-1.0, -1.0]\n[thesis]\nref = "x"\n'
+                    '[[thesis.designs]]\nfamily = "dynamic"\nsource = "thesis"\na = 2.0\nb = 1.0\n'
+                    'a_c = -48525.0\nb_c = -24262.0\ntau_a = 3.0\ntau_s = 0.0\ntau_c = 0.0\n')
+    with pytest.raises(DelayScaleError, match=r"hi\.toml: fields 'delays\.tau_a' = 3, 'delays\.tau_s' = 0, "
+                                              r"'delays\.tau_c' = 0: a closed loop .* out of range"):
+        synth.solve(path)

@@ -41,6 +41,7 @@ import numpy as np
 from .._validate import as_delay, as_matrix
 from ..errors import ProblemFileError, SynthError
 from ..systems import DelayedFeedbackPlant, DelaySystem, UncertainPlant
+from ..spectrum.roots import MAX_SCALE
 from .options import OPTIONS, validate_options
 from .thesis import check_thesis
 
@@ -194,6 +195,13 @@ def _system(where, data: Mapping) -> DelaySystem:
         if not _is_number(tau) or not math.isfinite(tau) or tau <= 0:
             raise ProblemFileError(f"{_where(where, label + '.tau')} must be a finite positive number; got {tau!r}")
         out.append((_matrix(where, f"{label}.A", t["A"], rows=A0.shape[0], cols=A0.shape[0]), float(tau)))
+    norm = float(np.linalg.norm(A0, 2)) + sum(float(np.linalg.norm(A, 2)) for A, _ in out)
+    k = int(np.argmax([tau for _, tau in out]))
+    if not out[k][1] * norm <= MAX_SCALE:
+        raise ProblemFileError(
+            f"{_where(where, f'system.delays[{k + 1}].tau')} = {out[k][1]:g} is too large for these matrices: "
+            f"tau * (||A0|| + sum ||A_k||) = {out[k][1] * norm:.3g} exceeds {MAX_SCALE:.0e}, the range of the "
+            f"root finder; rescale time (every tau divided by c, every matrix multiplied by c)")
     return DelaySystem(A0, out)
 
 
@@ -236,6 +244,14 @@ def _plant(where, kind: str, data: Mapping):
                 f"{_where(where, 'delays.' + key)} must be a finite non-negative number; got {val!r}"
             )
         taus[key] = as_delay(key, val)
+    # every closed loop contains A and has a delay >= max(tau_a, tau_s, tau_c): a lower bound of its scale
+    key = max(taus, key=taus.get)
+    low = taus[key] * float(np.linalg.norm(np.asarray(A, dtype=float), 2))
+    if not low <= MAX_SCALE:
+        raise ProblemFileError(
+            f"{_where(where, 'delays.' + key)} = {taus[key]:g} is too large for this plant: every closed loop has "
+            f"tau_max * (||A0|| + sum ||A_k||) >= {key} * ||plant.A|| = {low:.3g}, above {MAX_SCALE:.0e}, the range "
+            f"of the root finder; rescale time (delays divided by c, plant.A and plant.B multiplied by c)")
     return DelayedFeedbackPlant(A, B, taus["tau_a"], taus["tau_s"]), taus["tau_c"]
 
 

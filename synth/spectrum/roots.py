@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InvalidValueError, UncertifiedWarning
+from ..errors import DelayScaleError, InvalidValueError, UncertifiedWarning
 from ..systems import DelaySystem
 from .collocation import generator_size
 from .degree import degree_for_modulus, root_bounds
@@ -146,7 +146,7 @@ def _check_scale(system: DelaySystem, norms) -> None:
     scale = system.tau_max * (a0 + sum(ak.tolist()))
     if not scale <= MAX_SCALE:
         k = int(np.argmax(system.delays))
-        raise InvalidValueError(
+        raise DelayScaleError(
             f"system: tau_max * (||A0|| + sum ||A_k||) = {scale:.3g} exceeds {MAX_SCALE:.0e} (delay tau{k + 1} = "
             f"{system.delays[k]:.3g}); the roots of interest would need a collocation degree of about "
             f"{0.55 * scale:.2g}. Rescale time or the matrices")
