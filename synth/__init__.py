@@ -71,7 +71,7 @@ _LAZY = {
     # synthesis (synth.design): one entry point per objective
     "stabilize": "synth.design.delay.methods",
     "StabilizationResult": "synth.design.delay.methods",
-    "max_known_delay": ("synth.design.delay.maxdelay", "max_tolerable_delay"),
+    "max_known_delay": "synth.design.delay.maxdelay",
     "DelayRay": "synth.design.delay.loops",
     "maximize_delay_margin": "synth.design.objectives",
     "DelayMarginDesign": "synth.design.objectives",

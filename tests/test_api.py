@@ -131,3 +131,12 @@ def test_plant_helpers_reject_bad_input():
         delayed_plant(2.0, 1.0, tau_a=-1.0)
     with pytest.raises(synth.DimensionError, match=r"matrix B has the wrong number of rows"):
         delayed_plant(A, [[1.0]])
+
+
+def test_max_known_delay_documents_itself_under_its_public_name():
+    """help(synth.max_known_delay) used to show a docstring and example calling max_tolerable_delay (issue 21)."""
+    import synth
+
+    f = synth.max_known_delay
+    assert f.__name__ == "max_known_delay"
+    assert "max_tolerable_delay" not in f.__doc__ and ">>> r = max_known_delay(" in f.__doc__

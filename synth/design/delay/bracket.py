@@ -1,4 +1,4 @@
-"""The bracket search behind :func:`~.maxdelay.max_tolerable_delay`.
+"""The bracket search behind :func:`~.maxdelay.max_known_delay`.
 
 Phase 1 finds a stable lower end (halving towards ``t_min``, then scanning
 upwards); phase 2 grows ``t`` until a solve fails; phase 3 shrinks the

@@ -5,7 +5,7 @@ controller structure* (the thesis's §3.5.1.3 notion).  For a ray of delays
 ``(tau_a, tau_s, tau_c)(t) = base + t * direction`` (:class:`~.loops.DelayRay`)
 define ``f(t) = min_p alpha(p; t)``, the smallest spectral abscissa over the
 controller parameters ``p``.  The maximal tolerable delay is
-``t* = sup {t : f(t) < 0}``.  :func:`max_tolerable_delay` grows ``t`` until
+``t* = sup {t : f(t) < 0}``.  :func:`max_known_delay` grows ``t`` until
 the minimization fails, then shrinks the bracket by safeguarded regula falsi /
 bisection with warm starts (:mod:`.bracket`).  Inside the search a point counts
 as stable by the fast :func:`~.loops.search_abscissa`; the returned design is
@@ -31,8 +31,8 @@ from ...verify.certificate import Certificate
 from .loops import DelayRay
 from .methods import DEFAULT_METHOD, MINIMIZE, StabilizationResult, stabilize
 
-__all__ = ["MaxDelayStatus", "MaxDelayResult", "SearchSettings", "minimize_abscissa", "max_tolerable_delay",
-           "GAIN_BOUND"]
+__all__ = ["MaxDelayStatus", "MaxDelayResult", "SearchSettings", "minimize_abscissa", "max_known_delay",
+           "max_tolerable_delay", "GAIN_BOUND"]
 
 #: Default box ``|p_j| <= GAIN_BOUND`` on the controller parameters of a search
 #: (the dynamic structure's supremum is approached only as ``a_c -> -inf``).
@@ -61,7 +61,7 @@ def minimize_abscissa(plant: DelayedFeedbackPlant, controller0: Any, delays, *, 
 
 
 class MaxDelayStatus(enum.Enum):
-    """Outcome of :func:`max_tolerable_delay`; the value is a message with the fix."""
+    """Outcome of :func:`max_known_delay`; the value is a message with the fix."""
 
     converged = "bracket narrower than tol; t is the largest delay found stabilizable, certified"
     not_certified = "bracket closed, but the certificate of the design at t could not be completed (see certificate)"
@@ -72,18 +72,18 @@ class MaxDelayStatus(enum.Enum):
 
 @dataclass(frozen=True)
 class SearchSettings:
-    """Settings of :func:`max_tolerable_delay` (validated once).
+    """Settings of :func:`max_known_delay` (validated once).
 
     Attributes
     ----------
-    t_start, t_min, t_upper, tol, grow, max_steps : search geometry (see :func:`max_tolerable_delay`).
+    t_start, t_min, t_upper, tol, grow, max_steps : search geometry (see :func:`max_known_delay`).
     method, options, seed, max_gain : passed to the back-end.
     certify_tol : float
         A point counts as stable when its abscissa is ``< -certify_tol``; the
         final certificate uses ``decay = certify_tol``.
     early_stop : float
         Each solve stops once the abscissa is below ``-early_stop``.
-    scan_up, secant, windows_scan, scan_step : see :func:`max_tolerable_delay`.
+    scan_up, secant, windows_scan, scan_step : see :func:`max_known_delay`.
     """
 
     t_start: float
@@ -121,7 +121,7 @@ class SearchSettings:
 
 @dataclass(frozen=True)
 class MaxDelayResult:
-    """Result of :func:`max_tolerable_delay`.
+    """Result of :func:`max_known_delay`.
 
     Attributes
     ----------
@@ -181,7 +181,7 @@ class MaxDelayResult:
         return self.status.value + extra
 
 
-def max_tolerable_delay(plant: DelayedFeedbackPlant, controller0: Any, ray: DelayRay, *, t_start: float,
+def max_known_delay(plant: DelayedFeedbackPlant, controller0: Any, ray: DelayRay, *, t_start: float,
                         progress: Callable[[dict], None] | None = None, **settings) -> MaxDelayResult:
     """Largest ``t`` on ``ray`` at which ``controller0``'s structure can be stabilized.
 
@@ -223,7 +223,7 @@ def max_tolerable_delay(plant: DelayedFeedbackPlant, controller0: Any, ray: Dela
 
     >>> from synth import StaticGain
     >>> p = DelayedFeedbackPlant.scalar(2.0, 1.0)
-    >>> r = max_tolerable_delay(p, StaticGain([[-2.0]]), DelayRay(direction=(1, 0, 0)),
+    >>> r = max_known_delay(p, StaticGain([[-2.0]]), DelayRay(direction=(1, 0, 0)),
     ...                         t_start=0.45, tol=1e-2)
     >>> r.success, r.certificate.status.value, bool(0.49 <= r.t < 0.5), bool(r.abscissa < 0)
     (True, 'certified', True, True)
@@ -234,3 +234,7 @@ def max_tolerable_delay(plant: DelayedFeedbackPlant, controller0: Any, ray: Dela
         raise InvalidValueError(f"ray must be a DelayRay; got {type(ray).__name__}")
     s = SearchSettings(t_start=t_start, **settings)
     return BracketSearch(plant, controller0, ray, s, progress).run()
+
+
+#: former name of :func:`max_known_delay` (the public ``synth.max_known_delay``), kept for callers inside synth
+max_tolerable_delay = max_known_delay
