@@ -270,18 +270,35 @@ def test_bad_options_raise(factory, match):
         factory()
 
 
+def _grid_best(p, ac0, bc0):
+    """Smallest abscissa on a coarse grid and a fine ring around ``(ac0, bc0)`` (the centre included)."""
+    offsets = [(da, db) for da in np.linspace(-1.0, 1.0, 7) for db in np.linspace(-2.0, 2.0, 7)]
+    offsets += [(h * np.cos(t), 2 * h * np.sin(t)) for h in (1e-2, 1e-3) for t in np.linspace(0, 2 * np.pi, 8, False)]
+    best = np.inf
+    for da, db in offsets:
+        c = ArtificialDelayController.scalar(ac0 + da, bc0 + db, 0.34)
+        best = min(best, synth.rightmost_roots(synth.delay_closed_loop(p, c), count=2, degree=30,
+                                               certify=False).abscissa)
+    return best
+
+
 def test_casadi_minimum_not_beaten_by_brute_force_scan():
-    # outside oracle: no point of a grid around the optimum has a smaller abscissa
+    """Outside oracle: no point of a grid around the optimum has a smaller abscissa.
+
+    The optimum (Ex. 3.6's loop) has a *double* real root at -1.8362903 beside a simple pair at
+    -1.8362906 (det Delta grows like dz^2 there), so its abscissa is known to ~sqrt(eps): two
+    evaluations of the optimizer's own controller (collocation degree 30 vs the certificate's) differ
+    by 2.7e-7, and the grid's best point was that centre.  The tolerance is the certificate's own
+    interval half-width eps = 1e-6 (1 + |alpha|) (certify_delay_loop proves the true abscissa within
+    alpha +- eps), not a tighter number than any evaluation of that point can meet; a stop short of the
+    minimum shows up on the fine ring (1e-3 away the abscissa moves by >= 1e-4).
+    """
     p = DelayedFeedbackPlant.scalar(2.0, 1.0, 0.30, 0.25)
     r = stabilize(p, ArtificialDelayController.scalar(-1.0, -1.0, 0.34), method="casadi", target=MINIMIZE)
-    ac0, bc0 = r.controller.parameters
-    best = np.inf
-    for ac in ac0 + np.linspace(-1.0, 1.0, 7):
-        for bc in bc0 + np.linspace(-2.0, 2.0, 7):
-            c = ArtificialDelayController.scalar(ac, bc, 0.34)
-            best = min(best, synth.rightmost_roots(synth.delay_closed_loop(p, c), count=2, degree=30,
-                                                   certify=False).abscissa)
-    assert r.abscissa <= best + 1e-9
+    assert r.certificate.certified and r.stop.name == "converged"
+    eps = r.certificate.figures["eps"]
+    assert eps == pytest.approx(1e-6 * (1 + abs(r.abscissa)))
+    assert r.abscissa <= _grid_best(p, *r.controller.parameters) + eps
 
 
 def test_verified_abscissa_converges_with_collocation_degree():
