@@ -160,3 +160,16 @@ def test_run_items_retries_from_ever_nearer_neighbours(monkeypatch):
     t_start, gains = calls[5][2], calls[5][3]
     assert t_start == 0.4 and gains == (-0.0, -2.0)  # the window's lower end and the neighbour's gains
     assert recs[3].info["warm_retries_failed"] == [6.0, 2.0]
+
+
+@pytest.mark.slow   # ~20 s per run on the shared machine: ex3_1's whole example, serially and in the pool
+def test_ex3_1_entry_is_bit_identical_serial_and_in_the_pool():
+    """Issue 21: ``reproduce --only ex3_1`` was said to change the last digits of results.json
+    (-0.4572312644271427 -> ...432) against a full run.  On one machine the worker count does not
+    change a bit: the serial path (this process) and a 2-worker pool (one BLAS thread per worker,
+    fresh processes) give the identical JSON entry."""
+    problem = load_problem(ROOT / "problems" / "ex3_1.toml")
+    serial, pooled = _entries([problem], 1)["ex3_1"][1], _entries([problem], 2)["ex3_1"][1]
+    assert json.dumps(serial, sort_keys=True) == json.dumps(pooled, sort_keys=True)
+    printed = next(d for d in serial["designs"] if d["role"] == "thesis-printed")
+    assert printed["spectral_abscissa"] == pytest.approx(-0.45723126442714, abs=1e-13)
