@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from . import problems as _problems
-from .errors import InvalidValueError, ProblemFileError
+from .errors import DelayScaleError, InvalidValueError, ProblemFileError
 from .systems import DelayedFeedbackPlant, UncertainPlant, as_state_space
 
 __all__ = ["solve", "analyze", "uncertain_plant", "delayed_plant", "result_failed", "uncertified_designs",
@@ -104,9 +104,17 @@ def solve(problem_or_path: Any, *, method: str | None = None, executor: Any = No
     if method is not None:
         problem = _problems.with_options(problem, method=method)
     runner = _problems.runner_for(problem.kind)
-    if not sweep and hasattr(runner, "sweep_plan"):
-        return runner.run(problem, executor=executor, progress=progress, sweep=False)
-    return runner.run(problem, executor=executor, progress=progress)
+    try:
+        if not sweep and hasattr(runner, "sweep_plan"):
+            return runner.run(problem, executor=executor, progress=progress, sweep=False)
+        return runner.run(problem, executor=executor, progress=progress)
+    except DelayScaleError as exc:  # a loop of this problem's delays and gains: name the file and its fields
+        if problem.kind != "delay":
+            raise
+        p = problem.plant
+        raise DelayScaleError(
+            f"{problem.path or problem.name}: fields 'delays.tau_a' = {p.tau_a:g}, 'delays.tau_s' = {p.tau_s:g}, "
+            f"'delays.tau_c' = {problem.tau_c:g}: a closed loop of these delays is out of range ({exc})") from None
 
 
 def analyze(problem_or_path: Any, *, progress: bool = False):
@@ -136,6 +144,7 @@ def analyze(problem_or_path: Any, *, progress: bool = False):
     >>> a["abscissa"]["status"], round(a["delay_margin"]["value"] * 0.3, 4), a["stability_windows"]["windows"][0][0]
     ('certified', 0.4839, 0.0)
     """
+    import sys
     import time
 
     from .design.base import ExampleResult
@@ -148,7 +157,7 @@ def analyze(problem_or_path: Any, *, progress: bool = False):
     seconds = time.perf_counter() - t0
     if progress:
         print(f"[{problem.name}] analysis: {len(res.windows.windows)} stability window(s) ({seconds:.1f} s)",
-              flush=True)
+              file=sys.stderr, flush=True)
     return ExampleResult(name=problem.name, designs=[], facts={"analysis": res.to_json()},
                          artifacts={"analysis": res}, timings={"analysis": seconds}, problem=problem)
 

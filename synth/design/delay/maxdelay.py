@@ -5,7 +5,7 @@ controller structure* (the thesis's §3.5.1.3 notion).  For a ray of delays
 ``(tau_a, tau_s, tau_c)(t) = base + t * direction`` (:class:`~.loops.DelayRay`)
 define ``f(t) = min_p alpha(p; t)``, the smallest spectral abscissa over the
 controller parameters ``p``.  The maximal tolerable delay is
-``t* = sup {t : f(t) < 0}``.  :func:`max_tolerable_delay` grows ``t`` until
+``t* = sup {t : f(t) < 0}``.  :func:`max_known_delay` grows ``t`` until
 the minimization fails, then shrinks the bracket by safeguarded regula falsi /
 bisection with warm starts (:mod:`.bracket`).  Inside the search a point counts
 as stable by the fast :func:`~.loops.search_abscissa`; the returned design is
@@ -31,8 +31,8 @@ from .search_types import MaxDelayResult as MaxDelayResult
 from .search_types import MaxDelayStatus as MaxDelayStatus
 from .search_types import SearchSettings as SearchSettings
 
-__all__ = ["MaxDelayStatus", "MaxDelayResult", "SearchSettings", "minimize_abscissa", "max_tolerable_delay",
-           "GAIN_BOUND"]
+__all__ = ["MaxDelayStatus", "MaxDelayResult", "SearchSettings", "minimize_abscissa", "max_known_delay",
+           "max_tolerable_delay", "GAIN_BOUND"]
 
 
 
@@ -57,7 +57,7 @@ def minimize_abscissa(plant: DelayedFeedbackPlant, controller0: Any, delays, *, 
                      max_gain=max_gain, free=free, seed=seed)
 
 
-def max_tolerable_delay(plant: DelayedFeedbackPlant, controller0: Any, ray: DelayRay, *, t_start: float,
+def max_known_delay(plant: DelayedFeedbackPlant, controller0: Any, ray: DelayRay, *, t_start: float,
                         progress: Callable[[dict], None] | None = None, **settings) -> MaxDelayResult:
     """Largest ``t`` on ``ray`` at which ``controller0``'s structure can be stabilized.
 
@@ -100,7 +100,7 @@ def max_tolerable_delay(plant: DelayedFeedbackPlant, controller0: Any, ray: Dela
 
     >>> from synth import StaticGain
     >>> p = DelayedFeedbackPlant.scalar(2.0, 1.0)
-    >>> r = max_tolerable_delay(p, StaticGain([[-2.0]]), DelayRay(direction=(1, 0, 0)),
+    >>> r = max_known_delay(p, StaticGain([[-2.0]]), DelayRay(direction=(1, 0, 0)),
     ...                         t_start=0.45, tol=1e-2)
     >>> r.success, r.certificate.status.value, bool(0.49 <= r.t < 0.5), bool(r.abscissa < 0)
     (True, 'certified', True, True)
@@ -109,3 +109,7 @@ def max_tolerable_delay(plant: DelayedFeedbackPlant, controller0: Any, ray: Dela
         raise InvalidValueError(f"ray must be a DelayRay; got {type(ray).__name__}")
     s = SearchSettings(t_start=t_start, **settings)
     return BracketSearch(plant, controller0, ray, s, progress).run()
+
+
+#: former name of :func:`max_known_delay` (the public ``synth.max_known_delay``), kept for callers inside synth
+max_tolerable_delay = max_known_delay
