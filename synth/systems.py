@@ -158,11 +158,32 @@ class DelaySystem:
     sorted by increasing delay.  Terms whose matrix is exactly zero are kept
     (they carry no dynamics but keep the structure of a parametric family).
 
+    With inputs ``w`` and outputs ``z`` (all optional; :func:`synth.hinf_norm`
+    uses them)::
+
+        x' = A0 x + sum_k A_k x(t - tau_k) + B w + sum_i B_i w(t - h_i)
+        z  = C x + sum_i C_i x(t - g_i) + D w
+
+    so ``G(s) = C(s) (s I - A0 - sum_k A_k e^{-s tau_k})^{-1} B(s) + D`` with
+    ``B(s) = B + sum_i B_i e^{-s h_i}``, ``C(s) = C + sum_i C_i e^{-s g_i}``.
+    Input and output delays (also per channel: a ``B_i`` with one non-zero
+    column) are the delayed terms; the feedthrough ``D`` is not delayed.
+
     Parameters
     ----------
     A0 : (n, n) array_like
     terms : sequence of (A_k, tau_k)
         Delayed terms, ``tau_k >= 0`` finite.
+    B : (n, m) array_like, optional
+        Input matrix (zero if only ``B_delayed`` is given).
+    C : (p, n) array_like, optional
+        Output matrix (zero if only ``C_delayed`` is given).
+    D : (p, m) array_like, optional
+        Feedthrough (default zero).
+    B_delayed, C_delayed : sequence of (matrix, delay), optional
+        Delayed input / output terms.  Systems with inputs need ``B`` or
+        ``B_delayed`` and ``C`` or ``C_delayed``; without them ``B = C = D =
+        None``.
 
     Raises
     ------
@@ -181,19 +202,31 @@ class DelaySystem:
     (1, (0.4,))
     >>> DelaySystem([[0.0]], [([[1.0]], 0.0)]).A0.tolist()  # zero delay folds in
     [[1.0]]
+    >>> g = DelaySystem([[-1.0]], [([[-0.5]], 1.0)], B=[[1.0]], C=[[2.0]])
+    >>> g, complex(g.transfer(0.0)[0, 0])  # 2 / (0 + 1 + 0.5)
+    (DelaySystem(n=1, delays=(1.0,), inputs=1, outputs=1), (1.3333333333333333+0j))
     """
 
     A0: np.ndarray
     delays: tuple[float, ...]
     matrices: tuple[np.ndarray, ...]
+    B: np.ndarray | None
+    C: np.ndarray | None
+    D: np.ndarray | None
+    B_delayed: tuple[tuple[np.ndarray, float], ...]
+    C_delayed: tuple[tuple[np.ndarray, float], ...]
 
-    def __init__(self, A0: Any, terms: Iterable = ()) -> None:
+    def __init__(self, A0: Any, terms: Iterable = (), *, B: Any = None, C: Any = None, D: Any = None,
+                 B_delayed: Iterable = (), C_delayed: Iterable = ()) -> None:
         A0 = as_matrix("A0", A0, square=True, nonempty=True)
         _check_magnitude("A0", A0)
         A0, taus, mats = _normalize_delay_terms(A0.shape[0], A0, terms)
         object.__setattr__(self, "A0", A0)
         object.__setattr__(self, "delays", taus)
         object.__setattr__(self, "matrices", mats)
+        io = _io_matrices(A0.shape[0], B, C, D, B_delayed, C_delayed)
+        for key, val in zip(("B", "C", "D", "B_delayed", "C_delayed"), io):
+            object.__setattr__(self, key, val)
 
     @property
     def n(self) -> int:
@@ -224,10 +257,57 @@ class DelaySystem:
             D = D + tk * Ak * np.exp(-lam * tk)
         return D
 
+    @property
+    def has_io(self) -> bool:
+        """True when the system has inputs and outputs (``B``, ``C``, ``D`` set)."""
+        return self.D is not None
+
+    @property
+    def io_shape(self) -> tuple[int, int]:
+        """``(p, m)``: outputs and inputs (``(0, 0)`` without them)."""
+        return self.D.shape if self.D is not None else (0, 0)
+
+    def state_system(self) -> "DelaySystem":
+        """The same state equation without inputs and outputs."""
+        return DelaySystem(self.A0, self.terms) if self.has_io else self
+
+    def _io_kwargs(self, factor: float = 1.0) -> dict:
+        if not self.has_io:
+            return {}
+        return {"B": self.B, "C": self.C, "D": self.D,
+                "B_delayed": [(M, h * factor) for M, h in self.B_delayed],
+                "C_delayed": [(M, h * factor) for M, h in self.C_delayed]}
+
+    def input_matrix(self, lam: complex) -> np.ndarray:
+        """``B(lam) = B + sum_i B_i exp(-lam h_i)``."""
+        self._need_io("input_matrix")
+        out = np.array(self.B, dtype=complex)
+        for M, h in self.B_delayed:
+            out = out + M * np.exp(-lam * h)
+        return out
+
+    def output_matrix(self, lam: complex) -> np.ndarray:
+        """``C(lam) = C + sum_i C_i exp(-lam g_i)``."""
+        self._need_io("output_matrix")
+        out = np.array(self.C, dtype=complex)
+        for M, h in self.C_delayed:
+            out = out + M * np.exp(-lam * h)
+        return out
+
+    def transfer(self, lam: complex) -> np.ndarray:
+        """``G(lam) = C(lam) Delta(lam)^{-1} B(lam) + D`` (a ``(p, m)`` complex array)."""
+        self._need_io("transfer")
+        return self.output_matrix(lam) @ np.linalg.solve(self.char_matrix(lam), self.input_matrix(lam)) + self.D
+
+    def _need_io(self, what: str) -> None:
+        if not self.has_io:
+            raise InvalidValueError(f"DelaySystem.{what} needs inputs and outputs: build the system with B= and C=")
+
     def with_delays_scaled(self, factor: float) -> "DelaySystem":
-        """The same matrices with every delay multiplied by ``factor >= 0``."""
+        """The same matrices with every delay (input/output delays too) multiplied by ``factor >= 0``."""
         factor = as_delay("factor", factor)
-        return DelaySystem(self.A0, [(M, t * factor) for M, t in zip(self.matrices, self.delays)])
+        return DelaySystem(self.A0, [(M, t * factor) for M, t in zip(self.matrices, self.delays)],
+                           **self._io_kwargs(factor))
 
     def at_zero_delay(self) -> np.ndarray:
         """``A0 + sum_k A_k``: the system matrix when every delay is zero."""
@@ -240,12 +320,82 @@ class DelaySystem:
             self.delays == other.delays
             and np.array_equal(self.A0, other.A0)
             and all(np.array_equal(a, b) for a, b in zip(self.matrices, other.matrices))
+            and self.has_io == other.has_io
+            and (not self.has_io or _io_equal(self, other))
         )
 
     __hash__ = None  # type: ignore[assignment]
 
     def __repr__(self) -> str:
+        if self.has_io:
+            p, m = self.io_shape
+            return f"DelaySystem(n={self.n}, delays={self.delays}, inputs={m}, outputs={p})"
         return f"DelaySystem(n={self.n}, delays={self.delays})"
+
+
+def _io_equal(a: DelaySystem, b: DelaySystem) -> bool:
+    if not all(np.array_equal(getattr(a, k), getattr(b, k)) for k in ("B", "C", "D")):
+        return False
+    for k in ("B_delayed", "C_delayed"):
+        ta, tb = getattr(a, k), getattr(b, k)
+        if len(ta) != len(tb) or any(ha != hb or not np.array_equal(Ma, Mb) for (Ma, ha), (Mb, hb) in zip(ta, tb)):
+            return False
+    return True
+
+
+def _delayed_io_terms(name: str, terms: Iterable, rows: int | None, cols: int | None) -> tuple:
+    try:
+        terms = list(terms)
+    except TypeError:
+        raise DimensionError(f"{name} must be a sequence of (matrix, delay) pairs") from None
+    out = []
+    for k, term in enumerate(terms, start=1):
+        try:
+            M, h = term
+        except (TypeError, ValueError):
+            raise DimensionError(f"{name} term {k} must be a pair (matrix, delay)") from None
+        M = as_matrix(f"{name}[{k}]", M, rows=rows, cols=cols)
+        _check_magnitude(f"{name}[{k}]", M)
+        rows, cols = M.shape
+        out.append((M, as_delay(f"{name}[{k}] delay", h)))
+    return tuple(sorted(out, key=lambda t: t[1])), rows, cols
+
+
+def _io_matrices(n: int, B: Any, C: Any, D: Any, B_delayed: Iterable, C_delayed: Iterable) -> tuple:
+    """Validate the input/output matrices of a :class:`DelaySystem` (all None when absent)."""
+    Bd = list(B_delayed) if B_delayed is not None else []
+    Cd = list(C_delayed) if C_delayed is not None else []
+    if B is None and C is None and D is None and not Bd and not Cd:
+        return None, None, None, (), ()
+    if B is None and not Bd:
+        raise DimensionError("a DelaySystem with outputs needs an input matrix: give B (n x m) or B_delayed")
+    if C is None and not Cd:
+        raise DimensionError("a DelaySystem with inputs needs an output matrix: give C (p x n) or C_delayed")
+    m = p = None
+    if D is not None:
+        D = as_matrix("D", D)
+        _check_magnitude("D", D)
+        p, m = D.shape
+    if B is not None:
+        B = as_matrix("B", B, rows=n, cols=m if m is not None else (1 if np.ndim(B) == 1 else None))
+        _check_magnitude("B", B)
+        m = B.shape[1]
+    Bd, _, m = _delayed_io_terms("B_delayed", Bd, n, m)
+    if C is not None:
+        C = as_matrix("C", C, rows=p, cols=n)
+        _check_magnitude("C", C)
+        p = C.shape[0]
+    Cd, p, _ = _delayed_io_terms("C_delayed", Cd, p, n)
+    if m is None or p is None or m == 0 or p == 0:
+        raise DimensionError(f"a DelaySystem needs at least one input and one output; got {p} x {m}")
+    zeros = {"B": (n, m), "C": (p, n), "D": (p, m)}
+    vals = {"B": B, "C": C, "D": D}
+    for key, shape in zeros.items():
+        if vals[key] is None:
+            z = np.zeros(shape)
+            z.setflags(write=False)
+            vals[key] = z
+    return vals["B"], vals["C"], vals["D"], Bd, Cd
 
 
 @dataclass(frozen=True)
