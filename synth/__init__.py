@@ -68,6 +68,8 @@ _LAZY = {
     "Certificate": "synth.verify",
     "Status": "synth.verify",
     "DesignRecord": "synth.records",
+    "hinf_norm": "synth.verify",
+    "HinfNormResult": "synth.verify",
     # synthesis (synth.design): one entry point per objective
     "stabilize": "synth.design.delay.methods",
     "StabilizationResult": "synth.design.delay.methods",

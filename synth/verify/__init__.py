@@ -11,6 +11,8 @@ from .certificate import Certificate as Certificate
 from .certificate import Status as Status
 from .certify import certify_delay_loop as certify_delay_loop
 from .certify import certify_interval as certify_interval
+from .hinf import HinfNormResult as HinfNormResult
+from .hinf import hinf_norm as hinf_norm
 from .lemma21 import ToleranceInterval as ToleranceInterval
 from .lemma21 import tolerable_bound as tolerable_bound
 from .lemma21 import tolerable_interval as tolerable_interval
@@ -25,6 +27,8 @@ from .windows import stability_windows as stability_windows
 
 __all__ = [
     "Crossing",
+    "HinfNormResult",
+    "hinf_norm",
     "DelayAnalysis",
     "StabilityWindows",
     "analyze_delay_system",
