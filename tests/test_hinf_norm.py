@@ -75,6 +75,9 @@ def test_sup_at_infinity_is_sigma_max_of_d():
     assert r.certified and r.frequency == math.inf
     np.testing.assert_allclose(r.value, ref, rtol=1e-9)
     assert r.upper >= 1.0
+    f = r.certificate.figures  # the tail bound holds beyond W, where |G| -> ||D|| = 1 (brute force)
+    tail = [abs(_G(w, [[-2.0]], [], [[1.0]], [[-1.0]], [[1.0]])[0, 0]) for w in np.geomspace(f["W"], 1e4 * f["W"], 500)]
+    assert max(tail) <= f["tail_bound"] <= r.upper
 
 
 @pytest.mark.parametrize("a,b,tau", [(2.0, 1.0, 1.0), (1.0, -0.5, 2.0), (0.5, 1.0, 0.5), (3.0, 2.5, 0.8),
