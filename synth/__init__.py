@@ -69,6 +69,10 @@ _LAZY = {
     "Status": "synth.verify",
     "DesignRecord": "synth.records",
     "hinf_norm": "synth.verify",
+    "GeneralizedPlant": "synth.generalized",
+    "hinf_closed_loop": "synth.generalized",
+    "minimize_hinf": "synth.design.hinf",
+    "HinfDesign": "synth.design.hinf",
     "HinfNormResult": "synth.verify",
     # synthesis (synth.design): one entry point per objective
     "stabilize": "synth.design.delay.methods",

@@ -33,13 +33,24 @@ def _G(w, A0, terms, B, C, D, Bd=(), Cd=()):
     return Cw @ np.linalg.solve(M, Bw) + np.asarray(D, float)
 
 
+def _sv_many(ws, A0, terms, B, C, D, Bd=(), Cd=()):
+    """sigma_max(G(jw)) on an array of frequencies, vectorized (the oracle's own code)."""
+    s = 1j * np.asarray(ws, float)[:, None, None]
+    M = s * np.eye(len(A0)) - np.asarray(A0, float)
+    for Ak, tk in terms:
+        M = M - np.asarray(Ak, float) * np.exp(-s * tk)
+    Bw = np.asarray(B, complex) + sum((np.asarray(Bi) * np.exp(-s * h) for Bi, h in Bd), 0 * s)
+    Cw = np.asarray(C, complex) + sum((np.asarray(Ci) * np.exp(-s * g) for Ci, g in Cd), 0 * s)
+    return np.linalg.svd(Cw @ np.linalg.solve(M, Bw) + np.asarray(D, float), compute_uv=False)[:, 0]
+
+
 def _brute_peak(f, wmax, n=60_000):
     ws = np.linspace(0.0, wmax, n)
-    vals = np.array([f(w) for w in ws])
+    vals = np.array(f(ws))
     best = float(vals.max())
     dw = ws[1] - ws[0]
     for i in np.argsort(vals)[::-1][:8]:
-        res = minimize_scalar(lambda w: -f(w), bounds=(max(ws[i] - dw, 0.0), ws[i] + dw), method="bounded",
+        res = minimize_scalar(lambda w: -float(f(w)), bounds=(max(ws[i] - dw, 0.0), ws[i] + dw), method="bounded",
                               options={"xatol": 1e-13})
         best = max(best, -float(res.fun))
     return best
@@ -85,7 +96,8 @@ def test_sup_at_infinity_is_sigma_max_of_d():
 def test_scalar_delay_system_against_brute_force_sweep(a, b, tau):
     r = synth.hinf_norm(DelaySystem([[-a]], [([[-b]], tau)], B=[[1.0]], C=[[1.0]]))
     assert r.certified
-    peak = _brute_peak(lambda w: 1.0 / abs(1j * w + a + b * np.exp(-1j * w * tau)), 4.0 * (a + abs(b)) + 20.0)
+    peak = _brute_peak(lambda w: 1.0 / np.abs(1j * w + a + b * np.exp(-1j * w * tau)), 4.0 * (a + abs(b)) + 20.0,
+                       n=400_000)
     assert r.upper >= peak * (1 - 1e-12)  # the worst defect: a certified value below the true peak
     np.testing.assert_allclose(r.value, peak, rtol=1e-7)
 
@@ -103,8 +115,8 @@ def test_sharp_peak_with_delayed_damping_and_io_delays():
     r = synth.hinf_norm(s)
     assert r.certified, r.certificate.message
     f = lambda w: float(np.linalg.svd(_G(w, A0, terms, B, C, D, Bd, Cd), compute_uv=False)[0])  # noqa: E731
-    ws = np.linspace(0.98, 1.02, 8_001)
-    vals = np.array([f(w) for w in ws])
+    ws = np.linspace(0.98, 1.02, 40_001)
+    vals = _sv_many(ws, A0, terms, B, C, D, Bd, Cd)
     i = int(np.argmax(vals))
     peak = -minimize_scalar(lambda w: -f(w), bounds=(ws[i - 1], ws[i + 1]), method="bounded",
                             options={"xatol": 1e-14}).fun
@@ -148,31 +160,34 @@ def test_certificate_figures_are_the_constants_of_the_bound():
     np.testing.assert_allclose(f["LB"], 0.4 * np.linalg.norm(B1, 2), rtol=1e-14)
     # the tail bound holds beyond W (brute force) and enters the upper bound
     W = f["W"]
-    tail_samples = [np.linalg.svd(_G(w, s.A0, s.terms, s.B, s.C, s.D, s.B_delayed), compute_uv=False)[0]
-                    for w in np.geomspace(W, 1e3 * W, 2000)]
-    assert max(tail_samples) <= f["tail_bound"] <= r.lower * (1 + 1e-3)
+    tail_samples = _sv_many(np.geomspace(W, 1e3 * W, 20_000), s.A0, s.terms, s.B, s.C, s.D, s.B_delayed)
+    assert tail_samples.max() <= f["tail_bound"] <= r.lower * (1 + 1e-3)
     assert r.upper >= f["tail_bound"]
     assert f["intervals"] > 0 and f["evaluations"] >= f["intervals"]
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_interval_bound_encloses_sigma_max_between_samples(seed):
-    """_bound(h) at a sample must exceed sigma_max(G) everywhere within h (dense check)."""
+    """_bound over [w, w +- h] must exceed sigma_max(G) everywhere there (dense check, oracle formula)."""
     rng = np.random.default_rng(seed)
     A, B, C, _ = _random_stable(rng, 2, 1, 1, False)
     A1 = 0.5 * rng.standard_normal((2, 2))
-    s = DelaySystem(A - 0.6 * np.eye(2), [(A1, 1.5)], B=B, C=C)
+    Bd = [(rng.standard_normal((2, 1)), 0.7)]
+    Cd = [(rng.standard_normal((1, 2)), 0.4)]
+    s = DelaySystem(A - 0.6 * np.eye(2), [(A1, 1.5)], B=B, C=C, B_delayed=Bd, C_delayed=Cd)
     if synth.spectral_abscissa(s.state_system()) >= 0:
         pytest.skip("random draw unstable")
     f = synth.hinf_norm(s).certificate.figures
-    ev = _Evaluator(s)
+    consts = {k: f[k] for k in ("L", "L2", "LB", "LB2", "LC", "LC2")}
     centers = np.linspace(0.0, 5.0, 26)
-    g, g_up, r, bc = ev(centers)
-    for h in (0.02, 0.1):
-        bound = _bound(h, g_up, r, bc, f["L"], f["LB"], f["LC"])
-        for k, w in enumerate(centers):
-            near = ev(np.linspace(max(w - h, 0.0), w + h, 401))[0]
-            assert near.max() <= bound[k]
+    d = _Evaluator(s)(centers)
+    for h in (0.05, 0.3):
+        hh = np.full(centers.size, h)
+        for sign in (1.0, -1.0):
+            bound = _bound(hh, d, consts, sign)
+            for k, w in enumerate(centers):
+                near = _sv_many(np.linspace(w, w + sign * h, 201), s.A0, s.terms, s.B, s.C, s.D, Bd, Cd)
+                assert near.max() <= bound[k]
 
 
 def test_bad_input_raises():

@@ -99,43 +99,59 @@ class HinfNormResult:
 
 
 class _Evaluator:
-    """Batched samples of ``sigma_max(G(jw))`` and the quantities of the interval bound."""
+    """Batched samples of ``G(jw)``, ``G'(jw)`` and the norms that enter the interval bounds."""
+
+    KEYS = ("w", "g", "g_up", "r", "b", "c", "cr", "rb", "G", "Gp")
 
     def __init__(self, system: DelaySystem) -> None:
         self.s = system
         self.n = system.n
         self.count = 0
 
-    def __call__(self, ws: np.ndarray):
+    def __call__(self, ws: np.ndarray) -> dict:
         ws = np.asarray(ws, dtype=float)
         out = [self._chunk(ws[i:i + _CHUNK]) for i in range(0, ws.size, _CHUNK)]
-        return tuple(np.concatenate([o[k] for o in out]) for k in range(4))
+        return {k: np.concatenate([o[k] for o in out]) for k in self.KEYS}
 
-    def _chunk(self, w: np.ndarray):
+    def _chunk(self, w: np.ndarray) -> dict:
         s, n = self.s, self.n
         self.count += w.size
         jw = 1j * w[:, None, None]
         M = jw * np.eye(n) - s.A0
+        dM = np.broadcast_to(1j * np.eye(n), (w.size, n, n)).astype(complex)  # dM/dw
         for Ak, tk in zip(s.matrices, s.delays):
-            M = M - Ak * np.exp(-jw * tk)
+            e = np.exp(-jw * tk)
+            M = M - Ak * e
+            dM = dM + 1j * tk * Ak * e
         Bw = np.broadcast_to(s.B.astype(complex), (w.size,) + s.B.shape)
+        dB = np.zeros_like(Bw)
         for Bi, hi in s.B_delayed:
-            Bw = Bw + Bi * np.exp(-jw * hi)
+            e = np.exp(-jw * hi)
+            Bw = Bw + Bi * e
+            dB = dB - 1j * hi * Bi * e
         Cw = np.broadcast_to(s.C.astype(complex), (w.size,) + s.C.shape)
+        dC = np.zeros_like(Cw)
         for Ci, gi in s.C_delayed:
-            Cw = Cw + Ci * np.exp(-jw * gi)
+            e = np.exp(-jw * gi)
+            Cw = Cw + Ci * e
+            dC = dC - 1j * gi * Ci * e
         svM = np.linalg.svd(M, compute_uv=False)
         smax, smin = svM[:, 0], svM[:, -1]
         guard = 16.0 * n * _EPS * smax
         with np.errstate(divide="ignore"):
             r = np.where(smin > guard, 1.0 / np.maximum(smin - guard, 1e-300), np.inf)
-        G = Cw @ np.linalg.solve(M, Bw) + s.D
+        RB = np.linalg.solve(M, Bw)
+        CR = np.swapaxes(np.linalg.solve(np.swapaxes(M, 1, 2), np.swapaxes(Cw, 1, 2)), 1, 2)
+        G = Cw @ RB + s.D
+        Gp = dC @ RB - CR @ dM @ RB + CR @ dB  # dG/dw (dR/dw = -R M' R)
         g = np.linalg.svd(G, compute_uv=False)[:, 0]
-        b = np.linalg.svd(Bw, compute_uv=False)[:, 0]
-        c = np.linalg.svd(Cw, compute_uv=False)[:, 0]
+        top = lambda X: np.linalg.svd(X, compute_uv=False)[:, 0]  # noqa: E731
+        b, c, cr, rb = top(Bw), top(Cw), top(CR), top(RB)
         with np.errstate(invalid="ignore", over="ignore"):
-            g_up = g * (1.0 + 8.0 * _EPS) + guard * c * b * r * r
-        return g, g_up, r, np.stack([b, c], axis=1)
+            err = guard * c * b * r * r  # error bound of the solves (backward stable, cond = smax r)
+            g_up = g * (1.0 + 8.0 * _EPS) + err
+            cr, rb = cr * (1.0 + 8.0 * _EPS) + guard * c * r * r, rb * (1.0 + 8.0 * _EPS) + guard * b * r * r
+        return {"w": w, "g": g, "g_up": g_up, "r": r, "b": b, "c": c, "cr": cr, "rb": rb, "G": G, "Gp": Gp}
 
 
 def sigma_max_samples(system: DelaySystem, frequencies) -> np.ndarray:
@@ -149,18 +165,35 @@ def sigma_max_samples(system: DelaySystem, frequencies) -> np.ndarray:
     """
     if not isinstance(system, DelaySystem) or not system.has_io:
         raise InvalidValueError("system must be a synth.DelaySystem with inputs and outputs (B=, C=)")
-    return _Evaluator(system)(np.atleast_1d(np.asarray(frequencies, dtype=float)))[0]
+    return _Evaluator(system)(np.atleast_1d(np.asarray(frequencies, dtype=float)))["g"]
 
 
-def _bound(h, g_up, r, bc, L, LB, LC):
-    """Upper bound of sigma_max(G) within distance h of a sample (module docstring)."""
-    b, c = bc[..., 0], bc[..., 1]
+def _bound(h, d: dict, k: dict, sign: float = 1.0):
+    """Upper bound of sigma_max(G) over ``[w, w + sign h]`` from the sample ``d`` (module docstring).
+
+    ``k`` holds the constants ``L, L2, LB, LB2, LC, LC2``; the smaller of the
+    first-order (Lipschitz) and the second-order (Taylor) bound is returned.
+    """
+    L, L2, LB, LB2, LC, LC2 = (k[x] for x in ("L", "L2", "LB", "LB2", "LC", "LC2"))
+    g_up, r, b, c, cr, rb = (d[x] for x in ("g_up", "r", "b", "c", "cr", "rb"))
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         delta = h * L * r
-        rp = np.where(delta < 1.0, r / np.maximum(1.0 - delta, 1e-300), np.inf)
+        inv = np.where(delta < 1.0, 1.0 / np.maximum(1.0 - delta, 1e-300), np.inf)
+        rp = r * inv
         bp = b + h * LB
-        out = g_up + h * LC * rp * bp + c * r * rp * h * L * bp + c * r * h * LB
+        first = g_up + h * LC * rp * bp + c * r * rp * h * L * bp + c * r * h * LB
+        crp = (cr + h * LC * r) * inv  # ||C(w') R(w')|| on the interval
+        rbp = (rb + h * LB * r) * inv  # ||R(w') B(w')||
+        K2 = (2 * L * L * crp * rp * rbp + L2 * crp * rbp + LC2 * rbp + LB2 * crp
+              + 2 * LC * L * rp * rbp + 2 * LC * LB * rp + 2 * L * LB * crp * rp)
+        end = np.linalg.svd(d["G"] + (sign * h)[..., None, None] * d["Gp"], compute_uv=False)[:, 0]
+        second = np.maximum(g_up, end * (1.0 + 8.0 * _EPS) + (g_up - d["g"])) + 0.5 * h * h * K2 * (1.0 + 1e-12)
+        out = np.minimum(first, second)
     return np.where(np.isfinite(out), out, np.inf)
+
+
+def _join(a: dict, b: dict) -> dict:
+    return {k: np.concatenate([a[k], b[k]]) for k in a}
 
 
 def _validate(system, rtol, max_evaluations, grid):
@@ -238,12 +271,16 @@ def hinf_norm(system: DelaySystem, *, rtol: float = 1e-3, max_evaluations: int =
     s = system
     alpha = _norm2(s.A0) + sum(_norm2(M) for M in s.matrices)
     L = 1.0 + sum(t * _norm2(M) for M, t in zip(s.matrices, s.delays))
+    L2 = sum(t * t * _norm2(M) for M, t in zip(s.matrices, s.delays))
     LB = sum(h * _norm2(M) for M, h in s.B_delayed)
+    LB2 = sum(h * h * _norm2(M) for M, h in s.B_delayed)
     LC = sum(g * _norm2(M) for M, g in s.C_delayed)
+    LC2 = sum(g * g * _norm2(M) for M, g in s.C_delayed)
+    consts = {"L": L, "L2": L2, "LB": LB, "LB2": LB2, "LC": LC, "LC2": LC2}
     bsum = _norm2(s.B) + sum(_norm2(M) for M, _ in s.B_delayed)
     csum = _norm2(s.C) + sum(_norm2(M) for M, _ in s.C_delayed)
     dnorm = _norm2(s.D)
-    figures = {"abscissa": stab.value, "alpha": alpha, "L": L, "LB": LB, "LC": LC, "norm_D": dnorm, "rtol": rtol}
+    figures = {"abscissa": stab.value, "alpha": alpha, **consts, "norm_D": dnorm, "rtol": rtol}
     if bsum * csum == 0.0:  # G == D
         cert = Certificate("hinf-norm", Status.CERTIFIED, dnorm, "G(s) = D: the norm is sigma_max(D)",
                            {**figures, "intervals": 0, "evaluations": 0})
@@ -253,24 +290,21 @@ def hinf_norm(system: DelaySystem, *, rtol: float = 1e-3, max_evaluations: int =
     W0 = 2.0 * alpha + 1.0
     roots = [abs(float(im)) for _, im in stab.figures.get("roots", [])]
     ws = np.unique(np.concatenate([[0.0], np.logspace(math.log10(W0) - 6, math.log10(W0), grid), roots]))
-    g, g_up, r, bc = ev(ws)
-    if not np.all(np.isfinite(g)):
+    S = ev(ws)
+    if not np.all(np.isfinite(S["g"])):
         return failed("sigma_max(G(jw)) is not finite on the start grid (a root on the imaginary axis?)", figures)
 
-    # lower bound: best sample, refined locally, or ||D|| approached as w -> inf
-    def refine(ws, g):
-        best_w, best_g = float(ws[np.argmax(g)]), float(np.max(g))
-        for i in np.argsort(g)[::-1][:5]:
-            lo, hi = float(ws[max(i - 1, 0)]), float(ws[min(i + 1, ws.size - 1)])
-            if hi <= lo:
-                continue
-            res = minimize_scalar(lambda w: -float(ev(np.array([w]))[0][0]), bounds=(lo, hi), method="bounded",
-                                  options={"xatol": 1e-12 * (1.0 + hi)})
-            if -res.fun > best_g:
-                best_w, best_g = float(res.x), float(-res.fun)
-        return best_w, best_g
+    def one(w):
+        return -float(ev(np.array([w]))["g"][0])
 
-    peak_w, lower = refine(ws, g)
+    # lower bound: best sample, refined locally, or ||D|| approached as w -> inf
+    peak_w, lower = float(S["w"][np.argmax(S["g"])]), float(np.max(S["g"]))
+    for i in np.argsort(S["g"])[::-1][:5]:
+        lo, hi = float(S["w"][max(i - 1, 0)]), float(S["w"][min(i + 1, ws.size - 1)])
+        if hi > lo:
+            res = minimize_scalar(one, bounds=(lo, hi), method="bounded", options={"xatol": 1e-12 * (1.0 + hi)})
+            if -res.fun > lower:
+                peak_w, lower = float(res.x), float(-res.fun)
     if dnorm > lower:
         peak_w, lower = math.inf, dnorm
     target = lower * (1.0 + rtol)
@@ -279,64 +313,53 @@ def hinf_norm(system: DelaySystem, *, rtol: float = 1e-3, max_evaluations: int =
                       figures)
     W = alpha + csum * bsum / (target - dnorm) * (1.0 + 1e-9) + 1e-12
     tail = dnorm + csum * bsum / (W - alpha)
-    if W > ws[-1]:
-        extra = np.logspace(math.log10(ws[-1]), math.log10(W), 64)[1:]
-        eg, egu, er, ebc = ev(extra)
-        ws, g, g_up, r, bc = (np.concatenate(p) for p in ((ws, extra), (g, eg), (g_up, egu), (r, er), (bc, ebc)))
-    keep = ws <= W
-    ws, g, g_up, r, bc = ws[keep], g[keep], g_up[keep], r[keep], bc[keep]
-    if ws[-1] < W:
-        ew = np.array([W])
-        eg, egu, er, ebc = ev(ew)
-        ws, g, g_up, r, bc = (np.concatenate(p) for p in ((ws, ew), (g, eg), (g_up, egu), (r, er), (bc, ebc)))
-    if float(np.max(g)) > lower:
-        peak_w, lower = float(ws[np.argmax(g)]), float(np.max(g))
+    extra = np.logspace(math.log10(ws[-1]), math.log10(W), 64)[1:] if W > ws[-1] else np.array([])
+    S = _join(S, ev(extra)) if extra.size else S
+    keep = S["w"] <= W
+    S = {k: v[keep] for k, v in S.items()}
+    if S["w"][-1] < W:
+        S = _join(S, ev(np.array([W])))
+    if float(np.max(S["g"])) > lower:
+        peak_w, lower = float(S["w"][np.argmax(S["g"])]), float(np.max(S["g"]))
         target = lower * (1.0 + rtol)
 
-    # intervals between consecutive samples: (a, b, data at a, data at b)
-    pts = [(float(ws[i]), float(g[i]), float(g_up[i]), float(r[i]), bc[i]) for i in range(ws.size)]
-    todo = list(zip(pts[:-1], pts[1:]))
+    # intervals between consecutive samples, as index pairs into S; each bounded from both ends
+    todo = np.stack([np.arange(S["w"].size - 1), np.arange(1, S["w"].size)], axis=1)
     done_max = -math.inf
     intervals = 0
     exhausted = False
-    while todo:
-        a_pts = np.array([p[0][0] for p in todo])
-        b_pts = np.array([p[1][0] for p in todo])
-        h = 0.5 * (b_pts - a_pts)
-        ba = _bound(h, np.array([p[0][2] for p in todo]), np.array([p[0][3] for p in todo]),
-                    np.array([p[0][4] for p in todo]), L, LB, LC)
-        bb = _bound(h, np.array([p[1][2] for p in todo]), np.array([p[1][3] for p in todo]),
-                    np.array([p[1][4] for p in todo]), L, LB, LC)
-        ub = np.maximum(ba, bb)
+    while todo.size:
+        ia, ib = todo[:, 0], todo[:, 1]
+        h = 0.5 * (S["w"][ib] - S["w"][ia])
+        ub = np.maximum(_bound(h, {k: v[ia] for k, v in S.items()}, consts, 1.0),
+                        _bound(h, {k: v[ib] for k, v in S.items()}, consts, -1.0))
         ok = ub <= target
         intervals += int(np.count_nonzero(ok))
         if np.any(ok):
             done_max = max(done_max, float(np.max(ub[ok])))
-        bad = [todo[i] for i in np.flatnonzero(~ok)]
-        if not bad:
-            todo = []
+        bad = todo[~ok]
+        if not bad.size:
             break
-        mids = np.array([0.5 * (p[0][0] + p[1][0]) for p in bad])
-        widths = np.array([p[1][0] - p[0][0] for p in bad])
+        mids = 0.5 * (S["w"][bad[:, 0]] + S["w"][bad[:, 1]])
+        widths = S["w"][bad[:, 1]] - S["w"][bad[:, 0]]
         if ev.count + mids.size > max_evaluations or np.any(widths <= 1e-14 * (1.0 + mids)):
             exhausted = True
             done_max = max(done_max, float(np.max(ub[~ok])))
             intervals += len(bad)
             break
-        mg, mgu, mr, mbc = ev(mids)
-        if float(np.max(mg)) > lower:
-            peak_w, lower = float(mids[np.argmax(mg)]), float(np.max(mg))
+        base = S["w"].size
+        M = ev(mids)
+        S = _join(S, M)
+        if float(np.max(M["g"])) > lower:
+            peak_w, lower = float(mids[np.argmax(M["g"])]), float(np.max(M["g"]))
             target = lower * (1.0 + rtol)
-        todo = []
-        for k, (pa, pb) in enumerate(bad):
-            pm = (float(mids[k]), float(mg[k]), float(mgu[k]), float(mr[k]), mbc[k])
-            todo.append((pa, pm))
-            todo.append((pm, pb))
+        im = base + np.arange(mids.size)
+        todo = np.concatenate([np.stack([bad[:, 0], im], axis=1), np.stack([im, bad[:, 1]], axis=1)])
 
     if math.isfinite(peak_w):  # final polish of the peak (only raises the lower bound)
         h0 = max(1e-9 * (1.0 + peak_w), 1e-6 * W)
-        res = minimize_scalar(lambda w: -float(ev(np.array([w]))[0][0]), method="bounded",
-                              bounds=(max(peak_w - h0, 0.0), peak_w + h0), options={"xatol": 1e-13 * (1.0 + peak_w)})
+        res = minimize_scalar(one, method="bounded", bounds=(max(peak_w - h0, 0.0), peak_w + h0),
+                              options={"xatol": 1e-13 * (1.0 + peak_w)})
         if -res.fun > lower:
             peak_w, lower = float(res.x), float(-res.fun)
     upper = max(done_max, tail)
