@@ -17,7 +17,7 @@ import synth
 from synth import DelaySystem
 from synth.errors import DimensionError, InvalidValueError
 from synth.verify import Status
-from synth.verify.hinf import _bound, _Evaluator
+from synth.verify.hinf import _bound, _bounds, _Evaluator
 
 control = pytest.importorskip("control")
 
@@ -188,6 +188,30 @@ def test_interval_bound_encloses_sigma_max_between_samples(seed):
             for k, w in enumerate(centers):
                 near = _sv_many(np.linspace(w, w + sign * h, 201), s.A0, s.terms, s.B, s.C, s.D, Bd, Cd)
                 assert near.max() <= bound[k]
+
+
+@pytest.mark.parametrize("case", ["ode", "delay", "damped"])
+def test_each_interval_bound_encloses_on_near_tight_cases(case):
+    """The first-order and the second-order bound each hold alone, where they are nearly tight."""
+    if case == "ode":  # |G'| = |G|^2 |w| / |jw + a|: the Lipschitz bound is tight up to ~1.7
+        s = DelaySystem([[-1.0]], B=[[1.0]], C=[[1.0]])
+    elif case == "delay":  # tau b = 1: M'(0) = 0, G'' is M''/M^2 = tau^2 b / M^2 (the L2 term)
+        s = DelaySystem([[-4.0]], [([[-1.0 / 3.0]], 3.0)], B=[[1.0]], C=[[1.0]])
+    else:
+        s = DelaySystem([[0.0, 1.0], [-1.0, -0.1]], B=[[0.0], [1.0]], C=[[1.0, 0.0]])
+    f = synth.hinf_norm(s).certificate.figures
+    consts = {k: f[k] for k in ("L", "L2", "LB", "LB2", "LC", "LC2")}
+    centers = np.linspace(0.0, 3.0, 61)
+    d = _Evaluator(s)(centers)
+    for h in (0.02, 0.1, 0.3):
+        hh = np.full(centers.size, h)
+        for sign in (1.0, -1.0):
+            first, second = _bounds(hh, d, consts, sign)
+            for k, w in enumerate(centers):
+                if w + sign * h < 0:
+                    continue
+                near = _sv_many(np.linspace(w, w + sign * h, 101), s.A0, s.terms, s.B, s.C, s.D)
+                assert near.max() <= first[k] and near.max() <= second[k], (case, w, h, sign)
 
 
 def test_bad_input_raises():

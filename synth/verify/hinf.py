@@ -174,6 +174,12 @@ def _bound(h, d: dict, k: dict, sign: float = 1.0):
     ``k`` holds the constants ``L, L2, LB, LB2, LC, LC2``; the smaller of the
     first-order (Lipschitz) and the second-order (Taylor) bound is returned.
     """
+    first, second = _bounds(h, d, k, sign)
+    return np.minimum(first, second)
+
+
+def _bounds(h, d: dict, k: dict, sign: float = 1.0):
+    """``(first-order bound, second-order bound)`` of :func:`_bound`, each valid on its own."""
     L, L2, LB, LB2, LC, LC2 = (k[x] for x in ("L", "L2", "LB", "LB2", "LC", "LC2"))
     g_up, r, b, c, cr, rb = (d[x] for x in ("g_up", "r", "b", "c", "cr", "rb"))
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
@@ -188,8 +194,7 @@ def _bound(h, d: dict, k: dict, sign: float = 1.0):
               + 2 * LC * L * rp * rbp + 2 * LC * LB * rp + 2 * L * LB * crp * rp)
         end = np.linalg.svd(d["G"] + (sign * h)[..., None, None] * d["Gp"], compute_uv=False)[:, 0]
         second = np.maximum(g_up, end * (1.0 + 8.0 * _EPS) + (g_up - d["g"])) + 0.5 * h * h * K2 * (1.0 + 1e-12)
-        out = np.minimum(first, second)
-    return np.where(np.isfinite(out), out, np.inf)
+    return np.where(np.isfinite(first), first, np.inf), np.where(np.isfinite(second), second, np.inf)
 
 
 def _join(a: dict, b: dict) -> dict:
