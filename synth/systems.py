@@ -15,6 +15,8 @@ from typing import Any, Iterable
 
 import numpy as np
 
+from ._systems_io import io_equal as _io_equal
+from ._systems_io import io_matrices as _io_matrices
 from ._validate import as_delay, as_matrix
 from .errors import DimensionError, InvalidValueError
 
@@ -331,71 +333,6 @@ class DelaySystem:
             p, m = self.io_shape
             return f"DelaySystem(n={self.n}, delays={self.delays}, inputs={m}, outputs={p})"
         return f"DelaySystem(n={self.n}, delays={self.delays})"
-
-
-def _io_equal(a: DelaySystem, b: DelaySystem) -> bool:
-    if not all(np.array_equal(getattr(a, k), getattr(b, k)) for k in ("B", "C", "D")):
-        return False
-    for k in ("B_delayed", "C_delayed"):
-        ta, tb = getattr(a, k), getattr(b, k)
-        if len(ta) != len(tb) or any(ha != hb or not np.array_equal(Ma, Mb) for (Ma, ha), (Mb, hb) in zip(ta, tb)):
-            return False
-    return True
-
-
-def _delayed_io_terms(name: str, terms: Iterable, rows: int | None, cols: int | None) -> tuple:
-    try:
-        terms = list(terms)
-    except TypeError:
-        raise DimensionError(f"{name} must be a sequence of (matrix, delay) pairs") from None
-    out = []
-    for k, term in enumerate(terms, start=1):
-        try:
-            M, h = term
-        except (TypeError, ValueError):
-            raise DimensionError(f"{name} term {k} must be a pair (matrix, delay)") from None
-        M = as_matrix(f"{name}[{k}]", M, rows=rows, cols=cols)
-        _check_magnitude(f"{name}[{k}]", M)
-        rows, cols = M.shape
-        out.append((M, as_delay(f"{name}[{k}] delay", h)))
-    return tuple(sorted(out, key=lambda t: t[1])), rows, cols
-
-
-def _io_matrices(n: int, B: Any, C: Any, D: Any, B_delayed: Iterable, C_delayed: Iterable) -> tuple:
-    """Validate the input/output matrices of a :class:`DelaySystem` (all None when absent)."""
-    Bd = list(B_delayed) if B_delayed is not None else []
-    Cd = list(C_delayed) if C_delayed is not None else []
-    if B is None and C is None and D is None and not Bd and not Cd:
-        return None, None, None, (), ()
-    if B is None and not Bd:
-        raise DimensionError("a DelaySystem with outputs needs an input matrix: give B (n x m) or B_delayed")
-    if C is None and not Cd:
-        raise DimensionError("a DelaySystem with inputs needs an output matrix: give C (p x n) or C_delayed")
-    m = p = None
-    if D is not None:
-        D = as_matrix("D", D)
-        _check_magnitude("D", D)
-        p, m = D.shape
-    if B is not None:
-        B = as_matrix("B", B, rows=n, cols=m if m is not None else (1 if np.ndim(B) == 1 else None))
-        _check_magnitude("B", B)
-        m = B.shape[1]
-    Bd, _, m = _delayed_io_terms("B_delayed", Bd, n, m)
-    if C is not None:
-        C = as_matrix("C", C, rows=p, cols=n)
-        _check_magnitude("C", C)
-        p = C.shape[0]
-    Cd, p, _ = _delayed_io_terms("C_delayed", Cd, p, n)
-    if m is None or p is None or m == 0 or p == 0:
-        raise DimensionError(f"a DelaySystem needs at least one input and one output; got {p} x {m}")
-    zeros = {"B": (n, m), "C": (p, n), "D": (p, m)}
-    vals = {"B": B, "C": C, "D": D}
-    for key, shape in zeros.items():
-        if vals[key] is None:
-            z = np.zeros(shape)
-            z.setflags(write=False)
-            vals[key] = z
-    return vals["B"], vals["C"], vals["D"], Bd, Cd
 
 
 @dataclass(frozen=True)

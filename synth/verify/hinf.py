@@ -273,72 +273,122 @@ def hinf_norm(system: DelaySystem, *, rtol: float = 1e-3, max_evaluations: int =
                           "the H-infinity norm is infinite")
         return failed(f"stability could not be proven ({stab.message}); no norm is reported")
 
-    s = system
-    alpha = _norm2(s.A0) + sum(_norm2(M) for M in s.matrices)
-    L = 1.0 + sum(t * _norm2(M) for M, t in zip(s.matrices, s.delays))
-    L2 = sum(t * t * _norm2(M) for M, t in zip(s.matrices, s.delays))
-    LB = sum(h * _norm2(M) for M, h in s.B_delayed)
-    LB2 = sum(h * h * _norm2(M) for M, h in s.B_delayed)
-    LC = sum(g * _norm2(M) for M, g in s.C_delayed)
-    LC2 = sum(g * g * _norm2(M) for M, g in s.C_delayed)
-    consts = {"L": L, "L2": L2, "LB": LB, "LB2": LB2, "LC": LC, "LC2": LC2}
-    bsum = _norm2(s.B) + sum(_norm2(M) for M, _ in s.B_delayed)
-    csum = _norm2(s.C) + sum(_norm2(M) for M, _ in s.C_delayed)
-    dnorm = _norm2(s.D)
+    consts, alpha, bsum, csum, dnorm = _constants(system)
     figures = {"abscissa": stab.value, "alpha": alpha, **consts, "norm_D": dnorm, "rtol": rtol}
     if bsum * csum == 0.0:  # G == D
         cert = Certificate("hinf-norm", Status.CERTIFIED, dnorm, "G(s) = D: the norm is sigma_max(D)",
                            {**figures, "intervals": 0, "evaluations": 0})
         return HinfNormResult(system, dnorm, 0.0, dnorm, dnorm, cert, stab)
-
-    ev = _Evaluator(s)
-    W0 = 2.0 * alpha + 1.0
+    ev = _Evaluator(system)
     roots = [abs(float(im)) for _, im in stab.figures.get("roots", [])]
-    ws = np.unique(np.concatenate([[0.0], np.logspace(math.log10(W0) - 6, math.log10(W0), grid), roots]))
-    S = ev(ws)
+    W0 = 2.0 * alpha + 1.0
+    S = ev(np.unique(np.concatenate([[0.0], np.logspace(math.log10(W0) - 6, math.log10(W0), grid), roots])))
     if not np.all(np.isfinite(S["g"])):
         return failed("sigma_max(G(jw)) is not finite on the start grid (a root on the imaginary axis?)", figures)
-
-    def one(w):
-        return -float(ev(np.array([w]))["g"][0])
-
-    # lower bound: best sample, refined locally, or ||D|| approached as w -> inf
-    peak_w, lower = float(S["w"][np.argmax(S["g"])]), float(np.max(S["g"]))
-    for i in np.argsort(S["g"])[::-1][:5]:
-        lo, hi = float(S["w"][max(i - 1, 0)]), float(S["w"][min(i + 1, ws.size - 1)])
-        if hi > lo:
-            res = minimize_scalar(one, bounds=(lo, hi), method="bounded", options={"xatol": 1e-12 * (1.0 + hi)})
-            if -res.fun > lower:
-                peak_w, lower = float(res.x), float(-res.fun)
-    if dnorm > lower:
-        peak_w, lower = math.inf, dnorm
-    target = lower * (1.0 + rtol)
-    if not target > dnorm:  # G vanishes on the grid: no relative certificate is possible
-        return failed(f"sigma_max(G(jw)) = {lower:.3g} on the whole start grid: no relative bound can be certified",
-                      figures)
-    W = alpha + csum * bsum / (target - dnorm) * (1.0 + 1e-9) + 1e-12
+    peak = _Peak(ev, rtol)
+    peak.refine(S)
+    if dnorm > peak.lower:  # approached as w -> inf
+        peak.w, peak.lower = math.inf, dnorm
+    if not peak.target > dnorm:  # G vanishes on the grid: no relative certificate is possible
+        return failed(f"sigma_max(G(jw)) = {peak.lower:.3g} on the whole start grid: "
+                      "no relative bound can be certified", figures)
+    # the tail |w| >= W: ||M^-1|| <= 1/(|w| - alpha), so sigma_max(G) <= ||D|| + csum bsum / (W - alpha) <= target
+    W = alpha + csum * bsum / (peak.target - dnorm) * (1.0 + 1e-9) + 1e-12
     tail = dnorm + csum * bsum / (W - alpha)
-    extra = np.logspace(math.log10(ws[-1]), math.log10(W), 64)[1:] if W > ws[-1] else np.array([])
-    S = _join(S, ev(extra)) if extra.size else S
-    keep = S["w"] <= W
-    S = {k: v[keep] for k, v in S.items()}
+    top = float(S["w"][-1])
+    if W > top:
+        S = _join(S, ev(np.logspace(math.log10(top), math.log10(W), 64)[1:]))
+    S = {k: v[S["w"] <= W] for k, v in S.items()}
     if S["w"][-1] < W:
         S = _join(S, ev(np.array([W])))
-    if float(np.max(S["g"])) > lower:
-        peak_w, lower = float(S["w"][np.argmax(S["g"])]), float(np.max(S["g"]))
-        target = lower * (1.0 + rtol)
+    peak.update(S)
+    done_max, intervals, exhausted = _bisect(ev, S, consts, peak, max_evaluations)
+    peak.polish(W)
+    lower, upper = peak.lower, max(done_max, tail)
+    figures.update(W=W, tail_bound=tail, intervals=intervals, evaluations=ev.count, max_interval_bound=done_max,
+                   lower=lower, upper=upper, frequency=peak.w)
+    gap = (upper - lower) / lower if lower > 0 else (0.0 if upper <= 0 else math.inf)
+    if exhausted or not math.isfinite(upper) or gap > rtol:
+        why = (f"the sample budget ({max_evaluations}) ran out" if exhausted else f"gap {gap:.3g} > rtol {rtol:g}")
+        cert = Certificate("hinf-norm", Status.INACCURATE, lower,
+                           f"||G||_inf in [{lower:.10g}, {upper:.10g}] not certified to rtol {rtol:g}: {why}", figures)
+    else:
+        cert = Certificate("hinf-norm", Status.CERTIFIED, lower,
+                           f"||G||_inf in [{lower:.10g}, {upper:.10g}] (stable by root counts; {intervals} frequency "
+                           f"intervals on [0, {W:.4g}] bounded with L = {consts['L']:.4g}; tail bound {tail:.6g} "
+                           "beyond)", figures)
+    return HinfNormResult(system, lower, peak.w, lower, upper, cert, stab)
 
-    # intervals between consecutive samples, as index pairs into S; each bounded from both ends
+
+def _constants(s: DelaySystem):
+    """The constants of the bounds: ``(consts, alpha, ||B||_sum, ||C||_sum, ||D||)``."""
+    consts = {
+        "L": 1.0 + sum(t * _norm2(M) for M, t in zip(s.matrices, s.delays)),
+        "L2": sum(t * t * _norm2(M) for M, t in zip(s.matrices, s.delays)),
+        "LB": sum(h * _norm2(M) for M, h in s.B_delayed),
+        "LB2": sum(h * h * _norm2(M) for M, h in s.B_delayed),
+        "LC": sum(g * _norm2(M) for M, g in s.C_delayed),
+        "LC2": sum(g * g * _norm2(M) for M, g in s.C_delayed),
+    }
+    alpha = _norm2(s.A0) + sum(_norm2(M) for M in s.matrices)
+    bsum = _norm2(s.B) + sum(_norm2(M) for M, _ in s.B_delayed)
+    csum = _norm2(s.C) + sum(_norm2(M) for M, _ in s.C_delayed)
+    return consts, alpha, bsum, csum, _norm2(s.D)
+
+
+class _Peak:
+    """The lower bound: the largest sampled ``sigma_max(G(jw))`` and where it is."""
+
+    def __init__(self, ev: _Evaluator, rtol: float) -> None:
+        self.ev, self.rtol = ev, rtol
+        self.w, self.lower = math.nan, -math.inf
+
+    @property
+    def target(self) -> float:
+        return self.lower * (1.0 + self.rtol)
+
+    def _one(self, w: float) -> float:
+        return -float(self.ev(np.array([w]))["g"][0])
+
+    def update(self, S: dict) -> None:
+        i = int(np.argmax(S["g"]))
+        if S["g"][i] > self.lower:
+            self.w, self.lower = float(S["w"][i]), float(S["g"][i])
+
+    def _local(self, lo: float, hi: float, xatol: float) -> None:
+        res = minimize_scalar(self._one, bounds=(lo, hi), method="bounded", options={"xatol": xatol})
+        if -res.fun > self.lower:
+            self.w, self.lower = float(res.x), float(-res.fun)
+
+    def refine(self, S: dict) -> None:
+        """The best sample, then a local maximization around the five best."""
+        self.update(S)
+        ws = S["w"]
+        for i in np.argsort(S["g"])[::-1][:5]:
+            lo, hi = float(ws[max(i - 1, 0)]), float(ws[min(i + 1, ws.size - 1)])
+            if hi > lo:
+                self._local(lo, hi, 1e-12 * (1.0 + hi))
+
+    def polish(self, W: float) -> None:
+        if math.isfinite(self.w):
+            h0 = max(1e-9 * (1.0 + self.w), 1e-6 * W)
+            self._local(max(self.w - h0, 0.0), self.w + h0, 1e-13 * (1.0 + self.w))
+
+
+def _bisect(ev: _Evaluator, S: dict, consts: dict, peak: _Peak, max_evaluations: int):
+    """Bisect the intervals between samples until each bound is at most ``peak.target``.
+
+    Each interval ``[a, b]`` is bounded from both ends (``h = (b - a)/2``).
+    Returns ``(largest interval bound, intervals, budget exhausted)``.
+    """
     todo = np.stack([np.arange(S["w"].size - 1), np.arange(1, S["w"].size)], axis=1)
-    done_max = -math.inf
-    intervals = 0
-    exhausted = False
+    done_max, intervals = -math.inf, 0
     while todo.size:
         ia, ib = todo[:, 0], todo[:, 1]
         h = 0.5 * (S["w"][ib] - S["w"][ia])
         ub = np.maximum(_bound(h, {k: v[ia] for k, v in S.items()}, consts, 1.0),
                         _bound(h, {k: v[ib] for k, v in S.items()}, consts, -1.0))
-        ok = ub <= target
+        ok = ub <= peak.target
         intervals += int(np.count_nonzero(ok))
         if np.any(ok):
             done_max = max(done_max, float(np.max(ub[ok])))
@@ -348,35 +398,11 @@ def hinf_norm(system: DelaySystem, *, rtol: float = 1e-3, max_evaluations: int =
         mids = 0.5 * (S["w"][bad[:, 0]] + S["w"][bad[:, 1]])
         widths = S["w"][bad[:, 1]] - S["w"][bad[:, 0]]
         if ev.count + mids.size > max_evaluations or np.any(widths <= 1e-14 * (1.0 + mids)):
-            exhausted = True
-            done_max = max(done_max, float(np.max(ub[~ok])))
-            intervals += len(bad)
-            break
+            return max(done_max, float(np.max(ub[~ok]))), intervals + len(bad), True
         base = S["w"].size
         M = ev(mids)
         S = _join(S, M)
-        if float(np.max(M["g"])) > lower:
-            peak_w, lower = float(mids[np.argmax(M["g"])]), float(np.max(M["g"]))
-            target = lower * (1.0 + rtol)
+        peak.update(M)
         im = base + np.arange(mids.size)
         todo = np.concatenate([np.stack([bad[:, 0], im], axis=1), np.stack([im, bad[:, 1]], axis=1)])
-
-    if math.isfinite(peak_w):  # final polish of the peak (only raises the lower bound)
-        h0 = max(1e-9 * (1.0 + peak_w), 1e-6 * W)
-        res = minimize_scalar(one, method="bounded", bounds=(max(peak_w - h0, 0.0), peak_w + h0),
-                              options={"xatol": 1e-13 * (1.0 + peak_w)})
-        if -res.fun > lower:
-            peak_w, lower = float(res.x), float(-res.fun)
-    upper = max(done_max, tail)
-    figures.update(W=W, tail_bound=tail, intervals=intervals, evaluations=ev.count, max_interval_bound=done_max,
-                   lower=lower, upper=upper, frequency=peak_w)
-    gap = (upper - lower) / lower if lower > 0 else (0.0 if upper <= 0 else math.inf)
-    if exhausted or not math.isfinite(upper) or gap > rtol:
-        why = (f"the sample budget ({max_evaluations}) ran out" if exhausted else f"gap {gap:.3g} > rtol {rtol:g}")
-        cert = Certificate("hinf-norm", Status.INACCURATE, lower,
-                           f"||G||_inf in [{lower:.10g}, {upper:.10g}] not certified to rtol {rtol:g}: {why}", figures)
-    else:
-        cert = Certificate("hinf-norm", Status.CERTIFIED, lower,
-                           f"||G||_inf in [{lower:.10g}, {upper:.10g}] (stable by root counts; {intervals} frequency "
-                           f"intervals on [0, {W:.4g}] bounded by L = {L:.4g}; tail bound {tail:.6g} beyond)", figures)
-    return HinfNormResult(system, lower, peak_w, lower, upper, cert, stab)
+    return done_max, intervals, False

@@ -172,14 +172,15 @@ def minimize_hinf(plant: GeneralizedPlant, controller0, *, decay: float = 0.0, m
 
     Examples
     --------
-    ``x' = x + w + u``, ``z = [x; u]``, ``y = x``: from ``u = -2 y`` the norm falls.
+    ``x' = x + w + u(t - 0.1)``, ``z = [x; u/2]``, ``y = x``: from ``u = -2 y``
+    (norm ``sqrt 2``) the certified norm falls to about 0.655 (``K`` near -5.5):
 
     >>> from synth import GeneralizedPlant, StaticGain
     >>> P = GeneralizedPlant(A=[[1.0]], B1=[[1.0]], B2=[[1.0]], C1=[[1.0], [0.0]], C2=[[1.0]],
-    ...                      D12=[[0.0], [0.5]])
+    ...                      D12=[[0.0], [0.5]], tau_u=0.1)
     >>> r = minimize_hinf(P, StaticGain([[-2.0]]))
-    >>> r.status.name, round(r.initial_norm, 4), r.norm < r.initial_norm
-    ('certified', 1.118, True)
+    >>> r.status.name, round(r.initial_norm, 4), round(r.norm, 3)
+    ('certified', 1.4142, 0.655)
     """
     t0 = time.perf_counter()
     if not isinstance(plant, GeneralizedPlant):
@@ -245,10 +246,8 @@ def minimize_hinf(plant: GeneralizedPlant, controller0, *, decay: float = 0.0, m
     figures = {"decay": decay, "method": method, "iterations": iterations, "evaluations": evaluations,
                "initial_norm": initial_norm, "abscissa": stab.value}
     if hres is None:
-        stabilized = stab.figures.get("stable") is False
-        status = HinfDesignStatus.not_stabilized if stabilized or not notes else HinfDesignStatus.not_certified
-        if stab.figures.get("stable") is False:
-            status = HinfDesignStatus.not_stabilized
+        status = (HinfDesignStatus.not_stabilized if stab.figures.get("stable") is False
+                  else HinfDesignStatus.not_certified)
         cert = Certificate("hinf-design", Status.FAILED, None,
                            f"final closed loop not certified stable with decay {decay:g}: {stab.message}", figures)
         return HinfDesign(plant, controller, None, initial_norm, None, stab, cert, status, method, iterations,

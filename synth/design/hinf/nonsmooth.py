@@ -101,6 +101,41 @@ def _wolfe(f, x, fx, gx, d, opts, stop):
     return None
 
 
+def _sampling(F, x, fx, gx, eps, gs_left, options, rng):
+    """Gradient-sampling steps until one descends: ``(moved, x, fx, gx, eps, steps left)``.
+
+    The min-norm element of the hull of gradients sampled in the ``eps``-ball
+    (Burke, Lewis & Overton 2005) with an Armijo backtracking; the radius
+    shrinks tenfold when a step finds no descent.
+    """
+    while gs_left > 0:
+        gs_left -= 1
+        grads = [gx] if np.all(np.isfinite(gx)) else []
+        for _ in range(x.size + 2):
+            u = rng.normal(size=x.size)
+            u *= eps * rng.uniform() ** (1.0 / x.size) / np.linalg.norm(u)
+            fv, gv = F(x + u)
+            if math.isfinite(fv) and np.all(np.isfinite(gv)):
+                grads.append(gv)
+        if len(grads) < 2:
+            eps *= 0.1
+            continue
+        gmin = _min_norm_hull(np.array(grads))
+        nrm = float(np.linalg.norm(gmin))
+        if nrm <= options.gtol:
+            break
+        t = 1.0
+        for _ in range(30):
+            fv, gv = F(x - t * gmin)
+            if math.isfinite(fv) and fv < fx - 1e-6 * t * nrm * nrm:
+                return True, x - t * gmin, fv, gv, eps, gs_left
+            t *= 0.5
+        eps *= 0.1
+        if eps < options.min_radius * (1.0 + np.linalg.norm(x)):
+            break
+    return False, x, fx, gx, eps, gs_left
+
+
 def bfgs_gradient_sampling(f, x0, *, options: NonsmoothOptions = NonsmoothOptions(), target: float = -math.inf,
                            rng: np.random.Generator | None = None) -> NonsmoothRun:
     """Minimize ``f`` from ``x0`` (or stop once ``f < target``): BFGS, then gradient sampling.
@@ -153,34 +188,7 @@ def bfgs_gradient_sampling(f, x0, *, options: NonsmoothOptions = NonsmoothOption
             if gs_left <= 0:
                 reason = "stalled"
                 break
-            moved = False
-            while gs_left > 0 and not moved:
-                gs_left -= 1
-                grads = [gx] if np.all(np.isfinite(gx)) else []
-                for _ in range(x.size + 2):
-                    u = rng.normal(size=x.size)
-                    u *= eps * rng.uniform() ** (1.0 / x.size) / np.linalg.norm(u)
-                    fv, gv = F(x + u)
-                    if math.isfinite(fv) and np.all(np.isfinite(gv)):
-                        grads.append(gv)
-                if len(grads) < 2:
-                    eps *= 0.1
-                    continue
-                gmin = _min_norm_hull(np.array(grads))
-                nrm = float(np.linalg.norm(gmin))
-                if nrm <= options.gtol:
-                    break
-                t = 1.0
-                for _ in range(30):
-                    fv, gv = F(x - t * gmin)
-                    if math.isfinite(fv) and fv < fx - 1e-6 * t * nrm * nrm:
-                        x, fx, gx, moved = x - t * gmin, fv, gv, True
-                        break
-                    t *= 0.5
-                if not moved:
-                    eps *= 0.1
-                    if eps < options.min_radius * (1.0 + np.linalg.norm(x)):
-                        break
+            moved, x, fx, gx, eps, gs_left = _sampling(F, x, fx, gx, eps, gs_left, options, rng)
             if not moved:
                 reason = "converged"
                 break
