@@ -16,7 +16,11 @@ key              type    notes
 ``[system]``     table   dde only (instead of ``[plant]``): ``A0`` and
                          ``[[system.delays]]`` entries ``tau``, ``A``:
                          ``x' = A0 x + sum_k A_k x(t - tau_k)``
-``[delays]``     table   delay only: ``tau_a``, ``tau_s``, ``tau_c`` >= 0
+``[delays]``     table   delay only: ``tau_a``, ``tau_s``, ``tau_c`` >= 0;
+                         hinf: ``tau_u``, ``tau_y`` >= 0
+``[plant]``      table   hinf: ``A, B1, B2, C1, C2``, optional ``D11, D12,
+                         D21`` and ``[[plant.delays]]`` (``tau``, ``A``):
+                         :class:`synth.GeneralizedPlant`
 ``[synthesis]``  table   keys declared in :data:`synth.problems.options.OPTIONS`
 ``[thesis]``     table   optional; keys declared in :mod:`synth.problems.thesis`
 ===============  ======  ====================================================
@@ -46,7 +50,8 @@ from .thesis import check_thesis
 
 __all__ = ["RunnerUnavailableError", "Problem", "load_problem", "load_problems", "problem_from_dict", "runner_for", "with_options"]
 
-_RUNNERS = {"uncertain": "synth.design.uncertain.runner", "delay": "synth.design.delay.runner"}
+_RUNNERS = {"uncertain": "synth.design.uncertain.runner", "delay": "synth.design.delay.runner",
+            "hinf": "synth.design.hinf.runner"}
 _TOP = {"name", "title", "kind", "plant", "system", "synthesis", "delays", "thesis"}
 _TABLES = ("plant", "system", "synthesis", "delays", "thesis")
 
@@ -200,6 +205,10 @@ def _system(where, data: Mapping) -> DelaySystem:
 def _plant(where, kind: str, data: Mapping):
     if kind == "dde":
         return _system(where, data), 0.0
+    if kind == "hinf":
+        from ._hinf import generalized_plant
+
+        return generalized_plant(where, data), 0.0
     if "system" in data:
         raise ProblemFileError(f"{where}: [system] is only allowed for kind = 'dde'; use [plant]")
     if "plant" not in data:
@@ -288,10 +297,14 @@ def problem_from_dict(data: Mapping, path: Path | None = None) -> Problem:
     except ValueError as exc:
         raise ProblemFileError(f"{where}: {exc}") from None
     m = getattr(plant, "m", 0)
-    if kind == "dde" and "thesis" in data:
-        raise ProblemFileError(f"{where}: [thesis] is not allowed for kind = 'dde' (an analysis has no thesis claims)")
+    if kind in ("dde", "hinf") and "thesis" in data:
+        raise ProblemFileError(f"{where}: [thesis] is not allowed for kind = {kind!r} (no thesis claims)")
     thesis = check_thesis(where, kind, data["thesis"], plant.n, m) if "thesis" in data else {}
     synthesis = validate_options(where, kind, data.get("synthesis", {}), plant.n, m)
+    if kind == "hinf":
+        from ._hinf import check_start_gains
+
+        check_start_gains(where, plant, synthesis)
     return Problem(
         name=name,
         title=data.get("title", name),

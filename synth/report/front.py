@@ -16,7 +16,7 @@ from .fmt import json_numbers, num, table
 __all__ = ["summary_text", "option_rows", "options_text", "analyze_problem", "analysis_lines", "analysis_ok",
            "margin_absent", "sweep_points", "KINDS"]
 
-KINDS = ("uncertain", "delay", "dde")
+KINDS = ("uncertain", "delay", "dde", "hinf")
 
 
 def _cell(d: dict, key: str) -> str:
@@ -38,7 +38,7 @@ def summary_text(name: str, entry: dict, timings: dict, failed: bool) -> str:
                      "not decided)")
         return "\n".join(lines)
     cols = ["family", "source", "role", "method", "order", "r_min", "r_max", "k", "a_c", "b_c", "tau_a", "tau_s",
-            "tau_c", "spectral_abscissa", "delay_margin", "verified"]
+            "tau_c", "spectral_abscissa", "delay_margin", "hinf_norm_start", "hinf_norm", "verified"]
     designs = entry["designs"]
     cols = [c for c in cols if any(c in d for d in designs)]
     if designs:

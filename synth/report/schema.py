@@ -40,7 +40,8 @@ KEY_TYPES = {
     **{k: _NUM_OR_MAT for k in ("k", "a_c", "b_c", "a", "b")},
     **{k: _DELAY for k in ("tau_a", "tau_s", "tau_c")},
     **{k: _NUM for k in ("r_min", "r_max", "symmetric_bound", "spectral_abscissa", "delay_margin",
-                         "delay_margin_scaled", "tau_total", "tau_max", "quadratic_R")},
+                         "delay_margin_scaled", "tau_total", "tau_max", "quadratic_R", "hinf_norm",
+                         "hinf_norm_start")},
     "rhp_roots": {"type": ["integer", "null"], "minimum": 0,
                   "description": "count of characteristic roots with Re >= 0 (null: not resolved)"},
 }
@@ -89,7 +90,7 @@ def build_schema() -> dict:
     example = {
         "type": "object", "required": ["title", "kind", "designs", "sweeps", "facts", "comparisons"],
         "properties": {
-            "title": {"type": "string"}, "kind": {"enum": ["uncertain", "delay", "dde", None]},
+            "title": {"type": "string"}, "kind": {"enum": ["uncertain", "delay", "dde", "hinf", None]},
             "designs": {"type": "array", "items": {"$ref": "#/$defs/design"}},
             "sweeps": {"type": "object", "additionalProperties": {"type": "array", "items": {"$ref": "#/$defs/design"}}},
             "facts": {"type": "object", "description": "named analysis results that are not designs"},
