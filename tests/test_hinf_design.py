@@ -123,11 +123,12 @@ def test_unstabilizable_structure_gives_no_norm():
 
 
 def test_decay_is_required_and_certified():
+    # unconstrained optimum K = -5.53 has abscissa -6.94; with decay 7.1 the constraint is active
     P = GeneralizedPlant(A=[[1.0]], B1=[[1.0]], B2=[[1.0]], C1=[[1.0], [0.0]], C2=[[1.0]], D12=[[0.0], [0.5]],
                          tau_u=0.1)
-    r = minimize_hinf(P, StaticGain([[-2.0]]), decay=0.8, options=NonsmoothOptions(maxiter=10, gs_iter=1))
-    assert r.certified and r.stability.figures["stable"] is True
-    assert synth.spectral_abscissa(hinf_closed_loop(P, r.controller).state_system()) < -0.8
+    r = minimize_hinf(P, StaticGain([[-4.0]]), decay=7.1, options=NonsmoothOptions(maxiter=6, gs_iter=1))
+    assert r.certified and r.stability.figures["stable"] is True and r.norm < r.initial_norm
+    assert synth.spectral_abscissa(hinf_closed_loop(P, r.controller).state_system()) < -7.1
 
 
 def test_bad_inputs_raise():
