@@ -156,3 +156,10 @@ def test_bad_inputs_raise():
 def test_problem_files_with_their_own_options(path):
     (rec,) = synth.solve(load_problem(path)).designs
     assert rec.verified and rec.values["hinf_norm"] < rec.values["hinf_norm_start"]
+
+
+def test_declared_hinf_methods_match_the_back_ends():
+    from synth.design.hinf import HINF_METHODS
+    from synth.problems.options import HINF_METHOD_NAMES, OPTIONS
+
+    assert tuple(HINF_METHODS) == HINF_METHOD_NAMES == OPTIONS["hinf"]["method"].choices

@@ -117,7 +117,8 @@ def _certified_norm(plant, controller, decay, rtol):
 
 
 def _run_nelder_mead(f, x0, *, options: NonsmoothOptions, target=-math.inf, rng=None) -> NonsmoothRun:
-    """Derivative-free baseline (scipy Nelder-Mead on the same objective, gradients unused)."""
+    """Derivative-free baseline: scipy Nelder-Mead on the same objective (gradients unused, at most
+    ``10 maxiter`` evaluations)."""
     count = [0]
     hist = []
 
@@ -130,7 +131,7 @@ def _run_nelder_mead(f, x0, *, options: NonsmoothOptions, target=-math.inf, rng=
         hist.append(fun(xk))
 
     res = scipy_minimize(fun, np.asarray(x0, float), method="Nelder-Mead", callback=cb,
-                         options={"maxiter": 20 * options.maxiter, "xatol": 1e-8, "fatol": 1e-10})
+                         options={"maxfev": 10 * options.maxiter, "xatol": 1e-8, "fatol": 1e-10})
     fx = float(res.fun) if res.fun < 1e300 else math.inf
     return NonsmoothRun(np.asarray(res.x), fx, int(res.nit), tuple(hist), "converged" if res.success
                         else "max_iterations", count[0])
