@@ -14,9 +14,7 @@ Objectives
   the largest symmetric Lemma 2.1 interval ``|r| < R`` (or the longest
   interval with ``symmetric = false``) for static, quadratic and dynamic
   designs.
-* ``kind = "hinf"``: ``"min-hinf"`` (the only one) -- minimize the certified
-  closed-loop H-infinity norm of a generalized plant over a fixed-order
-  output-feedback controller (``synth.minimize_hinf``).
+* ``kind = "hinf"``: ``"min-hinf"`` (:mod:`synth.problems._hinf_options`).
 * ``kind = "dde"`` has no objective: ``synth analyze`` (and ``synth
   reproduce``) analyse the bare delay system (``s_max``, ``count``).
 * ``kind = "delay"``: ``"min-abscissa"`` (minimize the spectral abscissa at
@@ -47,6 +45,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
 from ..errors import ProblemFileError
+from ._hinf_options import HINF_METHOD_NAMES, HINF_OBJECTIVES, declare_hinf_options
 
 __all__ = ["Option", "OPTIONS", "KINDS", "options_table", "check_value", "cross_checks",
            "start_gains_size", "LMI_SOLVERS", "DELAY_METHODS", "DELAY_FAMILIES", "DELAY_SWEEPS",
@@ -63,9 +62,6 @@ DELAY_FAMILIES = ("static", "dynamic", "artificial-delay")
 DELAY_SWEEPS = ("", "fig3_10", "fig3_11", "fig3_11_swap", "fig3_14")
 UNCERTAIN_OBJECTIVES = ("max-uncertainty",)
 DELAY_OBJECTIVES = ("min-abscissa", "max-known-delay", "max-delay-margin")
-#: Objectives and back-ends of ``kind = "hinf"`` (``synth.design.hinf``).
-HINF_OBJECTIVES = ("min-hinf",)
-HINF_METHOD_NAMES = ("bfgs", "nelder-mead")
 #: Searches of the max-delay-margin objective (``synth.design.objectives``).
 MARGIN_SEARCHES = ("nelder-mead", "powell", "differential-evolution")
 
@@ -283,22 +279,7 @@ _DDE = dict([
     _o("count", int, 6, "rightmost roots printed (and counted by the abscissa certificate)", minimum=1),
 ])
 
-_HINF = dict([
-    _o("objective", str, "min-hinf", "min-hinf: minimize the certified closed-loop H-infinity norm from w to z",
-       choices=HINF_OBJECTIVES),
-    _o("method", str, "bfgs", "back-end: " + " | ".join(HINF_METHOD_NAMES), choices=HINF_METHOD_NAMES),
-    _o("order", int, 0, "controller order (0: static output feedback u = K y)", minimum=0),
-    _o("start_gains", list, [], "starting controller parameters (Ac, Bc, Cc, Dc row-major; static: K); "
-       "[] = zeros (then stabilized first)", items=float),
-    _o("decay", float, 0.0, "required closed-loop decay: every root in Re(lam) < -decay", minimum=0.0),
-    _o("maxiter", int, 40, "optimizer iterations", minimum=1),
-    _o("gs_iter", int, 10, "gradient-sampling steps after BFGS stalls (bfgs)", minimum=0),
-    _o("hinf_rtol", float, 1e-3, "relative gap (upper - lower)/lower of the certified norm", minimum=0.0,
-       maximum=1.0, exclusive=True),
-    _o("seed", int, 0, "seed of the gradient sampling", minimum=0),
-    _o("compare_methods", list, [], "further back-ends run from the same start, e.g. ['nelder-mead']", items=str,
-       choices=HINF_METHOD_NAMES),
-])
+_HINF = declare_hinf_options(_o)  # kind = "hinf": synth/problems/_hinf_options.py
 
 #: ``OPTIONS[kind][name] -> Option``, ``kind`` in ``"uncertain"``, ``"delay"``, ``"dde"`` (analysis only), ``"hinf"``.
 OPTIONS: dict[str, dict[str, Option]] = {"uncertain": _UNCERTAIN, "delay": _DELAY, "dde": _DDE, "hinf": _HINF}
@@ -381,8 +362,7 @@ def _uncertain_relations(opts: dict, n: int, m: int, given=frozenset()) -> list[
 
 
 _RELATIONS: dict[str, Callable[..., list[tuple[str, str]]]] = {
-    "uncertain": _uncertain_relations, "delay": _delay_relations, "dde": _uncertain_relations,
-    "hinf": _uncertain_relations,
+    "uncertain": _uncertain_relations, "delay": _delay_relations, "dde": _uncertain_relations, "hinf": _uncertain_relations,
 }
 #: options the relations of each kind read (skipped when a kind's declarations lack them)
 _RELATION_KEYS = {"uncertain": set(), "dde": set(), "hinf": set(), "delay": {"family", "order", "biproper", "start_gains", "t_start", "t_upper", "sweep",
