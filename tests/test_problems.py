@@ -207,7 +207,7 @@ def test_runner_for_unknown_and_missing(monkeypatch):
     import synth.problems
     from synth.problems import RunnerUnavailableError, runner_for
 
-    with pytest.raises(ProblemFileError, match=r"kind must be one of \['delay', 'uncertain'\]; got 'ch4'"):
+    with pytest.raises(ProblemFileError, match=r"kind must be one of \['delay', 'hinf', 'uncertain'\]; got 'ch4'"):
         runner_for("ch4")
     monkeypatch.setitem(synth.problems.loader._RUNNERS, "uncertain", "synth.design.no_such_runner")
     with pytest.raises(RunnerUnavailableError, match=r"no runner for kind 'uncertain': module synth\.design\.no_such_runner"):
