@@ -77,7 +77,6 @@ def test_closed_loop_with_delays_matches_the_delay_equations():
 
 
 def test_norm_gradient_matches_finite_differences():
-    rng = np.random.default_rng(3)
     P = GeneralizedPlant(A=[[0.0, 1.0], [-2.0, -0.3]], B1=[[0.0], [1.0]], B2=[[0.0], [1.0]], C1=[[1.0, 0.0], [0.0, 0.0]],
                          C2=[[1.0, 0.0], [0.0, 1.0]], D12=[[0.0], [0.2]], tau_u=0.15)
     c = StaticGain([[-0.5, -0.4]])
@@ -91,7 +90,6 @@ def test_norm_gradient_matches_finite_differences():
         fp = peak_and_gradient(closed_loop_parts(P, c.with_parameters(q + e)), ders).value
         fm = peak_and_gradient(closed_loop_parts(P, c.with_parameters(q - e)), ders).value
         np.testing.assert_allclose(pe.gradient[j], (fp - fm) / 2e-6, rtol=1e-4, atol=1e-7)
-    assert rng is not None
 
 
 @pytest.mark.parametrize("path", FILES, ids=lambda p: p.stem)

@@ -38,7 +38,6 @@ Only ``w >= 0`` is scanned: the matrices are real, so ``G(-jw) = conj(G(jw))``.
 
 from __future__ import annotations
 
-import heapq
 import math
 from dataclasses import dataclass
 
