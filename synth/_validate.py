@@ -195,3 +195,16 @@ def as_delay(name: str, value: Any) -> float:
     if not np.isfinite(out) or out < 0:
         raise InvalidValueError(f"delay {name} must be finite and non-negative; got {out!r}")
     return out
+
+
+#: Largest accepted magnitude of a matrix entry of a :class:`~synth.systems.DelaySystem` (beyond it
+#: determinants of ``Delta(lam)`` overflow double precision and no count can be made).
+MAX_ENTRY = 1e100
+
+
+def _check_magnitude(name: str, M: np.ndarray) -> None:
+    """Reject entries beyond :data:`MAX_ENTRY` in magnitude, naming the matrix."""
+    if M.size and float(np.max(np.abs(M))) > MAX_ENTRY:
+        raise InvalidValueError(
+            f"matrix {name} has entries of magnitude {float(np.max(np.abs(M))):.3g} > {MAX_ENTRY:.0e}; "
+            "rescale the model (time or state units)")

@@ -16,23 +16,16 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from ._validate import as_delay, as_matrix, as_scalar
+from ._systems_io import DELAY_MERGE_RTOL as DELAY_MERGE_RTOL  # re-exported
+from ._systems_io import io_equal as _io_equal
+from ._systems_io import io_matrices as _io_matrices
+from ._systems_io import normalize_delay_terms as _normalize_delay_terms
+from ._validate import MAX_ENTRY as MAX_ENTRY  # re-exported
+from ._validate import _check_magnitude, as_delay, as_matrix, as_scalar
 from .errors import DimensionError, InvalidValueError
 
 __all__ = ["UncertainPlant", "DelaySystem", "DelayedFeedbackPlant", "as_state_space"]
 
-#: Delays closer than this (relative to the largest delay) are merged.
-DELAY_MERGE_RTOL = 1e-12
-#: Largest accepted magnitude of a matrix entry of a :class:`DelaySystem` (beyond it
-#: determinants of ``Delta(lam)`` overflow double precision and no count can be made).
-MAX_ENTRY = 1e100
-
-
-def _check_magnitude(name: str, M: np.ndarray) -> None:
-    if M.size and float(np.max(np.abs(M))) > MAX_ENTRY:
-        raise InvalidValueError(
-            f"matrix {name} has entries of magnitude {float(np.max(np.abs(M))):.3g} > {MAX_ENTRY:.0e}; "
-            "rescale the model (time or state units)")
 
 
 def as_state_space(plant: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -116,41 +109,6 @@ class UncertainPlant:
         return self.A + r * self.dA, self.B + r * self.dB
 
 
-def _normalize_delay_terms(n: int, A0: np.ndarray, terms: Iterable) -> tuple[np.ndarray, tuple[float, ...], tuple[np.ndarray, ...]]:
-    """Fold zero delays into ``A0``, merge equal delays, sort by delay."""
-    try:
-        terms = list(terms)
-    except TypeError:
-        raise DimensionError("delay terms must be a sequence of (matrix, tau) pairs") from None
-    A0 = np.array(A0, dtype=float)
-    merged: dict[float, np.ndarray] = {}
-    for k, term in enumerate(terms, start=1):
-        try:
-            Ak, tau = term
-        except (TypeError, ValueError):
-            raise DimensionError(f"delay term {k} must be a pair (A{k}, tau{k})") from None
-        Ak = as_matrix(f"A{k}", Ak, rows=n, cols=n)
-        _check_magnitude(f"A{k}", Ak)
-        tau = as_delay(f"tau{k}", tau)
-        if tau == 0.0:
-            A0 = A0 + Ak
-            continue
-        for t in merged:
-            if abs(t - tau) <= DELAY_MERGE_RTOL * max(t, tau):
-                merged[t] = merged[t] + Ak
-                break
-        else:
-            merged[tau] = np.array(Ak)
-    taus = tuple(sorted(merged))
-    mats = []
-    for t in taus:
-        M = merged[t]
-        M.setflags(write=False)
-        mats.append(M)
-    A0.setflags(write=False)
-    return A0, taus, tuple(mats)
-
-
 @dataclass(frozen=True, init=False)
 class DelaySystem:
     """Linear retarded delay system ``x' = A0 x(t) + sum_k A_k x(t - tau_k)``.
@@ -159,11 +117,32 @@ class DelaySystem:
     sorted by increasing delay.  Terms whose matrix is exactly zero are kept
     (they carry no dynamics but keep the structure of a parametric family).
 
+    With inputs ``w`` and outputs ``z`` (all optional; :func:`synth.hinf_norm`
+    uses them)::
+
+        x' = A0 x + sum_k A_k x(t - tau_k) + B w + sum_i B_i w(t - h_i)
+        z  = C x + sum_i C_i x(t - g_i) + D w
+
+    so ``G(s) = C(s) (s I - A0 - sum_k A_k e^{-s tau_k})^{-1} B(s) + D`` with
+    ``B(s) = B + sum_i B_i e^{-s h_i}``, ``C(s) = C + sum_i C_i e^{-s g_i}``.
+    Input and output delays (also per channel: a ``B_i`` with one non-zero
+    column) are the delayed terms; the feedthrough ``D`` is not delayed.
+
     Parameters
     ----------
     A0 : (n, n) array_like
     terms : sequence of (A_k, tau_k)
         Delayed terms, ``tau_k >= 0`` finite.
+    B : (n, m) array_like, optional
+        Input matrix (zero if only ``B_delayed`` is given).
+    C : (p, n) array_like, optional
+        Output matrix (zero if only ``C_delayed`` is given).
+    D : (p, m) array_like, optional
+        Feedthrough (default zero).
+    B_delayed, C_delayed : sequence of (matrix, delay), optional
+        Delayed input / output terms.  Systems with inputs need ``B`` or
+        ``B_delayed`` and ``C`` or ``C_delayed``; without them ``B = C = D =
+        None``.
 
     Raises
     ------
@@ -182,19 +161,31 @@ class DelaySystem:
     (1, (0.4,))
     >>> DelaySystem([[0.0]], [([[1.0]], 0.0)]).A0.tolist()  # zero delay folds in
     [[1.0]]
+    >>> g = DelaySystem([[-1.0]], [([[-0.5]], 1.0)], B=[[1.0]], C=[[2.0]])
+    >>> g, complex(g.transfer(0.0)[0, 0])  # 2 / (0 + 1 + 0.5)
+    (DelaySystem(n=1, delays=(1.0,), inputs=1, outputs=1), (1.3333333333333333+0j))
     """
 
     A0: np.ndarray
     delays: tuple[float, ...]
     matrices: tuple[np.ndarray, ...]
+    B: np.ndarray | None
+    C: np.ndarray | None
+    D: np.ndarray | None
+    B_delayed: tuple[tuple[np.ndarray, float], ...]
+    C_delayed: tuple[tuple[np.ndarray, float], ...]
 
-    def __init__(self, A0: Any, terms: Iterable = ()) -> None:
+    def __init__(self, A0: Any, terms: Iterable = (), *, B: Any = None, C: Any = None, D: Any = None,
+                 B_delayed: Iterable = (), C_delayed: Iterable = ()) -> None:
         A0 = as_matrix("A0", A0, square=True, nonempty=True)
         _check_magnitude("A0", A0)
         A0, taus, mats = _normalize_delay_terms(A0.shape[0], A0, terms)
         object.__setattr__(self, "A0", A0)
         object.__setattr__(self, "delays", taus)
         object.__setattr__(self, "matrices", mats)
+        io = _io_matrices(A0.shape[0], B, C, D, B_delayed, C_delayed)
+        for key, val in zip(("B", "C", "D", "B_delayed", "C_delayed"), io):
+            object.__setattr__(self, key, val)
 
     @property
     def n(self) -> int:
@@ -225,10 +216,57 @@ class DelaySystem:
             D = D + tk * Ak * np.exp(-lam * tk)
         return D
 
+    @property
+    def has_io(self) -> bool:
+        """True when the system has inputs and outputs (``B``, ``C``, ``D`` set)."""
+        return self.D is not None
+
+    @property
+    def io_shape(self) -> tuple[int, int]:
+        """``(p, m)``: outputs and inputs (``(0, 0)`` without them)."""
+        return self.D.shape if self.D is not None else (0, 0)
+
+    def state_system(self) -> "DelaySystem":
+        """The same state equation without inputs and outputs."""
+        return DelaySystem(self.A0, self.terms) if self.has_io else self
+
+    def _io_kwargs(self, factor: float = 1.0) -> dict:
+        if not self.has_io:
+            return {}
+        return {"B": self.B, "C": self.C, "D": self.D,
+                "B_delayed": [(M, h * factor) for M, h in self.B_delayed],
+                "C_delayed": [(M, h * factor) for M, h in self.C_delayed]}
+
+    def input_matrix(self, lam: complex) -> np.ndarray:
+        """``B(lam) = B + sum_i B_i exp(-lam h_i)``."""
+        self._need_io("input_matrix")
+        out = np.array(self.B, dtype=complex)
+        for M, h in self.B_delayed:
+            out = out + M * np.exp(-lam * h)
+        return out
+
+    def output_matrix(self, lam: complex) -> np.ndarray:
+        """``C(lam) = C + sum_i C_i exp(-lam g_i)``."""
+        self._need_io("output_matrix")
+        out = np.array(self.C, dtype=complex)
+        for M, h in self.C_delayed:
+            out = out + M * np.exp(-lam * h)
+        return out
+
+    def transfer(self, lam: complex) -> np.ndarray:
+        """``G(lam) = C(lam) Delta(lam)^{-1} B(lam) + D`` (a ``(p, m)`` complex array)."""
+        self._need_io("transfer")
+        return self.output_matrix(lam) @ np.linalg.solve(self.char_matrix(lam), self.input_matrix(lam)) + self.D
+
+    def _need_io(self, what: str) -> None:
+        if not self.has_io:
+            raise InvalidValueError(f"DelaySystem.{what} needs inputs and outputs: build the system with B= and C=")
+
     def with_delays_scaled(self, factor: float) -> "DelaySystem":
-        """The same matrices with every delay multiplied by ``factor >= 0``."""
+        """The same matrices with every delay (input/output delays too) multiplied by ``factor >= 0``."""
         factor = as_delay("factor", factor)
-        return DelaySystem(self.A0, [(M, t * factor) for M, t in zip(self.matrices, self.delays)])
+        return DelaySystem(self.A0, [(M, t * factor) for M, t in zip(self.matrices, self.delays)],
+                           **self._io_kwargs(factor))
 
     def at_zero_delay(self) -> np.ndarray:
         """``A0 + sum_k A_k``: the system matrix when every delay is zero."""
@@ -241,11 +279,16 @@ class DelaySystem:
             self.delays == other.delays
             and np.array_equal(self.A0, other.A0)
             and all(np.array_equal(a, b) for a, b in zip(self.matrices, other.matrices))
+            and self.has_io == other.has_io
+            and (not self.has_io or _io_equal(self, other))
         )
 
     __hash__ = None  # type: ignore[assignment]
 
     def __repr__(self) -> str:
+        if self.has_io:
+            p, m = self.io_shape
+            return f"DelaySystem(n={self.n}, delays={self.delays}, inputs={m}, outputs={p})"
         return f"DelaySystem(n={self.n}, delays={self.delays})"
 
 

@@ -19,7 +19,11 @@ key              type    notes
 ``[system]``     table   dde only (instead of ``[plant]``): ``A0`` and
                          ``[[system.delays]]`` entries ``tau``, ``A``:
                          ``x' = A0 x + sum_k A_k x(t - tau_k)``
-``[delays]``     table   delay only: ``tau_a``, ``tau_s``, ``tau_c`` >= 0
+``[delays]``     table   delay only: ``tau_a``, ``tau_s``, ``tau_c`` >= 0;
+                         hinf: ``tau_u``, ``tau_y`` >= 0
+``[plant]``      table   hinf: ``A, B1, B2, C1, C2``, optional ``D11, D12,
+                         D21`` and ``[[plant.delays]]`` (``tau``, ``A``):
+                         :class:`synth.GeneralizedPlant`
 ``[synthesis]``  table   keys declared in :data:`synth.problems.options.OPTIONS`
 ``[thesis]``     table   optional; keys declared in :mod:`synth.problems.thesis`
 ===============  ======  ====================================================
@@ -45,12 +49,14 @@ from .._validate import as_delay, as_matrix
 from ..errors import ProblemFileError, SynthError
 from ..systems import DelayedFeedbackPlant, DelaySystem, UncertainPlant
 from ..spectrum.roots import MAX_SCALE
+from ._fields import _check_keys, _is_number, _matrix, _number, _where
 from .options import OPTIONS, validate_options
 from .thesis import check_thesis
 
 __all__ = ["RunnerUnavailableError", "Problem", "load_problem", "load_problems", "problem_from_dict", "runner_for", "with_options"]
 
-_RUNNERS = {"uncertain": "synth.design.uncertain.runner", "delay": "synth.design.delay.runner"}
+_RUNNERS = {"uncertain": "synth.design.uncertain.runner", "delay": "synth.design.delay.runner",
+            "hinf": "synth.design.hinf.runner"}
 _TOP = {"name", "title", "kind", "plant", "system", "synthesis", "delays", "thesis"}
 _TABLES = ("plant", "system", "synthesis", "delays", "thesis")
 
@@ -129,53 +135,6 @@ class Problem:
         return self.plant
 
 
-def _where(path, key):
-    return f"{path}: field {key!r}" if path else f"field {key!r}"
-
-
-def _check_keys(path, table: str, data: Mapping, allowed: set, required: set = frozenset()) -> None:
-    unknown = set(data) - allowed
-    if unknown:
-        raise ProblemFileError(
-            f"{path}: unknown field(s) {sorted(unknown)} in [{table}]; expected some of {sorted(allowed)}"
-        )
-    missing = set(required) - set(data)
-    if missing:
-        raise ProblemFileError(f"{path}: missing field(s) {sorted(missing)} in [{table}]")
-
-
-def _is_number(x: Any) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool)
-
-
-def _number(where, key: str, value: Any) -> float:
-    if not _is_number(value) or not math.isfinite(value):
-        raise ProblemFileError(f"{_where(where, key)} must be a finite number; got {value!r}")
-    return float(value)
-
-
-def _matrix(where, key: str, value: Any, *, rows: int | None = None, cols: int | None = None,
-            square: bool = False) -> np.ndarray:
-    """A matrix given as a list of rows; ragged rows and non-numbers are named."""
-    example = "e.g. [[1.0, 0.0], [0.0, 1.0]]"
-    if not isinstance(value, list) or not value or not all(isinstance(r, list) for r in value):
-        raise ProblemFileError(f"{_where(where, key)} must be a matrix given as a list of rows ({example}); "
-                               f"got {value!r}")
-    width = len(value[0])
-    for i, row in enumerate(value, start=1):
-        if len(row) != width:
-            raise ProblemFileError(
-                f"{where}: {key} row {i} has {len(row)} entr{'y' if len(row) == 1 else 'ies'}; expected {width}"
-            )
-        for j, x in enumerate(row, start=1):
-            if not _is_number(x):
-                raise ProblemFileError(f"{where}: {key}[{i},{j}] must be a number; got {x!r}")
-    try:
-        return as_matrix(key, value, rows=rows, cols=cols, square=square)
-    except ValueError as exc:
-        raise ProblemFileError(f"{where}: {exc}") from None
-
-
 def _system(where, data: Mapping) -> DelaySystem:
     """``[system]``: ``A0`` and ``[[system.delays]]`` (``tau``, ``A``) of a ``kind = "dde"`` problem."""
     for key in ("plant", "delays"):
@@ -211,6 +170,10 @@ def _system(where, data: Mapping) -> DelaySystem:
 def _plant(where, kind: str, data: Mapping):
     if kind == "dde":
         return _system(where, data), 0.0
+    if kind == "hinf":
+        from ._hinf import generalized_plant
+
+        return generalized_plant(where, data), 0.0
     if "system" in data:
         raise ProblemFileError(f"{where}: [system] is only allowed for kind = 'dde'; use [plant]")
     if "plant" not in data:
@@ -331,10 +294,14 @@ def problem_from_dict(data: Mapping, path: Path | None = None) -> Problem:
     except ValueError as exc:
         raise ProblemFileError(f"{where}: {exc}") from None
     m = getattr(plant, "m", 0)
-    if kind == "dde" and "thesis" in data:
-        raise ProblemFileError(f"{where}: [thesis] is not allowed for kind = 'dde' (an analysis has no thesis claims)")
+    if kind in ("dde", "hinf") and "thesis" in data:
+        raise ProblemFileError(f"{where}: [thesis] is not allowed for kind = {kind!r} (no thesis claims)")
     thesis = check_thesis(where, kind, data["thesis"], plant.n, m) if "thesis" in data else {}
     synthesis = validate_options(where, kind, data.get("synthesis", {}), plant.n, m, p=getattr(plant, "p", None))
+    if kind == "hinf":
+        from ._hinf import check_start_gains
+
+        check_start_gains(where, plant, synthesis)
     return Problem(
         name=name,
         title=data.get("title", name),

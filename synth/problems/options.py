@@ -8,19 +8,12 @@ here imports :mod:`synth.design`; the runners read the validated values from
 
 Objectives
 ----------
-``objective`` says what a problem asks for:
-
-* ``kind = "uncertain"``: ``"max-uncertainty"`` (the only one, default) --
-  the largest symmetric Lemma 2.1 interval ``|r| < R`` (or the longest
-  interval with ``symmetric = false``) for static, quadratic and dynamic
-  designs.
-* ``kind = "dde"`` has no objective: ``synth analyze`` (and ``synth
-  reproduce``) analyse the bare delay system (``s_max``, ``count``).
-* ``kind = "delay"``: ``"stabilize"`` (certified abscissa <= -decay),
-  ``"min-abscissa"``, ``"max-known-delay"`` (largest delay along ``ray``
-  at which the structure stabilizes, the thesis's notion; the default) or
-  ``"max-delay-margin"`` or ``"max-uncertainty"`` (no delay, ``C = I``, ``dA``/``dB``); run through :mod:`synth.objectives`, each with
-  its outcome (met / not met / marginal).
+``objective`` says what a problem asks for; every objective is declared once in
+:mod:`synth.objectives` (criterion, search, certificate, outcome met / not met /
+marginal): ``"max-uncertainty"`` for ``kind = "uncertain"``; ``"stabilize"``,
+``"min-abscissa"``, ``"max-known-delay"`` (default), ``"max-delay-margin"`` and
+``"max-uncertainty"`` for ``kind = "delay"``; ``"min-hinf"`` for ``kind = "hinf"``
+(:mod:`synth.problems._hinf_options`).  ``kind = "dde"`` has none: ``synth analyze``.
 
 Examples
 --------
@@ -41,11 +34,13 @@ from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
 from ..errors import ProblemFileError
+from ._hinf_options import HINF_METHOD_NAMES, HINF_OBJECTIVES, declare_hinf_options
 from .structures import start_gains_size, structure_of
 
 __all__ = ["Option", "OPTIONS", "KINDS", "options_table", "check_value", "cross_checks", "start_gains_size",
            "LMI_SOLVERS", "DELAY_METHODS", "DELAY_FAMILIES", "DELAY_SWEEPS", "UNCERTAIN_OBJECTIVES",
-           "DELAY_OBJECTIVES", "MARGIN_SEARCHES", "validate_options", "structure_of"]
+           "DELAY_OBJECTIVES", "MARGIN_SEARCHES", "validate_options", "structure_of", "HINF_OBJECTIVES",
+           "HINF_METHOD_NAMES"]
 
 #: CVXPY solvers of the chapter-2 quadratic-stability LMIs.
 LMI_SOLVERS = ("CLARABEL", "SCS")
@@ -299,8 +294,10 @@ _DDE = dict([
     _o("count", int, 6, "rightmost roots printed (and counted by the abscissa certificate)", minimum=1),
 ])
 
-#: ``OPTIONS[kind][name] -> Option``, ``kind`` in ``"uncertain"``, ``"delay"``, ``"dde"`` (analysis only).
-OPTIONS: dict[str, dict[str, Option]] = {"uncertain": _UNCERTAIN, "delay": _DELAY, "dde": _DDE}
+_HINF = declare_hinf_options(_o)  # kind = "hinf": synth/problems/_hinf_options.py
+
+#: ``OPTIONS[kind][name] -> Option``, ``kind`` in ``"uncertain"``, ``"delay"``, ``"dde"`` (analysis only), ``"hinf"``.
+OPTIONS: dict[str, dict[str, Option]] = {"uncertain": _UNCERTAIN, "delay": _DELAY, "dde": _DDE, "hinf": _HINF}
 KINDS = tuple(OPTIONS)
 
 
@@ -359,10 +356,10 @@ def _uncertain_relations(opts: dict, n: int, m: int, given=frozenset()) -> list[
 
 
 _RELATIONS: dict[str, Callable[..., list[tuple[str, str]]]] = {
-    "uncertain": _uncertain_relations, "delay": _delay_relations, "dde": _uncertain_relations,
+    "uncertain": _uncertain_relations, "delay": _delay_relations, "dde": _uncertain_relations, "hinf": _uncertain_relations,
 }
 #: options the relations of each kind read (skipped when a kind's declarations lack them)
-_RELATION_KEYS = {"uncertain": set(), "dde": set(), "delay": {"family", "order", "biproper", "start_gains", "t_start", "t_upper", "sweep",
+_RELATION_KEYS = {"uncertain": set(), "dde": set(), "hinf": set(), "delay": {"family", "order", "biproper", "start_gains", "t_start", "t_upper", "sweep",
                                                       "sweep_values"}}
 
 
