@@ -24,6 +24,7 @@ import scipy.linalg as sla
 
 from ..controllers import DynamicController, StaticGain, uncertain_closed_loop
 from .claims import compare
+from .outcomes import outcome_lines
 from .fmt import section_rows  # the claims live on the front page
 from .fmt import interval, num
 from .fmt import table as _table
@@ -313,6 +314,7 @@ def render(result, outdir: Path) -> tuple[str, list[str]]:
     md = [f"### {result.name}: {title}", ""]
     rows = compare("uncertain", result.problem.thesis, result.designs, result.sweeps, result.facts)
     md += section_rows(rows)
+    md += outcome_lines(result)
     md += ["**Results of the max-uncertainty objective** (largest symmetric Lemma 2.1 interval |r| < R; "
            "certified)", ""] + objective_lines(result) + [""]
     md += ["**Designs** (Lemma 2.1 interval of the closed loop; certificate: eigenvalues just inside and outside "

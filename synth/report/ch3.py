@@ -17,6 +17,7 @@ from typing import Any
 
 from . import ch3_figures as F
 from .claims import compare
+from .outcomes import outcome_lines
 from .compare import MARGINAL_DECAY
 from .fmt import section_rows  # the claims live on the front page
 from .fmt import num, table as _table
@@ -200,6 +201,7 @@ def render(result, outdir: Path) -> tuple[str, list[str]]:
               "tau_c": getattr(problem, "tau_c", 0.0)} if problem else {}
     rows = compare("delay", getattr(problem, "thesis", None), result.designs, result.sweeps, result.facts, delays)
     md += section_rows(rows)
+    md += outcome_lines(result)
     lines = objective_lines(result)
     if lines:
         md += ["**Results by objective** (certified numbers; the certificate of each design is in the table "
