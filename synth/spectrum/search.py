@@ -35,7 +35,7 @@ from .degree import (
     degree_for_modulus,
 )
 from .eigs import SPARSE_MIN_SIZE, collocation_eigenvalues
-from .newton import refine_roots, refine_roots_det, refine_roots_small
+from .newton import _scale, char_matrices, refine_roots, refine_roots_det, refine_roots_small
 from .small import SCALAR_MAX
 
 __all__ = ["Attempt", "attempt", "distinct_roots", "START_SIZE", "START_DEGREE"]
@@ -191,6 +191,44 @@ def distinct_roots(system: DelaySystem, cand: np.ndarray, *, tol: float, residua
     return lam[order], res[order], ok[order]
 
 
+def _error_radius(system: DelaySystem, z: complex, res: float, norms) -> float:
+    """First-order forward-error radius of a root ``z`` taken as simple.
+
+    ``sigma_min(Delta)`` moves at the rate ``|w^H Delta'(z) v|`` (``v, w`` the smallest singular
+    pair), so a backward error ``max(res, 4 eps)`` (relative to the scale of :func:`.newton._scale`)
+    leaves ``z`` uncertain by ``max(res, 4 eps) * scale / |w^H Delta' v|``.  Infinite when that rate
+    vanishes (a multiple root: no simple-root accuracy).
+    """
+    D, dD = char_matrices(system, np.array([z]))
+    U, _, Vh = np.linalg.svd(D[0])
+    rate = abs(U[:, -1].conj() @ dD[0] @ Vh[-1].conj())
+    scale = float(_scale(system, np.array([z]), norms)[0])
+    return math.inf if rate == 0.0 else max(res, 4 * np.finfo(float).eps) * scale / rate
+
+
+def clusters(system: DelaySystem, lam: np.ndarray, res: np.ndarray, ok: np.ndarray, sig: float, norms) -> int:
+    """Pairs of good roots in ``Re > sig`` closer than the sum of their error radii (:func:`_error_radius`).
+
+    Such a pair is not two certified simple roots: it is one cluster (a multiple root split by
+    rounding: at a double root Newton stalls ``~ sqrt(eps)`` away), whose members have no
+    per-root accuracy even though their residuals are small.
+    """
+    idx = np.flatnonzero(ok & (lam.real > sig))
+    radius: dict[int, float] = {}
+    pairs = 0
+    for a in range(idx.size):
+        for b in range(a + 1, idx.size):
+            i, j = int(idx[a]), int(idx[b])
+            d = abs(lam[i] - lam[j])
+            if d > 1e-4 * (1.0 + abs(lam[i])):  # far apart for any residual a good root can have
+                continue
+            for k in (i, j):
+                if k not in radius:
+                    radius[k] = _error_radius(system, complex(lam[k]), float(res[k]), norms)
+            pairs += d <= radius[i] + radius[j]
+    return pairs
+
+
 def _eigen_stage(system, count, bounds: RootBounds, N, fixed, max_degree, sparse_mode, sigma, margin, sparse_opts,
                  lean=False):
     """Degree loop: eigenvalues, region ``sig`` and radius ``rho`` (module :mod:`.roots`, steps 1-2)."""
@@ -296,8 +334,12 @@ def attempt(system: DelaySystem, count: int, bounds: RootBounds, norms, *, N, fi
         _count(system, att, bounds, max_points)
         out_ok = ok[:count]
         inside = bool(lam[:count].size == 0 or lam[:count][-1].real > sig)
+        split = clusters(system, lam, res, ok, sig, norms)
+        if split:
+            att.notes.append(f"{split} pair(s) of roots closer than their error radii: a multiple root (cluster), "
+                             "not certified as simple roots")
         att.certified = (att.zero_count is not None and att.zero_count == found and bool(out_ok.all())
-                         and inside and lam.size > 0)
+                         and inside and lam.size > 0 and not split)
         if not inside:
             att.notes.append("the last returned root lies outside the counted region")
     return att
