@@ -275,12 +275,17 @@ def test_casadi_minimum_not_beaten_by_brute_force_scan():
     p = DelayedFeedbackPlant.scalar(2.0, 1.0, 0.30, 0.25)
     r = stabilize(p, ArtificialDelayController.scalar(-1.0, -1.0, 0.34), method="casadi", target=MINIMIZE)
     ac0, bc0 = r.controller.parameters
-    best = np.inf
-    for ac in ac0 + np.linspace(-1.0, 1.0, 7):
-        for bc in bc0 + np.linspace(-2.0, 2.0, 7):
-            c = ArtificialDelayController.scalar(ac, bc, 0.34)
-            best = min(best, synth.rightmost_roots(synth.delay_closed_loop(p, c), count=2, degree=30,
-                                                   certify=False).abscissa)
+
+    def alpha(ac, bc):
+        c = ArtificialDelayController.scalar(ac, bc, 0.34)
+        return synth.rightmost_roots(synth.delay_closed_loop(p, c), count=2, degree=30, certify=False).abscissa
+
+    # the grid's centre is the optimum itself, not a competitor: there a real double root (two real roots
+    # ~5e-7 apart) meets the real part of the complex pair, and a double root is only determined to
+    # O(sqrt(eps)) -- the degree-30 pass put it 2.7e-7 below the verified value (OpenBLAS 0.3.31)
+    assert abs(alpha(ac0, bc0) - r.abscissa) <= 1e-6
+    best = min(alpha(ac0 + da, bc0 + db) for da in np.linspace(-1.0, 1.0, 7) for db in np.linspace(-2.0, 2.0, 7)
+               if (da, db) != (0.0, 0.0))
     assert r.abscissa <= best + 1e-9
 
 

@@ -112,9 +112,36 @@ def _min_norm_hull(G: np.ndarray) -> np.ndarray:
     return w @ G
 
 
-def _wolfe(f, x, fx, gx, d, opts, stop):
-    """Weak Wolfe bracketing line search (Lewis & Overton).  Returns (t, ev) or (None, best_ev)."""
-    lo, hi, t = 0.0, np.inf, 1.0
+def _free(x: np.ndarray, v: np.ndarray, box: float) -> np.ndarray:
+    """``v`` (a gradient) with the components of the active box bounds zeroed: the projected gradient.
+
+    A bound ``|x_j| <= box`` is active when ``x_j`` is on it (to a relative ``1e-10``) and ``-v_j``
+    points out of the box; the KKT point of the box-constrained problem is where the rest vanishes.
+    """
+    if not np.isfinite(box):
+        return v
+    out = (np.abs(x) >= box * (1.0 - 1e-10)) & (np.sign(x) * v < 0)
+    return np.where(out, 0.0, v)
+
+
+def _max_step(x: np.ndarray, d: np.ndarray, box: float) -> float:
+    """Largest ``t >= 0`` with ``x + t d`` in the box ``|x_j| <= box`` (inf: unbounded)."""
+    t = np.inf
+    for xj, dj in zip(x, d):
+        if dj > 0:
+            t = min(t, (box - xj) / dj)
+        elif dj < 0:
+            t = min(t, (-box - xj) / dj)
+    return max(t, 0.0) * (1.0 - 1e-12)  # just inside: the rounded x + t d must pass the box test
+
+
+def _wolfe(f, x, fx, gx, d, opts, stop, tmax=np.inf):
+    """Weak Wolfe bracketing line search (Lewis & Overton).  Returns (t, ev) or (None, best_ev).
+
+    ``tmax``: the step to the box boundary; a trial beyond it is cut to it, and a sufficient decrease
+    there whose slope still asks for a longer step is accepted (the bound stops the search).
+    """
+    lo, hi, t = 0.0, np.inf, min(1.0, tmax)
     gd = float(gx @ d)
     best = None
     for _ in range(opts.max_ls):
@@ -126,10 +153,12 @@ def _wolfe(f, x, fx, gx, d, opts, stop):
         if not ev.ok or ev.abscissa > fx + opts.c1 * t * gd:
             hi = t
         elif not np.all(np.isfinite(ev.gradient)) or float(ev.gradient @ d) < opts.c2 * gd:
+            if t >= tmax:
+                return t, ev  # sufficient decrease on the box boundary: the bound ends the step
             lo = t
         else:
             return t, ev
-        t = 2.0 * lo if hi == np.inf else 0.5 * (lo + hi)
+        t = min(2.0 * lo, tmax) if hi == np.inf else 0.5 * (lo + hi)
     if best is not None and best[1].abscissa < fx:
         return best  # accept the best decrease seen (nonsmooth kink)
     return None, None
@@ -140,19 +169,23 @@ def _bfgs_phase(f, x, ev, options, stop, rec, budget, seen):
 
     ``seen`` is the run's record: ``seen["f"]``, the accepted abscissae (the
     stagnation window spans the phases: a restart after a sampling step is
-    not a fresh start), and ``seen["H"]``, the last inverse Hessian (reused by
-    the next phase when ``options.keep_hessian``).
+    not a fresh start), ``seen["H"]``, the last inverse Hessian (reused by
+    the next phase when ``options.keep_hessian``), and ``seen["box"]``, the gain bound.
     """
     nq = x.size
     fresh = not (options.keep_hessian and seen.get("H") is not None)
     H = np.eye(nq) if fresh else seen["H"]
-    out = _bfgs_iterations(f, x, ev, H, fresh, options, stop, rec, budget, seen["f"])
+    out = _bfgs_iterations(f, x, ev, H, fresh, options, stop, rec, budget, seen["f"], seen.get("box", np.inf))
     seen["H"] = out[-1]
     return out[:-1]
 
 
-def _bfgs_iterations(f, x, ev, H, fresh, options, stop, rec, budget, seen):
-    """The loop of :func:`_bfgs_phase`; returns ``(x, ev, iterations, status, H)``."""
+def _bfgs_iterations(f, x, ev, H, fresh, options, stop, rec, budget, seen, box=np.inf):
+    """The loop of :func:`_bfgs_phase`; returns ``(x, ev, iterations, status, H)``.
+
+    ``box``: the bound ``|x_j| <= box``; the active bounds are held (projected gradient and direction)
+    and the line search stops at the boundary.
+    """
     nq = x.size
     status = Status.max_iterations
     it = 0
@@ -165,14 +198,15 @@ def _bfgs_iterations(f, x, ev, H, fresh, options, stop, rec, budget, seen):
         g = ev.gradient
         if not np.all(np.isfinite(g)):
             return x, ev, it, Status.stalled, H  # multiple root: nonsmooth, hand over to sampling
-        if np.linalg.norm(g) <= options.gtol:
+        gf = _free(x, g, box)  # the projected gradient: KKT at the box when it vanishes
+        if np.linalg.norm(gf) <= options.gtol:
             return x, ev, it, Status.converged, H
         it += 1
-        d = -H @ g
-        if g @ d >= 0:  # lost positive definiteness: restart
+        d = -_free(x, H @ gf, box)  # no step out through an active bound
+        if gf @ d >= 0:  # lost positive definiteness: restart
             H = np.eye(nq)
-            d = -g
-        t, ev_new = _wolfe(f, x, ev.abscissa, g, d, options, stop)
+            d = -gf
+        t, ev_new = _wolfe(f, x, ev.abscissa, g, d, options, stop, _max_step(x, d, box))
         if t is None:
             return x, ev, it, Status.stalled, H
         s = t * d
@@ -285,7 +319,7 @@ def run_bfgs(plant, par: Parameterization, *, target, options: BFGSOptions, rng:
     rec.add(x, ev)
     if not ev.ok:
         return MethodOutput(x, Status.numerical_failure, 0, rec.history(), "roots failed at the start")
-    seen = {"f": [ev.abscissa], "H": None}
+    seen = {"f": [ev.abscissa], "H": None, "box": par.max_gain}
     x, ev, it, status = _bfgs_phase(f, x, ev, options, stop, rec, options.maxiter, seen)
     if status is Status.target_reached or not options.sampling:
         return MethodOutput(x, status, it, rec.history(), f"BFGS: {status.name} after {it} iterations")
