@@ -343,3 +343,24 @@ def test_max_gain_box_is_respected(method):
 def test_bad_max_gain_raises(bad, match):
     with pytest.raises(ValueError, match=match):
         stabilize(P1, K1, max_gain=bad)
+
+
+def test_bfgs_recognizes_the_kkt_point_of_the_gain_box():
+    # smooth oracle: f = (x0 - 100)^2 + (x1 - 1)^2 on |x_j| <= 50 has its box optimum at (50, 1), where the
+    # gradient (-100, 0) is not zero; BFGS must stop there as converged (projected gradient), not stall
+    from types import SimpleNamespace
+
+    from synth.design.delay.methods import bfgs as B
+
+    def f(x):
+        if np.any(np.abs(x) > 50.0):
+            return SimpleNamespace(ok=False, abscissa=np.inf, gradient=np.full(2, np.nan))
+        return SimpleNamespace(ok=True, abscissa=float((x[0] - 100.0) ** 2 + (x[1] - 1.0) ** 2),
+                               gradient=np.array([2.0 * (x[0] - 100.0), 2.0 * (x[1] - 1.0)]))
+
+    x0 = np.array([0.0, -3.0])
+    rec = SimpleNamespace(add=lambda *a: None)
+    x, ev, it, status, _ = B._bfgs_iterations(f, x0, f(x0), np.eye(2), True, B.BFGSOptions(), lambda a: False,
+                                              rec, 100, [], 50.0)
+    assert status is B.Status.converged and it < 100
+    assert_allclose(x, [50.0, 1.0], atol=1e-6)
