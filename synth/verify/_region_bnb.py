@@ -1,0 +1,258 @@
+"""Branch and bound: no root of ``det Delta(-sigma + j w; r, t)`` in a box of ``(w, r, t)``.
+
+``Delta(s; r, t) = s I - (P0 + r Q0) - sum_k (P_k + r Q_k) e^{-s t tau_k}``
+on the line ``s = -sigma + j w``.  ``sigma_min`` is 1-Lipschitz in the matrix
+(Weyl's inequality for singular values), so on a cell with centre ``c`` and
+half-widths ``h``
+
+    sigma_min(Delta(p)) >= sigma_min(Delta(c)) - (L_w h_w + L_r h_r + L_t h_t)
+
+for every ``p`` of the cell (mean-value theorem along one coordinate at a
+time), with bounds of the partial derivatives over the cell (``|e^{-s t
+tau}| = e^{sigma t tau}``, ``n_k >= ||P_k + r Q_k||`` on the cell)::
+
+    ||dDelta/dw|| <= 1 + sum_k t tau_k n_k e^{sigma t tau_k}
+    ||dDelta/dr|| <= ||Q0|| + sum_k ||Q_k|| e^{sigma t tau_k}
+    ||dDelta/dt|| <= |s| sum_k tau_k n_k e^{sigma t tau_k}
+
+(``t``, ``|s|`` at their largest on the cell).  A cell whose centre value
+beats the bound (plus a rounding allowance) holds no root; the others are
+halved along the coordinate with the largest term.  The ``w`` range is
+``[0, W]``, ``W = max_r ||P0 + r Q0|| + sum_k max_r ||P_k + r Q_k|| e^{sigma
+t_max tau_k}``: a root with ``Re s >= -sigma`` has ``|s| <= W``; real matrices
+make ``w >= 0`` enough.  This is the D-subdivision argument (Neimark; Sipahi
+& Olgac's cluster treatment) with an exclusion test in place of a crossing
+formula, in the spirit of interval branch-and-bound root exclusion (Moore;
+Kearfott, *Rigorous Global Search*, 1996).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["BoxResult", "exclude_roots"]
+
+#: rounding allowance: a cell counts as root-free only when its margin exceeds
+#: ``ROUND * (1 + |s| + W)`` (``sigma_min`` and the norms are computed in floating point)
+ROUND = 1e-11
+#: a centre with ``sigma_min <= NEAR * (1 + |s| + W)`` is reported as (numerically) a root
+NEAR = 1e-9
+#: cells evaluated per numpy batch
+BATCH = 50000
+
+
+@dataclass(frozen=True)
+class BoxResult:
+    """Outcome of :func:`exclude_roots`.
+
+    Attributes
+    ----------
+    excluded : bool
+        Every cell was cleared: no root on the line in the box.
+    cells : int
+        Cells evaluated.
+    W : float
+        Frequency bound.
+    near_root : tuple or None
+        ``(w, r, t, sigma_min)`` of a centre that is numerically a root.
+    worst : tuple of (r, t)
+        Parameters of the uncleared cells with the smallest ``sigma_min`` (when not excluded).
+    min_margin : float
+        Smallest ``sigma_min(centre) - bound`` over the cleared cells.
+    depth : int
+        Rounds of subdivision.
+    eta : float
+        Residual bound of the similarity (0 without preconditioning).
+    cond : float
+        Condition number of the similarity (1 without).
+    """
+
+    excluded: bool
+    cells: int
+    W: float
+    near_root: tuple | None
+    worst: tuple
+    min_margin: float
+    depth: int
+    eta: float = 0.0
+    cond: float = 1.0
+
+
+def _delta(fam, s, r, t) -> tuple[np.ndarray, np.ndarray]:
+    """``Delta(s; r, t)`` and ``dDelta/dr`` for arrays ``s, r, t`` of one length."""
+    n = fam.n
+    D = s[:, None, None] * np.eye(n) - (fam.P0[None] + r[:, None, None] * fam.Q0[None])
+    D1 = np.broadcast_to(-fam.Q0.astype(complex), D.shape).copy()
+    for Pk, Qk, tk in zip(fam.P, fam.Q, fam.taus):
+        e = np.exp(-s * t * tk)[:, None, None]
+        D = D - (Pk[None] + r[:, None, None] * Qk[None]) * e
+        D1 = D1 - Qk[None] * e
+    return D, D1
+
+
+def _smin(fam, s, r, t) -> np.ndarray:
+    """``sigma_min(Delta(s; r, t))`` for arrays ``s, r, t`` of one length."""
+    D, _ = _delta(fam, s, r, t)
+    if fam.n == 1:
+        return np.abs(D[:, 0, 0])
+    return np.linalg.svd(D, compute_uv=False)[:, -1]
+
+
+def _smin_and_gain(fam, s, r, t) -> tuple[np.ndarray, np.ndarray]:
+    """``sigma_min(Delta)`` and ``||Delta^{-1} dDelta/dr||`` (``inf`` where ``Delta`` is numerically singular)."""
+    D, D1 = _delta(fam, s, r, t)
+    if fam.n == 1:
+        d = D[:, 0, 0]
+        sm = np.abs(d)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            g = np.where(sm > 0, np.abs(D1[:, 0, 0]) / np.where(sm > 0, sm, 1.0), np.inf)
+        return sm, g
+    sv = np.linalg.svd(D, compute_uv=False)
+    sm = sv[:, -1]
+    g = np.full(sm.shape, np.inf)
+    good = sm > 1e-10 * sv[:, 0]
+    if np.any(good):
+        G = np.linalg.solve(D[good], D1[good])
+        g[good] = np.linalg.svd(G, compute_uv=False)[:, 0] * (1.0 + 1e-9)
+    return sm, g
+
+
+def _modal(fam, r: float):
+    """A real similarity ``V`` that block-diagonalizes the delay-free loop matrix at ``r`` (or ``None``).
+
+    ``V^{-1} Delta V`` has the same determinant as ``Delta``; a nearly normal
+    form makes ``sigma_min`` close to the distance to the roots, so far fewer
+    cells are needed.  Returns ``(family', eta_0, eta_r, eta_k, eta_rk)``: the
+    transformed family as computed in floating point and bounds of the
+    residuals ``||V^{-1}(M V - V M')||`` of each matrix ``M``.
+    """
+    from scipy.linalg import cdf2rdf
+
+    from .robust_family import AffineDelayFamily
+
+    M = fam.P0 + r * fam.Q0 + sum((P + r * Q for P, Q in zip(fam.P, fam.Q)), np.zeros_like(fam.P0))
+    try:
+        ev, vec = np.linalg.eig(M)
+        _, V = cdf2rdf(ev, vec)
+        V = np.real(V)
+        cond = np.linalg.cond(V)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    if not np.isfinite(cond) or cond > 1e6:
+        return None
+    Vi = np.linalg.inv(V)
+    vi = float(np.linalg.norm(Vi, 2))
+
+    def tr(X):
+        Y = Vi @ X @ V
+        res = vi * float(np.linalg.norm(X @ V - V @ Y, 2)) + 1e-15 * vi * float(np.linalg.norm(V, 2)) * float(np.linalg.norm(X, 2))
+        return Y, res
+
+    P0, e0 = tr(fam.P0)
+    Q0, f0 = tr(fam.Q0)
+    terms, ek, fk = [], [], []
+    for P, Q, tk in zip(fam.P, fam.Q, fam.taus):
+        Pt, a = tr(P)
+        Qt, b = tr(Q)
+        terms.append((Pt, Qt, tk))
+        ek.append(a)
+        fk.append(b)
+    return AffineDelayFamily(P0, Q0, terms), e0, f0, np.array(ek), np.array(fk), float(cond)
+
+
+def exclude_roots(fam, r_lo: float, r_hi: float, t_lo: float, t_hi: float, sigma: float,
+                  max_cells: int, init: tuple[int, int, int] = (32, 4, 4), precondition: bool = True) -> BoxResult:
+    """Prove ``det Delta(-sigma + j w; r, t) != 0`` on ``[0, W] x [r_lo, r_hi] x [t_lo, t_hi]`` (module docstring).
+
+    With ``precondition`` the search runs on ``V^{-1} Delta V`` (:func:`_modal`,
+    same roots), and every cell must also beat the residual ``eta`` of the
+    computed similarity: ``Delta = V (Delta' + E) V^{-1}`` with ``||E|| <= eta``,
+    so ``sigma_min(Delta') > eta`` rules out a root of ``Delta``.
+    """
+    nb = fam.norms(r_lo, r_hi, sigma, t_hi)
+    W = nb["W"] * (1.0 + 1e-12) + 1e-300
+    eta = 0.0
+    cond = 1.0
+    if precondition:
+        mod = _modal(fam, 0.5 * (r_lo + r_hi))
+        if mod is not None:
+            fam, e0, f0, ek, fk, cond = mod
+            rmax = max(abs(r_lo), abs(r_hi))
+            eta = e0 + rmax * f0 + float(np.sum((ek + rmax * fk) * np.exp(sigma * t_hi * np.array(fam.taus))))
+            nb = fam.norms(r_lo, r_hi, sigma, t_hi)
+    taus = np.array(fam.taus, dtype=float)
+    Nk, pk, qk, q0 = nb["Nk"], nb["pk"], nb["qk"], nb["q0"]
+    # initial grid (a degenerate side gets one cell of half-width 0)
+    nw, nr, nt = init
+    nr = nr if r_hi > r_lo else 1
+    nt = nt if t_hi > t_lo else 1
+
+    def grid(lo, hi, k):
+        h = (hi - lo) / (2 * k)
+        return lo + h * (2 * np.arange(k) + 1), h
+
+    wc, hw = grid(0.0, W, nw)
+    rc, hr = grid(r_lo, r_hi, nr)
+    tc, ht = grid(t_lo, t_hi, nt)
+    Wc, Rc, Tc = (a.ravel() for a in np.meshgrid(wc, rc, tc, indexing="ij"))
+    H = np.empty((Wc.size, 3))
+    H[:] = (hw, hr, ht)
+    C = np.stack([Wc, Rc, Tc], axis=1)
+    cells, depth, min_margin = 0, 0, math.inf
+    worst: list = []
+    while C.shape[0]:
+        if cells + C.shape[0] > max_cells:
+            order = np.argsort(_smin(fam, -sigma + 1j * C[:BATCH, 0], C[:BATCH, 1], C[:BATCH, 2]))[:5]
+            worst = [(float(C[i, 1]), float(C[i, 2])) for i in order]
+            return BoxResult(False, cells, W, None, tuple(worst), min_margin, depth, eta, cond)
+        keep_c, keep_h = [], []
+        for b in range(0, C.shape[0], BATCH):
+            c, h = C[b:b + BATCH], H[b:b + BATCH]
+            w, r, t = c[:, 0], c[:, 1], c[:, 2]
+            s = -sigma + 1j * w
+            sm, gain = _smin_and_gain(fam, s, r, t)
+            cells += c.shape[0]
+            tmax = t + h[:, 2]
+            wmax = w + h[:, 0]
+            rabs = np.maximum(np.abs(r - h[:, 1]), np.abs(r + h[:, 1]))
+            nk = np.minimum(Nk[None, :], pk[None, :] + rabs[:, None] * qk[None, :]) if taus.size else np.zeros((c.shape[0], 0))
+            ek = np.exp(sigma * tmax[:, None] * taus[None, :])
+            Lw = 1.0 + np.sum(tmax[:, None] * taus[None, :] * nk * ek, axis=1)
+            Lr = q0 + np.sum(qk[None, :] * ek, axis=1)
+            Lt = np.hypot(sigma, wmax) * np.sum(taus[None, :] * nk * ek, axis=1)
+            terms = np.stack([Lw * h[:, 0], Lr * h[:, 1], Lt * h[:, 2]], axis=1)
+            scale = 1.0 + np.abs(s) + W
+            margin = sm - terms.sum(axis=1) - eta - ROUND * scale * cond
+            # second test: Delta(p) = X (I + X^{-1}((r - r_c) dDelta/dr(c) + B)), ||B|| <= L_w h_w + L_t h_t + eta
+            with np.errstate(divide="ignore", invalid="ignore"):
+                inv_terms = np.stack([terms[:, 0] / sm, gain * h[:, 1], terms[:, 2] / sm], axis=1)
+                rel = inv_terms.sum(axis=1) + (eta + ROUND * scale * cond) / sm
+            rel = np.where(np.isfinite(rel), rel, np.inf)
+            near = sm <= NEAR * scale
+            if np.any(near):
+                i = int(np.argmin(sm / scale))
+                return BoxResult(False, cells, W, (float(w[i]), float(r[i]), float(t[i]), float(sm[i])),
+                                 ((float(r[i]), float(t[i])),), min_margin, depth, eta, cond)
+            ok = (margin > 0) | (rel < 1.0 - 1e-6)
+            if np.any(ok):
+                min_margin = min(min_margin, float(margin[ok].min()))
+            bad = ~ok
+            if np.any(bad):
+                cb, hb = c[bad], h[bad]
+                tb = np.where(np.isfinite(inv_terms[bad]).all(axis=1)[:, None], inv_terms[bad], terms[bad])
+                d = np.argmax(tb, axis=1)
+                half = hb.copy()
+                half[np.arange(hb.shape[0]), d] *= 0.5
+                shift = np.zeros_like(hb)
+                shift[np.arange(hb.shape[0]), d] = half[np.arange(hb.shape[0]), d]
+                keep_c += [cb - shift, cb + shift]
+                keep_h += [half, half]
+        depth += 1
+        if keep_c:
+            C, H = np.concatenate(keep_c), np.concatenate(keep_h)
+        else:
+            C = np.empty((0, 3))
+    return BoxResult(True, cells, W, None, (), min_margin, depth, eta, cond)
