@@ -93,31 +93,59 @@ def _delta(fam, s, r, t) -> tuple[np.ndarray, np.ndarray]:
     return D, D1
 
 
+def _jacobians(fam, s, r, t):
+    """``Delta`` and its partial derivatives in ``w``, ``r``, ``t`` at arrays ``s = -sigma + j w, r, t``."""
+    n = fam.n
+    eye = np.eye(n)
+    D = s[:, None, None] * eye - (fam.P0[None] + r[:, None, None] * fam.Q0[None])
+    Jw = np.broadcast_to(1j * eye, D.shape).copy()
+    Jr = np.broadcast_to(-fam.Q0.astype(complex), D.shape).copy()
+    Jt = np.zeros(D.shape, complex)
+    for Pk, Qk, tk in zip(fam.P, fam.Q, fam.taus):
+        e = np.exp(-s * t * tk)[:, None, None]
+        Ak = Pk[None] + r[:, None, None] * Qk[None]
+        D = D - Ak * e
+        Jw = Jw + (1j * t * tk)[:, None, None] * Ak * e
+        Jr = Jr - Qk[None] * e
+        Jt = Jt + (s * tk)[:, None, None] * Ak * e
+    return D, Jw, Jr, Jt
+
+
+def _second_order(fam, s, r, t, h, X, Jw, Jr, Jt, sm, rest, nk, ek, taus, qk, tmax, smax):
+    """``||X^{-1}||``-free first-order terms ``||X^{-1} J_i|| h_i`` plus the second-order remainder.
+
+    ``Delta(c + d) = X + sum_i J_i d_i + Rem``, ``||Rem|| <= 1/2 sum_ij M_ij h_i h_j`` with ``M_ij``
+    bounds of the second derivatives over the cell (``d2/dr2 = 0``)::
+
+        M_ww = sum t^2 tau^2 n e,  M_wt = sum tau n e (1 + t |s| tau),  M_tt = |s|^2 sum tau^2 n e,
+        M_wr = t sum tau q e,      M_rt = |s| sum tau q e
+
+    ``X + E`` is nonsingular when ``||X^{-1} E|| < 1``; returns that bound (per cell) and the
+    per-coordinate first-order parts (for the choice of the split).
+    """
+    M, n = X.shape[0], X.shape[1]
+    G = np.linalg.solve(X, np.concatenate([Jw, Jr, Jt], axis=2))
+    nrm = np.linalg.svd(G.reshape(M, n, 3, n).transpose(0, 2, 1, 3), compute_uv=False)[..., 0] * (1.0 + 1e-9)
+    first = nrm * h
+    tt = taus[None, :]
+    a = nk * ek
+    Mww = np.sum(tmax[:, None] ** 2 * tt ** 2 * a, axis=1)
+    Mwt = np.sum(tt * a * (1.0 + tmax[:, None] * smax[:, None] * tt), axis=1)
+    Mtt = smax ** 2 * np.sum(tt ** 2 * a, axis=1)
+    Mwr = tmax * np.sum(tt * qk[None, :] * ek, axis=1)
+    Mrt = smax * np.sum(tt * qk[None, :] * ek, axis=1)
+    hw, hr, ht = h[:, 0], h[:, 1], h[:, 2]
+    rem = 0.5 * (Mww * hw ** 2 + Mtt * ht ** 2) + Mwt * hw * ht + Mwr * hw * hr + Mrt * hr * ht
+    rel = first.sum(axis=1) + (rem + rest) / sm
+    return rel, first
+
+
 def _smin(fam, s, r, t) -> np.ndarray:
     """``sigma_min(Delta(s; r, t))`` for arrays ``s, r, t`` of one length."""
     D, _ = _delta(fam, s, r, t)
     if fam.n == 1:
         return np.abs(D[:, 0, 0])
     return np.linalg.svd(D, compute_uv=False)[:, -1]
-
-
-def _smin_and_gain(fam, s, r, t) -> tuple[np.ndarray, np.ndarray]:
-    """``sigma_min(Delta)`` and ``||Delta^{-1} dDelta/dr||`` (``inf`` where ``Delta`` is numerically singular)."""
-    D, D1 = _delta(fam, s, r, t)
-    if fam.n == 1:
-        d = D[:, 0, 0]
-        sm = np.abs(d)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            g = np.where(sm > 0, np.abs(D1[:, 0, 0]) / np.where(sm > 0, sm, 1.0), np.inf)
-        return sm, g
-    sv = np.linalg.svd(D, compute_uv=False)
-    sm = sv[:, -1]
-    g = np.full(sm.shape, np.inf)
-    good = sm > 1e-10 * sv[:, 0]
-    if np.any(good):
-        G = np.linalg.solve(D[good], D1[good])
-        g[good] = np.linalg.svd(G, compute_uv=False)[:, 0] * (1.0 + 1e-9)
-    return sm, g
 
 
 def _modal(fam, r: float):
@@ -213,7 +241,9 @@ def exclude_roots(fam, r_lo: float, r_hi: float, t_lo: float, t_hi: float, sigma
             c, h = C[b:b + BATCH], H[b:b + BATCH]
             w, r, t = c[:, 0], c[:, 1], c[:, 2]
             s = -sigma + 1j * w
-            sm, gain = _smin_and_gain(fam, s, r, t)
+            X, Jw, Jr, Jt = _jacobians(fam, s, r, t)
+            sv = np.abs(X[:, :, 0]) if fam.n == 1 else np.linalg.svd(X, compute_uv=False)
+            sm, smax_X = sv[:, -1], sv[:, 0]
             cells += c.shape[0]
             tmax = t + h[:, 2]
             wmax = w + h[:, 0]
@@ -226,17 +256,21 @@ def exclude_roots(fam, r_lo: float, r_hi: float, t_lo: float, t_hi: float, sigma
             terms = np.stack([Lw * h[:, 0], Lr * h[:, 1], Lt * h[:, 2]], axis=1)
             scale = 1.0 + np.abs(s) + W
             margin = sm - terms.sum(axis=1) - eta - ROUND * scale * cond
-            # second test: Delta(p) = X (I + X^{-1}((r - r_c) dDelta/dr(c) + B)), ||B|| <= L_w h_w + L_t h_t + eta
-            with np.errstate(divide="ignore", invalid="ignore"):
-                inv_terms = np.stack([terms[:, 0] / sm, gain * h[:, 1], terms[:, 2] / sm], axis=1)
-                rel = inv_terms.sum(axis=1) + (eta + ROUND * scale * cond) / sm
-            rel = np.where(np.isfinite(rel), rel, np.inf)
+            # second test: Delta(c + d) = X (I + X^{-1}(sum_i J_i d_i + Rem + E)), needs ||X^{-1}(...)|| < 1
+            inv_terms = np.full((c.shape[0], 3), np.inf)
+            rel = np.full(c.shape[0], np.inf)
+            good = (sm > 1e-10 * smax_X) & ~(margin > 0)
+            if np.any(good):
+                g = good
+                rel[g], inv_terms[g] = _second_order(
+                    fam, s[g], r[g], t[g], h[g], X[g], Jw[g], Jr[g], Jt[g], sm[g],
+                    eta + ROUND * scale[g] * cond, nk[g], ek[g], taus, qk, tmax[g], np.hypot(sigma, wmax[g]))
             near = sm <= NEAR * scale
             if np.any(near):
                 i = int(np.argmin(sm / scale))
                 return BoxResult(False, cells, W, (float(w[i]), float(r[i]), float(t[i]), float(sm[i])),
                                  ((float(r[i]), float(t[i])),), min_margin, depth, eta, cond)
-            ok = (margin > 0) | (rel < 1.0 - 1e-6)
+            ok = (margin > 0) | (rel < 1.0 - 1e-6)  # either test clears the cell
             if np.any(ok):
                 min_margin = min(min_margin, float(margin[ok].min()))
             bad = ~ok
