@@ -66,6 +66,11 @@ _LAZY = {
     "certify_delay_margin": "synth.verify",
     "certify_interval": "synth.verify",
     "Certificate": "synth.verify",
+    "certify_robust_region": "synth.verify",
+    "robust_region": "synth.verify",
+    "maximize_robust_region": "synth.design.robust_region",
+    "robust_tradeoff": "synth.design.robust_region",
+    "RobustRegionDesign": "synth.design.robust_region",
     "Status": "synth.verify",
     "DesignRecord": "synth.records",
     # synthesis (synth.design): one entry point per objective

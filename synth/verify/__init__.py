@@ -19,11 +19,23 @@ from .margin import delay_margin as delay_margin
 from .ray import ray_delay_margin as ray_delay_margin
 from .simulate import SimulationResult as SimulationResult
 from .simulate import simulate as simulate
+from .robust_family import AffineDelayFamily as AffineDelayFamily
+from .robust_family import family_from as family_from
+from .robust_region import RobustRegion as RobustRegion
+from .robust_region import certify_family_box as certify_family_box
+from .robust_region import certify_robust_region as certify_robust_region
+from .robust_region import robust_region as robust_region
 from .windows import Crossing as Crossing
 from .windows import StabilityWindows as StabilityWindows
 from .windows import stability_windows as stability_windows
 
 __all__ = [
+    "AffineDelayFamily",
+    "RobustRegion",
+    "certify_family_box",
+    "certify_robust_region",
+    "family_from",
+    "robust_region",
     "Crossing",
     "DelayAnalysis",
     "StabilityWindows",

@@ -271,7 +271,7 @@ def robust_region(plant: Any, controller: Any = None, *, r_range: tuple[float, f
     >>> fam = AffineDelayFamily([[1.0]], [[0.0]], [([[-3.0]], [[-3.0]], 1.0)])
     >>> reg = robust_region(fam, r_range=(-0.5, 0.5), n_r=3, t_max=2.0)
     >>> [round(x, 4) for x in reg.tau_bar], reg.certified
-    [0.7523, 0.4352, 0.3069], True
+    ([0.7523, 0.4352, 0.3069], True)
     """
     fam = _as_family(plant, controller)
     try:

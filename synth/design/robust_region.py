@@ -1,0 +1,248 @@
+"""Objective ``max-robust-region``: controllers that tolerate uncertainty and delay at once.
+
+For a fixed structure (the parameters of ``controller0``), find the largest
+``R`` such that the loop is stable with decay ``decay`` for every ``r in [-R,
+R]`` and every loop delay ``t in [0, tau_bar]`` (or the largest ``tau_bar`` at
+a given ``R``).  The search minimizes, for a trial size, the *sampled* worst
+abscissa ::
+
+    f(p) = max over (r, t) in a grid of the box of alpha(loop(p; r, t))
+
+(the collocation abscissa at a low fixed degree, uncertified: the optimizers'
+fast path), a nonsmooth function, with SciPy's Nelder-Mead warm-started at
+the current controller; the size is bisected, and every accepted size is
+proven by :func:`synth.verify.certify_robust_region` with the same decay: the
+returned ``R`` is the largest *certified* one, never a sampled one.
+:func:`robust_tradeoff` traces ``R*(tau_bar)``, warm-started along the curve.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+from scipy.optimize import minimize
+
+from .._validate import as_scalar
+from ..errors import InvalidValueError
+from ..spectrum.collocation import generator_matrix
+from ..spectrum.eigs import dense_eigvals
+from ..verify.certificate import Certificate, Status
+from ..verify.robust_family import family_from
+from ..verify.robust_region import certify_family_box
+
+__all__ = ["RobustRegionDesign", "maximize_robust_region", "robust_tradeoff", "sampled_worst_abscissa"]
+
+_PENALTY = 1e6
+
+
+@dataclass(frozen=True)
+class RobustRegionDesign:
+    """Result of :func:`maximize_robust_region`.
+
+    Attributes
+    ----------
+    controller : the best controller found (certified at ``R``, ``tau_bar`` when ``status`` is CERTIFIED)
+    R, tau_bar : float
+        The certified box ``[-R, R] x [0, tau_bar]`` (the searched one is the largest certified;
+        ``R = 0`` / ``tau_bar = 0`` when nothing was certified).
+    decay : float
+    certificate : Certificate or None
+        The ``robust-region`` certificate of the returned box.
+    status : Status
+        ``certificate.status`` (FAILED when no box was certified).
+    sampled : float
+        The sampled worst abscissa of ``controller`` on the returned box (uncertified).
+    evaluations : int
+        Objective evaluations.
+    seconds : float
+    message : str
+    """
+
+    controller: Any
+    R: float
+    tau_bar: float
+    decay: float
+    certificate: Certificate | None
+    status: Status
+    sampled: float
+    evaluations: int
+    seconds: float
+    message: str
+
+    @property
+    def certified(self) -> bool:
+        return self.status is Status.CERTIFIED
+
+    def to_json(self) -> dict:
+        return {"R": self.R, "tau_bar": self.tau_bar, "decay": self.decay, "status": self.status.value,
+                "sampled": self.sampled, "evaluations": self.evaluations, "seconds": self.seconds,
+                "parameters": [float(x) for x in self.controller.parameters], "message": self.message,
+                "certificate": None if self.certificate is None else self.certificate.to_json()}
+
+
+def _abscissa(system, degree: int) -> float:
+    if not system.delays:
+        return float(np.max(np.linalg.eigvals(system.A0).real))
+    ev = dense_eigvals(generator_matrix(system, degree))
+    return float(np.max(ev.real)) if ev.size and np.all(np.isfinite(ev)) else _PENALTY
+
+
+def sampled_worst_abscissa(family, R: float, tau_bar: float, *, n_r: int = 3, n_t: int = 3, degree: int = 10) -> float:
+    """``max`` of the (uncertified, collocation) abscissa over an ``n_r x n_t`` grid of ``[-R, R] x [0, tau_bar]``.
+
+    Examples
+    --------
+    >>> from synth.verify.robust_family import AffineDelayFamily
+    >>> fam = AffineDelayFamily([[1.0]], [[0.0]], [([[-3.0]], [[-3.0]], 1.0)])
+    >>> round(sampled_worst_abscissa(fam, 0.2, 0.0), 6)  # t = 0: the ODE 1 - 3 (1 + r) at r = -0.2
+    -1.4
+    """
+    rs = np.linspace(-R, R, n_r) if R > 0 else [0.0]
+    ts = np.linspace(0.0, tau_bar, n_t) if tau_bar > 0 else [0.0]
+    worst = -math.inf
+    for r in rs:
+        for t in ts:
+            worst = max(worst, _abscissa(family.at(float(r), float(t)), degree))
+    return worst
+
+
+def _search(plant, controller, R, tau_bar, decay, maxiter, n_r, n_t):
+    """Nelder-Mead on the sampled worst abscissa at one box; returns (controller, value, evaluations)."""
+    p0 = controller.parameters
+    count = [0]
+
+    def f(p):
+        count[0] += 1
+        try:
+            fam = family_from(plant, controller.with_parameters(p))
+            return sampled_worst_abscissa(fam, R, tau_bar, n_r=n_r, n_t=n_t)
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError):
+            return _PENALTY
+
+    v0 = f(p0)
+    if v0 < -decay - 0.05 * (1 + decay):  # already comfortably feasible: no search
+        return controller, v0, count[0]
+    step = 0.1 * np.maximum(np.abs(p0), 0.1)
+    simplex = np.vstack([p0] + [p0 + step[i] * np.eye(p0.size)[i] for i in range(p0.size)])
+    res = minimize(f, p0, method="Nelder-Mead",
+                   options={"maxiter": maxiter, "initial_simplex": simplex, "xatol": 1e-8, "fatol": 1e-10})
+    best = res.x if res.fun < v0 else p0
+    return controller.with_parameters(best), float(min(res.fun, v0)), count[0]
+
+
+def maximize_robust_region(plant: Any, controller0: Any, *, tau_bar: float | None = None, R: float | None = None,
+                           decay: float = 0.05, size_max: float = 2.0, tol: float = 0.01, maxiter: int = 150,
+                           n_r: int = 3, n_t: int = 3, max_cells: int = 200000) -> RobustRegionDesign:
+    """Largest certified ``R`` at ``tau_bar`` (or ``tau_bar`` at ``R``) over the structure of ``controller0``.
+
+    Bisection on the size ``x`` (``R`` when ``tau_bar`` is given, else
+    ``tau_bar``) in ``[0, size_max]``: at each trial ``x`` the sampled worst
+    abscissa is minimized from the best controller so far (module
+    docstring); a trial is accepted only when the minimized value is below
+    ``-decay`` *and* :func:`synth.verify.certify_robust_region` certifies the
+    box with that decay.  Stops when the bracket is narrower than ``tol``
+    (relative to ``size_max``).
+
+    Parameters
+    ----------
+    plant : object with ``.at(r) -> DelayedFeedbackPlant`` (e.g. :func:`synth.delayed_plant` with ``dA``/``dB``)
+    controller0 : StaticGain or DynamicController
+        Structure and warm start.
+    tau_bar, R : float
+        Exactly one of them: the fixed side of the box.
+    decay : float
+        Required decay rate inside the box (default 0.05: marginal is not a result).
+
+    Returns
+    -------
+    RobustRegionDesign
+
+    Raises
+    ------
+    InvalidValueError
+        Neither or both of ``tau_bar`` / ``R``; bad numbers.
+
+    Examples
+    --------
+    The plant ``1/(s - 1)`` with gain ``1 + r`` and loop delay up to 0.2:
+    a static gain ``u = k x``.
+
+    >>> import synth
+    >>> p = synth.delayed_plant(1.0, 1.0, dB=[[1.0]], tau_a=0.2)
+    >>> d = maximize_robust_region(p, synth.StaticGain([[-2.0]]), tau_bar=0.2, decay=0.05, tol=0.25, size_max=1.0)
+    >>> d.status.value, d.R >= 0.5
+    ('certified', True)
+    """
+    if (tau_bar is None) == (R is None):
+        raise InvalidValueError("give exactly one of tau_bar (maximize R) or R (maximize tau_bar)")
+    fixed = as_scalar("tau_bar" if R is None else "R", tau_bar if R is None else R, nonnegative=True)
+    decay = as_scalar("decay", decay, nonnegative=True)
+    size_max = as_scalar("size_max", size_max, positive=True)
+    tol = as_scalar("tol", tol, positive=True)
+    grow_R = R is None
+    t0 = time.perf_counter()
+
+    def box(x):
+        return (x, fixed) if grow_R else (fixed, x)
+
+    def certify(ctrl, x):
+        Rx, tx = box(x)
+        return certify_family_box(family_from(plant, ctrl), (-Rx, Rx), (0.0, tx), decay=decay, max_cells=max_cells)
+
+    evals = 0
+    best_ctrl, best_x, best_cert = controller0, 0.0, None
+    cert0 = certify(controller0, 0.0)
+    if cert0.certified:
+        best_cert = cert0
+    lo, hi = 0.0, size_max
+    ctrl = controller0
+    while hi - lo > tol * size_max:
+        x = 0.5 * (lo + hi)
+        Rx, tx = box(x)
+        ctrl_x, val, n = _search(plant, ctrl, Rx, tx, decay, maxiter, n_r, n_t)
+        evals += n
+        ok = False
+        if val < -decay:
+            c = certify(ctrl_x, x)
+            ok = c.certified
+            if ok:
+                best_ctrl, best_x, best_cert, ctrl = ctrl_x, x, c, ctrl_x
+        lo, hi = (x, hi) if ok else (lo, x)
+    seconds = time.perf_counter() - t0
+    Rb, tb = box(best_x)
+    if best_cert is None:
+        return RobustRegionDesign(controller0, 0.0 if grow_R else fixed, fixed if grow_R else 0.0, decay, cert0,
+                                  Status.FAILED, math.nan, evals, seconds,
+                                  f"no box certified, not even the nominal one ({cert0.message})")
+    sampled = sampled_worst_abscissa(family_from(plant, best_ctrl), Rb, tb, n_r=n_r, n_t=n_t)
+    what = f"R = {Rb:.4g} at tau_bar = {tb:.4g}" if grow_R else f"tau_bar = {tb:.4g} at R = {Rb:.4g}"
+    return RobustRegionDesign(best_ctrl, Rb, tb, decay, best_cert, best_cert.status, sampled, evals, seconds,
+                              f"certified {what} with decay {decay:g} (bracket [{lo:.4g}, {hi:.4g}])")
+
+
+def robust_tradeoff(plant: Any, controller0: Any, tau_bars: Sequence[float], **options) -> tuple[RobustRegionDesign, ...]:
+    """The trade-off curve ``R*(tau_bar)`` of a structure, certified point by point.
+
+    Calls :func:`maximize_robust_region` at each ``tau_bar`` (in the given
+    order), warm-started at the previous certified point's controller.
+
+    Examples
+    --------
+    >>> import synth
+    >>> p = synth.delayed_plant(1.0, 1.0, dB=[[1.0]], tau_a=0.2)
+    >>> curve = robust_tradeoff(p, synth.StaticGain([[-2.0]]), [0.1, 0.3], tol=0.3, size_max=1.0)
+    >>> [d.certified for d in curve], curve[0].R >= curve[1].R
+    ([True, True], True)
+    """
+    out = []
+    ctrl = controller0
+    for tb in tau_bars:
+        d = maximize_robust_region(plant, ctrl, tau_bar=tb, **options)
+        out.append(d)
+        if d.certified:
+            ctrl = d.controller
+    return tuple(out)
