@@ -191,6 +191,28 @@ def _modal(fam, r: float):
     return AffineDelayFamily(P0, Q0, terms), e0, f0, np.array(ek), np.array(fk), float(cond)
 
 
+def _precondition(fam, r_lo, r_hi, t_hi, sigma):
+    """``(family, eta, cond)``: the modal form of :func:`_modal` and its residual bound on the box."""
+    mod = _modal(fam, 0.5 * (r_lo + r_hi))
+    if mod is None:
+        return fam, 0.0, 1.0
+    fam2, e0, f0, ek, fk, cond = mod
+    rmax = max(abs(r_lo), abs(r_hi))
+    eta = e0 + rmax * f0 + float(np.sum((ek + rmax * fk) * np.exp(sigma * t_hi * np.array(fam2.taus))))
+    return fam2, eta, cond
+
+
+def _split(c, h, tb):
+    """Halve each cell along the coordinate with the largest bound term."""
+    d = np.argmax(tb, axis=1)
+    idx = np.arange(h.shape[0])
+    half = h.copy()
+    half[idx, d] *= 0.5
+    shift = np.zeros_like(h)
+    shift[idx, d] = half[idx, d]
+    return [c - shift, c + shift], [half, half]
+
+
 def exclude_roots(fam, r_lo: float, r_hi: float, t_lo: float, t_hi: float, sigma: float,
                   max_cells: int, init: tuple[int, int, int] = (32, 4, 4), precondition: bool = True) -> BoxResult:
     """Prove ``det Delta(-sigma + j w; r, t) != 0`` on ``[0, W] x [r_lo, r_hi] x [t_lo, t_hi]`` (module docstring).
@@ -200,17 +222,9 @@ def exclude_roots(fam, r_lo: float, r_hi: float, t_lo: float, t_hi: float, sigma
     computed similarity: ``Delta = V (Delta' + E) V^{-1}`` with ``||E|| <= eta``,
     so ``sigma_min(Delta') > eta`` rules out a root of ``Delta``.
     """
+    W = fam.norms(r_lo, r_hi, sigma, t_hi)["W"] * (1.0 + 1e-12) + 1e-300
+    fam, eta, cond = _precondition(fam, r_lo, r_hi, t_hi, sigma) if precondition else (fam, 0.0, 1.0)
     nb = fam.norms(r_lo, r_hi, sigma, t_hi)
-    W = nb["W"] * (1.0 + 1e-12) + 1e-300
-    eta = 0.0
-    cond = 1.0
-    if precondition:
-        mod = _modal(fam, 0.5 * (r_lo + r_hi))
-        if mod is not None:
-            fam, e0, f0, ek, fk, cond = mod
-            rmax = max(abs(r_lo), abs(r_hi))
-            eta = e0 + rmax * f0 + float(np.sum((ek + rmax * fk) * np.exp(sigma * t_hi * np.array(fam.taus))))
-            nb = fam.norms(r_lo, r_hi, sigma, t_hi)
     taus = np.array(fam.taus, dtype=float)
     Nk, pk, qk, q0 = nb["Nk"], nb["pk"], nb["qk"], nb["q0"]
     # initial grid (a degenerate side gets one cell of half-width 0)
@@ -277,13 +291,9 @@ def exclude_roots(fam, r_lo: float, r_hi: float, t_lo: float, t_hi: float, sigma
             if np.any(bad):
                 cb, hb = c[bad], h[bad]
                 tb = np.where(np.isfinite(inv_terms[bad]).all(axis=1)[:, None], inv_terms[bad], terms[bad])
-                d = np.argmax(tb, axis=1)
-                half = hb.copy()
-                half[np.arange(hb.shape[0]), d] *= 0.5
-                shift = np.zeros_like(hb)
-                shift[np.arange(hb.shape[0]), d] = half[np.arange(hb.shape[0]), d]
-                keep_c += [cb - shift, cb + shift]
-                keep_h += [half, half]
+                kc, kh = _split(cb, hb, tb)
+                keep_c += kc
+                keep_h += kh
         depth += 1
         if keep_c:
             C, H = np.concatenate(keep_c), np.concatenate(keep_h)
