@@ -67,7 +67,9 @@ class BoxResult:
     eta : float
         Residual bound of the similarity (0 without preconditioning).
     cond : float
-        Condition number of the similarity (1 without).
+        Largest condition number of a similarity (1 without).
+    slabs : int
+        ``r``-slabs searched (each with its own similarity).
     """
 
     excluded: bool
@@ -79,6 +81,7 @@ class BoxResult:
     depth: int
     eta: float = 0.0
     cond: float = 1.0
+    slabs: int = 1
 
 
 def _delta(fam, s, r, t) -> tuple[np.ndarray, np.ndarray]:
@@ -213,9 +216,50 @@ def _split(c, h, tb):
     return [c - shift, c + shift], [half, half]
 
 
+def _slabs(fam, r_lo: float, r_hi: float) -> int:
+    """How many ``r``-slabs (each with its own similarity): more when ``r`` moves the matrices a lot."""
+    if fam.n == 1:  # a 1 x 1 similarity changes nothing
+        return 1
+    nb = fam.norms(r_lo, r_hi)
+    size = nb["N0"] + float(np.sum(nb["Nk"])) + 1e-300
+    move = (r_hi - r_lo) * (nb["q0"] + float(np.sum(nb["qk"])))
+    return int(min(16, max(1, math.ceil(move / (0.04 * size)))))
+
+
 def exclude_roots(fam, r_lo: float, r_hi: float, t_lo: float, t_hi: float, sigma: float,
-                  max_cells: int, init: tuple[int, int, int] = (32, 4, 4), precondition: bool = True) -> BoxResult:
+                  max_cells: int, precondition: bool = True) -> BoxResult:
     """Prove ``det Delta(-sigma + j w; r, t) != 0`` on ``[0, W] x [r_lo, r_hi] x [t_lo, t_hi]`` (module docstring).
+
+    The ``r`` interval is cut into slabs (:func:`_slabs`), each searched with
+    its own similarity (:func:`exclude_slab`); a slab that exhausts its share
+    of ``max_cells`` is halved once more (up to three times).  The slabs cover
+    the interval, so root-free slabs make a root-free box.
+    """
+    k = _slabs(fam, r_lo, r_hi) if precondition and r_hi > r_lo else 1
+    edges = np.linspace(r_lo, r_hi, k + 1)
+    todo = [(float(a), float(b), 0) for a, b in zip(edges[:-1], edges[1:])]
+    cells, depth, margin, eta, cond, W = 0, 0, math.inf, 0.0, 1.0, 0.0
+    done = 0
+    while todo:
+        a, b, level = todo.pop(0)
+        share = max(1000, (max_cells - cells) // (len(todo) + 1))
+        res = exclude_slab(fam, a, b, t_lo, t_hi, sigma, share, precondition=precondition)
+        cells += res.cells
+        depth, margin = max(depth, res.depth), min(margin, res.min_margin)
+        eta, cond, W = max(eta, res.eta), max(cond, res.cond), max(W, res.W)
+        if res.excluded:
+            done += 1
+            continue
+        if res.near_root is not None or level >= 3 or cells >= max_cells or not precondition:
+            return BoxResult(False, cells, W, res.near_root, res.worst, margin, depth, eta, cond, done + 1)
+        m = 0.5 * (a + b)
+        todo[:0] = [(a, m, level + 1), (m, b, level + 1)]
+    return BoxResult(True, cells, W, None, (), margin, depth, eta, cond, done)
+
+
+def exclude_slab(fam, r_lo: float, r_hi: float, t_lo: float, t_hi: float, sigma: float,
+                 max_cells: int, init: tuple[int, int, int] = (32, 4, 4), precondition: bool = True) -> BoxResult:
+    """One slab of :func:`exclude_roots`: a single similarity, a single branch and bound.
 
     With ``precondition`` the search runs on ``V^{-1} Delta V`` (:func:`_modal`,
     same roots), and every cell must also beat the residual ``eta`` of the

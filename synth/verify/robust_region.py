@@ -131,7 +131,7 @@ def certify_family_box(family: AffineDelayFamily, r_range: tuple[float, float], 
     # 2. no root on Re s = -decay anywhere in the box
     res = exclude_roots(family, r_lo, r_hi, t_lo, t_hi, decay, max_cells)
     figures.update(cells=res.cells, max_cells=max_cells, W=res.W, depth=res.depth, similarity_residual=res.eta,
-                   similarity_cond=res.cond,
+                   similarity_cond=res.cond, slabs=res.slabs,
                    min_margin=None if not math.isfinite(res.min_margin) else res.min_margin)
     if res.excluded:
         return Certificate(KIND, Status.CERTIFIED, float(min(-r_lo, r_hi)),
