@@ -98,6 +98,18 @@ def test_ex21_static_input_delay_brute_force_and_exact_margin():
     assert not certify_robust_region(p, K, R, 1.03 * brute).certified
 
 
+def test_three_delays_on_the_ray_dynamic_controller_brute_force():
+    """Input and sensing delay with a dynamic controller: delays (0.4, 0.6, 1.0) t on the ray."""
+    p = delayed_plant([[1, -1], [1, 2]], [[-1], [-2]], dB=[[1], [0]], tau_a=0.6, tau_s=0.4)
+    c = DynamicController(Ac=[[-5.0]], Bc=[[1.0, 0.5]], Cc=[[0.5]], Dc=[[-4 / 7, 23 / 7]])
+    fam = family_from(p, c)
+    assert fam.taus == (0.4, 0.6, 1.0)
+    R = 0.3
+    brute = _brute_margin(fam, np.linspace(-R, R, 7), 0.6, n_t=25)
+    assert certify_robust_region(p, c, R, 0.97 * brute).certified
+    assert not certify_robust_region(p, c, R, 1.03 * brute).certified
+
+
 def test_random_plants_never_certify_outside():
     """Hidden-plant style: random 2-state plants, stabilizing static gains, inside / outside boxes."""
     rng = np.random.default_rng(7)

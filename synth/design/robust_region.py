@@ -228,7 +228,9 @@ def robust_tradeoff(plant: Any, controller0: Any, tau_bars: Sequence[float], **o
     """The trade-off curve ``R*(tau_bar)`` of a structure, certified point by point.
 
     Calls :func:`maximize_robust_region` at each ``tau_bar`` (in the given
-    order), warm-started at the previous certified point's controller.
+    order), warm-started at the previous certified point's controller; a
+    point whose own search ends below a point at a larger ``tau_bar`` takes
+    that controller, re-certified on its box (:func:`_monotone`).
 
     Examples
     --------
@@ -245,4 +247,25 @@ def robust_tradeoff(plant: Any, controller0: Any, tau_bars: Sequence[float], **o
         out.append(d)
         if d.certified:
             ctrl = d.controller
-    return tuple(out)
+    return tuple(_monotone(plant, out, options.get("decay", 0.05), options.get("max_cells", 200000)))
+
+
+def _monotone(plant, designs: list, decay: float, max_cells: int) -> list:
+    """A box certified at a larger ``tau_bar`` contains the box at a smaller one with the same ``R``:
+    where a later point's controller beats an earlier point's ``R``, re-certify it on the smaller box
+    and adopt it (the curve ``R*(tau_bar)`` is non-increasing)."""
+    out = list(designs)
+    for i in range(len(out)):
+        for j in range(len(out)):
+            a, b = out[i], out[j]
+            if not (b.certified and b.tau_bar >= a.tau_bar and b.R > a.R + 1e-12):
+                continue
+            c = certify_family_box(family_from(plant, b.controller), (-b.R, b.R), (0.0, a.tau_bar),
+                                   decay=decay, max_cells=max_cells)
+            if c.certified:
+                out[i] = RobustRegionDesign(b.controller, b.R, a.tau_bar, decay, c, c.status, math.nan,
+                                            a.evaluations, a.seconds,
+                                            f"certified R = {b.R:.4g} at tau_bar = {a.tau_bar:.4g} with decay "
+                                            f"{decay:g} (controller of the tau_bar = {b.tau_bar:.4g} point, which "
+                                            f"beat this point's own search: R = {a.R:.4g})")
+    return out

@@ -179,7 +179,7 @@ def _modal(fam, r: float):
 
     def tr(X):
         Y = Vi @ X @ V
-        res = vi * float(np.linalg.norm(X @ V - V @ Y, 2)) + 1e-15 * vi * float(np.linalg.norm(V, 2)) * float(np.linalg.norm(X, 2))
+        res = vi * float(np.linalg.norm(X @ V - V @ Y, 2)) + 1e-14 * vi * float(np.linalg.norm(V, 2)) * float(np.linalg.norm(X, 2))
         return Y, res
 
     P0, e0 = tr(fam.P0)
@@ -317,7 +317,7 @@ def exclude_slab(fam, r_lo: float, r_hi: float, t_lo: float, t_hi: float, sigma:
             # second test: Delta(c + d) = X (I + X^{-1}(sum_i J_i d_i + Rem + E)), needs ||X^{-1}(...)|| < 1
             inv_terms = np.full((c.shape[0], 3), np.inf)
             rel = np.full(c.shape[0], np.inf)
-            good = (sm > 1e-10 * smax_X) & ~(margin > 0)
+            good = (sm > 1e-8 * smax_X) & ~(margin > 0)
             if np.any(good):
                 g = good
                 rel[g], inv_terms[g] = _second_order(
