@@ -44,7 +44,7 @@ def certified_R(plant, controller, tau_bar: float, *, decay: float = 0.05, R_max
     return lo
 
 
-def robust_section(out_dir: str | Path, *, tau_bars: Sequence[float] = (0.05, 0.1, 0.15), decay: float = 0.05,
+def robust_section(out_dir: str | Path, *, tau_bars: Sequence[float] = (0.01, 0.05, 0.1, 0.15), decay: float = 0.05,
                    tol: float = 0.02, printed: bool = True, dynamic: bool = True) -> dict:
     """Compute the curves, write ``robust_region_ex2_1.png`` into ``out_dir``, return the section.
 
