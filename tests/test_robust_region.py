@@ -207,3 +207,11 @@ def test_budget_hit_is_inaccurate_not_certified():
     tau = closed_form_tau(-K_SCALAR * 1.2)
     c = certify_robust_region(p, K, 0.2, (1 - 1e-9) * tau, max_cells=1000)
     assert c.status.value == "inaccurate" and "max_cells" in c.message
+
+
+def test_box_inside_the_unstable_region_is_not_certified():
+    """g = 3 (1 + r) < 1 on r in [-0.9, -0.8]: a real root in Re > 0 for every t, and no imaginary-axis
+    root anywhere in the box -- only the interior (or corner) point reveals it."""
+    fam = AffineDelayFamily([[1.0]], [[0.0]], [([[-3.0]], [[-3.0]], 1.0)])
+    c = certify_family_box(fam, (-0.9, -0.8), (0.0, 0.5))
+    assert c.status.value == "failed" and "counterexample" in c.figures

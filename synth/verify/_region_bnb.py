@@ -257,6 +257,46 @@ def exclude_roots(fam, r_lo: float, r_hi: float, t_lo: float, t_hi: float, sigma
     return BoxResult(True, cells, W, None, (), margin, depth, eta, cond, done)
 
 
+def cell_bounds(fam, nb: dict, c: np.ndarray, h: np.ndarray, sigma: float, eta: float = 0.0, cond: float = 1.0,
+                W: float = 0.0, every: bool = False) -> dict:
+    """Both exclusion bounds on cells with centres ``c = (w, r, t)`` and half-widths ``h`` (module docstring).
+
+    Returns ``sm`` (``sigma_min`` at the centres), ``terms`` (``L_i h_i``), ``margin`` (``sm - sum
+    terms - eta - rounding``: positive clears the cell), ``rel`` (the bound of ``||X^{-1}(Delta(p) -
+    X)||`` plus the rounding/similarity share: below 1 clears the cell; ``inf`` where not computed),
+    ``inv_terms`` (its first-order parts) and ``scale``.  ``every`` computes ``rel`` on every cell
+    (by default only where the first test failed).  ``nb`` is ``fam.norms(...)`` of the box.
+    """
+    taus = np.array(fam.taus, dtype=float)
+    Nk, pk, qk, q0 = nb["Nk"], nb["pk"], nb["qk"], nb["q0"]
+    w, r, t = c[:, 0], c[:, 1], c[:, 2]
+    s = -sigma + 1j * w
+    X, Jw, Jr, Jt = _jacobians(fam, s, r, t)
+    sv = np.abs(X[:, :, 0]) if fam.n == 1 else np.linalg.svd(X, compute_uv=False)
+    sm, smax_X = sv[:, -1], sv[:, 0]
+    tmax = t + h[:, 2]
+    wmax = w + h[:, 0]
+    rabs = np.maximum(np.abs(r - h[:, 1]), np.abs(r + h[:, 1]))
+    nk = np.minimum(Nk[None, :], pk[None, :] + rabs[:, None] * qk[None, :]) if taus.size else np.zeros((c.shape[0], 0))
+    ek = np.exp(sigma * tmax[:, None] * taus[None, :])
+    Lw = 1.0 + np.sum(tmax[:, None] * taus[None, :] * nk * ek, axis=1)
+    Lr = q0 + np.sum(qk[None, :] * ek, axis=1)
+    Lt = np.hypot(sigma, wmax) * np.sum(taus[None, :] * nk * ek, axis=1)
+    terms = np.stack([Lw * h[:, 0], Lr * h[:, 1], Lt * h[:, 2]], axis=1)
+    scale = 1.0 + np.abs(s) + W
+    margin = sm - terms.sum(axis=1) - eta - ROUND * scale * cond
+    # second test: Delta(c + d) = X (I + X^{-1}(sum_i J_i d_i + Rem + E)), needs ||X^{-1}(...)|| < 1
+    inv_terms = np.full((c.shape[0], 3), np.inf)
+    rel = np.full(c.shape[0], np.inf)
+    good = (sm > 1e-8 * smax_X) & (every | ~(margin > 0))
+    if np.any(good):
+        g = good
+        rel[g], inv_terms[g] = _second_order(
+            fam, s[g], r[g], t[g], h[g], X[g], Jw[g], Jr[g], Jt[g], sm[g],
+            eta + ROUND * scale[g] * cond, nk[g], ek[g], taus, qk, tmax[g], np.hypot(sigma, wmax[g]))
+    return {"sm": sm, "margin": margin, "rel": rel, "terms": terms, "inv_terms": inv_terms, "scale": scale}
+
+
 def exclude_slab(fam, r_lo: float, r_hi: float, t_lo: float, t_hi: float, sigma: float,
                  max_cells: int, init: tuple[int, int, int] = (32, 4, 4), precondition: bool = True) -> BoxResult:
     """One slab of :func:`exclude_roots`: a single similarity, a single branch and bound.
@@ -299,30 +339,10 @@ def exclude_slab(fam, r_lo: float, r_hi: float, t_lo: float, t_hi: float, sigma:
             c, h = C[b:b + BATCH], H[b:b + BATCH]
             w, r, t = c[:, 0], c[:, 1], c[:, 2]
             s = -sigma + 1j * w
-            X, Jw, Jr, Jt = _jacobians(fam, s, r, t)
-            sv = np.abs(X[:, :, 0]) if fam.n == 1 else np.linalg.svd(X, compute_uv=False)
-            sm, smax_X = sv[:, -1], sv[:, 0]
+            cb_ = cell_bounds(fam, nb, c, h, sigma, eta, cond, W)
+            sm, margin, rel, terms, inv_terms, scale = (cb_[k] for k in ("sm", "margin", "rel", "terms",
+                                                                          "inv_terms", "scale"))
             cells += c.shape[0]
-            tmax = t + h[:, 2]
-            wmax = w + h[:, 0]
-            rabs = np.maximum(np.abs(r - h[:, 1]), np.abs(r + h[:, 1]))
-            nk = np.minimum(Nk[None, :], pk[None, :] + rabs[:, None] * qk[None, :]) if taus.size else np.zeros((c.shape[0], 0))
-            ek = np.exp(sigma * tmax[:, None] * taus[None, :])
-            Lw = 1.0 + np.sum(tmax[:, None] * taus[None, :] * nk * ek, axis=1)
-            Lr = q0 + np.sum(qk[None, :] * ek, axis=1)
-            Lt = np.hypot(sigma, wmax) * np.sum(taus[None, :] * nk * ek, axis=1)
-            terms = np.stack([Lw * h[:, 0], Lr * h[:, 1], Lt * h[:, 2]], axis=1)
-            scale = 1.0 + np.abs(s) + W
-            margin = sm - terms.sum(axis=1) - eta - ROUND * scale * cond
-            # second test: Delta(c + d) = X (I + X^{-1}(sum_i J_i d_i + Rem + E)), needs ||X^{-1}(...)|| < 1
-            inv_terms = np.full((c.shape[0], 3), np.inf)
-            rel = np.full(c.shape[0], np.inf)
-            good = (sm > 1e-8 * smax_X) & ~(margin > 0)
-            if np.any(good):
-                g = good
-                rel[g], inv_terms[g] = _second_order(
-                    fam, s[g], r[g], t[g], h[g], X[g], Jw[g], Jr[g], Jt[g], sm[g],
-                    eta + ROUND * scale[g] * cond, nk[g], ek[g], taus, qk, tmax[g], np.hypot(sigma, wmax[g]))
             near = sm <= NEAR * scale
             if np.any(near):
                 i = int(np.argmin(sm / scale))
