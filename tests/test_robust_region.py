@@ -77,7 +77,7 @@ def _brute_margin(fam, rs, t_hi, n_t=60):
         if k is None:
             continue
         lo, hi = ts[k - 1], ts[k]
-        for _ in range(30):
+        for _ in range(22):
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if synth.spectral_abscissa(fam.at(r, mid)) < 0 else (lo, mid)
         best = min(best, hi)
