@@ -23,11 +23,23 @@ from .simulate import SimulationResult as SimulationResult
 from .supremum import ToleranceSupremum as ToleranceSupremum
 from .supremum import tolerable_supremum as tolerable_supremum
 from .simulate import simulate as simulate
+from .robust_family import AffineDelayFamily as AffineDelayFamily
+from .robust_family import family_from as family_from
+from .robust_region import RobustRegion as RobustRegion
+from .robust_region import certify_family_box as certify_family_box
+from .robust_region import certify_robust_region as certify_robust_region
+from .robust_region import robust_region as robust_region
 from .windows import Crossing as Crossing
 from .windows import StabilityWindows as StabilityWindows
 from .windows import stability_windows as stability_windows
 
 __all__ = [
+    "AffineDelayFamily",
+    "RobustRegion",
+    "certify_family_box",
+    "certify_robust_region",
+    "family_from",
+    "robust_region",
     "Crossing",
     "HinfNormResult",
     "hinf_norm",
