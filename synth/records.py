@@ -38,7 +38,7 @@ CONTROLLER_KEYS = frozenset({
 #: JSON keys that are measured values (certified or not: the certificate says).
 VALUE_KEYS = frozenset({
     "r_min", "r_max", "symmetric_bound", "spectral_abscissa", "delay_margin", "delay_margin_scaled",
-    "tau_total", "tau_max", "rhp_roots", "quadratic_R", "hinf_norm", "hinf_norm_start",
+    "tau_total", "tau_max", "rhp_roots", "quadratic_R", "hinf_norm", "hinf_norm_start", "robust_R", "tau_bar",
 })
 _RESERVED = frozenset({"family", "source", "verified", "certificate"})
 

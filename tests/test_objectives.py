@@ -36,8 +36,8 @@ def _record(a: float, k: float, tau: float = 0.0):
 
 
 def test_registry_lists_every_objective_with_a_criterion():
-    assert sorted(OBJECTIVES) == ["max-delay-margin", "max-known-delay", "max-uncertainty", "min-abscissa",
-                                  "min-hinf", "stabilize"]
+    assert sorted(OBJECTIVES) == ["max-delay-margin", "max-known-delay", "max-robust-region", "max-uncertainty",
+                                  "min-abscissa", "min-hinf", "stabilize"]
     assert all(o.criterion and o.name == n for n, o in OBJECTIVES.items())
     with pytest.raises(ValueError, match="objective must be one of"):
         get("min-hinf-typo")

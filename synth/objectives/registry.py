@@ -8,6 +8,7 @@ name                module                                   search (in :mod:`sy
 ``max-known-delay`` :mod:`.max_known_delay`                  ``delay.stages.max_known_delay``
 ``max-delay-margin`` :mod:`.max_delay_margin`                ``delay.stages.max_delay_margin``
 ``max-uncertainty`` :mod:`.max_uncertainty`                  ``uncertain.tolerable.maximize_tolerable_bound``
+``max-robust-region`` :mod:`.max_robust_region`              ``robust_region.maximize_robust_region``
 ``min-hinf``        :mod:`.min_hinf`                         ``hinf.runner.designs`` (``minimize_hinf``)
 =================== ======================================== =====================================
 
@@ -17,7 +18,7 @@ one line here.
 Examples
 --------
 >>> sorted(OBJECTIVES)
-['max-delay-margin', 'max-known-delay', 'max-uncertainty', 'min-abscissa', 'min-hinf', 'stabilize']
+['max-delay-margin', 'max-known-delay', 'max-robust-region', 'max-uncertainty', 'min-abscissa', 'min-hinf', 'stabilize']
 >>> get("stabilize").criterion
 "certified spectral abscissa <= -decay (and < 0) at the problem's delays"
 """
@@ -28,6 +29,7 @@ from ..errors import InvalidValueError
 from .base import Objective
 from .max_delay_margin import MaxDelayMargin
 from .max_known_delay import MaxKnownDelay
+from .max_robust_region import MaxRobustRegion
 from .max_uncertainty import MaxUncertainty
 from .min_hinf import MinHinf
 from .min_abscissa import MinAbscissa
@@ -36,7 +38,8 @@ from .stabilize import Stabilize
 __all__ = ["OBJECTIVES", "get"]
 
 OBJECTIVES: dict[str, Objective] = {o.name: o for o in (Stabilize(), MinAbscissa(), MaxKnownDelay(),
-                                                        MaxDelayMargin(), MaxUncertainty(), MinHinf())}
+                                                        MaxDelayMargin(), MaxUncertainty(), MinHinf(),
+                                                        MaxRobustRegion())}
 
 
 def get(name: str) -> Objective:

@@ -11,8 +11,8 @@ Objectives
 ``objective`` says what a problem asks for; every objective is declared once in
 :mod:`synth.objectives` (criterion, search, certificate, outcome met / not met /
 marginal): ``"max-uncertainty"`` for ``kind = "uncertain"``; ``"stabilize"``,
-``"min-abscissa"``, ``"max-known-delay"`` (default), ``"max-delay-margin"`` and
-``"max-uncertainty"`` for ``kind = "delay"``; ``"min-hinf"`` for ``kind = "hinf"``
+``"min-abscissa"``, ``"max-known-delay"`` (default), ``"max-delay-margin"``, ``"max-uncertainty"``
+and ``"max-robust-region"`` for ``kind = "delay"``; ``"min-hinf"`` for ``kind = "hinf"``
 (:mod:`synth.problems._hinf_options`).  ``kind = "dde"`` has none: ``synth analyze``.
 
 Examples
@@ -51,7 +51,8 @@ DELAY_FAMILIES = ("static", "dynamic", "artificial-delay")
 #: Chapter-3 sweeps (``""``: none).
 DELAY_SWEEPS = ("", "fig3_10", "fig3_11", "fig3_11_swap", "fig3_14")
 UNCERTAIN_OBJECTIVES = ("max-uncertainty",)
-DELAY_OBJECTIVES = ("stabilize", "min-abscissa", "max-known-delay", "max-delay-margin", "max-uncertainty")
+DELAY_OBJECTIVES = ("stabilize", "min-abscissa", "max-known-delay", "max-delay-margin", "max-uncertainty",
+                    "max-robust-region")
 #: Searches of the max-delay-margin objective (``synth.design.objectives``).
 MARGIN_SEARCHES = ("nelder-mead", "powell", "differential-evolution")
 
@@ -287,6 +288,8 @@ _DELAY = dict([
     _o("max_evals", int, 400, "max-delay-margin: merit evaluations per local search", minimum=1),
     _o("restarts", int, 1, "max-delay-margin: random restarts of the search", minimum=0),
     _o("seed", int, 0, "seed of every random restart", minimum=0),
+    _o("tau_bar", float, 0.1, "max-robust-region: every total loop delay in [0, tau_bar] is required", minimum=0.0),
+    _o("robust_R_max", float, 2.0, "max-robust-region: upper end of the bisection on R", **_POSITIVE),
 ])
 
 _DDE = dict([
@@ -313,7 +316,7 @@ def options_table(kind: str) -> list[Option]:
     --------
     >>> for o in options_table("delay")[:2]:
     ...     print(o.name, o.type_name, repr(o.default), o.constraint)
-    objective str 'max-known-delay' one of ['stabilize', 'min-abscissa', 'max-known-delay', 'max-delay-margin', 'max-uncertainty']
+    objective str 'max-known-delay' one of ['stabilize', 'min-abscissa', 'max-known-delay', 'max-delay-margin', 'max-uncertainty', 'max-robust-region']
     family str 'artificial-delay' one of ['static', 'dynamic', 'artificial-delay']
     """
     if kind not in OPTIONS:

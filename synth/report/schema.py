@@ -41,7 +41,7 @@ KEY_TYPES = {
     **{k: _DELAY for k in ("tau_a", "tau_s", "tau_c")},
     **{k: _NUM for k in ("r_min", "r_max", "symmetric_bound", "spectral_abscissa", "delay_margin",
                          "delay_margin_scaled", "tau_total", "tau_max", "quadratic_R", "hinf_norm",
-                         "hinf_norm_start")},
+                         "hinf_norm_start", "robust_R", "tau_bar")},
     "rhp_roots": {"type": ["integer", "null"], "minimum": 0,
                   "description": "count of characteristic roots with Re >= 0 (null: not resolved)"},
 }

@@ -208,7 +208,7 @@ def _run(problem, executor, progress: bool, sweep: bool) -> ExampleResult:
     designs, artifacts, timings, sweeps, outcomes = [], {}, {}, {}, []
     designs += _timed(timings, "thesis_designs", stages.thesis_designs, problem, opts)
     say(f"structure: {structure.describe(plant)}")
-    if opts["objective"] in ("max-delay-margin", "max-uncertainty"):
+    if opts["objective"] in ("max-delay-margin", "max-uncertainty", "max-robust-region"):
         key = opts["objective"].replace("-", "_")
         run = _timed(timings, key, objective(opts["objective"]).run, problem, opts, structure)
         designs += run.records
