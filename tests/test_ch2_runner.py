@@ -106,3 +106,26 @@ def test_runner_polish_option():
     assert abs(dyn.values["symmetric_bound"] - pol["after"]) < 1e-9
     assert dyn.info["max_abs_entry"] <= 100.0 + 1e-9          # the _quick p_max
     assert "polish_order_1" in res.timings
+
+
+def test_best_static_skips_a_better_start_whose_interval_cannot_be_certified(monkeypatch):
+    """The best static gain is the best *certified* start: an uncertified better one is skipped."""
+    import numpy as np
+
+    from synth import UncertainPlant
+    from synth.design.uncertain import static as S
+    from synth.verify.certificate import Status
+
+    p = UncertainPlant(A=[[1.0, -1.0], [1.0, 2.0]], B=[[-1.0], [-2.0]], dB=[[1.0], [0.0]])
+    base = S.best_static_bound(p, starts=4, seed=0, maxfev=300)
+    real, calls = S.certify_interval, []
+
+    def first_fails(*a, **k):
+        calls.append(1)
+        cert = real(*a, **k)
+        return cert if len(calls) > 1 else type(cert)(cert.kind, Status.INACCURATE, cert.value, "x", {})
+
+    monkeypatch.setattr(S, "certify_interval", first_fails)
+    skipped = S.best_static_bound(p, starts=4, seed=0, maxfev=300)
+    assert len(calls) == 2 and not np.allclose(skipped.K, base.K)
+    assert skipped.symmetric_bound <= base.symmetric_bound + 1e-12

@@ -83,7 +83,7 @@ def _solve_cli(path, capsys):
 
 def test_cli_exit_2_and_not_met_for_a_certified_plus_0_3_design(capsys):
     # 3 states, 2 inputs, 2 outputs, tau_a = 0.3, tau_s = 0.1, dynamic order 1: x1' = 0.3 x1 is uncontrollable
-    code, out, err = _solve_cli(PROBLEMS / "uncontrollable_mode.toml", capsys)
+    code, out, err = _solve_cli(PROBLEMS / "unmet" / "uncontrollable_mode.toml", capsys)
     assert code == 2
     assert "outcome: stabilize not met" in out and "+0.3" in out
     assert "structure: dynamic, order 1, biproper" in out and "(9 of 9 parameters)" in out
@@ -91,12 +91,12 @@ def test_cli_exit_2_and_not_met_for_a_certified_plus_0_3_design(capsys):
 
 
 def test_cli_exit_2_for_an_empty_delay_search(capsys):
-    code, out, err = _solve_cli(PROBLEMS / "empty_delay_search.toml", capsys)
+    code, out, err = _solve_cli(PROBLEMS / "unmet" / "empty_delay_search.toml", capsys)
     assert code == 2 and "outcome: max-known-delay not met -- the search found no stabilizing controller" in out
 
 
 def test_cli_exit_2_static_output_feedback_of_a_double_integrator_cannot_stabilize(capsys):
-    code, out, _ = _solve_cli(PROBLEMS / "di_static_output.toml", capsys)
+    code, out, _ = _solve_cli(PROBLEMS / "unmet" / "di_static_output.toml", capsys)
     assert code == 2 and "outcome: stabilize not met" in out
 
 
@@ -167,7 +167,7 @@ def test_dynamic_keeps_the_static_start_when_the_search_ends_above_it(monkeypatc
 
 
 def test_structure_and_outcome_are_stored_in_the_record_json():
-    rec = solve(PROBLEMS / "di_static_output.toml").designs[0]
+    rec = solve(PROBLEMS / "unmet" / "di_static_output.toml").designs[0]
     d = rec.to_json()
     assert d["structure"]["kind"] == "static" and d["structure"]["free"] == ["K[0,0]"]
     assert d["outcome"]["value"] == NOT_MET and d["objective"] == "stabilize"
@@ -200,7 +200,7 @@ def test_cli_exit_1_on_a_structure_that_does_not_fit_the_plant(tmp_path, capsys)
 def test_solve_json_carries_structure_and_outcomes(capsys):
     import json
 
-    code = cli.main(["solve", str(PROBLEMS / "empty_delay_search.toml"), "--json"])
+    code = cli.main(["solve", str(PROBLEMS / "unmet" / "empty_delay_search.toml"), "--json"])
     doc = json.loads(capsys.readouterr().out)
     assert code == 2 and doc["failed"] is True
     assert doc["outcomes"] == [{"objective": "max-known-delay", "value": NOT_MET,

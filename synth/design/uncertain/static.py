@@ -19,6 +19,7 @@ from ..._validate import as_scalar
 from ...controllers import StaticGain, uncertain_closed_loop
 from ...errors import InvalidValueError
 from ...executors import SerialExecutor
+from ...verify.certify import certify_interval
 from .common import quick_bound, spectral_abscissa_matrix, symmetric, verified_bound
 
 __all__ = ["StaticBoundResult", "best_static_bound"]
@@ -132,7 +133,18 @@ def best_static_bound(plant, *, starts: int = 8, seed: int = 0, scale: float = 3
     out = (executor or SerialExecutor()).map(_one_start, items)
     nfev = sum(o[2] for o in out)
     per_start = tuple(max(0.0, -o[1]) for o in out)
-    x, f, _ = min(out, key=lambda o: o[1])
+    # the best start whose Lemma 2.1 interval certifies (a better start whose interval cannot be certified --
+    # a loop that is marginal over a range of r -- is skipped; the last resort is the best start)
+    ranked = sorted(out, key=lambda o: o[1])
+    x, f, _ = ranked[0]
+    for cand in ranked:
+        if not cand[1] < 0:
+            break
+        b = verified_bound(plant, StaticGain(np.reshape(cand[0], shape)))
+        if b is not None and certify_interval(*uncertain_closed_loop(plant, StaticGain(np.reshape(cand[0], shape))),
+                                              b[0], b[1]).certified:
+            x, f = cand[0], cand[1]
+            break
     K = np.reshape(x, shape)
     bound = verified_bound(plant, StaticGain(K))
     ok = bound is not None and f < 0
