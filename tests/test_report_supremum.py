@@ -31,3 +31,16 @@ def test_rank_two_plant_says_not_covered():
     rows = rows_uncertain.rows({"ref": "x"}, [], analysis_facts(p, [1]))
     sup = next(r for r in rows if r.item.startswith("supremum over all LTI controllers"))
     assert "not covered" in sup.evidence and "rank > 1" in sup.evidence
+
+
+def test_verdict_states_each_order_as_a_share_of_the_certified_supremum():
+    from synth.report.verdict import _ch2
+
+    dyn = {"family": "dynamic", "source": "synth", "role": "dynamic", "order": 1, "symmetric_bound": 1.5,
+           "verified": True}
+    sup = {"all_lti": {"value": 2.0, "certificate": {"status": "certified"}}}
+    doc = {"examples": {"x": {"kind": "uncertain", "designs": [dyn], "facts": {"supremum": sup}}}}
+    text = "\n".join(_ch2(doc))
+    assert "1.5 at order 1 (75.00 % of the supremum)" in text and "supremum over all LTI controllers is 2" in text
+    sup["all_lti"]["certificate"]["status"] = "inaccurate"   # an uncertified supremum is not a reference
+    assert "% of the supremum" not in "\n".join(_ch2(doc))

@@ -59,10 +59,18 @@ def _ch2(doc) -> list[str]:
                      f" (LP bound {num(lp)} is only a necessary condition here)" if lp is not None else "")
             who = " (the LMI's gain)" if st.get("role") == "quadratic" else ""
             parts.append(f"static feedback tolerates |r| < {num(st.get('symmetric_bound'))}{who}{proof}")
+        sup = (e.get("facts", {}).get("supremum") or {}).get("all_lti") or {}
+        sup_ok = sup.get("value") is not None and (sup.get("certificate") or {}).get("status") == "certified"
         if dyn:
             parts.append("dynamic feedback reaches " + ", ".join(
-                f"{num(v)} at order {o}" + (f" (of at most {num(limits[o], 4)})" if limits.get(o) is not None else "")
-                for o, v in sorted(dyn.items())))
+                f"{num(v)} at order {o}" + (f" ({100 * v / sup['value']:.2f} % of the supremum)" if sup_ok else "")
+                + (f" (LP necessary condition for order {o}: ≤ {num(limits[o], 4)})" if limits.get(o) is not None
+                   else "") for o, v in sorted(dyn.items())))
+        if sup_ok:
+            parts.append(f"the supremum over all LTI controllers is {num(sup['value'])} (Pick matrix, certified; "
+                         "approached, not attained)")
+        elif sup.get("reason"):
+            parts.append(f"supremum over all LTI controllers: not computed ({sup['reason']})")
             slow = _decay_bounds(doc, name)
             if slow:
                 parts.append(f"with abscissa ≤ -{num(MARGINAL_DECAY)} on the interval these designs tolerate "
@@ -73,7 +81,8 @@ def _ch2(doc) -> list[str]:
             out.append(f"- **{name}**: " + "; ".join(parts) + ".")
     if out:
         out.append("- Every dynamic bound is a supremum approached with growing gains (largest |entry| in the "
-                   "sections); the order limits are upper bounds for *any* controller of that order.")
+                   "sections); the LP order limits are necessary conditions only (upper bounds for *any* controller of "
+                   "that order, far from tight); the supremum over all LTI controllers is the true limit.")
     return out
 
 
