@@ -25,19 +25,11 @@ from scipy.optimize import minimize_scalar
 
 from ..systems import DelaySystem
 from ..verify.hinf import hinf_norm, sigma_max_samples
+from ._timing import timed
 
 __all__ = ["run"]
 
 _PROBLEMS = Path(__file__).resolve().parents[2] / "problems" / "hinf"
-
-
-def _timed(fn, repeats):
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return times, out
 
 
 def _random_stable(rng, n, m, p):
@@ -53,8 +45,8 @@ def _delay_free_rows(repeats, quick):
     rows = []
     for n, m, p in ((2, 1, 1), (4, 2, 2), (8, 2, 3)) if quick else ((2, 1, 1), (4, 2, 2), (8, 2, 3), (16, 3, 3), (32, 2, 2)):
         A, B, C, D = _random_stable(rng, n, m, p)
-        ts, r = _timed(lambda: hinf_norm(DelaySystem(A, B=B, C=C, D=D)), repeats)
-        tc, ref = _timed(lambda: control.linfnorm(control.ss(A, B, C, D)), repeats)
+        ts, r = timed(lambda: hinf_norm(DelaySystem(A, B=B, C=C, D=D)), repeats)
+        tc, ref = timed(lambda: control.linfnorm(control.ss(A, B, C, D)), repeats)
         ref = float(ref[0])
         case = f"random n={n} {p}x{m} D!=0"
         rows.append({"case": case, "method": "synth.hinf_norm", "times": ts, "norm": r.value, "upper": r.upper,
@@ -85,8 +77,8 @@ def _delay_rows(repeats, quick):
     ]
     rows = []
     for name, system, wmax in cases[:2] if quick else cases:
-        ts, r = _timed(lambda: hinf_norm(system), repeats)
-        tb, peak = _timed(lambda: _sweep_peak(system, wmax), 1)
+        ts, r = timed(lambda: hinf_norm(system), repeats)
+        tb, peak = timed(lambda: _sweep_peak(system, wmax), 1)
         rows.append({"case": name, "method": "synth.hinf_norm", "times": ts, "norm": r.value, "upper": r.upper,
                      "certified": r.certified, "rel_diff_vs_sweep": abs(r.value - peak) / peak,
                      "intervals": r.certificate.figures.get("intervals")})

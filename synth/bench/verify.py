@@ -17,12 +17,12 @@ tests check: nothing here asserts a time.
 from __future__ import annotations
 
 import os
-import time
 
 import numpy as np
 
 from ..verify.lemma21 import tolerable_bound
 from ..verify.margin import delay_margin
+from ._timing import timed
 
 __all__ = ["run"]
 
@@ -38,15 +38,6 @@ def _delay_pair(rng, n):
         A, Ad = rng.standard_normal((n, n)), rng.standard_normal((n, n))
         if np.max(np.linalg.eigvals(A + Ad).real) < 0:
             return A, Ad
-
-
-def _timed(fn, repeats):
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return times, out
 
 
 def _rel(a, b):
@@ -85,7 +76,7 @@ def run(repeats: int = 3, quick: bool = False) -> list[dict]:
         M0, M1 = _hurwitz_pair(rng, n)
         res = {}
         for method in ("kronecker", "bialternate"):
-            times, res[method] = _timed(lambda: tolerable_bound(M0, M1, method=method), repeats)
+            times, res[method] = timed(lambda: tolerable_bound(M0, M1, method=method), repeats)
             rows.append({"case": f"tolerable_bound n={n}", "method": method, "n": n, "times": times})
         agree = _rel(res["bialternate"], res["kronecker"])
         for row in rows[-2:]:
@@ -95,7 +86,7 @@ def run(repeats: int = 3, quick: bool = False) -> list[dict]:
         A, Ad = _delay_pair(rng, n)
         res = {}
         for method in ("exact", "fst"):
-            times, res[method] = _timed(lambda: delay_margin(A, Ad, method=method), repeats)
+            times, res[method] = timed(lambda: delay_margin(A, Ad, method=method), repeats)
             rows.append({"case": f"delay_margin n={n}", "method": method, "n": n, "times": times})
         agree = _rel(res["exact"].tau, res["fst"].tau)
         for row in rows[-2:]:
