@@ -47,7 +47,7 @@ from typing import Any, Mapping
 from ..errors import InvalidValueError
 
 __all__ = ["MET", "NOT_MET", "MARGINAL", "OUTCOMES", "MARGINAL_TOL", "Outcome", "ObjectiveRun", "Objective",
-           "judge_abscissa", "best_record"]
+           "judge_abscissa", "best_record", "uncertified_reason"]
 
 MET, NOT_MET, MARGINAL = "met", "not met", "marginal"
 OUTCOMES = (MET, NOT_MET, MARGINAL)
@@ -98,6 +98,17 @@ def _num(x: float) -> str:
     return f"{x:+.4g}"
 
 
+def uncertified_reason(cert: Any) -> str:
+    """Why a record's numbers are not certified, for an outcome's reason: ``no certificate`` or its status and message.
+
+    Examples
+    --------
+    >>> uncertified_reason(None)
+    'no certificate'
+    """
+    return "no certificate" if cert is None else f"certificate {cert.status.value}: {cert.message}"
+
+
 def judge_abscissa(objective: str, record: Any, decay: float = 0.0) -> Outcome:
     """Outcome of a stability criterion ``certified abscissa <= -decay`` (and ``< 0``) on ``record``.
 
@@ -108,8 +119,7 @@ def judge_abscissa(objective: str, record: Any, decay: float = 0.0) -> Outcome:
         return Outcome(objective, NOT_MET, "the search returned no design")
     cert = record.certificate
     if cert is None or not cert.certified or cert.value is None or not math.isfinite(cert.value):
-        why = "no certificate" if cert is None else f"certificate {cert.status.value}: {cert.message}"
-        return Outcome(objective, NOT_MET, f"the design's abscissa is not certified ({why})")
+        return Outcome(objective, NOT_MET, f"the design's abscissa is not certified ({uncertified_reason(cert)})")
     alpha, thr = float(cert.value), -float(decay)
     if alpha >= 0 or cert.figures.get("stable") is False:
         return Outcome(objective, NOT_MET, f"certified abscissa {_num(alpha)} >= 0: the loop is not stable")

@@ -11,7 +11,7 @@ the supremum is approached, not attained).
 
 from __future__ import annotations
 
-from .base import MARGINAL, MARGINAL_TOL, MET, NOT_MET, Objective, Outcome
+from .base import MARGINAL, MARGINAL_TOL, MET, NOT_MET, Objective, Outcome, uncertified_reason
 
 __all__ = ["MaxDelayMargin"]
 
@@ -33,7 +33,7 @@ class MaxDelayMargin(Objective):
         rec = records[0]
         c, dm = rec.certificate, rec.values.get("delay_margin")
         if c is None or not c.certified or dm is None:
-            why = "no certificate" if c is None else f"{c.status.value}: {c.message}"
+            why = uncertified_reason(c)
             return Outcome(self.name, NOT_MET, f"the delay margin is not certified ({why})")
         if not dm > 0:
             return Outcome(self.name, NOT_MET, f"certified delay margin {dm:g}: unstable at zero delay")

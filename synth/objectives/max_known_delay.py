@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from .base import MARGINAL, MET, NOT_MET, Objective, Outcome
+from .base import MARGINAL, MET, NOT_MET, Objective, Outcome, uncertified_reason
 from ._start import start_for
 
 __all__ = ["MaxKnownDelay"]
@@ -65,7 +65,7 @@ class MaxKnownDelay(Objective):
               and r.values.get("tau_max") is not None and math.isfinite(r.values["tau_max"])]
         if not ok:
             c = records[0].certificate
-            why = "no certificate" if c is None else f"{c.status.value}: {c.message}"
+            why = uncertified_reason(c)
             return Outcome(self.name, NOT_MET, f"the design at the largest delay found is not certified ({why})")
         rec = max(ok, key=lambda r: r.values["tau_max"])
         t, status = float(rec.values["tau_max"]), rec.info.get("search_status", "")

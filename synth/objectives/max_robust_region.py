@@ -16,7 +16,7 @@ interior points plus no root on the line ``Re s = -decay`` anywhere in it).
 
 from __future__ import annotations
 
-from .base import MARGINAL, MARGINAL_TOL, MET, NOT_MET, Objective, Outcome
+from .base import MARGINAL, MARGINAL_TOL, MET, NOT_MET, Objective, Outcome, uncertified_reason
 
 __all__ = ["MaxRobustRegion"]
 
@@ -52,7 +52,7 @@ class MaxRobustRegion(Objective):
         c, R = rec.certificate, rec.values.get("robust_R")
         tb, decay = rec.values.get("tau_bar"), float(opts.get("decay", 0.0))
         if c is None or not c.certified or not R:
-            why = "no certificate" if c is None else f"{c.status.value}: {c.message}"
+            why = uncertified_reason(c)
             return Outcome(self.name, NOT_MET, f"no certified box |r| <= R, t in [0, {tb:g}] with R > 0 ({why})")
         if decay < MARGINAL_TOL:
             return Outcome(self.name, MARGINAL, f"certified |r| <= {R:.6g} for every loop delay in [0, {tb:g}], "

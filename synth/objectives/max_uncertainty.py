@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 
 from ..errors import InvalidValueError
-from .base import MARGINAL, MARGINAL_TOL, MET, NOT_MET, Objective, Outcome
+from .base import MARGINAL, MARGINAL_TOL, MET, NOT_MET, Objective, Outcome, uncertified_reason
 
 __all__ = ["MaxUncertainty", "ROLES"]
 
@@ -64,7 +64,7 @@ class MaxUncertainty(Objective):
         ok = [r for r in recs if r.verified]
         if not ok:
             c = recs[0].certificate
-            why = "no certificate" if c is None else f"{c.status.value}: {c.message}"
+            why = uncertified_reason(c)
             return Outcome(self.name, NOT_MET, f"no tolerable interval is certified ({why})")
         rec = max(ok, key=lambda r: min(-_end(r.values.get("r_min")) if r.values.get("r_min") is not None
                                         else math.inf, _end(r.values.get("r_max"))))

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 
-from .base import MARGINAL, MET, NOT_MET, Objective, Outcome, best_record
+from .base import MARGINAL, MET, NOT_MET, Objective, Outcome, best_record, uncertified_reason
 
 __all__ = ["MinHinf"]
 
@@ -40,7 +40,7 @@ class MinHinf(Objective):
             return Outcome(self.name, NOT_MET, "the search returned no design")
         cert = best.certificate
         if cert is None or not cert.certified or best.values.get("hinf_norm") is None:
-            why = "no certificate" if cert is None else f"certificate {cert.status.value}: {cert.message}"
+            why = uncertified_reason(cert)
             return Outcome(self.name, NOT_MET, f"no design with a certified norm ({why})")
         norm, start = float(best.values["hinf_norm"]), best.values.get("hinf_norm_start")
         if start is not None and math.isfinite(start) and not norm < start:
