@@ -10,7 +10,7 @@ import numpy as np
 from .._validate import as_matrix
 from ..errors import ProblemFileError
 
-__all__ = ["_where", "_check_keys", "_is_number", "_number", "_matrix"]
+__all__ = ["_where", "_check_keys", "_is_number", "_number", "_matrix", "_delay_tables"]
 
 
 def _where(path, key):
@@ -58,3 +58,25 @@ def _matrix(where, key: str, value: Any, *, rows: int | None = None, cols: int |
         return as_matrix(key, value, rows=rows, cols=cols, square=square)
     except ValueError as exc:
         raise ProblemFileError(f"{where}: {exc}") from None
+
+
+def _delay_tables(where, table: str, terms: Any, key: str, n: int, *, nonempty: bool,
+                  positive: bool) -> list[tuple[np.ndarray, float]]:
+    """An array of tables ``[[table]]`` with a delay ``key`` and an ``n x n`` matrix ``A``: ``[(A, delay), ...]``.
+
+    ``nonempty``: at least one table is required; ``positive``: delays must be ``> 0`` (else ``>= 0``).
+    """
+    if not isinstance(terms, list) or (nonempty and not terms) or not all(isinstance(t, Mapping) for t in terms):
+        what = "a non-empty array" if nonempty else "an array"
+        raise ProblemFileError(f"{_where(where, table)} must be {what} of tables [[{table}]] with {key} and A; "
+                               f"got {terms!r}")
+    out = []
+    for i, t in enumerate(terms, start=1):
+        label = f"{table}[{i}]"
+        _check_keys(where, label, t, {key, "A"}, {key, "A"})
+        h = t[key]
+        if not _is_number(h) or not math.isfinite(h) or (h <= 0 if positive else h < 0):
+            raise ProblemFileError(f"{_where(where, label + '.' + key)} must be a finite "
+                                   f"{'positive' if positive else 'non-negative'} number; got {h!r}")
+        out.append((_matrix(where, f"{label}.A", t["A"], rows=n, cols=n), float(h)))
+    return out

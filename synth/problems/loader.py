@@ -45,11 +45,11 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .._validate import as_delay, as_matrix
+from .._validate import as_delay
 from ..errors import ProblemFileError, SynthError
 from ..systems import DelayedFeedbackPlant, DelaySystem, UncertainPlant
 from ..spectrum.roots import MAX_SCALE
-from ._fields import _check_keys, _is_number, _matrix, _number, _where
+from ._fields import _check_keys, _delay_tables, _is_number, _matrix, _number, _where
 from .options import OPTIONS, validate_options
 from .thesis import check_thesis
 
@@ -145,18 +145,7 @@ def _system(where, data: Mapping) -> DelaySystem:
     sys_t = data["system"]
     _check_keys(where, "system", sys_t, {"A0", "delays"}, {"A0", "delays"})
     A0 = _matrix(where, "system.A0", sys_t["A0"], square=True)
-    terms = sys_t["delays"]
-    if not isinstance(terms, list) or not terms or not all(isinstance(t, Mapping) for t in terms):
-        raise ProblemFileError(f"{_where(where, 'system.delays')} must be a non-empty array of tables "
-                               f"[[system.delays]] with tau and A; got {terms!r}")
-    out = []
-    for i, t in enumerate(terms, start=1):
-        label = f"system.delays[{i}]"
-        _check_keys(where, label, t, {"tau", "A"}, {"tau", "A"})
-        tau = t["tau"]
-        if not _is_number(tau) or not math.isfinite(tau) or tau <= 0:
-            raise ProblemFileError(f"{_where(where, label + '.tau')} must be a finite positive number; got {tau!r}")
-        out.append((_matrix(where, f"{label}.A", t["A"], rows=A0.shape[0], cols=A0.shape[0]), float(tau)))
+    out = _delay_tables(where, "system.delays", sys_t["delays"], "tau", A0.shape[0], nonempty=True, positive=True)
     norm = float(np.linalg.norm(A0, 2)) + sum(float(np.linalg.norm(A, 2)) for A, _ in out)
     k = int(np.argmax([tau for _, tau in out]))
     if not out[k][1] * norm <= MAX_SCALE:
@@ -210,19 +199,8 @@ def _plant(where, kind: str, data: Mapping):
     if "dB" in plant_t:
         kw["dB"] = _matrix(where, "plant.dB", plant_t["dB"], rows=n, cols=m)
     if "state_delays" in plant_t:
-        terms = plant_t["state_delays"]
-        if not isinstance(terms, list) or not all(isinstance(t, Mapping) for t in terms):
-            raise ProblemFileError(f"{_where(where, 'plant.state_delays')} must be an array of tables "
-                                   f"[[plant.state_delays]] with h and A; got {terms!r}")
-        out = []
-        for i, t in enumerate(terms, start=1):
-            label = f"plant.state_delays[{i}]"
-            _check_keys(where, label, t, {"h", "A"}, {"h", "A"})
-            h = t["h"]
-            if not _is_number(h) or not math.isfinite(h) or h < 0:
-                raise ProblemFileError(f"{_where(where, label + '.h')} must be a finite non-negative number; "
-                                       f"got {h!r}")
-            out.append((_matrix(where, f"{label}.A", t["A"], rows=n, cols=n), float(h)))
+        out = _delay_tables(where, "plant.state_delays", plant_t["state_delays"], "h", n, nonempty=False,
+                            positive=False)
         kw["state_delays"] = tuple(out)
     delays = data.get("delays", {})
     _check_keys(where, "delays", delays, {"tau_a", "tau_s", "tau_c"})
