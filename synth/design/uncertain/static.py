@@ -136,17 +136,18 @@ def best_static_bound(plant, *, starts: int = 8, seed: int = 0, scale: float = 3
     # the best start whose Lemma 2.1 interval certifies (a better start whose interval cannot be certified --
     # a loop that is marginal over a range of r -- is skipped; the last resort is the best start)
     ranked = sorted(out, key=lambda o: o[1])
-    x, f, _ = ranked[0]
+    (x, f, _), bound = ranked[0], None
     for cand in ranked:
         if not cand[1] < 0:
             break
-        b = verified_bound(plant, StaticGain(np.reshape(cand[0], shape)))
-        if b is not None and certify_interval(*uncertain_closed_loop(plant, StaticGain(np.reshape(cand[0], shape))),
-                                              b[0], b[1]).certified:
-            x, f = cand[0], cand[1]
+        gain = StaticGain(np.reshape(cand[0], shape))
+        b = verified_bound(plant, gain)
+        if b is not None and certify_interval(*uncertain_closed_loop(plant, gain), b[0], b[1]).certified:
+            x, f, bound = cand[0], cand[1], b
             break
     K = np.reshape(x, shape)
-    bound = verified_bound(plant, StaticGain(K))
+    if bound is None:
+        bound = verified_bound(plant, StaticGain(K))
     ok = bound is not None and f < 0
     r_min, r_max = bound if bound is not None else (float("nan"), float("nan"))
     return StaticBoundResult(
