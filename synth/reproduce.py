@@ -221,6 +221,9 @@ def _assemble(problem, part, plan, debug):
     result = dataclasses.replace(part["result"], problem=problem)
     if plan is not None:
         result = result.with_sweep(plan[0], [part["records"][i] for i in range(len(plan[1]))])
+    from .report.digits import round_result
+
+    result = round_result(result)  # converge, then round: results.json and the report print certified digits
     entry, error = _entry(result, problem, debug)
     return (None, None, error, part["seconds"]) if error else (result, entry, None, part["seconds"])
 
@@ -245,6 +248,9 @@ def run_examples(problems, args, old_timings, on_done=None):
                 result, error, seconds = _solve(problem, ex, _progress(args), args.debug)
                 entry = None
                 if error is None:
+                    from .report.digits import round_result
+
+                    result = round_result(result)  # the digits its certificates prove (synth.report.digits)
                     entry, error = _entry(result, problem, args.debug)
                     result = None if error else result
                 yield problem, result, entry, error, seconds
