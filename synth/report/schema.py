@@ -69,6 +69,16 @@ def _design() -> dict:
         "verified": {"type": "boolean", "description": 'derived: certificate.status == "certified"'},
         "certificate": {"anyOf": [{"$ref": "#/$defs/certificate"}, {"type": "null"}]},
         "role": {"type": "string"},
+        "certified_digits": {
+            "type": "object", "description": "synth.report.digits: per rounded value key, the decimal quantum it "
+            "is stored at, its rounding direction (down: a lower bound, up: an upper bound) and the basis "
+            "(certificate bracket | printed digits | marginal | LMI bisection); 'design' notes a design whose "
+            "digits are not reproducible",
+            "additionalProperties": {"anyOf": [{"type": "string"}, {
+                "type": "object", "required": ["quantum", "direction", "basis"],
+                "properties": {"quantum": {"type": "number", "exclusiveMinimum": 0},
+                               "direction": {"enum": ["down", "up"]}, "basis": {"type": "string"}},
+                "additionalProperties": False}]}},
     })
     return {"description": "One DesignRecord.to_json(): controller keys, measured values (infinite -> null plus "
                            "<key>_infinite), verified (derived) and the certificate; other keys are record info.",
