@@ -216,6 +216,20 @@ def simulation_data(result) -> list[dict]:
     return out
 
 
+def _verdict(r: float, lo: float, hi: float) -> str:
+    """Inside the certified open interval: stable; within END_RTOL of an end: marginal (an axis eigenvalue
+    there; its float abscissa's sign is noise); else unstable.
+
+    >>> _verdict(0.9, -1.0, 1.0), _verdict(1.0, -1.0, 1.0000000000000016), _verdict(1.1, -1.0, 1.0)
+    ('stable', 'marginal', 'unstable')
+    """
+    from .compare import END_RTOL
+
+    if any(math.isfinite(e) and abs(r - e) <= END_RTOL * (1 + abs(e)) for e in (lo, hi)):
+        return "marginal"
+    return "stable" if lo < r < hi else "unstable"
+
+
 def _simulation_figure(result, outdir: Path) -> tuple[str | None, list[list]]:
     panels = simulation_data(result)
     if not panels:
@@ -233,7 +247,7 @@ def _simulation_figure(result, outdir: Path) -> tuple[str | None, list[list]]:
             if np.isnan(y[-1]):
                 k = int(np.argmax(np.isnan(y))) - 1
                 ax.plot(t[max(k, 0)], y[max(k, 0)], "x", color=ln.get_color())
-            verdict = "stable" if lo < r < hi else "unstable"
+            verdict = _verdict(r, lo, hi)
             rows.append([_label(d), r, verdict, interval(lo, hi), a])
         lo_y = min((ln.get_ydata()[np.isfinite(ln.get_ydata())].min() for ln in ax.get_lines()
                     if np.isfinite(ln.get_ydata()).any()), default=1.0)
