@@ -107,6 +107,10 @@ def test_abscissa_bound_is_the_certified_end_towards_zero():
     r, note = certified_value("spectral_abscissa", a, _loop_cert(a, eps))
     assert (r, note["direction"]) == (0.00019, "down")
     assert 0 < r <= a - eps
+    # the bracket's inner end is nearer 0 than the quantum: one digit, never 0 (the sign stays proven)
+    a, eps = -9.37319e-06, 1.00000937319e-06
+    r, note = certified_value("spectral_abscissa", a, _loop_cert(a, eps))
+    assert (r, note["quantum"]) == (-8e-06, 1e-06) and a + eps <= r < 0
     # marginal: the bracket contains 0 -- the record says its digits do not certify the sign
     a, eps = -5.139682415419826e-07, 1.0000005139682415e-06
     r, note = certified_value("spectral_abscissa", a, _loop_cert(a, eps))

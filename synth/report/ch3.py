@@ -124,7 +124,9 @@ def _lmi(result) -> list[str]:
     for d in _by(result, "lmi"):
         out.append(f"- **LMI baseline** ({d.info.get('method')}): a static gain certified at delay "
                    f"{num(d.values.get('tau_max'))} (abscissa {num(d.values.get('spectral_abscissa'), 3)}, "
-                   f"{_cert(d)}); the exact static supremum is {num(fact.get('exact_limit'))}.")
+                   f"{_cert(d)}); the exact static supremum is {num(fact.get('exact_limit'))}."
+                   + (f" The design (gain, delay, abscissa, margin) is {d.info['certified_digits']['design']}."
+                      if "design" in d.info.get("certified_digits", {}) else ""))
     return out
 
 

@@ -154,9 +154,13 @@ def certified_value(key: str, value: Any, certificate: Mapping | None) -> tuple[
         # the bracket end nearer to 0, rounded towards 0: an upper bound (< 0) proves stability, a lower bound
         # (> 0) instability
         direction = "up" if value < 0 else "down"
+        bound = value + (eps if value < 0 else -eps)
         k = exponent_for(value, 2.0 * eps)
-        return directed(value + (eps if value < 0 else -eps), 10.0 ** k, direction), \
-            _entry(k, direction, "certificate bracket")
+        out = directed(bound, 10.0 ** k, direction)
+        if out == 0:  # |bound| < q: the bound's leading digit keeps its (proven) sign
+            k = _dec(bound).adjusted()
+            out = directed(bound, 10.0 ** k, direction)
+        return out, _entry(k, direction, "certificate bracket")
     if key in ("r_min", "r_max", "symmetric_bound") and kind == "uncertain-interval" \
             and isinstance(figures.get("gap"), (int, float)):
         k = exponent_for(value, float(figures["gap"]) * abs(value))
