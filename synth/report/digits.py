@@ -199,6 +199,16 @@ def round_record(rec: Any) -> Any:
     """A :class:`~synth.records.DesignRecord` with its values (and nested certified results) rounded.
 
     ``info["certified_digits"]`` says, per rounded key, the quantum, the direction and its basis.
+
+    Examples
+    --------
+    >>> from synth.records import DesignRecord
+    >>> from synth.verify.certificate import Certificate, Status
+    >>> cert = Certificate("uncertain-interval", Status.CERTIFIED, 1.0000000000000016, "...", {"gap": 1e-8})
+    >>> rec = round_record(DesignRecord("static", "synth", {"Dc": [[45.3]]},
+    ...                                 {"r_min": -1.0000000000000016, "r_max": 1.602777482198211}, cert))
+    >>> rec.values, rec.certificate.value, rec.info["certified_digits"]["r_max"]["direction"]
+    ({'r_min': -1.0, 'r_max': 1.60277}, 1.0000000000000016, 'down')
     """
     import dataclasses
 
@@ -241,6 +251,13 @@ def round_result(result: Any) -> Any:
 
     ``synth reproduce`` applies it before results.json and the report are written, so both print the same
     digits; :func:`synth.solve` returns the raw records.
+
+    Examples
+    --------
+    >>> from synth.design.base import ExampleResult
+    >>> res = round_result(ExampleResult("ex", [], facts={"lmi_delay": {"h": 0.49969482421875}}))
+    >>> res.facts["lmi_delay"]["h"], res.facts["lmi_delay"]["certified_digits"]["h"]["quantum"]
+    (0.499, 0.001)
     """
     import dataclasses
 
