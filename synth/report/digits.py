@@ -24,9 +24,10 @@ direction (:data:`RULES`), by one rule:
   ``0.9999999999999998`` could be on another, and both print ``1``.
 
 The printed digits are then the same on every kernel unless a bound lies
-within its kernel noise (measured <= 1e-13 relative for exactly computed
-values) of a multiple of ``q`` but farther than :data:`SNAP_RTOL` from it: that
-is the documented boundary.  Where the digits cannot be made stable (an
+within its kernel noise (measured <= 2e-14 relative for the values of a
+fixed design, 3e-8 for an optimized chapter-2 bound) of a multiple of
+``q`` but farther than :data:`SNAP_RTOL` from it: that is the documented
+boundary.  Where the digits cannot be made stable (an
 abscissa whose bracket straddles the axis, the LMI baseline's feasibility
 boundary), the record says so in ``certified_digits`` (``"basis"``).
 
