@@ -61,7 +61,7 @@ DIGITS = 6
 #: a bound within this relative distance of a multiple of its quantum is that multiple (floating-point noise)
 SNAP_RTOL = 1e-12
 #: significant digits of the Krasovskii LMI baseline's delay h (its feasibility boundary moves with the kernel:
-#: 0.49969482421875 on Haswell, 0.49957275390625 on Sandybridge and Nehalem for Ex. 3.1, two bisection steps)
+#: 0.49969482421875 on Haswell, 0.49957275390625 on Sandybridge, Nehalem and Prescott for Ex. 3.1: two steps)
 LMI_DIGITS = 3
 
 #: value key -> direction of its bound ("down": a lower bound, "up": an upper bound).  ``tau_total`` (the loop
