@@ -159,9 +159,14 @@ class Objective(ABC):
     def judge(self, records: list, opts: Mapping[str, Any], artifacts: Mapping[str, Any]) -> Outcome:
         """The :class:`Outcome` from the records' certificates and :attr:`criterion`."""
 
-    def run(self, problem: Any, opts: Mapping[str, Any], structure: Any) -> ObjectiveRun:
-        """:meth:`search` then :meth:`judge`; the records get ``info["structure"]`` and ``info["outcome"]``."""
-        records, art = self.search(problem, opts, structure)
+    def run(self, problem: Any, opts: Mapping[str, Any], structure: Any, **context: Any) -> ObjectiveRun:
+        """:meth:`search` then :meth:`judge`; the records get ``info["structure"]`` and ``info["outcome"]``.
+
+        ``context`` (e.g. ``executor``, extra ``starts``) is passed on to :meth:`search`, for the
+        objectives whose search takes it; none is needed.
+        """
+        records, art = self.search(problem, opts, structure, **context) if context else \
+            self.search(problem, opts, structure)
         outcome = self.judge(records, opts, art)
         sj = structure.to_json(problem.plant) if structure is not None else {}
         out = []

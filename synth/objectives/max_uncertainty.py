@@ -1,9 +1,11 @@
 """Objective ``max-uncertainty``: the largest tolerable interval of ``r`` in ``(A + r dA, B + r dB)``.
 
-Search: :func:`synth.design.uncertain.tolerable.maximize_tolerable_bound`
-(the chapter-2 runner for ``kind = "uncertain"``; on a ``kind = "delay"``
-plant with ``dA``/``dB``, no delay and state feedback, the same function at
-the structure's order), certified by Lemma 2.1
+Search: for ``kind = "uncertain"``, :func:`synth.design.uncertain.search.design_max_uncertainty`
+(best static gain, quadratic-stability LMI gain, dynamic orders; the chapter-2
+runner dispatches to it); on a ``kind = "delay"`` plant with ``dA``/``dB``, no
+delay and state feedback, :func:`synth.design.uncertain.tolerable.maximize_tolerable_bound`
+at the structure's order (output feedback or fixed entries: from the ``stabilize``
+design, :func:`_output_search`); every design certified by Lemma 2.1
 (:func:`synth.verify.certify.certify_interval`).  Judge: the verified design
 with the largest symmetric bound ``R``; met iff ``r_min < 0 < r_max`` (the
 nominal loop is stable and some uncertainty is tolerated); marginal when
@@ -35,7 +37,13 @@ class MaxUncertainty(Objective):
     criterion = "a certified tolerable interval r_min < 0 < r_max (Lemma 2.1), its half-width R maximized"
     kinds = ("uncertain", "delay")
 
-    def search(self, problem, opts, structure):
+    def search(self, problem, opts, structure, *, starts=(), executor=None, say=None):
+        if problem.kind == "uncertain":  # the chapter-2 search: static, quadratic LMI, dynamic orders
+            from ..design.uncertain.search import design_max_uncertainty
+
+            records, art, timings = design_max_uncertainty(problem, opts, starts=starts, executor=executor,
+                                                           say=say)
+            return records, {**art, "timings": timings}
         from ..design.uncertain.records import design_record
         from ..design.uncertain.tolerable import maximize_tolerable_bound
         from ..systems import UncertainPlant
