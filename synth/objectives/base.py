@@ -168,6 +168,11 @@ class Objective(ABC):
         records, art = self.search(problem, opts, structure, **context) if context else \
             self.search(problem, opts, structure)
         outcome = self.judge(records, opts, art)
+        from .gain_cap import bound_note, given_cap
+
+        cap = given_cap(problem)
+        if cap is not None and outcome.value != MET:  # say whether the file's gain bound limited the search
+            outcome = Outcome(outcome.objective, outcome.value, outcome.reason + bound_note(records, cap))
         sj = structure.to_json(problem.plant) if structure is not None else {}
         out = []
         for r in records:

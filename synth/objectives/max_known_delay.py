@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from ..problems.gain_cap import within
 from .base import MARGINAL, MET, NOT_MET, Objective, Outcome, uncertified_reason
 from ._start import start_for
 
@@ -96,7 +97,7 @@ def _static_search(problem, opts):
 def _embedded(problem, structure, static):
     """The static design at its maximal delay with a decoupled controller state."""
     K = np.atleast_2d(np.asarray(static.controller["k"], dtype=float))
-    c0 = structure.embed_static(problem.plant, K, float(static.values["spectral_abscissa"]))
+    c0 = within(problem, structure.embed_static(problem.plant, K, float(static.values["spectral_abscissa"])))
     return c0, {"start": "decoupled static max-known-delay design", "static_tau_max": static.values["tau_max"],
                 "static_K": K.tolist()}
 

@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from ..errors import InvalidValueError
+from ..problems.gain_cap import given_cap
 from .base import MARGINAL, MARGINAL_TOL, MET, NOT_MET, Objective, Outcome, uncertified_reason
 
 __all__ = ["MaxUncertainty", "ROLES"]
@@ -60,7 +61,10 @@ class MaxUncertainty(Objective):
         if not p.state_feedback or structure.fixed:
             return _output_search(problem, opts, structure)
         order = structure.controller_order(p)
-        res = maximize_tolerable_bound(UncertainPlant(p.A, p.B, p.dA, p.dB), order, seed=opts.get("seed", 0))
+        cap = given_cap(problem)
+        box = {} if cap is None else {"k_max": cap, "p_max": cap,
+                                      "ladder": tuple(b for b in (10.0, 100.0) if b < cap)}
+        res = maximize_tolerable_bound(UncertainPlant(p.A, p.B, p.dA, p.dB), order, seed=opts.get("seed", 0), **box)
         if res.controller is None:
             return [], {"max_uncertainty": {"status": res.status.value, "message": res.message}}
         rec = design_record(UncertainPlant(p.A, p.B, p.dA, p.dB), res.controller,
@@ -115,6 +119,7 @@ def _output_search(problem, opts, structure):
 
     c0 = controller_of(recs[0].family, recs[0].controller, n=p.n, m=p.m)
     cap, seed = float(opts.get("r_cap", 100.0)), opts.get("seed", 0)
+    box = {} if given_cap(problem) is None else {"p_max": given_cap(problem)}  # the file's max_gain
     res = None
     if structure.kind == "dynamic" and structure.embed_static(p, np.zeros((p.m, p.p)), -1.0) is not None:
         # start from the best static output feedback with a decoupled controller state (Bc = 0): the loop's
@@ -125,13 +130,13 @@ def _output_search(problem, opts, structure):
         srecs, _ = design_stabilize(problem, {**opts, "decay": 0.0, "family": "static"}, s)
         if srecs and srecs[0].verified and srecs[0].certificate.figures.get("stable") is True:
             st = maximize_output_tolerable_bound(up, p.C, controller_of("static", srecs[0].controller, n=p.n, m=p.m),
-                                                 s.mask(p), r_cap=cap, seed=seed)
+                                                 s.mask(p), r_cap=cap, seed=seed, **box)
             if st.controller is not None:
                 alpha = float(np.max(np.linalg.eigvals(p.A + p.B @ st.controller.K @ p.C).real))
                 c0 = structure.embed_static(p, st.controller.K, alpha)
                 art["max_uncertainty"].update(start="decoupled best static output feedback",
                                               static_bound=st.symmetric_bound)
-    res = maximize_output_tolerable_bound(up, p.C, c0, structure.mask(p), r_cap=cap, seed=seed)
+    res = maximize_output_tolerable_bound(up, p.C, c0, structure.mask(p), r_cap=cap, seed=seed, **box)
     art["max_uncertainty"].update(status="found" if res.controller is not None else "failed", message=res.message)
     if res.controller is None:
         return [], art

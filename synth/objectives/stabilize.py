@@ -3,7 +3,8 @@
 Search (the thesis's stabilize mode, not a minimization):
 :func:`synth.design.delay.stabilize_mode.stabilize_ladder` with target
 ``-decay - STABILIZE_MARGIN max(1, decay)`` (just past the marginal band of
-:data:`~.base.MARGINAL_TOL`) and gain boxes ``10, 100, ..., 1e5``, smallest
+:data:`~.base.MARGINAL_TOL`) and gain boxes ``10, 100, ..., 1e5`` (those below
+the file's ``max_gain`` and ``max_gain`` itself when it is given), smallest
 first; it stops at the first certified design below the target, so the gains
 stay moderate.  A dynamic structure whose ``Bc`` and ``Dc`` are free starts
 from the static stabilize-mode design with a decoupled controller state (when
@@ -51,7 +52,10 @@ def design_stabilize(problem: Any, opts: Mapping[str, Any], structure: Any) -> t
     plant = problem.plant
     decay = float(opts.get("decay", 0.0))
     target = -decay - STABILIZE_MARGIN * max(1.0, decay)
-    run = dict(target=target, method=opts["method"], seed=opts["seed"])
+    from ..design.delay.search_types import GAIN_BOUND
+    from ..problems.gain_cap import capped, within
+
+    run = dict(target=target, method=opts["method"], seed=opts["seed"], max_gain=capped(problem, GAIN_BOUND))
     tc = problem.tau_c
     art: dict = {"target": target}
     if opts.get("start_gains"):
@@ -63,7 +67,7 @@ def design_stabilize(problem: Any, opts: Mapping[str, Any], structure: Any) -> t
         r = st.result
         alpha = r.abscissa if r is not None and r.certified and math.isfinite(r.abscissa) else float("nan")
         K = r.controller.K if r is not None else np.zeros((plant.m, plant.p))
-        c0 = structure.embed_static(plant, K, alpha)
+        c0 = within(problem, structure.embed_static(plant, K, alpha))
         start = {"start": "decoupled static stabilize-mode design", "static_abscissa": alpha,
                  "static_K": np.asarray(K).tolist()}
         if st.reached:  # the decoupled static design meets the target already

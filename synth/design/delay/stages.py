@@ -21,6 +21,7 @@ from ...controllers import ArtificialDelayController, StaticGain
 from ...records import DesignRecord
 from ...spectrum import rightmost_roots
 from ...systems import DelayedFeedbackPlant
+from ...problems.gain_cap import capped, given_cap
 from .loops import DelayRay, certify_design, closed_loop_at, controller_of
 from .maxdelay import GAIN_BOUND, max_tolerable_delay, minimize_abscissa
 from .methods import stabilize
@@ -34,6 +35,23 @@ __all__ = ["thesis_designs", "design_at_delays", "max_known_delay", "lmi_baselin
 #: bounds alone, the root count's default budget of 20,000 samples resolves loops with gains
 #: up to about 1.4e3; 2 x 2 loops have the tighter quasi-polynomial box, :class:`synth.spectrum.degree.QuadBox`).
 GAIN_FALLBACK = (GAIN_BOUND, 1e3, 1e2)
+
+
+def gain_fallback(problem) -> tuple:
+    """:data:`GAIN_FALLBACK`, or with the file's ``max_gain``: that bound, then the smaller bounds of the ladder.
+
+    Examples
+    --------
+    >>> from synth.problems import problem_from_dict
+    >>> pr = problem_from_dict({"name": "x", "kind": "delay", "plant": {"a": 1.0, "b": 1.0},
+    ...                         "synthesis": {"max_gain": 500.0}})
+    >>> gain_fallback(pr)
+    (500.0, 100.0)
+    """
+    cap = given_cap(problem)
+    if cap is None:
+        return GAIN_FALLBACK
+    return (cap,) + tuple(b for b in GAIN_FALLBACK if b < cap)
 
 
 def thesis_designs(problem, opts) -> list[DesignRecord]:
@@ -111,7 +129,7 @@ def design_at_delays(problem, opts, c0, *, method: str | None = None, comparison
     delays = (plant.tau_a, plant.tau_s, problem.tau_c)
     method = method or opts["method"]
     t0 = time.perf_counter()
-    r = minimize_abscissa(plant, c0, delays, method=method, seed=opts["seed"], max_gain=GAIN_BOUND,
+    r = minimize_abscissa(plant, c0, delays, method=method, seed=opts["seed"], max_gain=capped(problem, GAIN_BOUND),
                           free=free_of(problem, opts))
     info = {"role": "min-abscissa", "method": method, "iterations": r.iterations, "seconds": time.perf_counter() - t0,
             "stop": r.stop.name, "result_status": r.status.name}
@@ -146,7 +164,7 @@ def max_known_delay(problem, opts, c0, *, decay: float = 0.0) -> tuple[list[Desi
     plant = problem.plant
     ray = _ray(opts, (plant.tau_a, plant.tau_s, problem.tau_c))
     records, trace, skipped, done = [], [], [], []  # done: (bound, result) of every search run
-    for bound in GAIN_FALLBACK:
+    for bound in gain_fallback(problem):
         if done:
             if done[-1][1].status.name != "not_certified":
                 break
@@ -236,7 +254,7 @@ def stabilize_count(problem, opts, c0, method: str = "cpp") -> dict:
     """
     plant = problem.plant
     c = c0.with_tau_c(problem.tau_c) if isinstance(c0, ArtificialDelayController) else c0
-    r = stabilize(plant, c, method=method, target=0.0, max_gain=GAIN_BOUND, free=free_of(problem, opts),
+    r = stabilize(plant, c, method=method, target=0.0, max_gain=capped(problem, GAIN_BOUND), free=free_of(problem, opts),
                   seed=opts["seed"])
     info = {"stabilize_iterations": int(r.iterations), "stabilize_status": r.status.name,
             "stabilize_abscissa": float(r.abscissa), "stabilize_certificate": r.certificate.status.value}
