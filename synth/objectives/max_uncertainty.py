@@ -23,10 +23,13 @@ from ..errors import InvalidValueError
 from ..problems.gain_cap import given_cap
 from .base import MARGINAL, MARGINAL_TOL, MET, NOT_MET, Objective, Outcome, uncertified_reason
 
-__all__ = ["MaxUncertainty", "ROLES"]
+__all__ = ["MaxUncertainty", "ROLES", "R_CAP"]
 
 #: the chapter-2 runner's roles that are designs of this objective
 ROLES = ("best-static", "dynamic")
+#: The largest half-width the searches of a ``kind = "delay"`` file seek (it has no ``r_cap`` option):
+#: a certified ``R`` at or above it is ``marginal`` (the supremum may be larger).
+R_CAP = 100.0
 
 
 def _end(x) -> float:
@@ -64,7 +67,8 @@ class MaxUncertainty(Objective):
         cap = given_cap(problem)
         box = {} if cap is None else {"k_max": cap, "p_max": cap,
                                       "ladder": tuple(b for b in (10.0, 100.0) if b < cap)}
-        res = maximize_tolerable_bound(UncertainPlant(p.A, p.B, p.dA, p.dB), order, seed=opts.get("seed", 0), **box)
+        res = maximize_tolerable_bound(UncertainPlant(p.A, p.B, p.dA, p.dB), order, seed=opts.get("seed", 0),
+                                       r_cap=R_CAP, **box)
         if res.controller is None:
             return [], {"max_uncertainty": {"status": res.status.value, "message": res.message}}
         rec = design_record(UncertainPlant(p.A, p.B, p.dA, p.dB), res.controller,
@@ -90,7 +94,7 @@ class MaxUncertainty(Objective):
         R = min(-lo, hi)
         if not (lo < 0 < hi):
             return Outcome(self.name, NOT_MET, f"certified interval ({lo:.6g}, {hi:.6g}) does not contain r = 0")
-        cap = float(opts.get("r_cap", math.inf))
+        cap = float(opts.get("r_cap", R_CAP))  # a delay-kind file has no r_cap: its searches stop at R_CAP
         if R >= cap:
             return Outcome(self.name, MARGINAL, f"certified |r| < {R:.6g} reached the search cap r_cap = {cap:g}; "
                                                 "the supremum may be larger")
@@ -118,7 +122,7 @@ def _output_search(problem, opts, structure):
     from ..design.delay.loops import controller_of
 
     c0 = controller_of(recs[0].family, recs[0].controller, n=p.n, m=p.m)
-    cap, seed = float(opts.get("r_cap", 100.0)), opts.get("seed", 0)
+    cap, seed = float(opts.get("r_cap", R_CAP)), opts.get("seed", 0)
     box = {} if given_cap(problem) is None else {"p_max": given_cap(problem)}  # the file's max_gain
     res = None
     if structure.kind == "dynamic" and structure.embed_static(p, np.zeros((p.m, p.p)), -1.0) is not None:

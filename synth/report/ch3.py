@@ -152,6 +152,13 @@ def _design_rows(result) -> list:
     return rows
 
 
+def _zero_delay_note(result) -> list[str]:
+    """What a delay-free design's margin scales (the records' ``info["margin_direction"]``), once."""
+    notes = {d.info["margin_direction"] for d in result.designs if d.info.get("margin_direction")}
+    return [f"Margins of the delay-free designs: {n}.", ""] if len(notes) == 1 else \
+        [f"Margins of the delay-free designs: {n}." for n in sorted(notes)] + ([""] if notes else [])
+
+
 def _backend_rows(result) -> list:
     hist = result.artifacts.get("histories") or {}
     return [[k, h.get("method"), h.get("iterations"), h.get("status"), h.get("certified_abscissa"),
@@ -224,6 +231,7 @@ def render(result, outdir: Path) -> tuple[str, list[str]]:
         md += ["**Designs** (certificate: argument-principle root counts of the closed loop)", "",
                _table(["source", "family", "reading / role", "gains", "τa", "τs", "τc", "abscissa",
                        "margin (τc held)", "margin (τc scaled)", "certificate"], _design_rows(result)), ""]
+        md += _zero_delay_note(result)
     backends = _backend_rows(result)
     if backends:
         from .rows_delay import ITERATION

@@ -4,7 +4,8 @@
 chapter-3 design: controller parameters (scalar keys ``k`` / ``a_c, b_c`` for
 the thesis's scalar loops, matrices ``k`` (as a matrix), ``Ac, Bc, Cc, Dc``
 otherwise), the plant (``a, b`` or ``A, B``) and delays, the certified
-abscissa, both delay margins and the root count in ``Re >= 0``.
+abscissa, both delay margins (a delay-free loop's along the input delay:
+:data:`ZERO_DELAY_MARGIN`) and the root count in ``Re >= 0``.
 """
 
 from __future__ import annotations
@@ -21,7 +22,13 @@ from ...verify.certificate import Certificate
 from ...verify.delay_bound import DelayMarginBound, delay_margin_bound
 from .margins import design_margins
 
-__all__ = ["design_record", "controller_fields", "plant_fields"]
+__all__ = ["design_record", "controller_fields", "plant_fields", "ZERO_DELAY_MARGIN"]
+
+#: What the delay margin of a delay-free loop scales (``info["margin_direction"]``, the report's phrase).
+ZERO_DELAY_MARGIN = ("the loop has no delay: its margin is the largest input delay tau_a (tau_s = 0) with the "
+                     "loop stable for every tau_a in [0, margin), gains fixed -- the direction max-delay-margin "
+                     "uses; for a static or dynamic LTI controller only the total tau_a + tau_s matters, so it is "
+                     "the total loop-delay margin")
 
 
 def plant_fields(plant: DelayedFeedbackPlant) -> dict:
@@ -100,7 +107,8 @@ def design_record(plant: DelayedFeedbackPlant, controller, *, family: str, sourc
     ``values``: ``spectral_abscissa`` (the certificate's value), ``tau_total``,
     ``delay_margin`` (artificial delay held) and ``delay_margin_scaled`` (scaled
     with the loop delays) as total loop delays (``None`` = no loss of
-    stability found up to ``s_max``), ``rhp_roots`` (argument-principle count
+    stability found up to ``s_max``; a delay-free loop's along the input delay,
+    :data:`ZERO_DELAY_MARGIN`, with ``s_max`` the largest input delay examined), ``rhp_roots`` (argument-principle count
     in ``Re >= 0``, ``None`` when unresolved) and ``tau_max`` when given.
     ``info`` holds the rest (``role``, ``method``, ``margin_method``, ...).
     """
@@ -113,10 +121,11 @@ def design_record(plant: DelayedFeedbackPlant, controller, *, family: str, sourc
         values["tau_max"] = tau_max
     if plant.tau_a + plant.tau_s > 0:
         m = design_margins(plant, controller, s_max=s_max)
-        values.update(delay_margin=m.delay_margin, delay_margin_scaled=m.delay_margin_scaled)
-        info["margin_method"] = m.held.method
-    else:
-        values.update(delay_margin=None, delay_margin_scaled=None)
+    else:  # a delay-free loop: its margin along the input-delay direction, as max-delay-margin's
+        m = design_margins(plant.with_delays(1.0, 0.0), controller, s_max=s_max)
+        info["margin_direction"] = ZERO_DELAY_MARGIN
+    values.update(delay_margin=m.delay_margin, delay_margin_scaled=m.delay_margin_scaled)
+    info["margin_method"] = m.held.method
     values["rhp_roots"] = unstable_root_count(delay_closed_loop(plant, controller)).count
     if not plant.state_feedback:  # output feedback: the measurement matrix the controller saw
         info.setdefault("C", plant.C.tolist())
