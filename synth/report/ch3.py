@@ -154,9 +154,8 @@ def _design_rows(result) -> list:
 
 def _zero_delay_note(result) -> list[str]:
     """What a delay-free design's margin scales (the records' ``info["margin_direction"]``), once."""
-    notes = {d.info["margin_direction"] for d in result.designs if d.info.get("margin_direction")}
-    return [f"Margins of the delay-free designs: {n}.", ""] if len(notes) == 1 else \
-        [f"Margins of the delay-free designs: {n}." for n in sorted(notes)] + ([""] if notes else [])
+    notes = sorted({d.info["margin_direction"] for d in result.designs if d.info.get("margin_direction")})
+    return [f"Margins of the delay-free designs: {n}." for n in notes] + ([""] if notes else [])
 
 
 def _backend_rows(result) -> list:
