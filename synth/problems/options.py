@@ -283,7 +283,7 @@ _DELAY = dict([
        f"{MARGIN_DECAY}): abscissa <= -decay for every loop delay in [0, (1 - margin_frac) margin]", minimum=0.0),
     _o("margin_frac", float, 0.1, "max-delay-margin: the decay is not required on the last margin_frac of "
        "[0, margin]", minimum=0.0, maximum=1.0, exclusive=True),
-    _o("max_gain", float, 20.0, "max-delay-margin: bound on the modulus of every controller parameter", **_POSITIVE),
+    _o("max_gain", float, 20.0, "bound on |every controller parameter|: given, of every objective's search (else max-delay-margin's)", **_POSITIVE),
     _o("margin_search", str, "multistart", "max-delay-margin: search of the margin objective: "
        + " | ".join(MARGIN_SEARCHES), choices=MARGIN_SEARCHES),
     _o("max_evals", int, 400, "max-delay-margin: merit evaluations per local search", minimum=1),
