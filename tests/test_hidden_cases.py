@@ -375,3 +375,16 @@ def test_max_uncertainty_at_the_search_cap_of_a_delay_file_is_marginal():
     assert judge([rec(1.2 * R_CAP)], {}, {}).value == MARGINAL  # a delay-kind file has no r_cap option
     assert judge([rec(0.5 * R_CAP)], {}, {}).value == MET
     assert judge([], {}, {}).value == NOT_MET
+
+
+@pytest.mark.parametrize("plant, synthesis, delays, words", [
+    ({"A": A3, "B": B3, "dB": DB3}, {"objective": "max-uncertainty", "structure": "static"}, {"tau_a": 0.1},
+     "delays.tau_a = 0.1"),
+    ({"A": A3, "B": B3}, {"objective": "max-uncertainty", "structure": "static"}, None, "[plant] dA or dB"),
+    ({"A": A3, "B": B3, "dB": DB3}, {"objective": "max-uncertainty", "structure": "artificial-delay", "order": 2},
+     None, "synthesis.structure"),
+    ({"A": A3, "B": B3}, {"objective": "stabilize", "max_gain": -1.0}, None, "max_gain"),
+])
+def test_bad_input_exits_1_naming_the_field(plant, synthesis, delays, words, tmp_path, capsys):
+    code, _, err = _cli(_write(tmp_path, "bad3", plant, {**synthesis, "simulate": False}, delays), capsys)
+    assert code == 1 and words in err, err

@@ -54,13 +54,16 @@ class MaxUncertainty(Objective):
 
         p = problem.plant
         if p.tau_a or p.tau_s or p.state_delays:
-            raise InvalidValueError("max-uncertainty on a delay plant needs zero delays (Lemma 2.1 is a matrix "
-                                    "test); for an uncertainty with known delays use objective = "
-                                    "'max-robust-region' (every delay in [0, tau_bar])")
+            raise InvalidValueError(f"synthesis.objective = 'max-uncertainty' needs a delay-free plant (Lemma 2.1 "
+                                    f"is a matrix test); got delays.tau_a = {p.tau_a:g}, delays.tau_s = {p.tau_s:g}, "
+                                    f"{len(p.state_delays)} state delay term(s) in [plant]; for an uncertainty "
+                                    "with delays use objective = 'max-robust-region' (every delay in [0, tau_bar])")
         if not p.uncertain:
-            raise InvalidValueError("max-uncertainty needs an uncertainty direction: [plant] dA or dB")
+            raise InvalidValueError("synthesis.objective = 'max-uncertainty' needs an uncertainty direction: "
+                                    "[plant] dA or dB (nonzero)")
         if structure.kind == "artificial-delay":
-            raise InvalidValueError("max-uncertainty takes a static or dynamic structure")
+            raise InvalidValueError("synthesis.structure: max-uncertainty takes 'static' or 'dynamic'; "
+                                    "got 'artificial-delay'")
         if not p.state_feedback or structure.fixed:
             return _output_search(problem, opts, structure)
         order = structure.controller_order(p)
