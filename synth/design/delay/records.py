@@ -108,8 +108,9 @@ def design_record(plant: DelayedFeedbackPlant, controller, *, family: str, sourc
     ``delay_margin`` (artificial delay held) and ``delay_margin_scaled`` (scaled
     with the loop delays) as total loop delays (``None`` = no loss of
     stability found up to ``s_max``; a delay-free loop's along the input delay,
-    :data:`ZERO_DELAY_MARGIN`, with ``s_max`` the largest input delay examined), ``rhp_roots`` (argument-principle count
-    in ``Re >= 0``, ``None`` when unresolved) and ``tau_max`` when given.
+    :data:`ZERO_DELAY_MARGIN`, with ``s_max`` the largest input delay examined),
+    ``rhp_roots`` (argument-principle count in ``Re >= 0``, ``None`` when
+    unresolved) and ``tau_max`` when given.
     ``info`` holds the rest (``role``, ``method``, ``margin_method``, ...).
     """
     ctrl = controller_fields(controller)
