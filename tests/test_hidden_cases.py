@@ -388,3 +388,14 @@ def test_max_uncertainty_at_the_search_cap_of_a_delay_file_is_marginal():
 def test_bad_input_exits_1_naming_the_field(plant, synthesis, delays, words, tmp_path, capsys):
     code, _, err = _cli(_write(tmp_path, "bad3", plant, {**synthesis, "simulate": False}, delays), capsys)
     assert code == 1 and words in err, err
+
+
+def test_max_gain_bounds_the_robust_region_search(tmp_path, capsys):
+    synthesis = {"objective": "max-robust-region", "structure": "static", "tau_bar": 0.05, "decay": 0.05,
+                 "max_gain": 0.8, "simulate": False}
+    code, doc = _cli_json(_write(tmp_path, "rr3", {"A": A3, "B": B3, "C": C3, "dB": DB3}, synthesis), capsys)
+    rec = doc["designs"][0]
+    assert np.max(np.abs(rec["k"])) <= 0.8 + 1e-12, rec["k"]
+    assert code == (0 if doc["outcomes"][0]["value"] == MET else 2)
+    if doc["outcomes"][0]["value"] != MET:
+        assert "max_gain = 0.8" in doc["outcomes"][0]["reason"]

@@ -119,8 +119,10 @@ def sampled_worst_abscissa(family, R: float, tau_bar: float, *, n_r: int = 3, n_
     return worst
 
 
-def _search(plant, controller, R, tau_bar, decay, maxiter, n_r, n_t, sampler=None):
+def _search(plant, controller, R, tau_bar, decay, maxiter, n_r, n_t, sampler=None, max_gain=None):
     """Nelder-Mead on the sampled worst abscissa at one box; returns (controller, value, evaluations).
+
+    ``max_gain``: a parameter vector with an entry beyond it scores :data:`_PENALTY` (never accepted).
 
     ``sampler`` (an :class:`~synth.design._robust_sampler.AffineSampler` of the structure) is the fast
     path of the same objective; without it every evaluation builds the family through ``family_from``.
@@ -130,6 +132,8 @@ def _search(plant, controller, R, tau_bar, decay, maxiter, n_r, n_t, sampler=Non
 
     def f(p):
         count[0] += 1
+        if max_gain is not None and np.any(np.abs(p) > max_gain):
+            return _PENALTY
         try:
             if sampler is not None:
                 return sampler.worst(p, R, tau_bar, n_r=n_r, n_t=n_t)
@@ -161,7 +165,8 @@ def _sampler(plant, controller0, degree=10):
 def maximize_robust_region(plant: Any, controller0: Any, *, tau_bar: float | None = None, R: float | None = None,
                            decay: float = 0.05, size_max: float = 2.0, tol: float = 0.01, maxiter: int = 150,
                            n_r: int = 3, n_t: int = 3, max_cells: int = 200000,
-                           start_size: float = 0.0, degree: int = 10) -> RobustRegionDesign:
+                           start_size: float = 0.0, degree: int = 10,
+                           max_gain: float | None = None) -> RobustRegionDesign:
     """Largest certified ``R`` at ``tau_bar`` (or ``tau_bar`` at ``R``) over the structure of ``controller0``.
 
     Bisection on the size ``x`` (``R`` when ``tau_bar`` is given, else
@@ -187,6 +192,9 @@ def maximize_robust_region(plant: Any, controller0: Any, *, tau_bar: float | Non
         ``[start_size, size_max]`` (otherwise from ``[0, size_max]``).
     degree : int
         Collocation degree of the sampled objective (search only; the certificate does not use it).
+    max_gain : float, optional
+        The search keeps every controller parameter within ``|p| <= max_gain`` (None: unbounded);
+        ``controller0`` should lie inside.
 
     Returns
     -------
@@ -239,7 +247,7 @@ def maximize_robust_region(plant: Any, controller0: Any, *, tau_bar: float | Non
     while hi - lo > tol * size_max:
         x = 0.5 * (lo + hi)
         Rx, tx = box(x)
-        ctrl_x, val, n = _search(plant, ctrl, Rx, tx, decay, maxiter, n_r, n_t, sampler)
+        ctrl_x, val, n = _search(plant, ctrl, Rx, tx, decay, maxiter, n_r, n_t, sampler, max_gain)
         evals += n
         ok = False
         if val < -decay:

@@ -29,19 +29,24 @@ class MaxRobustRegion(Objective):
     def search(self, problem, opts, structure):
         from ..design.delay.records import controller_fields
         from ..design.delay.structure import start_controller
-        from ..design.robust_region import delay_free_start, maximize_robust_region
+        from ..design.robust_region import DELAY_FREE_START_PMAX, delay_free_start, maximize_robust_region
+        from ..problems.gain_cap import given_cap, within
         from ..records import DesignRecord
 
         plant = problem.plant
         c0 = start_controller(plant, opts["family"], order=opts["order"], biproper=opts["biproper"],
                               gains=opts["start_gains"] or None, fixed=opts["fixed"])
         kw = dict(tau_bar=float(opts["tau_bar"]), decay=float(opts["decay"]), size_max=float(opts["robust_R_max"]))
+        cap = given_cap(problem)  # the file's max_gain bounds the search (and its starts)
+        if cap is not None:
+            c0, kw["max_gain"] = within(problem, c0), cap
         d = maximize_robust_region(plant, c0, **kw)
         if opts["family"] == "dynamic" and opts["biproper"] and not opts["fixed"]:
             # a second start: the delay-free design of this order at moderate gains (keep the better certified)
             # (several inputs / rank > 1: the sampled delay-free design from the start controller)
-            c1 = delay_free_start(plant, opts["order"], start=c0, decay=kw["decay"], size_max=kw["size_max"])
-            d1 = None if c1 is None else maximize_robust_region(plant, c1, **kw)
+            box = {} if cap is None else {"p_max": min(cap, DELAY_FREE_START_PMAX)}
+            c1 = delay_free_start(plant, opts["order"], start=c0, decay=kw["decay"], size_max=kw["size_max"], **box)
+            d1 = None if c1 is None else maximize_robust_region(plant, within(problem, c1), **kw)
             if d1 is not None and d1.certified and (not d.certified or d1.R > d.R):
                 d = d1
         rec = DesignRecord(opts["family"], "synth", controller_fields(d.controller),
