@@ -399,3 +399,10 @@ def test_max_gain_bounds_the_robust_region_search(tmp_path, capsys):
     assert code == (0 if doc["outcomes"][0]["value"] == MET else 2)
     if doc["outcomes"][0]["value"] != MET:
         assert "max_gain = 0.8" in doc["outcomes"][0]["reason"]
+
+
+def test_start_gains_outside_max_gain_exit_1_naming_the_field(tmp_path, capsys):
+    synthesis = {"objective": "stabilize", "structure": "static", "max_gain": 2.0, "start_gains": [3.0, 0.0, 0.0, 0.0],
+                 "simulate": False}
+    code, _, err = _cli(_write(tmp_path, "sg3", {"A": A3, "B": B3, "C": C3}, synthesis), capsys)
+    assert code == 1 and "synthesis.start_gains must lie within max_gain = 2" in err, err

@@ -53,6 +53,7 @@ import numpy as np
 
 from ...errors import InvalidValueError
 from ...executors import blas_threads
+from ...problems.gain_cap import given_cap
 from ...problems.options import OPTIONS
 from ..base import ExampleResult
 from . import stages, thesis
@@ -82,6 +83,11 @@ def _check(problem, opts) -> None:
     for key in ("tol", "t_start", "t_upper", "sweep_tol", "s_max"):
         if not (np.isfinite(opts[key]) and opts[key] > 0):
             raise InvalidValueError(f"synthesis.{key} must be a positive number; got {opts[key]!r}")
+    cap = given_cap(problem)
+    if cap is not None and opts["start_gains"] and max(abs(float(g)) for g in opts["start_gains"]) > cap:
+        raise InvalidValueError(f"synthesis.start_gains must lie within max_gain = {cap:g} (the file's bound on "
+                                f"every gain of the search); got an entry of modulus "
+                                f"{max(abs(float(g)) for g in opts['start_gains']):g}")
     thesis.check(problem, opts)
     try:
         DelayRay(direction=tuple(opts["ray"]))
