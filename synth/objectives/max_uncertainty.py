@@ -1,9 +1,11 @@
 """Objective ``max-uncertainty``: the largest tolerable interval of ``r`` in ``(A + r dA, B + r dB)``.
 
-Search: :func:`synth.design.uncertain.tolerable.maximize_tolerable_bound`
-(the chapter-2 runner for ``kind = "uncertain"``; on a ``kind = "delay"``
-plant with ``dA``/``dB``, no delay and state feedback, the same function at
-the structure's order), certified by Lemma 2.1
+Search: for ``kind = "uncertain"``, :func:`synth.design.uncertain.search.design_max_uncertainty`
+(best static gain, quadratic-stability LMI gain, dynamic orders; the chapter-2
+runner dispatches to it); on a ``kind = "delay"`` plant with ``dA``/``dB``, no
+delay and state feedback, :func:`synth.design.uncertain.tolerable.maximize_tolerable_bound`
+at the structure's order (output feedback or fixed entries: from the ``stabilize``
+design, :func:`_output_search`); every design certified by Lemma 2.1
 (:func:`synth.verify.certify.certify_interval`).  Judge: the verified design
 with the largest symmetric bound ``R``; met iff ``r_min < 0 < r_max`` (the
 nominal loop is stable and some uncertainty is tolerated); marginal when
@@ -18,12 +20,16 @@ import math
 import numpy as np
 
 from ..errors import InvalidValueError
+from ..problems.gain_cap import given_cap
 from .base import MARGINAL, MARGINAL_TOL, MET, NOT_MET, Objective, Outcome, uncertified_reason
 
-__all__ = ["MaxUncertainty", "ROLES"]
+__all__ = ["MaxUncertainty", "ROLES", "R_CAP"]
 
 #: the chapter-2 runner's roles that are designs of this objective
 ROLES = ("best-static", "dynamic")
+#: The largest half-width the searches of a ``kind = "delay"`` file seek (it has no ``r_cap`` option):
+#: a certified ``R`` at or above it is ``marginal`` (the supremum may be larger).
+R_CAP = 100.0
 
 
 def _end(x) -> float:
@@ -35,24 +41,37 @@ class MaxUncertainty(Objective):
     criterion = "a certified tolerable interval r_min < 0 < r_max (Lemma 2.1), its half-width R maximized"
     kinds = ("uncertain", "delay")
 
-    def search(self, problem, opts, structure):
+    def search(self, problem, opts, structure, *, starts=(), executor=None, say=None):
+        if problem.kind == "uncertain":  # the chapter-2 search: static, quadratic LMI, dynamic orders
+            from ..design.uncertain.search import design_max_uncertainty
+
+            records, art, timings = design_max_uncertainty(problem, opts, starts=starts, executor=executor,
+                                                           say=say)
+            return records, {**art, "timings": timings}
         from ..design.uncertain.records import design_record
         from ..design.uncertain.tolerable import maximize_tolerable_bound
         from ..systems import UncertainPlant
 
         p = problem.plant
         if p.tau_a or p.tau_s or p.state_delays:
-            raise InvalidValueError("max-uncertainty on a delay plant needs zero delays (Lemma 2.1 is a matrix "
-                                    "test); for an uncertainty with known delays use objective = "
-                                    "'max-robust-region' (every delay in [0, tau_bar])")
+            raise InvalidValueError(f"synthesis.objective = 'max-uncertainty' needs a delay-free plant (Lemma 2.1 "
+                                    f"is a matrix test); got delays.tau_a = {p.tau_a:g}, delays.tau_s = {p.tau_s:g}, "
+                                    f"{len(p.state_delays)} state delay term(s) in [plant]; for an uncertainty "
+                                    "with delays use objective = 'max-robust-region' (every delay in [0, tau_bar])")
         if not p.uncertain:
-            raise InvalidValueError("max-uncertainty needs an uncertainty direction: [plant] dA or dB")
+            raise InvalidValueError("synthesis.objective = 'max-uncertainty' needs an uncertainty direction: "
+                                    "[plant] dA or dB (nonzero)")
         if structure.kind == "artificial-delay":
-            raise InvalidValueError("max-uncertainty takes a static or dynamic structure")
+            raise InvalidValueError("synthesis.structure: max-uncertainty takes 'static' or 'dynamic'; "
+                                    "got 'artificial-delay'")
         if not p.state_feedback or structure.fixed:
             return _output_search(problem, opts, structure)
         order = structure.controller_order(p)
-        res = maximize_tolerable_bound(UncertainPlant(p.A, p.B, p.dA, p.dB), order, seed=opts.get("seed", 0))
+        cap = given_cap(problem)
+        box = {} if cap is None else {"k_max": cap, "p_max": cap,
+                                      "ladder": tuple(b for b in (10.0, 100.0) if b < cap)}
+        res = maximize_tolerable_bound(UncertainPlant(p.A, p.B, p.dA, p.dB), order, seed=opts.get("seed", 0),
+                                       r_cap=R_CAP, **box)
         if res.controller is None:
             return [], {"max_uncertainty": {"status": res.status.value, "message": res.message}}
         rec = design_record(UncertainPlant(p.A, p.B, p.dA, p.dB), res.controller,
@@ -78,7 +97,7 @@ class MaxUncertainty(Objective):
         R = min(-lo, hi)
         if not (lo < 0 < hi):
             return Outcome(self.name, NOT_MET, f"certified interval ({lo:.6g}, {hi:.6g}) does not contain r = 0")
-        cap = float(opts.get("r_cap", math.inf))
+        cap = float(opts.get("r_cap", R_CAP))  # a delay-kind file has no r_cap: its searches stop at R_CAP
         if R >= cap:
             return Outcome(self.name, MARGINAL, f"certified |r| < {R:.6g} reached the search cap r_cap = {cap:g}; "
                                                 "the supremum may be larger")
@@ -106,7 +125,8 @@ def _output_search(problem, opts, structure):
     from ..design.delay.loops import controller_of
 
     c0 = controller_of(recs[0].family, recs[0].controller, n=p.n, m=p.m)
-    cap, seed = float(opts.get("r_cap", 100.0)), opts.get("seed", 0)
+    cap, seed = float(opts.get("r_cap", R_CAP)), opts.get("seed", 0)
+    box = {} if given_cap(problem) is None else {"p_max": given_cap(problem)}  # the file's max_gain
     res = None
     if structure.kind == "dynamic" and structure.embed_static(p, np.zeros((p.m, p.p)), -1.0) is not None:
         # start from the best static output feedback with a decoupled controller state (Bc = 0): the loop's
@@ -117,13 +137,13 @@ def _output_search(problem, opts, structure):
         srecs, _ = design_stabilize(problem, {**opts, "decay": 0.0, "family": "static"}, s)
         if srecs and srecs[0].verified and srecs[0].certificate.figures.get("stable") is True:
             st = maximize_output_tolerable_bound(up, p.C, controller_of("static", srecs[0].controller, n=p.n, m=p.m),
-                                                 s.mask(p), r_cap=cap, seed=seed)
+                                                 s.mask(p), r_cap=cap, seed=seed, **box)
             if st.controller is not None:
                 alpha = float(np.max(np.linalg.eigvals(p.A + p.B @ st.controller.K @ p.C).real))
                 c0 = structure.embed_static(p, st.controller.K, alpha)
                 art["max_uncertainty"].update(start="decoupled best static output feedback",
                                               static_bound=st.symmetric_bound)
-    res = maximize_output_tolerable_bound(up, p.C, c0, structure.mask(p), r_cap=cap, seed=seed)
+    res = maximize_output_tolerable_bound(up, p.C, c0, structure.mask(p), r_cap=cap, seed=seed, **box)
     art["max_uncertainty"].update(status="found" if res.controller is not None else "failed", message=res.message)
     if res.controller is None:
         return [], art
