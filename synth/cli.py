@@ -327,7 +327,8 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("reproduce", parents=[common, parallel("min(2, CPU count), see synth.reproduce.default_workers; "
                                                               "1 runs serially")],
                        help="run every problem; write reports/")
-    r.add_argument("--only", nargs="+", metavar="NAME", help="run only these examples (merged into results.json)")
+    r.add_argument("--only", nargs="+", metavar="NAME", help="run only these examples (merged into results.json); "
+                   "the name robust runs the robust section (synth.report.robust)")
     r.add_argument("--problems", default="problems", metavar="DIR", help="problem files (default: problems)")
     r.add_argument("--out", default="reports", metavar="DIR", help="output directory (default: reports)")
 

@@ -16,7 +16,7 @@ import traceback
 from pathlib import Path
 
 from ._cli_common import EXIT_FAILED, EXIT_INTERNAL, EXIT_OK, _err, _progress
-from .errors import SynthError
+from .errors import ProblemFileError, SynthError
 
 __all__ = ["cmd_reproduce", "run_examples"]
 
@@ -287,6 +287,26 @@ def _robust_section(out: Path, args) -> None:
         print(f"  {v}", file=sys.stderr, flush=True)
 
 
+def _split_only(args) -> tuple[list[str] | None, bool]:
+    """``(problem names for load_problems, run the robust section)`` of ``--only``.
+
+    A full run (no ``--only``) runs every problem file and the robust section; ``--only`` runs the named
+    problem files and, when :data:`synth.report.robust.SECTION` (``robust``) is among the names and no
+    problem file has that name, the robust section too (``--only robust`` runs it alone).
+    """
+    from .report.robust import SECTION
+
+    if not args.only:
+        return None, True
+    names = list(args.only)
+    if SECTION in names and not (Path(args.problems) / f"{SECTION}.toml").exists():
+        if not (Path(args.problems) / "robust").is_dir():
+            raise ProblemFileError(f"--only {SECTION}: no directory {Path(args.problems) / 'robust'} of robust "
+                                   "problem files")
+        return [n for n in names if n != SECTION], True
+    return names, False
+
+
 def cmd_reproduce(args, command: str) -> int:
     from .api import result_failed, uncertified_designs, uncertified_points
     from .problems import load_problems
@@ -295,7 +315,8 @@ def cmd_reproduce(args, command: str) -> int:
         timings_entry, write_results, write_timings
 
     out = Path(args.out)
-    problems = load_problems(args.problems, only=args.only)  # every file validated before anything runs
+    only, robust = _split_only(args)
+    problems = load_problems(args.problems, only=only) if only or not args.only else []  # all validated first
     old = read_results(out / "results.json") if args.only else None
     old_t = json.loads((out / "timings.json").read_text()) if args.only and (out / "timings.json").exists() else None
     entries, times, results, failed, crashed = {}, {}, [], [], {}
@@ -327,7 +348,7 @@ def cmd_reproduce(args, command: str) -> int:
             notes += f"; {uncertified_designs(result)} uncertified design(s) kept as findings (see the report)"
         print(f"{tag}: {'FAILED' if result_failed(result) else 'ok'} in {seconds:.1f} s "
               f"(total {time.perf_counter() - t_all:.1f} s){notes}", file=sys.stderr, flush=True)
-    if not args.only:  # the issue-19 section (not a problem file): ~15 s of CPU, see synth/report/robust.py
+    if robust:  # the issue-19 section (not a problem file): see synth/report/robust.py for its CPU cost
         _robust_section(out, args)
     new = build_results(entries, command=command, commit=inputs_commit(Path(args.problems).resolve()))
     if crashed:

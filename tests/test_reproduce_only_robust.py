@@ -1,0 +1,80 @@
+"""``synth reproduce --only robust``: the robust section (synth.report.robust) run alone or beside examples.
+
+The section itself is replaced by a stub that records its calls (the real one costs ~10 s of CPU and
+is tested in tests/test_report_robust.py); what is tested is which runs call it.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from synth import cli
+from synth.report import robust as robust_mod
+from synth.report.results import read_results
+
+
+def run(argv, capsys):
+    code = cli.main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture
+def section_calls(monkeypatch):
+    calls = []
+
+    def fake(report_dir, problems_dir="problems"):
+        calls.append((str(report_dir), str(problems_dir)))
+        path = robust_mod.Path(report_dir) / "sections" / "robust.md"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text("## Robust to uncertainty and delay at once\n")
+        return {"path": str(path), "verdicts": ["fake verdict"]}
+
+    monkeypatch.setattr(robust_mod, "write_robust_section", fake)
+    return calls
+
+
+def test_only_robust_runs_the_section_alone(fake_runner, fake_renderers, write_problem, tmp_path, capsys,
+                                            section_calls):
+    pdir = write_problem("ex_a").parent
+    (pdir / "robust").mkdir()
+    out = tmp_path / "reports"
+    code, _, err = run(["reproduce", "--problems", pdir, "--out", out, "--workers", "1"], capsys)
+    assert code == 0, err
+    assert len(section_calls) == 1  # a full run computes the section
+    doc = read_results(out / "results.json")
+    code, _, err = run(["reproduce", "--problems", pdir, "--out", out, "--workers", "1", "--only", "robust"], capsys)
+    assert code == 0, err
+    assert len(section_calls) == 2 and "robust section:" in err and "fake verdict" in err
+    assert "ex_a:" not in err  # no example ran ...
+    doc2 = read_results(out / "results.json")
+    assert doc2["examples"] == doc["examples"]  # ... and the others' results are kept
+    assert "[robust](sections/robust.md)" in (out / "README.md").read_text()
+    # --only with an example: the example runs; the section only when named
+    code, _, err = run(["reproduce", "--problems", pdir, "--out", out, "--workers", "1", "--only", "ex_a"], capsys)
+    assert code == 0, err
+    assert len(section_calls) == 2 and "ex_a: ok" in err
+    code, _, err = run(["reproduce", "--problems", pdir, "--out", out, "--workers", "1", "--only", "ex_a", "robust"],
+                       capsys)
+    assert code == 0, err
+    assert len(section_calls) == 3 and "ex_a: ok" in err
+
+
+def test_only_robust_without_the_directory_is_an_error(fake_runner, fake_renderers, write_problem, tmp_path, capsys,
+                                                      section_calls):
+    pdir = write_problem("ex_a").parent
+    code, _, err = run(["reproduce", "--problems", pdir, "--out", tmp_path / "r", "--only", "robust"], capsys)
+    assert code == 1 and "--only robust: no directory" in err and not section_calls
+    # a full run of a directory without robust files skips the section silently (as before)
+    code, _, err = run(["reproduce", "--problems", pdir, "--out", tmp_path / "r", "--workers", "1"], capsys)
+    assert code == 0, err
+    assert not section_calls
+
+
+def test_a_problem_file_named_robust_wins(fake_runner, fake_renderers, write_problem, tmp_path, capsys, section_calls):
+    pdir = write_problem("robust").parent
+    (pdir / "robust").mkdir()
+    code, _, err = run(["reproduce", "--problems", pdir, "--out", tmp_path / "r", "--workers", "1",
+                        "--only", "robust"], capsys)
+    assert code == 0, err
+    assert "robust: ok" in err and not section_calls
