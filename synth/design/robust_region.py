@@ -32,7 +32,7 @@ from ..spectrum.collocation import generator_matrix
 from ..spectrum.eigs import dense_eigvals
 from ..verify.certificate import Certificate, Status
 from ..verify.robust_family import family_from
-from ..verify.robust_region import certify_family_box
+from ..verify.robust_region import certify_family_box, sub_box_certificate
 
 __all__ = ["RobustRegionDesign", "add_decoupled_states", "delay_free_start", "maximize_robust_region",
            "robust_tradeoff", "sampled_delay_free_design", "sampled_worst_abscissa"]
@@ -161,7 +161,8 @@ def _sampler(plant, controller0, degree=10):
 def maximize_robust_region(plant: Any, controller0: Any, *, tau_bar: float | None = None, R: float | None = None,
                            decay: float = 0.05, size_max: float = 2.0, tol: float = 0.01, maxiter: int = 150,
                            n_r: int = 3, n_t: int = 3, max_cells: int = 200000,
-                           start_size: float = 0.0, degree: int = 10) -> RobustRegionDesign:
+                           start_size: float = 0.0, degree: int = 10,
+                           start_design: RobustRegionDesign | None = None) -> RobustRegionDesign:
     """Largest certified ``R`` at ``tau_bar`` (or ``tau_bar`` at ``R``) over the structure of ``controller0``.
 
     Bisection on the size ``x`` (``R`` when ``tau_bar`` is given, else
@@ -187,6 +188,11 @@ def maximize_robust_region(plant: Any, controller0: Any, *, tau_bar: float | Non
         ``[start_size, size_max]`` (otherwise from ``[0, size_max]``).
     degree : int
         Collocation degree of the sampled objective (search only; the certificate does not use it).
+    start_design : RobustRegionDesign, optional
+        A design of ``controller0`` itself (same type, order and parameters; e.g. the previous point of a
+        trade-off curve).  Where its CERTIFIED box contains the start box ``start_size`` (with at least
+        ``decay``), its certificate covers the start box (:func:`synth.verify.robust_region.sub_box_certificate`)
+        instead of a new branch and bound.
 
     Returns
     -------
@@ -220,20 +226,31 @@ def maximize_robust_region(plant: Any, controller0: Any, *, tau_bar: float | Non
     def box(x):
         return (x, fixed) if grow_R else (fixed, x)
 
-    def certify(ctrl, x):
+    def certify(ctrl, x, known=None):
         Rx, tx = box(x)
+        c = sub_box_certificate(known, (-Rx, Rx), (0.0, tx), decay)
+        if c is not None:
+            return c
         return certify_family_box(family_from(plant, ctrl), (-Rx, Rx), (0.0, tx), decay=decay, max_cells=max_cells)
+
+    known = None
+    if start_design is not None:
+        if not isinstance(start_design, RobustRegionDesign) or not _same_controller(start_design.controller,
+                                                                                     controller0):
+            raise InvalidValueError("start_design must be a RobustRegionDesign of controller0 itself (same type, "
+                                    "order and parameters)")
+        known = start_design.certificate
 
     evals = 0
     sampler = _sampler(plant, controller0, degree)
     best_ctrl, best_x, best_cert = controller0, 0.0, None
     start_size = as_scalar("start_size", start_size, nonnegative=True)
     lo, hi = 0.0, size_max
-    cert0 = certify(controller0, min(start_size, size_max))
+    cert0 = certify(controller0, min(start_size, size_max), known)
     if cert0.certified:
         best_cert, best_x, lo = cert0, min(start_size, size_max), min(start_size, size_max)
     elif start_size > 0:
-        cert0 = certify(controller0, 0.0)
+        cert0 = certify(controller0, 0.0, known)
         best_cert = cert0 if cert0.certified else None
     ctrl = controller0
     while hi - lo > tol * size_max:
@@ -260,6 +277,12 @@ def maximize_robust_region(plant: Any, controller0: Any, *, tau_bar: float | Non
                               f"certified {what} with decay {decay:g} (bracket [{lo:.4g}, {hi:.4g}])")
 
 
+def _same_controller(a: Any, b: Any) -> bool:
+    """Same controller type, order and parameters (exactly)."""
+    return (type(a) is type(b) and int(a.order) == int(b.order)
+            and np.array_equal(np.asarray(a.parameters, dtype=float), np.asarray(b.parameters, dtype=float)))
+
+
 def robust_tradeoff(plant: Any, controller0: Any, tau_bars: Sequence[float], **options) -> tuple[RobustRegionDesign, ...]:
     """The trade-off curve ``R*(tau_bar)`` of a structure, certified point by point.
 
@@ -267,7 +290,7 @@ def robust_tradeoff(plant: Any, controller0: Any, tau_bars: Sequence[float], **o
     warm-started at the previous certified point's controller *and* size: a
     box ``[-R, R] x [0, tau_bar]`` certified at a larger ``tau_bar`` contains
     the one at a smaller ``tau_bar``, so the bisection starts from that ``R``
-    (``start_size``, certified again on the new box).  A point whose own
+    (``start_size``; that point's certificate covers the new box, :func:`sub_box_certificate`).  A point whose own
     search ends below a point at a larger ``tau_bar`` takes that controller,
     re-certified on its box (:func:`_monotone`).  Returned in the given order.
 
@@ -281,12 +304,12 @@ def robust_tradeoff(plant: Any, controller0: Any, tau_bars: Sequence[float], **o
     """
     order = sorted(range(len(tau_bars)), key=lambda i: -float(tau_bars[i]))
     out: list = [None] * len(tau_bars)
-    ctrl, start = controller0, 0.0
+    ctrl, start, prev = controller0, 0.0, None
     for i in order:  # largest tau_bar first: its certified box contains the next point's [-R, R] x [0, tau_bar]
-        d = maximize_robust_region(plant, ctrl, tau_bar=tau_bars[i], start_size=start, **options)
+        d = maximize_robust_region(plant, ctrl, tau_bar=tau_bars[i], start_size=start, start_design=prev, **options)
         out[i] = d
         if d.certified:
-            ctrl, start = d.controller, d.R
+            ctrl, start, prev = d.controller, d.R, d
     return tuple(_monotone(plant, out, options.get("decay", 0.05), options.get("max_cells", 200000)))
 
 
@@ -300,8 +323,8 @@ def _monotone(plant, designs: list, decay: float, max_cells: int) -> list:
             a, b = out[i], out[j]
             if not (b.certified and b.tau_bar >= a.tau_bar and b.R > a.R + 1e-12):
                 continue
-            c = certify_family_box(family_from(plant, b.controller), (-b.R, b.R), (0.0, a.tau_bar),
-                                   decay=decay, max_cells=max_cells)
+            c = sub_box_certificate(b.certificate, (-b.R, b.R), (0.0, a.tau_bar), decay) or certify_family_box(
+                family_from(plant, b.controller), (-b.R, b.R), (0.0, a.tau_bar), decay=decay, max_cells=max_cells)
             if c.certified:
                 out[i] = RobustRegionDesign(b.controller, b.R, a.tau_bar, decay, c, c.status, math.nan,
                                             a.evaluations, a.seconds,

@@ -161,12 +161,12 @@ def tradeoff(problem, tau_bars: Sequence[float], *, tol: float = 0.04, maxiter: 
     tbs = tuple(float(t) for t in tau_bars)
     static = robust_tradeoff(plant, StaticGain(K0), tbs, **kw)
     order1: list = [None] * len(tbs)
-    start, prev = delay_free_start(plant), 0.0
+    start, prev, known = delay_free_start(plant), 0.0, None
     if start is not None:
         for i in sorted(range(len(tbs)), key=lambda i: -tbs[i]):
-            d = maximize_robust_region(plant, start, tau_bar=tbs[i], start_size=prev, **kw)
+            d = maximize_robust_region(plant, start, tau_bar=tbs[i], start_size=prev, start_design=known, **kw)
             if d.certified:
-                start, prev = d.controller, d.R
+                start, prev, known = d.controller, d.R, d
             order1[i] = d
     for i, (tb, d) in enumerate(zip(tbs, static)):
         if order1[i] is None or _R(order1[i]) < _R(d) or not order1[i].certified:

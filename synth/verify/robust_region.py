@@ -37,7 +37,7 @@ from .certify import abscissa_text, certify_delay_loop
 from .robust_family import AffineDelayFamily, family_from
 from .windows import stability_windows
 
-__all__ = ["certify_robust_region", "certify_family_box", "robust_region", "RobustRegion"]
+__all__ = ["certify_robust_region", "certify_family_box", "robust_region", "RobustRegion", "sub_box_certificate"]
 
 KIND = "robust-region"
 
@@ -160,6 +160,49 @@ def certify_family_box(family: AffineDelayFamily, r_range: tuple[float, float], 
     return Certificate(KIND, Status.INACCURATE, float(min(-r_lo, r_hi)),
                        f"not proven: {why} (the box may touch the stability boundary); "
                        f"shrink the box or raise max_cells", figures)
+
+
+def sub_box_certificate(certificate: Certificate | None, r_range: tuple[float, float],
+                        t_range: tuple[float, float], decay: float = 0.0) -> Certificate | None:
+    """The certificate of a box inside a CERTIFIED box of the same loop (no new computation), or ``None``.
+
+    A CERTIFIED ``robust-region`` certificate proves ``Re s < -decay0`` for every root at every
+    ``(r, t)`` of its box ``figures["box"]``; so the claim holds on every sub-box, with every
+    ``decay <= decay0``.  Returns a CERTIFIED certificate of ``r_range x t_range`` that cites the
+    containing box (``figures["contained_in"]``: its box, decay and message), or ``None`` when
+    ``certificate`` is not a CERTIFIED ``robust-region`` certificate, the box is not inside its box,
+    or ``decay`` exceeds its decay.  The caller answers for the loop being the same family (e.g.
+    :func:`synth.design.robust_region.maximize_robust_region` checks the controller).
+
+    Examples
+    --------
+    >>> fam = AffineDelayFamily([[1.0]], [[0.0]], [([[-3.0]], [[-3.0]], 1.0)])
+    >>> c = certify_family_box(fam, (-0.1, 0.1), (0.0, 0.3))
+    >>> sub_box_certificate(c, (-0.05, 0.1), (0.0, 0.2)).status.value
+    'certified'
+    >>> sub_box_certificate(c, (-0.05, 0.1), (0.0, 0.31)) is None  # t beyond the certified box
+    True
+    """
+    if certificate is None or certificate.kind != KIND or not certificate.certified:
+        return None
+    box, decay0 = certificate.figures.get("box") or {}, certificate.figures.get("decay")
+    try:
+        (R0, R1), (T0, T1) = box["r"], box["t"]
+        (r_lo, r_hi), (t_lo, t_hi) = (float(v) for v in r_range), (float(v) for v in t_range)
+    except (KeyError, TypeError, ValueError):
+        return None
+    decay = float(decay)
+    if decay0 is None or not (decay <= decay0 and R0 <= r_lo <= r_hi <= R1 and T0 <= t_lo <= t_hi <= T1):
+        return None
+    figures = {"box": {"r": [r_lo, r_hi], "t": [t_lo, t_hi]}, "decay": decay,
+               "ray_taus": certificate.figures.get("ray_taus"), "n": certificate.figures.get("n"),
+               "method": "contained in a certified box of the same loop (every root has Re < -decay there)",
+               "contained_in": {"box": {"r": [R0, R1], "t": [T0, T1]}, "decay": decay0,
+                                "message": certificate.message}}
+    return Certificate(KIND, Status.CERTIFIED, float(min(-r_lo, r_hi)),
+                       f"every root has Re < {_neg(decay)} on r in [{r_lo:.6g}, {r_hi:.6g}], t in "
+                       f"[{t_lo:.6g}, {t_hi:.6g}]: the box lies in the certified box r in [{R0:.6g}, {R1:.6g}], "
+                       f"t in [{T0:.6g}, {T1:.6g}] (decay {decay0:g})", figures)
 
 
 def certify_robust_region(plant: Any, controller: Any, R: float, tau_bar: float, *, decay: float = 0.0,
