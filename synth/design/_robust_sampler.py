@@ -104,14 +104,56 @@ class AffineSampler:
         return float(ev.real.max()) if np.all(np.isfinite(ev)) else _PENALTY
 
     def worst(self, p, R: float, tau_bar: float, n_r: int = 3, n_t: int = 3) -> float:
-        """``max`` of :meth:`abscissa` over an ``n_r x n_t`` grid of ``[-R, R] x [0, tau_bar]``."""
+        """``max`` of :meth:`abscissa` over an ``n_r x n_t`` grid of ``[-R, R] x [0, tau_bar]``.
+
+        The same matrices as :meth:`abscissa` builds, each row block once per ``r`` (it does not depend
+        on ``t``), and one batched eigenvalue call per matrix size (LAPACK runs on each matrix as it
+        would alone: the value is :meth:`abscissa`'s maximum exactly, which a test checks).
+        """
         S = self.stack(p)
         if not np.all(np.isfinite(S)):
             return _PENALTY
         rs = np.linspace(-R, R, n_r) if R > 0 else [0.0]
         ts = np.linspace(0.0, tau_bar, n_t) if tau_bar > 0 else [0.0]
-        worst = -math.inf
+        n, delayed = self.n, bool(self.taus.size)
+        small, big = [], []
         for r in rs:
+            r = float(r)
+            A0 = S[0] + r * S[1]
+            Ak = S[2::2] + r * S[3::2]
+            top = None
             for t in ts:
-                worst = max(worst, self.abscissa(S, float(r), float(t)))
-        return worst
+                t = float(t)
+                if t <= 0.0 or not delayed:
+                    small.append(A0 + Ak.sum(axis=0))
+                    continue
+                if top is None:
+                    C = np.einsum("kj,kab->jab", self.rows, Ak)
+                    C[0] += A0
+                    top = C.transpose(1, 0, 2).reshape(n, n * (self.N + 1))
+                M = self.lower * (1.0 / t)
+                M[:n, :] = top
+                big.append(M)
+        return max(_batch_max(small), _batch_max(big))
+
+
+def _batch_max(mats: list) -> float:
+    """Largest real part over the eigenvalues of equal-size ``mats`` (``_PENALTY`` for a matrix whose
+    eigenvalues fail or are not finite, as :meth:`AffineSampler.abscissa`); ``-inf`` for none."""
+    if not mats:
+        return -math.inf
+    try:
+        ev = np.linalg.eigvals(np.array(mats))
+    except np.linalg.LinAlgError:  # one matrix failed: each on its own, as abscissa() does
+        out = []
+        for M in mats:
+            try:
+                e = np.linalg.eigvals(M)
+            except np.linalg.LinAlgError:
+                out.append(_PENALTY)
+                continue
+            out.append(float(e.real.max()) if np.all(np.isfinite(e)) else _PENALTY)
+        return max(out)
+    ok = np.all(np.isfinite(ev), axis=1)
+    vals = np.where(ok, ev.real.max(axis=1) if ev.size else -math.inf, _PENALTY)
+    return float(vals.max())
