@@ -248,7 +248,6 @@ def _simulation_figure(result, outdir: Path) -> tuple[str | None, list[list]]:
         ax.set_xlabel("t [s]")
         ax.legend(fontsize=6)
     axes[0][0].set_ylabel("‖x(t)‖ from ‖x(0)‖ = 1 (×: above 1e6, cut)")
-    fig.tight_layout()
     return _save(fig, plt, outdir, f"{result.name}_simulations.png"), rows
 
 
