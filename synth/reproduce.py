@@ -116,8 +116,10 @@ def _plans(problems) -> dict:
     return plans
 
 
-def _jobs(problems, plans, old_timings) -> list[tuple]:
+def _jobs(problems, plans, old_timings, sections=()) -> list[tuple]:
     """Jobs ``(estimate_s, kind, name, index)`` longest first, estimates from the previous timings.json.
+
+    ``sections``: ``(name, estimate_s)`` of jobs that are no example (kind ``"section"``).
 
     An example with a sweep is one ``"example"`` job without it plus one
     ``"point"`` job per sweep point, so the pool balances sweep points of one
@@ -138,10 +140,11 @@ def _jobs(problems, plans, old_timings) -> list[tuple]:
             est = pts[i].get("seconds") if i < len(pts) and isinstance(pts[i], dict) else None
             guess = (15.0 if items[i].windows_scan else 3.0) + 1e-3 * i
             jobs.append((float(est) if est is not None else guess, "point", p.name, i))
+    jobs += [(float(est), "section", name, -1) for name, est in sections]
     return sorted(jobs, key=lambda j: -j[0])
 
 
-def _parallel(problems, args, old_timings, on_done=None) -> dict:
+def _parallel(problems, args, old_timings, on_done=None, sections=()) -> dict:
     """Run every job in ``args.workers`` local processes; ``{name: (result, entry, error, seconds)}``.
 
     When all first-pass points of a sweep are in, the rounds of
@@ -151,6 +154,10 @@ def _parallel(problems, args, old_timings, on_done=None) -> dict:
     assembled after the last round.  ``on_done(result)`` is called for each example that
     ran without error as soon as it is assembled (``synth reproduce`` renders its report
     section there, while the pool still works).
+
+    ``sections``: extra jobs ``(name, estimate_s, fn, fn_args, on_section)`` that are no example (the
+    robust section): ``fn(*fn_args)`` runs in the pool, queued by its estimate among the examples' jobs,
+    and ``on_section(name, out, error, seconds)`` gets its ``(out, error, seconds)``.
     """
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
@@ -163,20 +170,27 @@ def _parallel(problems, args, old_timings, on_done=None) -> dict:
     parts = {p.name: {"records": {}, "errors": [], "seconds": Seconds(0.0), "result": None, "tried": set()}
              for p in problems}
     done, t0 = {}, time.perf_counter()
-    queue = [(kind, name, i, None if kind == "example" else plans[name][1][i])
-             for _, kind, name, i in _jobs(problems, plans, old_timings)]
+    queue = [(kind, name, i, None if kind in ("example", "section") else plans[name][1][i])
+             for _, kind, name, i in _jobs(problems, plans, old_timings, [(n, e) for n, e, *_ in sections])]
+    extra = {n: (fn, fn_args, cb) for n, _, fn, fn_args, cb in sections}
     with ProcessPoolExecutor(max_workers=args.workers, initializer=_one_blas_thread) as pool:
         futures = {}
         while queue or futures:
             while queue and len(futures) < args.workers + 1:  # one spare: no idle worker while on_done runs
                 kind, name, i, item = queue.pop(0)
-                fut = (pool.submit(_solve_path, str(by_name[name].path), name not in plans) if kind == "example"
-                       else pool.submit(_run_point, item))
+                if kind == "section":
+                    fut = pool.submit(extra[name][0], *extra[name][1])
+                else:
+                    fut = (pool.submit(_solve_path, str(by_name[name].path), name not in plans)
+                           if kind == "example" else pool.submit(_run_point, item))
                 futures[fut] = (kind, name, i)
             finished, _ = wait(futures, return_when=FIRST_COMPLETED)
             for fut in finished:
                 kind, name, i = futures.pop(fut)
                 out, error, seconds = fut.result()
+                if kind == "section":
+                    extra[name][2](name, out, error, seconds)
+                    continue
                 part = parts[name]
                 part["seconds"] += seconds
                 if error is not None:
@@ -225,7 +239,7 @@ def _assemble(problem, part, plan, debug):
     return (None, None, error, part["seconds"]) if error else (result, entry, None, part["seconds"])
 
 
-def run_examples(problems, args, old_timings, on_done=None):
+def run_examples(problems, args, old_timings, on_done=None, sections=()):
     """Yield ``(problem, result, entry, error, seconds)`` in ``problems`` order.
 
     With ``--workers N > 1`` (and no Dask scheduler) the examples run in N
@@ -234,11 +248,14 @@ def run_examples(problems, args, old_timings, on_done=None):
     then the example's summed work, and ``on_done(result)`` is called as each
     example is assembled (see :func:`_parallel`).  Otherwise the examples run one
     after the other and the executor runs each example's sweep points (``on_done``
-    is not called).
+    is not called).  ``sections``: the extra jobs of :func:`_parallel`, run in the pool (parallel runs
+    only; :func:`parallel_run` says which runs are).
     """
     from .executors import get_executor
 
-    if not (args.workers and args.workers > 1 and not args.scheduler):
+    if not parallel_run(args):
+        if sections:
+            raise ValueError("sections run in the pool of a parallel run only")
         with get_executor(args.workers, args.scheduler) as ex:
             for problem in problems:
                 print(f"{problem.name}: {problem.title} ...", file=sys.stderr, flush=True)
@@ -249,9 +266,14 @@ def run_examples(problems, args, old_timings, on_done=None):
                     result = None if error else result
                 yield problem, result, entry, error, seconds
         return
-    done = _parallel(problems, args, old_timings, on_done)
+    done = _parallel(problems, args, old_timings, on_done, sections)
     for problem in problems:
         yield (problem, *done[problem.name])
+
+
+def parallel_run(args) -> bool:
+    """The examples run in a local process pool (``--workers N > 1`` without a Dask scheduler)."""
+    return bool(args.workers and args.workers > 1 and not args.scheduler)
 
 
 def _run_times(wall: float, names) -> dict:
@@ -269,22 +291,36 @@ def default_workers() -> int:
     return min(2, os.cpu_count() or 1)
 
 
-def _robust_section(out: Path, args) -> None:
-    """``sections/robust.md`` and its figures (:func:`synth.report.robust.write_robust_section`); an error
-    is reported on stderr and leaves the other results alone."""
+def _robust_job(out: str, problems: str, debug: bool = False):
+    """``(out, error, seconds)`` of :func:`synth.report.robust.write_robust_section` (a pool job, or run in
+    this process): ``out`` is ``{"path", "verdicts"}``, ``seconds`` wall with ``.cpu``."""
     from .report.robust import write_robust_section
 
+    sec, error, seconds = _guarded(write_robust_section, out, problems, debug=debug)
+    return (None if sec is None else {"path": sec["path"], "verdicts": list(sec["verdicts"])}), error, seconds
+
+
+def _robust_done(times: dict):
+    """``on_section`` of the robust job: report it on stderr (an error leaves the other results alone) and
+    keep its wall and CPU seconds in ``times``."""
+    def done(name, sec, error, seconds):
+        times[name] = {"wall": float(seconds), "cpu": getattr(seconds, "cpu", None)}
+        took = f"{float(seconds):.1f} s wall, {getattr(seconds, 'cpu', 0.0):.1f} s CPU"
+        if error is not None:
+            print(f"{name} section: CRASHED after {took} ({error})", file=sys.stderr, flush=True)
+            return
+        print(f"{name} section: {sec['path']} in {took}", file=sys.stderr, flush=True)
+        for v in sec["verdicts"]:
+            print(f"  {v}", file=sys.stderr, flush=True)
+    return done
+
+
+def _robust_section(out: Path, args, times: dict) -> None:
+    """``sections/robust.md`` and its figures in this process (a serial run; a parallel run queues
+    :func:`_robust_job` in its pool instead)."""
     if not (Path(args.problems) / "robust").is_dir():  # a problems directory without the robust files
         return
-    t0, c0 = time.perf_counter(), time.process_time()
-    sec, error, _ = _guarded(write_robust_section, out, args.problems, debug=args.debug)
-    took = f"{time.perf_counter() - t0:.1f} s wall, {time.process_time() - c0:.1f} s CPU"
-    if error is not None:
-        print(f"robust section: CRASHED after {took} ({error})", file=sys.stderr, flush=True)
-        return
-    print(f"robust section: {sec['path']} in {took}", file=sys.stderr, flush=True)
-    for v in sec["verdicts"]:
-        print(f"  {v}", file=sys.stderr, flush=True)
+    _robust_done(times)("robust", *_robust_job(str(out), str(args.problems), args.debug))
 
 
 def _split_only(args) -> tuple[list[str] | None, bool]:
@@ -325,14 +361,19 @@ def cmd_reproduce(args, command: str) -> int:
         args.workers = default_workers()
     tpath = out / "timings.json"
     order_t = json.loads(tpath.read_text()) if tpath.exists() else None
-    rendered = set()
+    rendered, section_t = set(), {}
+    sections = []
+    if robust and parallel_run(args) and (Path(args.problems) / "robust").is_dir():  # in the pool, by its estimate
+        est = float(((order_t or {}).get("sections") or {}).get("robust", {}).get("wall", 20.0))
+        sections.append(("robust", est, _robust_job, (str(out), str(args.problems), args.debug),
+                         _robust_done(section_t)))
 
     def render_early(result):  # a section rendered while the pool works (parallel runs only)
         write_section(result, out)
         rendered.add(result.name)
 
-    for i, (problem, result, entry, error, seconds) in enumerate(run_examples(problems, args, order_t, render_early),
-                                                                  start=1):
+    for i, (problem, result, entry, error, seconds) in enumerate(run_examples(problems, args, order_t, render_early,
+                                                                              sections), start=1):
         tag = f"[{i}/{len(problems)}] {problem.name}"
         if error is not None:  # one broken example must not discard the others' work
             crashed[problem.name] = error
@@ -348,14 +389,15 @@ def cmd_reproduce(args, command: str) -> int:
             notes += f"; {uncertified_designs(result)} uncertified design(s) kept as findings (see the report)"
         print(f"{tag}: {'FAILED' if result_failed(result) else 'ok'} in {seconds:.1f} s "
               f"(total {time.perf_counter() - t_all:.1f} s){notes}", file=sys.stderr, flush=True)
-    if robust:  # the issue-19 section (not a problem file): see synth/report/robust.py for its CPU cost
-        _robust_section(out, args)
+    if robust and not sections:  # the issue-19 section (not a problem file): see synth/report/robust.py
+        _robust_section(out, args, section_t)
     new = build_results(entries, command=command, commit=inputs_commit(Path(args.problems).resolve()))
     if crashed:
         new["crashed"] = crashed
     doc = merge_results(old, new)  # an example that crashed now keeps no stale entry from an earlier run
     written = write_results(doc, out)
     tdoc = build_timings(times, command=command, old=old_t)
+    tdoc["sections"] = {**((old_t or {}).get("sections") or {}), **section_t}  # the robust section's wall, CPU
     tdoc["run"] = _run_times(time.perf_counter() - t_all, sorted(times))
     timings = write_timings(tdoc, out)
     report = write_report(doc, [r for r in results if r.name not in rendered], out)

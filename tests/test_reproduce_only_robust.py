@@ -78,3 +78,60 @@ def test_a_problem_file_named_robust_wins(fake_runner, fake_renderers, write_pro
                         "--only", "robust"], capsys)
     assert code == 0, err
     assert "robust: ok" in err and not section_calls
+
+
+def _fake_in_worker(report_dir, problems_dir="problems"):
+    """A section stub that says which process ran it."""
+    import os
+
+    path = robust_mod.Path(report_dir) / "sections" / "robust.md"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(f"## Robust to uncertainty and delay at once\n\npid {os.getpid()}\n")
+    return {"path": str(path), "verdicts": [f"fake verdict from {os.getpid()}"], "tradeoffs": []}
+
+
+def test_a_parallel_run_computes_the_section_in_its_pool(fake_runner, fake_renderers, write_problem, tmp_path, capsys,
+                                                         monkeypatch):
+    """--workers 2: the section is a pool job (beside the examples' jobs, so its wall time overlaps theirs);
+    its wall and CPU seconds go to timings.json["sections"]; the report links it."""
+    import json
+    import os
+
+    monkeypatch.setattr(robust_mod, "write_robust_section", _fake_in_worker)
+    pdir = write_problem("ex_a").parent
+    write_problem("ex_b", kind="delay")
+    (pdir / "robust").mkdir()
+    out = tmp_path / "reports"
+    code, _, err = run(["reproduce", "--problems", pdir, "--out", out, "--workers", "2"], capsys)
+    assert code == 0, err
+    pid = int((out / "sections" / "robust.md").read_text().split("pid ")[1])
+    assert pid != os.getpid() and f"fake verdict from {pid}" in err  # ran in a worker, reported here
+    t = json.loads((out / "timings.json").read_text())
+    assert set(t["sections"]) == {"robust"} and t["sections"]["robust"]["wall"] >= 0
+    assert t["sections"]["robust"]["cpu"] >= 0
+    assert "[robust](sections/robust.md)" in (out / "README.md").read_text()
+    # --only robust with the pool: the section alone, the other results and the section's timing kept
+    (out / "sections" / "robust.md").unlink()
+    code, _, err = run(["reproduce", "--problems", pdir, "--out", out, "--workers", "2", "--only", "robust"], capsys)
+    assert code == 0, err
+    assert (out / "sections" / "robust.md").exists() and "ex_a:" not in err
+    assert set(read_results(out / "results.json")["examples"]) == {"ex_a", "ex_b"}
+    code, _, err = run(["reproduce", "--problems", pdir, "--out", out, "--workers", "2", "--only", "ex_a"], capsys)
+    assert code == 0, err
+    assert "robust section" not in err and "robust" in json.loads((out / "timings.json").read_text())["sections"]
+
+
+def test_a_crashing_section_leaves_the_examples_alone(fake_runner, fake_renderers, write_problem, tmp_path, capsys,
+                                                     monkeypatch):
+    def boom(report_dir, problems_dir="problems"):
+        raise RuntimeError("section exploded")
+
+    monkeypatch.setattr(robust_mod, "write_robust_section", boom)
+    pdir = write_problem("ex_a").parent
+    (pdir / "robust").mkdir()
+    for workers in ("1", "2"):
+        out = tmp_path / f"r{workers}"
+        code, _, err = run(["reproduce", "--problems", pdir, "--out", out, "--workers", workers], capsys)
+        assert code == 0, err
+        assert "robust section: CRASHED after" in err and "section exploded" in err
+        assert set(read_results(out / "results.json")["examples"]) == {"ex_a"}
