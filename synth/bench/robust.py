@@ -13,7 +13,10 @@ runs ``max-robust-region`` yet): each is ``name -> (plant, controller, R, tau_ba
   with an uncertain input gain ``dB = 0.2 B`` and a static gain.
 
 :func:`run` times :func:`synth.verify.certify_robust_region` on each case and
-one trade-off curve :func:`synth.design.robust_region.robust_tradeoff`.
+one trade-off curve :func:`synth.design.robust_region.robust_tradeoff`, whose search samples the
+abscissa at the report's collocation degree :data:`synth.report.robust.SAMPLER_DEGREE` (6: on the
+report's boxes the sampled worst abscissa of degree 6 agrees with degrees 10 and 20 to 1.2e-8; the
+certificates do not use it).
 ``python -m synth bench --only robust --out DIR``.  Benchmarks measure; tests check.
 """
 
@@ -60,6 +63,7 @@ def run(repeats: int = 3, quick: bool = False) -> list[dict]:
     ('scalar', 'certified')
     """
     from ..design.robust_region import robust_tradeoff
+    from ..report.robust import SAMPLER_DEGREE
     from ..verify.robust_region import certify_robust_region
 
     rows = []
@@ -79,8 +83,8 @@ def run(repeats: int = 3, quick: bool = False) -> list[dict]:
         plant, ctrl, _, _ = CASES["ex2_1_static"]
         tbs = [0.05, 0.1, 0.2]
         t0, c0 = time.perf_counter(), time.process_time()
-        curve = robust_tradeoff(plant, ctrl, tbs, decay=0.05, tol=0.02, size_max=2.0)
-        rows.append({"case": "ex2_1_static", "method": "robust_tradeoff", "tau_bars": tbs,
+        curve = robust_tradeoff(plant, ctrl, tbs, decay=0.05, tol=0.02, size_max=2.0, degree=SAMPLER_DEGREE)
+        rows.append({"case": "ex2_1_static", "method": "robust_tradeoff", "tau_bars": tbs, "degree": SAMPLER_DEGREE,
                      "R": [d.R for d in curve], "status": [d.status.value for d in curve],
                      "evaluations": sum(d.evaluations for d in curve), "cpu_s": time.process_time() - c0,
                      "times": [time.perf_counter() - t0]})
