@@ -99,3 +99,17 @@ def test_start_design_must_be_of_the_start_controller():
                                  start_size=d.R, start_design=d)
     with pytest.raises(InvalidValueError, match="start_design"):
         D.maximize_robust_region(p, d.controller, tau_bar=0.1, tol=0.5, size_max=1.0, start_design="no")
+
+
+def test_corners_false_keeps_the_verdict():
+    """Without the first look at the corners the proof is the same: a box with an unstable corner
+    (t beyond the crossing delay of the largest gain) is still not certified, a stable box still is."""
+    tc = _tc(3.3)
+    ok = certify_family_box(FAM, (-0.1, 0.1), (0.0, 0.9 * tc), decay=0.0, corners=False)
+    assert ok.certified and ok.figures["corners"] == []
+    with_corners = certify_family_box(FAM, (-0.1, 0.1), (0.0, 0.9 * tc), decay=0.0)
+    assert with_corners.certified and len(with_corners.figures["corners"]) == 4
+    bad = certify_family_box(FAM, (-0.1, 0.1), (0.0, 1.02 * tc), decay=0.0, corners=False, max_cells=20000)
+    assert not bad.certified
+    quick = certify_family_box(FAM, (-0.1, 0.1), (0.0, 1.02 * tc), decay=0.0)
+    assert quick.status is Status.FAILED and quick.figures["counterexample"]["r"] == pytest.approx(0.1)

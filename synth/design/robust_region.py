@@ -226,12 +226,14 @@ def maximize_robust_region(plant: Any, controller0: Any, *, tau_bar: float | Non
     def box(x):
         return (x, fixed) if grow_R else (fixed, x)
 
-    def certify(ctrl, x, known=None):
+    def certify(ctrl, x, known=None, sampled=False):
         Rx, tx = box(x)
         c = sub_box_certificate(known, (-Rx, Rx), (0.0, tx), decay)
         if c is not None:
             return c
-        return certify_family_box(family_from(plant, ctrl), (-Rx, Rx), (0.0, tx), decay=decay, max_cells=max_cells)
+        # after a search (sampled): its grid held the corners, found below -decay; the proof does not use them
+        return certify_family_box(family_from(plant, ctrl), (-Rx, Rx), (0.0, tx), decay=decay, max_cells=max_cells,
+                                  corners=not sampled)
 
     known = None
     if start_design is not None:
@@ -260,7 +262,7 @@ def maximize_robust_region(plant: Any, controller0: Any, *, tau_bar: float | Non
         evals += n
         ok = False
         if val < -decay:
-            c = certify(ctrl_x, x)
+            c = certify(ctrl_x, x, sampled=n_r >= 2 and n_t >= 2)
             ok = c.certified
             if ok:
                 best_ctrl, best_x, best_cert, ctrl = ctrl_x, x, c, ctrl_x

@@ -65,13 +65,19 @@ def _point(fam: AffineDelayFamily, r: float, t: float, decay: float) -> Certific
 
 
 def certify_family_box(family: AffineDelayFamily, r_range: tuple[float, float], t_range: tuple[float, float], *,
-                       decay: float = 0.0, max_cells: int = 400000) -> Certificate:
+                       decay: float = 0.0, max_cells: int = 400000, corners: bool = True) -> Certificate:
     """Certify that every root has ``Re < -decay`` for every ``(r, t)`` in a box.
 
     The lower-level form of :func:`certify_robust_region` (same proof, same
     certificate) on a general box ``[r_lo, r_hi] x [t_lo, t_hi]`` of an
     :class:`~synth.verify.robust_family.AffineDelayFamily`; e.g. a stability
     window in ``t`` that does not contain ``t = 0``.
+
+    ``corners=False`` skips the first look at the four corners (a quick FAILED where a corner is
+    certified unstable; the proof itself is the interior point and the branch and bound), for a caller
+    whose own samples have just found the corners stable (:func:`synth.maximize_robust_region`'s search
+    grid holds them): a box with an unstable corner is then not certified either, since the roots
+    cross ``Re s = -decay`` inside it, and the branch and bound cannot clear that crossing.
 
     Examples
     --------
@@ -104,9 +110,9 @@ def certify_family_box(family: AffineDelayFamily, r_range: tuple[float, float], 
     figures: dict = {"box": box, "decay": decay, "ray_taus": list(family.taus), "n": family.n,
                      "method": "branch-and-bound on sigma_min(Delta(-decay + j w; r, t)), Lipschitz bounds"}
     # 1. corners first (the likeliest unstable points; cheap), then the interior point
-    corners = [(r, t) for r in (r_lo, r_hi) for t in (t_lo, t_hi)]
+    corner_points = [(r, t) for r in (r_lo, r_hi) for t in (t_lo, t_hi)] if corners else []
     corner_abscissa = []
-    for r, t in corners:
+    for r, t in corner_points:
         c = _point(family, r, t, decay)
         corner_abscissa.append([r, t, c.value, c.figures.get("stable")])
         if c.certified and c.figures.get("stable") is False:
