@@ -114,6 +114,31 @@ def _jacobians(fam, s, r, t):
     return D, Jw, Jr, Jt
 
 
+def spectral_norms(A: np.ndarray) -> np.ndarray:
+    """``||A||_2`` of each matrix of a stack ``(..., n, n)``: ``sqrt(lambda_max(A^H A))``.
+
+    ``n = 1``: ``|a|``; ``n = 2``: the closed form ``(a + c)/2 + sqrt(((a - c)/2)^2 + |b|^2)`` of the
+    Hermitian ``A^H A = [[a, b], [b*, c]]`` (a sum of non-negative terms: a few ulps relative); larger ``n``:
+    LAPACK's Hermitian eigenvalues (backward stable, so ``lambda_max`` to a few ulps of ``||A||^2``).
+    Agrees with the largest singular value to ~1e-15 relative (tested); faster than a batched SVD.
+
+    Examples
+    --------
+    >>> float(spectral_norms(np.array([[[3.0, 0.0], [4.0, 0.0]]]))[0])
+    5.0
+    """
+    n = A.shape[-1]
+    if n == 1:
+        return np.abs(A[..., 0, 0])
+    H = np.matmul(np.swapaxes(A.conj(), -1, -2), A)
+    if n == 2:
+        a, c, b = H[..., 0, 0].real, H[..., 1, 1].real, H[..., 0, 1]
+        lam = 0.5 * (a + c) + np.sqrt((0.5 * (a - c)) ** 2 + (b.real ** 2 + b.imag ** 2))
+    else:
+        lam = np.linalg.eigvalsh(H)[..., -1]
+    return np.sqrt(np.maximum(lam, 0.0))
+
+
 def _second_order(fam, s, r, t, h, X, Jw, Jr, Jt, sm, rest, nk, ek, taus, qk, tmax, smax):
     """``||X^{-1}||``-free first-order terms ``||X^{-1} J_i|| h_i`` plus the second-order remainder.
 
@@ -128,7 +153,7 @@ def _second_order(fam, s, r, t, h, X, Jw, Jr, Jt, sm, rest, nk, ek, taus, qk, tm
     """
     M, n = X.shape[0], X.shape[1]
     G = np.linalg.solve(X, np.concatenate([Jw, Jr, Jt], axis=2))
-    nrm = np.linalg.svd(G.reshape(M, n, 3, n).transpose(0, 2, 1, 3), compute_uv=False)[..., 0] * (1.0 + 1e-9)
+    nrm = spectral_norms(G.reshape(M, n, 3, n).transpose(0, 2, 1, 3)) * (1.0 + 1e-9)
     first = nrm * h
     tt = taus[None, :]
     a = nk * ek
