@@ -188,7 +188,7 @@ def _guardian_pairs(M0: np.ndarray, M1: np.ndarray) -> list[tuple[np.ndarray, np
 
 
 def first_crossing(M0, M1, cands: np.ndarray, check_tol: float, sign: float,
-                   rel_step: float = 1e-3) -> tuple[float, complex]:
+                   rel_step: float = 1e-3, pencils: list | None = None) -> tuple[float, complex]:
     """The crossing of smallest ``|r|`` among the candidates (one sign of ``r``).
 
     The candidates decide: by Lemma 2.1 every ``r`` at which ``M(r) = M0 + r
@@ -211,12 +211,13 @@ def first_crossing(M0, M1, cands: np.ndarray, check_tol: float, sign: float,
     off the axis) and are skipped.
 
     Returns ``(r, mu)`` with ``mu`` the axis eigenvalue (``Im mu >= 0``), or
-    ``(sign * inf, nan)`` when no candidate is a crossing.
+    ``(sign * inf, nan)`` when no candidate is a crossing.  ``pencils``: ``_guardian_pairs(M0, M1)``
+    when the caller has them (both signs of one loop share them).
     """
     M0 = np.asarray(M0, dtype=float)
     M1 = np.asarray(M1, dtype=float)
     cands = np.asarray(cands, dtype=float)
-    pencils = _guardian_pairs(M0, M1)
+    pencils = _guardian_pairs(M0, M1) if pencils is None else pencils
     for rc in cands[np.argsort(np.abs(cands))]:
         tries = []  # only roots of a guardian polynomial: a raw candidate is never validated by itself
         for K0, K1 in pencils:
@@ -300,8 +301,9 @@ def tolerable_interval(
     if alpha >= 0:
         raise NotHurwitzError(f"M0 must be Hurwitz; its spectral abscissa is {alpha:.6g} >= 0")
     cands = crossing_candidates(M0, M1, method=method, imag_tol=imag_tol, zero_tol=zero_tol)
-    r_max, mu_max = first_crossing(M0, M1, cands[cands > 0], check_tol, +1.0)
-    r_min, mu_min = first_crossing(M0, M1, cands[cands < 0], check_tol, -1.0)
+    pencils = _guardian_pairs(M0, M1)  # the guardian pencils of both ends, built once
+    r_max, mu_max = first_crossing(M0, M1, cands[cands > 0], check_tol, +1.0, pencils=pencils)
+    r_min, mu_min = first_crossing(M0, M1, cands[cands < 0], check_tol, -1.0, pencils=pencils)
     return ToleranceInterval(r_min, r_max, mu_min, mu_max, method, tuple(float(c) for c in cands))
 
 

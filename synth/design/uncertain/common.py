@@ -23,7 +23,7 @@ import numpy as np
 
 from ...controllers import uncertain_closed_loop
 from ...errors import NotHurwitzError, SolverError
-from ...verify.lemma21 import crossing_candidates, first_crossing, tolerable_interval
+from ...verify.lemma21 import _guardian_pairs, crossing_candidates, first_crossing, tolerable_interval
 
 _CHECK_TOL = 1e-7   # tolerable_interval's default check_tol
 
@@ -95,8 +95,9 @@ def quick_bound(plant, controller) -> tuple[float, float] | None:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")   # ill-conditioned trial points near optima
             cands = crossing_candidates(M0, M1, method="kronecker")
-            r_min, _ = first_crossing(M0, M1, cands[cands < 0], _CHECK_TOL, -1.0)
-            r_max, _ = first_crossing(M0, M1, cands[cands > 0], _CHECK_TOL, +1.0)
+            pencils = _guardian_pairs(M0, M1)  # both ends share the guardian pencils
+            r_min, _ = first_crossing(M0, M1, cands[cands < 0], _CHECK_TOL, -1.0, pencils=pencils)
+            r_max, _ = first_crossing(M0, M1, cands[cands > 0], _CHECK_TOL, +1.0, pencils=pencils)
     except np.linalg.LinAlgError:
         return None
     return r_min, r_max
