@@ -63,3 +63,26 @@ def test_quick_bound_is_the_scanned_interval():
             assert all(np.max(np.linalg.eigvals(M0 + r * M1).real) < 0 for r in grid)
             checked += 1
     assert checked >= 2
+
+
+def _bialternate_by_definition(M):
+    """M (.) M from its definition: X -> M X + X M^T on antisymmetric X = e_p e_q^T - e_q e_p^T, p < q."""
+    n = M.shape[0]
+    pairs = [(p, q) for p in range(n) for q in range(p + 1, n)]
+    L = np.zeros((len(pairs), len(pairs)))
+    for c, (i, j) in enumerate(pairs):
+        X = np.zeros((n, n))
+        X[i, j], X[j, i] = 1.0, -1.0
+        Y = M @ X + X @ M.T
+        L[:, c] = [Y[p, q] for p, q in pairs]
+    return L
+
+
+def test_bialternate_sum_is_its_definition_at_every_size():
+    from synth.verify.lemma21 import bialternate_sum
+
+    rng = np.random.default_rng(11)
+    for n in range(0, 7):
+        for _ in range(3):  # the second call of a size reuses its index plan
+            M = rng.standard_normal((n, n))
+            np.testing.assert_allclose(bialternate_sum(M), _bialternate_by_definition(M), rtol=1e-14, atol=1e-14)

@@ -43,6 +43,7 @@ measured single-threaded, 0.43 / 0.36 ms at ``n = 3``, 10 / 1.7 ms at
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,6 +77,30 @@ def kronecker_sum(M: np.ndarray) -> np.ndarray:
     return np.kron(M, eye) + np.kron(eye, M)
 
 
+@functools.lru_cache(maxsize=16)
+def _bialternate_plan(n: int):
+    """The index arrays of :func:`bialternate_sum` for size ``n`` (they depend on ``n`` only; built once):
+    ``(m, first, second)``; each term ``(rows, cols, signs, k, i)`` adds ``signs * M[k, i]`` at
+    ``(rows, cols)``."""
+    p, q = np.triu_indices(n, k=1)
+    m = p.size
+    index = -np.ones((n, n), dtype=int)
+    index[p, q] = np.arange(m)
+    index[q, p] = np.arange(m)
+    sign = np.zeros((n, n))
+    sign[p, q] = 1.0
+    sign[q, p] = -1.0
+    # column c = (i, j): M e_i ^ e_j = sum_k M[k, i] e_k ^ e_j ; e_i ^ M e_j = sum_k M[k, j] e_i ^ e_k
+    cols = np.repeat(np.arange(m), n)
+    I, J, K = np.repeat(p, n), np.repeat(q, n), np.tile(np.arange(n), m)
+    f, g = K != J, K != I
+    first = (index[K[f], J[f]], cols[f], sign[K[f], J[f]], K[f], I[f])
+    second = (index[I[g], K[g]], cols[g], sign[I[g], K[g]], K[g], J[g])
+    for a in first + second:
+        a.setflags(write=False)
+    return m, first, second
+
+
 def bialternate_sum(M: np.ndarray) -> np.ndarray:
     """Bialternate sum ``M (.) M`` of size ``n(n-1)/2`` (eigenvalues ``mu_i + mu_j``, ``i < j``).
 
@@ -88,25 +113,12 @@ def bialternate_sum(M: np.ndarray) -> np.ndarray:
     [3.0, 5.0, 6.0]
     """
     M = np.asarray(M, dtype=float)
-    n = M.shape[0]
-    p, q = np.triu_indices(n, k=1)
-    m = p.size
+    m, (r1, c1, s1, k1, i1), (r2, c2, s2, k2, j2) = _bialternate_plan(M.shape[0])
     L = np.zeros((m, m))
     if m == 0:
         return L
-    index = -np.ones((n, n), dtype=int)
-    index[p, q] = np.arange(m)
-    index[q, p] = np.arange(m)
-    sign = np.zeros((n, n))
-    sign[p, q] = 1.0
-    sign[q, p] = -1.0
-    # column c = (i, j): M e_i ^ e_j = sum_k M[k, i] e_k ^ e_j ; e_i ^ M e_j = sum_k M[k, j] e_i ^ e_k
-    cols = np.repeat(np.arange(m), n)
-    I, J, K = np.repeat(p, n), np.repeat(q, n), np.tile(np.arange(n), m)
-    first = K != J
-    np.add.at(L, (index[K[first], J[first]], cols[first]), sign[K[first], J[first]] * M[K[first], I[first]])
-    second = K != I
-    np.add.at(L, (index[I[second], K[second]], cols[second]), sign[I[second], K[second]] * M[K[second], J[second]])
+    np.add.at(L, (r1, c1), s1 * M[k1, i1])
+    np.add.at(L, (r2, c2), s2 * M[k2, j2])
     return L
 
 
