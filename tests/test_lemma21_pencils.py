@@ -86,3 +86,16 @@ def test_bialternate_sum_is_its_definition_at_every_size():
         for _ in range(3):  # the second call of a size reuses its index plan
             M = rng.standard_normal((n, n))
             np.testing.assert_allclose(bialternate_sum(M), _bialternate_by_definition(M), rtol=1e-14, atol=1e-14)
+
+
+def test_kronecker_sum_is_kron_m_i_plus_kron_i_m_bit_for_bit():
+    from synth.verify.lemma21 import kronecker_sum
+
+    rng = np.random.default_rng(12)
+    for n in range(0, 6):
+        M = rng.standard_normal((n, n))
+        M[rng.random((n, n)) < 0.3] = -0.0
+        want = np.kron(M, np.eye(n)) + np.kron(np.eye(n), M)
+        got = kronecker_sum(M)
+        assert got.shape == want.shape and np.array_equal(got, want)
+        assert np.array_equal(np.signbit(got), np.signbit(want))  # signed zeros too

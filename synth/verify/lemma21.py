@@ -72,9 +72,13 @@ def kronecker_sum(M: np.ndarray) -> np.ndarray:
     >>> kronecker_sum(np.diag([1.0, 2.0])).diagonal().tolist()
     [2.0, 3.0, 3.0, 4.0]
     """
+    M = np.asarray(M, dtype=float)
     n = M.shape[0]
     eye = np.eye(n)
-    return np.kron(M, eye) + np.kron(eye, M)
+    # entry (i n + a, j n + b) = M[i, j] I[a, b] + I[i, j] M[a, b]: the products and sum of np.kron(M, I) +
+    # np.kron(I, M), in one broadcast (bit for bit the same matrix, without kron's overhead)
+    K = M[:, None, :, None] * eye[None, :, None, :] + eye[:, None, :, None] * M[None, :, None, :]
+    return K.reshape(n * n, n * n)
 
 
 @functools.lru_cache(maxsize=16)
