@@ -278,12 +278,17 @@ def parallel_run(args) -> bool:
 
 def _run_times(wall: float, names) -> dict:
     """This run's wall time and CPU time (user + system of this process and its finished workers), as
-    ``/usr/bin/time`` counts them, and the examples it ran (the whole budget of issue 21 is on these)."""
+    ``/usr/bin/time`` counts them, and the examples it ran (the whole budget of issue 21 is on these).
+
+    ``cpu_main`` is this process's own share: in a parallel run its imports, the report (sections and
+    figures rendered as examples finish, results.json, the front page) and the job bookkeeping.
+    """
     import resource
 
     own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
     return {"wall": wall, "user": own.ru_utime + kids.ru_utime, "sys": own.ru_stime + kids.ru_stime,
-            "cpu": own.ru_utime + kids.ru_utime + own.ru_stime + kids.ru_stime, "examples": list(names)}
+            "cpu": own.ru_utime + kids.ru_utime + own.ru_stime + kids.ru_stime,
+            "cpu_main": own.ru_utime + own.ru_stime, "examples": list(names)}
 
 
 def default_workers() -> int:

@@ -109,6 +109,7 @@ def test_a_parallel_run_computes_the_section_in_its_pool(fake_runner, fake_rende
     t = json.loads((out / "timings.json").read_text())
     assert set(t["sections"]) == {"robust"} and t["sections"]["robust"]["wall"] >= 0
     assert t["sections"]["robust"]["cpu"] >= 0
+    assert 0 < t["run"]["cpu_main"] <= t["run"]["cpu"]  # this process's share (the report), within the total
     assert "[robust](sections/robust.md)" in (out / "README.md").read_text()
     # --only robust with the pool: the section alone, the other results and the section's timing kept
     (out / "sections" / "robust.md").unlink()
