@@ -113,3 +113,25 @@ def test_corners_false_keeps_the_verdict():
     assert not bad.certified
     quick = certify_family_box(FAM, (-0.1, 0.1), (0.0, 1.02 * tc), decay=0.0)
     assert quick.status is Status.FAILED and quick.figures["counterexample"]["r"] == pytest.approx(0.1)
+
+
+def test_monotone_lends_a_larger_points_controller_under_its_own_certificate(monkeypatch):
+    """_monotone: the tau_bar = 0.3 point (R = 0.4) beats the 0.1 point (R = 0.2): the 0.1 point adopts its
+    controller, covered by its certificate (no new branch and bound); the closed form agrees."""
+    from synth.design import _robust_curve as C
+
+    p = synth.delayed_plant(1.0, 1.0, dB=[[1.0]], tau_a=0.2)
+    k2, k3 = synth.StaticGain([[-2.0]]), synth.StaticGain([[-3.0]])
+    big = synth.certify_robust_region(p, k2, 0.4, 0.3, decay=0.05)
+    small = synth.certify_robust_region(p, k3, 0.2, 0.1, decay=0.05)
+    assert big.certified and small.certified
+    designs = [D.RobustRegionDesign(k3, 0.2, 0.1, 0.05, small, small.status, -0.1, 3, 0.0, "own"),
+               D.RobustRegionDesign(k2, 0.4, 0.3, 0.05, big, big.status, -0.1, 5, 0.0, "own")]
+    monkeypatch.setattr(C, "certify_family_box", lambda *a, **k: pytest.fail("a new branch and bound ran"))
+    out = C._monotone(p, designs, 0.05, 200000)
+    assert out[1] is designs[1]
+    a = out[0]
+    assert a.controller is k2 and a.R == 0.4 and a.tau_bar == 0.1 and a.certified
+    assert a.certificate.figures["contained_in"]["box"] == big.figures["box"] and a.evaluations == 3
+    g_lo, g_hi = 2.0 * (1 - 0.4), 2.0 * (1 + 0.4)  # x' = x - g x(t - tau), g = 2 (1 + r)
+    assert g_lo > 1.0 and 0.1 < _tc(g_hi)

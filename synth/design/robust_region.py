@@ -33,6 +33,7 @@ from ..spectrum.eigs import dense_eigvals
 from ..verify.certificate import Certificate, Status
 from ..verify.robust_family import family_from
 from ..verify.robust_region import certify_family_box, sub_box_certificate
+from ._robust_curve import _monotone, _same_controller
 
 __all__ = ["RobustRegionDesign", "add_decoupled_states", "delay_free_start", "maximize_robust_region",
            "robust_tradeoff", "sampled_delay_free_design", "sampled_worst_abscissa"]
@@ -279,12 +280,6 @@ def maximize_robust_region(plant: Any, controller0: Any, *, tau_bar: float | Non
                               f"certified {what} with decay {decay:g} (bracket [{lo:.4g}, {hi:.4g}])")
 
 
-def _same_controller(a: Any, b: Any) -> bool:
-    """Same controller type, order and parameters (exactly)."""
-    return (type(a) is type(b) and int(a.order) == int(b.order)
-            and np.array_equal(np.asarray(a.parameters, dtype=float), np.asarray(b.parameters, dtype=float)))
-
-
 def robust_tradeoff(plant: Any, controller0: Any, tau_bars: Sequence[float], **options) -> tuple[RobustRegionDesign, ...]:
     """The trade-off curve ``R*(tau_bar)`` of a structure, certified point by point.
 
@@ -313,27 +308,6 @@ def robust_tradeoff(plant: Any, controller0: Any, tau_bars: Sequence[float], **o
         if d.certified:
             ctrl, start, prev = d.controller, d.R, d
     return tuple(_monotone(plant, out, options.get("decay", 0.05), options.get("max_cells", 200000)))
-
-
-def _monotone(plant, designs: list, decay: float, max_cells: int) -> list:
-    """A box certified at a larger ``tau_bar`` contains the box at a smaller one with the same ``R``:
-    where a later point's controller beats an earlier point's ``R``, re-certify it on the smaller box
-    and adopt it (the curve ``R*(tau_bar)`` is non-increasing)."""
-    out = list(designs)
-    for i in range(len(out)):
-        for j in range(len(out)):
-            a, b = out[i], out[j]
-            if not (b.certified and b.tau_bar >= a.tau_bar and b.R > a.R + 1e-12):
-                continue
-            c = sub_box_certificate(b.certificate, (-b.R, b.R), (0.0, a.tau_bar), decay) or certify_family_box(
-                family_from(plant, b.controller), (-b.R, b.R), (0.0, a.tau_bar), decay=decay, max_cells=max_cells)
-            if c.certified:
-                out[i] = RobustRegionDesign(b.controller, b.R, a.tau_bar, decay, c, c.status, math.nan,
-                                            a.evaluations, a.seconds,
-                                            f"certified R = {b.R:.4g} at tau_bar = {a.tau_bar:.4g} with decay "
-                                            f"{decay:g} (controller of the tau_bar = {b.tau_bar:.4g} point, which "
-                                            f"beat this point's own search: R = {a.R:.4g})")
-    return out
 
 
 def delay_free_start(plant: Any, order: int = 1, *, p_max: float = DELAY_FREE_START_PMAX, quick: bool = False,
