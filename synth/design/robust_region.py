@@ -32,7 +32,8 @@ from ..spectrum.collocation import generator_matrix
 from ..spectrum.eigs import dense_eigvals
 from ..verify.certificate import Certificate, Status
 from ..verify.robust_family import family_from
-from ..verify.robust_region import certify_family_box
+from ..verify.robust_region import certify_family_box, sub_box_certificate
+from ._robust_curve import _monotone, _same_controller
 
 __all__ = ["RobustRegionDesign", "add_decoupled_states", "delay_free_start", "maximize_robust_region",
            "robust_tradeoff", "sampled_delay_free_design", "sampled_worst_abscissa"]
@@ -166,7 +167,8 @@ def maximize_robust_region(plant: Any, controller0: Any, *, tau_bar: float | Non
                            decay: float = 0.05, size_max: float = 2.0, tol: float = 0.01, maxiter: int = 150,
                            n_r: int = 3, n_t: int = 3, max_cells: int = 200000,
                            start_size: float = 0.0, degree: int = 10,
-                           max_gain: float | None = None) -> RobustRegionDesign:
+                           max_gain: float | None = None,
+                           start_design: RobustRegionDesign | None = None) -> RobustRegionDesign:
     """Largest certified ``R`` at ``tau_bar`` (or ``tau_bar`` at ``R``) over the structure of ``controller0``.
 
     Bisection on the size ``x`` (``R`` when ``tau_bar`` is given, else
@@ -195,6 +197,11 @@ def maximize_robust_region(plant: Any, controller0: Any, *, tau_bar: float | Non
     max_gain : float, optional
         The search keeps every controller parameter within ``|p| <= max_gain`` (None: unbounded);
         ``controller0`` should lie inside.
+    start_design : RobustRegionDesign, optional
+        A design of ``controller0`` itself (same type, order and parameters; e.g. the previous point of a
+        trade-off curve).  Where its CERTIFIED box contains the start box ``start_size`` (with at least
+        ``decay``), its certificate covers the start box (:func:`synth.verify.robust_region.sub_box_certificate`)
+        instead of a new branch and bound.
 
     Returns
     -------
@@ -228,20 +235,33 @@ def maximize_robust_region(plant: Any, controller0: Any, *, tau_bar: float | Non
     def box(x):
         return (x, fixed) if grow_R else (fixed, x)
 
-    def certify(ctrl, x):
+    def certify(ctrl, x, known=None, sampled=False):
         Rx, tx = box(x)
-        return certify_family_box(family_from(plant, ctrl), (-Rx, Rx), (0.0, tx), decay=decay, max_cells=max_cells)
+        c = sub_box_certificate(known, (-Rx, Rx), (0.0, tx), decay)
+        if c is not None:
+            return c
+        # after a search (sampled): its grid held the corners, found below -decay; the proof does not use them
+        return certify_family_box(family_from(plant, ctrl), (-Rx, Rx), (0.0, tx), decay=decay, max_cells=max_cells,
+                                  corners=not sampled)
+
+    known = None
+    if start_design is not None:
+        if not isinstance(start_design, RobustRegionDesign) or not _same_controller(start_design.controller,
+                                                                                     controller0):
+            raise InvalidValueError("start_design must be a RobustRegionDesign of controller0 itself (same type, "
+                                    "order and parameters)")
+        known = start_design.certificate
 
     evals = 0
     sampler = _sampler(plant, controller0, degree)
     best_ctrl, best_x, best_cert = controller0, 0.0, None
     start_size = as_scalar("start_size", start_size, nonnegative=True)
     lo, hi = 0.0, size_max
-    cert0 = certify(controller0, min(start_size, size_max))
+    cert0 = certify(controller0, min(start_size, size_max), known)
     if cert0.certified:
         best_cert, best_x, lo = cert0, min(start_size, size_max), min(start_size, size_max)
     elif start_size > 0:
-        cert0 = certify(controller0, 0.0)
+        cert0 = certify(controller0, 0.0, known)
         best_cert = cert0 if cert0.certified else None
     ctrl = controller0
     while hi - lo > tol * size_max:
@@ -251,7 +271,7 @@ def maximize_robust_region(plant: Any, controller0: Any, *, tau_bar: float | Non
         evals += n
         ok = False
         if val < -decay:
-            c = certify(ctrl_x, x)
+            c = certify(ctrl_x, x, sampled=n_r >= 2 and n_t >= 2)
             ok = c.certified
             if ok:
                 best_ctrl, best_x, best_cert, ctrl = ctrl_x, x, c, ctrl_x
@@ -275,7 +295,7 @@ def robust_tradeoff(plant: Any, controller0: Any, tau_bars: Sequence[float], **o
     warm-started at the previous certified point's controller *and* size: a
     box ``[-R, R] x [0, tau_bar]`` certified at a larger ``tau_bar`` contains
     the one at a smaller ``tau_bar``, so the bisection starts from that ``R``
-    (``start_size``, certified again on the new box).  A point whose own
+    (``start_size``; that point's certificate covers the new box, :func:`sub_box_certificate`).  A point whose own
     search ends below a point at a larger ``tau_bar`` takes that controller,
     re-certified on its box (:func:`_monotone`).  Returned in the given order.
 
@@ -289,34 +309,13 @@ def robust_tradeoff(plant: Any, controller0: Any, tau_bars: Sequence[float], **o
     """
     order = sorted(range(len(tau_bars)), key=lambda i: -float(tau_bars[i]))
     out: list = [None] * len(tau_bars)
-    ctrl, start = controller0, 0.0
+    ctrl, start, prev = controller0, 0.0, None
     for i in order:  # largest tau_bar first: its certified box contains the next point's [-R, R] x [0, tau_bar]
-        d = maximize_robust_region(plant, ctrl, tau_bar=tau_bars[i], start_size=start, **options)
+        d = maximize_robust_region(plant, ctrl, tau_bar=tau_bars[i], start_size=start, start_design=prev, **options)
         out[i] = d
         if d.certified:
-            ctrl, start = d.controller, d.R
+            ctrl, start, prev = d.controller, d.R, d
     return tuple(_monotone(plant, out, options.get("decay", 0.05), options.get("max_cells", 200000)))
-
-
-def _monotone(plant, designs: list, decay: float, max_cells: int) -> list:
-    """A box certified at a larger ``tau_bar`` contains the box at a smaller one with the same ``R``:
-    where a later point's controller beats an earlier point's ``R``, re-certify it on the smaller box
-    and adopt it (the curve ``R*(tau_bar)`` is non-increasing)."""
-    out = list(designs)
-    for i in range(len(out)):
-        for j in range(len(out)):
-            a, b = out[i], out[j]
-            if not (b.certified and b.tau_bar >= a.tau_bar and b.R > a.R + 1e-12):
-                continue
-            c = certify_family_box(family_from(plant, b.controller), (-b.R, b.R), (0.0, a.tau_bar),
-                                   decay=decay, max_cells=max_cells)
-            if c.certified:
-                out[i] = RobustRegionDesign(b.controller, b.R, a.tau_bar, decay, c, c.status, math.nan,
-                                            a.evaluations, a.seconds,
-                                            f"certified R = {b.R:.4g} at tau_bar = {a.tau_bar:.4g} with decay "
-                                            f"{decay:g} (controller of the tau_bar = {b.tau_bar:.4g} point, which "
-                                            f"beat this point's own search: R = {a.R:.4g})")
-    return out
 
 
 def delay_free_start(plant: Any, order: int = 1, *, p_max: float = DELAY_FREE_START_PMAX, quick: bool = False,

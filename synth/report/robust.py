@@ -56,7 +56,9 @@ TRADEOFF_POINTS = {"robust_scalar": (0.1, 0.2, 0.3), "robust_ex2_1_delay": (0.05
 #: ``tradeoff(problem, tau_bars, orders=(2, 3))`` runs them.
 REPORT_ORDERS: tuple[int, ...] = ()
 
-#: collocation degree of the report's sampled search objective (the certificates do not use it)
+#: collocation degree of the report's sampled search objective (the certificates do not use it); bench.robust
+#: uses it too.  Measured on robust_ex2_1_delay's six certified designs (5 x 5 samples of each box): the
+#: sampled worst abscissa at degree 6 agrees with degrees 10 and 20 to 1.2e-8 (degree 4: 2.6e-5).
 SAMPLER_DEGREE = 6
 
 #: chapter-2 problem files whose printed controllers are drawn under an input delay
@@ -161,12 +163,12 @@ def tradeoff(problem, tau_bars: Sequence[float], *, tol: float = 0.04, maxiter: 
     tbs = tuple(float(t) for t in tau_bars)
     static = robust_tradeoff(plant, StaticGain(K0), tbs, **kw)
     order1: list = [None] * len(tbs)
-    start, prev = delay_free_start(plant), 0.0
+    start, prev, known = delay_free_start(plant), 0.0, None
     if start is not None:
         for i in sorted(range(len(tbs)), key=lambda i: -tbs[i]):
-            d = maximize_robust_region(plant, start, tau_bar=tbs[i], start_size=prev, **kw)
+            d = maximize_robust_region(plant, start, tau_bar=tbs[i], start_size=prev, start_design=known, **kw)
             if d.certified:
-                start, prev = d.controller, d.R
+                start, prev, known = d.controller, d.R, d
             order1[i] = d
     for i, (tb, d) in enumerate(zip(tbs, static)):
         if order1[i] is None or _R(order1[i]) < _R(d) or not order1[i].certified:

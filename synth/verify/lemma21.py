@@ -43,6 +43,7 @@ measured single-threaded, 0.43 / 0.36 ms at ``n = 3``, 10 / 1.7 ms at
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -71,9 +72,37 @@ def kronecker_sum(M: np.ndarray) -> np.ndarray:
     >>> kronecker_sum(np.diag([1.0, 2.0])).diagonal().tolist()
     [2.0, 3.0, 3.0, 4.0]
     """
+    M = np.asarray(M, dtype=float)
     n = M.shape[0]
     eye = np.eye(n)
-    return np.kron(M, eye) + np.kron(eye, M)
+    # entry (i n + a, j n + b) = M[i, j] I[a, b] + I[i, j] M[a, b]: the products and sum of np.kron(M, I) +
+    # np.kron(I, M), in one broadcast (bit for bit the same matrix, without kron's overhead)
+    K = M[:, None, :, None] * eye[None, :, None, :] + eye[:, None, :, None] * M[None, :, None, :]
+    return K.reshape(n * n, n * n)
+
+
+@functools.lru_cache(maxsize=16)
+def _bialternate_plan(n: int):
+    """The index arrays of :func:`bialternate_sum` for size ``n`` (they depend on ``n`` only; built once):
+    ``(m, first, second)``; each term ``(rows, cols, signs, k, i)`` adds ``signs * M[k, i]`` at
+    ``(rows, cols)``."""
+    p, q = np.triu_indices(n, k=1)
+    m = p.size
+    index = -np.ones((n, n), dtype=int)
+    index[p, q] = np.arange(m)
+    index[q, p] = np.arange(m)
+    sign = np.zeros((n, n))
+    sign[p, q] = 1.0
+    sign[q, p] = -1.0
+    # column c = (i, j): M e_i ^ e_j = sum_k M[k, i] e_k ^ e_j ; e_i ^ M e_j = sum_k M[k, j] e_i ^ e_k
+    cols = np.repeat(np.arange(m), n)
+    I, J, K = np.repeat(p, n), np.repeat(q, n), np.tile(np.arange(n), m)
+    f, g = K != J, K != I
+    first = (index[K[f], J[f]], cols[f], sign[K[f], J[f]], K[f], I[f])
+    second = (index[I[g], K[g]], cols[g], sign[I[g], K[g]], K[g], J[g])
+    for a in first + second:
+        a.setflags(write=False)
+    return m, first, second
 
 
 def bialternate_sum(M: np.ndarray) -> np.ndarray:
@@ -88,25 +117,12 @@ def bialternate_sum(M: np.ndarray) -> np.ndarray:
     [3.0, 5.0, 6.0]
     """
     M = np.asarray(M, dtype=float)
-    n = M.shape[0]
-    p, q = np.triu_indices(n, k=1)
-    m = p.size
+    m, (r1, c1, s1, k1, i1), (r2, c2, s2, k2, j2) = _bialternate_plan(M.shape[0])
     L = np.zeros((m, m))
     if m == 0:
         return L
-    index = -np.ones((n, n), dtype=int)
-    index[p, q] = np.arange(m)
-    index[q, p] = np.arange(m)
-    sign = np.zeros((n, n))
-    sign[p, q] = 1.0
-    sign[q, p] = -1.0
-    # column c = (i, j): M e_i ^ e_j = sum_k M[k, i] e_k ^ e_j ; e_i ^ M e_j = sum_k M[k, j] e_i ^ e_k
-    cols = np.repeat(np.arange(m), n)
-    I, J, K = np.repeat(p, n), np.repeat(q, n), np.tile(np.arange(n), m)
-    first = K != J
-    np.add.at(L, (index[K[first], J[first]], cols[first]), sign[K[first], J[first]] * M[K[first], I[first]])
-    second = K != I
-    np.add.at(L, (index[I[second], K[second]], cols[second]), sign[I[second], K[second]] * M[K[second], J[second]])
+    np.add.at(L, (r1, c1), s1 * M[k1, i1])
+    np.add.at(L, (r2, c2), s2 * M[k2, j2])
     return L
 
 
@@ -188,7 +204,7 @@ def _guardian_pairs(M0: np.ndarray, M1: np.ndarray) -> list[tuple[np.ndarray, np
 
 
 def first_crossing(M0, M1, cands: np.ndarray, check_tol: float, sign: float,
-                   rel_step: float = 1e-3) -> tuple[float, complex]:
+                   rel_step: float = 1e-3, pencils: list | None = None) -> tuple[float, complex]:
     """The crossing of smallest ``|r|`` among the candidates (one sign of ``r``).
 
     The candidates decide: by Lemma 2.1 every ``r`` at which ``M(r) = M0 + r
@@ -211,12 +227,13 @@ def first_crossing(M0, M1, cands: np.ndarray, check_tol: float, sign: float,
     off the axis) and are skipped.
 
     Returns ``(r, mu)`` with ``mu`` the axis eigenvalue (``Im mu >= 0``), or
-    ``(sign * inf, nan)`` when no candidate is a crossing.
+    ``(sign * inf, nan)`` when no candidate is a crossing.  ``pencils``: ``_guardian_pairs(M0, M1)``
+    when the caller has them (both signs of one loop share them).
     """
     M0 = np.asarray(M0, dtype=float)
     M1 = np.asarray(M1, dtype=float)
     cands = np.asarray(cands, dtype=float)
-    pencils = _guardian_pairs(M0, M1)
+    pencils = _guardian_pairs(M0, M1) if pencils is None else pencils
     for rc in cands[np.argsort(np.abs(cands))]:
         tries = []  # only roots of a guardian polynomial: a raw candidate is never validated by itself
         for K0, K1 in pencils:
@@ -300,8 +317,9 @@ def tolerable_interval(
     if alpha >= 0:
         raise NotHurwitzError(f"M0 must be Hurwitz; its spectral abscissa is {alpha:.6g} >= 0")
     cands = crossing_candidates(M0, M1, method=method, imag_tol=imag_tol, zero_tol=zero_tol)
-    r_max, mu_max = first_crossing(M0, M1, cands[cands > 0], check_tol, +1.0)
-    r_min, mu_min = first_crossing(M0, M1, cands[cands < 0], check_tol, -1.0)
+    pencils = _guardian_pairs(M0, M1)  # the guardian pencils of both ends, built once
+    r_max, mu_max = first_crossing(M0, M1, cands[cands > 0], check_tol, +1.0, pencils=pencils)
+    r_min, mu_min = first_crossing(M0, M1, cands[cands < 0], check_tol, -1.0, pencils=pencils)
     return ToleranceInterval(r_min, r_max, mu_min, mu_max, method, tuple(float(c) for c in cands))
 
 
