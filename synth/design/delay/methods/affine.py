@@ -56,11 +56,15 @@ class AffineGenerator:
     G: np.ndarray  # (n_p, size, size)
     rows: np.ndarray = field(init=False, repr=False)  # the rows where some G[j] is nonzero
     G_rows: np.ndarray = field(init=False, repr=False)  # G on those rows, (n_p, rows * size)
+    M0_f: np.ndarray = field(init=False, repr=False)  # M0 in Fortran order (:meth:`matrix_f`)
+    finite: bool = field(init=False, repr=False)  # M0 and G finite: M(q) is finite for every finite q
 
     def __post_init__(self) -> None:
         rows = np.flatnonzero(np.abs(self.G).sum(axis=(0, 2)) > 0)
         object.__setattr__(self, "rows", rows)
         object.__setattr__(self, "G_rows", np.ascontiguousarray(self.G[:, rows, :]).reshape(self.G.shape[0], -1))
+        object.__setattr__(self, "M0_f", np.asfortranarray(self.M0))
+        object.__setattr__(self, "finite", bool(np.isfinite(self.M0).all() and np.isfinite(self.G).all()))
 
     @classmethod
     def build(cls, plant, par, degree: int) -> AffineGenerator | None:
@@ -100,5 +104,24 @@ class AffineGenerator:
         """
         d = np.asarray(q, dtype=float) - self.q_ref
         M = self.M0.copy()
+        M[self.rows] += np.dot(d.reshape(1, -1), self.G_rows).reshape(self.rows.size, -1)
+        return M
+
+    def matrix_f(self, q) -> np.ndarray:
+        """:meth:`matrix` as a fresh Fortran-ordered array (the same numbers, entry by entry), which
+        LAPACK can overwrite without the copy its wrappers make of a C-ordered input.
+
+        Examples
+        --------
+        >>> from synth import StaticGain, DelayedFeedbackPlant
+        >>> from synth.design.delay.methods.base import Parameterization
+        >>> gen = AffineGenerator.build(DelayedFeedbackPlant.scalar(2.0, 1.0, 0.3), Parameterization.build(
+        ...     StaticGain([[-1.0]]), None), 6)
+        >>> M = gen.matrix_f([-2.5])
+        >>> M.flags.f_contiguous, M.tobytes(order="C") == gen.matrix([-2.5]).tobytes()
+        (True, True)
+        """
+        d = np.asarray(q, dtype=float) - self.q_ref
+        M = self.M0_f.copy(order="F")
         M[self.rows] += np.dot(d.reshape(1, -1), self.G_rows).reshape(self.rows.size, -1)
         return M

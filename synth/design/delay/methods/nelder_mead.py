@@ -1,4 +1,4 @@
-"""Nelder-Mead multistart on the collocation abscissa (SciPy), with surface seeds.
+"""Nelder-Mead multistart on the collocation abscissa (SciPy's iteration, :mod:`.simplex`), with surface seeds.
 
 The objective is the spectral abscissa of the collocated generator at a low
 fixed degree (eigenvalues only, no Newton refinement): cheap, continuous and
@@ -19,7 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg.lapack import dgeev as _dgeev
-from scipy.optimize import minimize
 
 from ....controllers import ArtificialDelayController, DynamicController, delay_closed_loop
 from ....errors import InvalidValueError
@@ -28,6 +27,7 @@ from ....spectrum.eigs import dense_eigvals
 from ....systems import DelayedFeedbackPlant
 from .affine import AffineGenerator
 from .base import MethodOutput, Parameterization, Recorder, Status, is_minimize
+from .simplex import nelder_mead
 
 __all__ = ["NelderMeadOptions", "run_nelder_mead", "surface_seeds"]
 
@@ -127,6 +127,9 @@ class _Objective:
         self.nfev = 0
         self.affine = AffineGenerator.build(plant, par, degree)  # None: build each loop
         self._bound = float(par.max_gain)
+        #: :meth:`_parts`'s affine path: finite matrices for every q inside a finite box
+        self._fast = bool(self.affine is not None and self.affine.finite and math.isfinite(self._bound)
+                          and self.affine.M0.shape[0] <= _DGEEV_MAX)
         #: the last evaluations: q bytes -> (value, real parts, imaginary parts), so that the per-iteration
         #: record of the best vertex costs no second eigen-solve
         self.recent: dict[bytes, tuple[float, np.ndarray, np.ndarray]] = {}
@@ -143,7 +146,16 @@ class _Objective:
 
     def _parts(self, q) -> tuple[np.ndarray, np.ndarray]:
         """Real and imaginary parts of the eigenvalues at ``q``: ``dgeev`` as in
-        :func:`~synth.spectrum.eigs.dense_eigvals` (same routine, same input, same numbers)."""
+        :func:`~synth.spectrum.eigs.dense_eigvals` (same routine, same input, same numbers).
+
+        On the affine path (``q`` finite: :meth:`__call__` checked the finite box) the matrix is built in
+        Fortran order and handed to ``dgeev`` to overwrite, and needs no finiteness test
+        (:attr:`AffineGenerator.finite`): the same numbers without two passes over it.
+        """
+        if self._fast:
+            wr, wi, _, _, info = _dgeev(self.affine.matrix_f(q), compute_vl=0, compute_vr=0, overwrite_a=1)
+            if info == 0:
+                return wr, wi
         M = self._matrix(q)
         if M.shape[0] <= _DGEEV_MAX and np.isfinite(M).all():
             wr, wi, _, _, info = _dgeev(M, compute_vl=0, compute_vr=0)
@@ -263,9 +275,8 @@ def _run(obj, start, opts: NelderMeadOptions, maxiter: int, stop: float,
                 raise _GiveUp(np.array(run_best[1], dtype=float), run_best[0])
 
     try:
-        r = minimize(f, start, method="Nelder-Mead", callback=callback,
-                     options={"xatol": opts.xatol, "fatol": opts.fatol, "maxiter": maxiter,
-                              "adaptive": np.size(start) > 2})
+        r = nelder_mead(f, start, xatol=opts.xatol, fatol=opts.fatol, maxiter=maxiter, adaptive=np.size(start) > 2,
+                        callback=callback)
     except _GiveUp as s:
         return s.q, float(s.f), Status.stagnated, True
     except _Stop as s:
