@@ -55,6 +55,9 @@ CASES = [
      [-2.0, -1.0, 0.0, -1.0, 0.0, -2.0], 150, True),
     (lambda: (lambda x: float(np.sum((x - 1.0) ** 2) + 3 * abs(x[0] * x[1] - 0.5))), [0.0, 2.0, -1.0], 300, True),
     (lambda: (lambda x: float(round(x[0] ** 2 + 2 * x[1] ** 2, 1))), [1.3, 0.0], 80, False),  # ties
+    # piecewise constant: equal values decide the contraction's acceptance (SciPy's ``fxc <= fxr``)
+    (lambda: (lambda x: float(np.floor(4 * abs(x[0] - 0.3)) + np.floor(4 * abs(x[1] + 0.2)))), [2.0, 1.0], 80, False),
+    (lambda: (lambda x: float(np.floor(3 * (x[0] ** 2 + x[1] ** 2)))), [0.7, -1.1], 80, False),
 ]
 
 
