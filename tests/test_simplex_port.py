@@ -86,3 +86,22 @@ def test_port_stops_like_scipy_on_an_exception():
             run()
         got.append(exc.value.args[0].tobytes())
     assert got[0] == got[1]
+
+
+def test_objective_fast_path_is_dgeev_of_the_collocation_matrix():
+    """The affine objective's Fortran-ordered, overwritten dgeev gives the values of the general path
+    (``dense_eigvals`` of the matrix built from the controller) to the bit."""
+    from synth.controllers import delay_closed_loop
+    from synth.spectrum.collocation import generator_matrix
+    from synth.spectrum.eigs import dense_eigvals
+
+    plant = DelayedFeedbackPlant.scalar(2.0, 1.0, 0.3, 0.25)
+    par = Parameterization.build(ArtificialDelayController.scalar(-1.0, -1.0, tau_c=0.34), None, max_gain=1e5)
+    obj = _Objective(plant, par, 12)
+    assert obj._fast
+    rng = np.random.default_rng(7)
+    for q in [np.array([-5.2229, -10.4469]), *(rng.normal(scale=8.0, size=(6, 2)))]:
+        M = generator_matrix(delay_closed_loop(plant, par.controller(q)), 12)
+        M_aff = obj.affine.matrix(q)
+        assert obj(q) == float(dense_eigvals(M_aff).real.max())
+        assert abs(obj(q) - float(dense_eigvals(M).real.max())) <= 1e-8 * max(1.0, float(np.abs(M).max()))
