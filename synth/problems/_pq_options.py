@@ -29,6 +29,11 @@ def declare_pq_options(_o) -> list:
         _o("pq_maxfev", int, 400, "evaluations per Nelder-Mead run of the pq method", minimum=1),
         _o("pq_restarts", int, 30, "Nelder-Mead restarts per start of the pq method (it stops earlier once "
            "converged)", minimum=1),
+        _o("pq_hops", int, 0, "pq method: rounds of basin hopping per order (0: off); each round descends "
+           "pq_population perturbations of the best point in lockstep (vectorized Nelder-Mead, pq_iterations steps)",
+           minimum=0),
+        _o("pq_population", int, 64, "pq_hops > 0: perturbed points per basin-hopping round", minimum=1),
+        _o("pq_iterations", int, 200, "pq_hops > 0: lockstep Nelder-Mead steps per descent", minimum=1),
         _o("decay_design", bool, False, "also design every order for the decay-rate headline (every eigenvalue "
            "<= -1e-3 on the interval) in p + r q space on the shifted loop; kept as the record's decay_bound when "
            "its certified interval is wider (casadi+pq and pq only)"),

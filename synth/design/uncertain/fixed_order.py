@@ -42,6 +42,7 @@ from ...controllers import DynamicController, StaticGain
 from ...errors import DimensionError, InvalidValueError
 from ...executors import SerialExecutor
 from .common import symmetric, verified_bound
+from .pq_hop import basin_hop, random_starts
 from .pq_space import PQMaps, R_CAP, exact_bound, max_entry, pad, pq_maps, realize
 
 __all__ = ["FixedOrderStart", "FixedOrderResult", "design_fixed_order", "controller_theta", "common_root"]
@@ -256,7 +257,8 @@ def _random_x(maps: PQMaps, rng, scale: float, p_max: float) -> np.ndarray:
 def design_fixed_order(plant, order: int, *, p_max: float = 1000.0, starts: int = 4, seed: int = 0,
                        lower=None, initial=(), pad_poles=(1.0, 10.0), r_cap: float = 100.0,
                        maxfev: int = 400, max_restarts: int = 30, explore: int = 3, keep: int = 2,
-                       rtol: float = 1e-10, executor=None) -> FixedOrderResult:
+                       rtol: float = 1e-10, executor=None, hops: int = 0, population: int = 64,
+                       iterations: int = 200) -> FixedOrderResult:
     """Maximize the symmetric tolerable bound over controllers of order ``order`` in ``p + r q`` space.
 
     Parameters
@@ -284,6 +286,12 @@ def design_fixed_order(plant, order: int, *, p_max: float = 1000.0, starts: int 
         Every start runs ``explore`` restarts; the ``keep`` best then continue
         up to ``max_restarts`` (or until converged).
     executor : object with ``.map``, optional
+    hops, population, iterations : int
+        ``hops > 0``: instead of one Nelder-Mead run per start, every start
+        descends in lockstep and ``hops`` rounds of basin hopping follow
+        (:func:`~.pq_hop.basin_hop`: ``population`` perturbations of the best
+        point per round, ``iterations`` Nelder-Mead steps per descent, then
+        restarts from the best until converged to ``rtol``, at most ``max_restarts``).
 
     Returns
     -------
@@ -314,7 +322,10 @@ def design_fixed_order(plant, order: int, *, p_max: float = 1000.0, starts: int 
     p_max = as_scalar("p_max", p_max, positive=True)
     r_cap = as_scalar("r_cap", r_cap, positive=True)
     rtol = as_scalar("rtol", rtol, positive=True)
-    for name, v in (("maxfev", maxfev), ("max_restarts", max_restarts), ("explore", explore), ("keep", keep)):
+    if not isinstance(hops, int) or isinstance(hops, bool) or hops < 0:
+        raise InvalidValueError(f"hops must be a non-negative integer; got {hops!r}")
+    for name, v in (("maxfev", maxfev), ("max_restarts", max_restarts), ("explore", explore), ("keep", keep),
+                    ("population", population), ("iterations", iterations)):
         if not isinstance(v, int) or isinstance(v, bool) or v < 1:
             raise InvalidValueError(f"{name} must be a positive integer; got {v!r}")
     maps = pq_maps(plant, order)
@@ -346,16 +357,19 @@ def design_fixed_order(plant, order: int, *, p_max: float = 1000.0, starts: int 
                 items.append((plant, order, maps, x, "initial", p_max, r_cap, maxfev, max_restarts, rtol,
                               [seed, order, 2000 + k]))
                 k += 1
-    for i in range(starts):
+    hop_x = []
+    if hops > 0 and starts > 0:       # basin hopping: its random starts come from random_starts, descended in lockstep
+        hop_x = list(random_starts(maps, np.random.default_rng([seed, order, 3000]), starts, scale=scale, p_max=p_max))
+    for i in range(starts if hops == 0 else 0):
         rng = np.random.default_rng([seed, order, i])
         items.append((plant, order, maps, _random_x(maps, rng, scale, p_max), "random", p_max, r_cap, maxfev,
                       max_restarts, rtol, [seed, order, 3000 + i]))
-    if not items:
+    if not items and not hop_x:
         raise InvalidValueError("design_fixed_order needs starts >= 1 or a lower/initial controller")
     ex = executor or SerialExecutor()
     # explore: every start for `explore` Nelder-Mead runs; then continue the best `keep` until converged
     first = [it[:8] + (min(explore, max_restarts),) + it[9:] for it in items]
-    outs = list(ex.map(_run_start, first))
+    outs = list(ex.map(_run_start, first)) if first else []
     order_ = sorted(range(len(outs)), key=lambda i: -outs[i].value)
     cont = [i for i in order_[:keep] if outs[i].x is not None and max_restarts > explore and not outs[i].converged]
     more = list(ex.map(_run_start, [items[i][:3] + (outs[i].x, outs[i].origin) + items[i][5:8] +
@@ -366,7 +380,23 @@ def design_fixed_order(plant, order: int, *, p_max: float = 1000.0, starts: int 
                                   o.x if o.value >= a.value else a.x, max(o.value, a.value),
                                   a.restarts + o.restarts, o.converged, a.evaluations + o.evaluations,
                                   a.history + o.history)
-    outs = tuple(outs)
+    if hops > 0:
+        outs.append(_hop_start(maps, outs, hop_x, p_max=p_max, r_cap=r_cap, seed=seed, hops=hops,
+                               population=population, iterations=iterations, polish=min(max_restarts, 6), rtol=rtol))
+    return _certified_best(plant, order, tuple(outs), p_max, rtol, t0)
+
+
+def _hop_start(maps, outs, hop_x, *, p_max, r_cap, seed, hops, population, iterations, polish, rtol):
+    """Basin hopping (:func:`~.pq_hop.basin_hop`) from the best converged start and the random coordinates."""
+    best = [o.x for o in sorted(outs, key=lambda o: -o.value) if o.x is not None][:1]
+    res = basin_hop(maps, np.array(best + hop_x), p_max=p_max, r_cap=r_cap, seed=[seed, maps.order, 4000],
+                    hops=hops, population=population, iterations=iterations, polish=polish, rtol=rtol)
+    return FixedOrderStart("basin-hopping", res.theta, res.x, float(res.value), len(res.history), res.converged,
+                           res.evaluations, res.history)
+
+
+def _certified_best(plant, order, outs, p_max, rtol, t0) -> FixedOrderResult:
+    """The best start whose realization lies within ``p_max`` and Lemma 2.1 confirms."""
     good = sorted([o for o in outs if o.theta is not None], key=lambda o: -o.value)
     for o in good:        # certify the best start whose realization Lemma 2.1 confirms
         ctrl = realize(plant, order, o.theta)

@@ -51,7 +51,8 @@ def pq_order(plant, order: int, o: dict, lower, initial=(), executor=None, start
         res = design_fixed_order(plant, order, p_max=o["p_max"], starts=o["pq_starts"] if starts is None else starts,
                                  seed=o["seed"], lower=lower, initial=list(initial), r_cap=o["r_cap"],
                                  maxfev=o["pq_maxfev"], max_restarts=o["pq_restarts"], keep=o["pq_keep"],
-                                 executor=executor)
+                                 executor=executor, hops=o.get("pq_hops", 0), population=o.get("pq_population", 64),
+                                 iterations=o.get("pq_iterations", 200))
     except InvalidValueError as exc:      # no start is representable (e.g. a start's p not Hurwitz)
         return None, {"method": "pq", "message": str(exc)}, 0.0, None
     art = {"method": "pq", "message": res.message, "converged": res.converged, "agree": res.agree,
