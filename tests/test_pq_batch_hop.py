@@ -130,3 +130,18 @@ def test_design_fixed_order_rejects_bad_hop_options():
         design_fixed_order(EX21, 1, hops=-1)
     with pytest.raises(InvalidValueError, match="population"):
         design_fixed_order(EX21, 1, hops=1, population=0)
+
+
+def test_pq_order_hops_only_from_pq_hops_from():
+    from synth.controllers import DynamicController
+    from synth.design.uncertain.pq_stage import pq_order
+
+    c1 = DynamicController(Ac=[[-2.3592]], Bc=[[-122.5501, 12.06766]], Cc=[[0.8173]], Dc=[[-40.8416, 51.1517]])
+    o = dict(p_max=1000.0, pq_starts=0, pq_keep=1, pq_maxfev=60, pq_restarts=2, seed=0, r_cap=100.0, sim_delta=0.02,
+             pq_hops=1, pq_population=4, pq_iterations=10)
+    origins = {}
+    for start in (2, 3):
+        rec, art, _, ctrl = pq_order(EX21, 2, {**o, "pq_hops_from": start}, c1)
+        origins[start] = {s["origin"] for s in art["starts"]}
+        assert rec.verified and rec.values["symmetric_bound"] >= 1.17093 * (1 - 1e-6)   # never below (2.25)
+    assert "basin-hopping" in origins[2] and "basin-hopping" not in origins[3]

@@ -48,7 +48,7 @@ def _certified(plant, ctrl):
 
 
 def run(repeats: int = 1, *, quick: bool = False, examples=EXAMPLES, orders=(1, 2, 3), seeds: int = 2,
-        starts: int = 64, hops: int = 6, population: int = 64, iterations: int = 200,
+        starts: int = 64, hops: int = 4, population: int = 64, iterations: int = 200,
         restarts: int = 12) -> list[dict]:
     """One row per example and order (``repeats`` is unused: one run).  ``quick``: Ex 2.1 orders 1-2, one seed.
 
@@ -59,6 +59,7 @@ def run(repeats: int = 1, *, quick: bool = False, examples=EXAMPLES, orders=(1, 
     import numpy as np
 
     from ..controllers import DynamicController
+    from ..design.uncertain.dynamic import embed
     from ..design.uncertain.fixed_order import design_fixed_order
     from ..design.uncertain.records import controller_from_fields, decay_interval
     from ..design.uncertain.runner import run as run_example
@@ -87,24 +88,24 @@ def run(repeats: int = 1, *, quick: bool = False, examples=EXAMPLES, orders=(1, 
             for order in orders:
                 p_val, p_ctrl = pipe.get(order, (0.0, None))
                 cands = [(p_val, p_ctrl, "pipeline")]
+                if isinstance(overall_low, DynamicController):      # order n contains order n - 1 (padded)
+                    pad = embed(overall_low, order)
+                    cands.append((_certified(plant, pad), pad, "the best design of the order below, padded"))
                 t0 = time.process_time()
                 for s in range(seeds):
-                    lowers = [c for c in (best_low[s], overall_low) if c is not None]
-                    lowers = [c for k, c in enumerate(lowers) if all(c is not d for d in lowers[:k])]
-                    for j, low in enumerate(lowers[:1] if s else lowers):
-                        try:
-                            fo = design_fixed_order(plant, order, p_max=p_max, starts=starts, seed=100 + s,
-                                                    lower=low, initial=[p_ctrl] if isinstance(p_ctrl, DynamicController)
-                                                    else [], hops=hops, population=population,
-                                                    iterations=iterations, max_restarts=restarts)
-                        except InvalidValueError:
-                            continue
-                        if fo.controller is not None:
-                            v = _certified(plant, fo.controller)
-                            cands.append((v, fo.controller, f"basin hopping, seed {100 + s}"
-                                          + (", from the overall best lower order" if j else "")))
-                            if j == 0:
-                                best_low[s] = fo.controller
+                    # seed 0 continues from the best design of the order below (any search), the others their own chain
+                    low = (overall_low or best_low[s]) if s == 0 else best_low[s]
+                    try:
+                        fo = design_fixed_order(plant, order, p_max=p_max, starts=starts, seed=100 + s, lower=low,
+                                                initial=[p_ctrl] if isinstance(p_ctrl, DynamicController) else [],
+                                                hops=hops, population=population, iterations=iterations,
+                                                max_restarts=restarts, keep=1)
+                    except InvalidValueError:
+                        continue
+                    if fo.controller is not None:
+                        cands.append((_certified(plant, fo.controller), fo.controller,
+                                      f"basin hopping, seed {100 + s}"))
+                        best_low[s] = fo.controller
                 cpu = time.process_time() - t0
                 best = max(cands, key=lambda c: c[0])
                 overall_low = best[1] if best[1] is not None else overall_low

@@ -32,6 +32,8 @@ def declare_pq_options(_o) -> list:
         _o("pq_hops", int, 0, "pq method: rounds of basin hopping per order (0: off); each round descends "
            "pq_population perturbations of the best point in lockstep (vectorized Nelder-Mead, pq_iterations steps)",
            minimum=0),
+        _o("pq_hops_from", int, 1, "pq_hops > 0: the lowest order that hops (lower orders keep the plain pq search)",
+           minimum=1),
         _o("pq_population", int, 64, "pq_hops > 0: perturbed points per basin-hopping round", minimum=1),
         _o("pq_iterations", int, 200, "pq_hops > 0: lockstep Nelder-Mead steps per descent", minimum=1),
         _o("decay_design", bool, False, "also design every order for the decay-rate headline (every eigenvalue "

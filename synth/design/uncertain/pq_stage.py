@@ -44,14 +44,16 @@ def pq_order(plant, order: int, o: dict, lower, initial=(), executor=None, start
     """One order's design: ``(record or None, artifact dict, seconds, controller)``.
 
     ``o`` holds the runner's options (``p_max``, ``pq_starts``, ``pq_keep``,
-    ``pq_maxfev``, ``pq_restarts``, ``seed``, ``r_cap``, ``sim_delta``);
+    ``pq_maxfev``, ``pq_restarts``, ``seed``, ``r_cap``, ``sim_delta``; basin hopping:
+    ``pq_hops`` from order ``pq_hops_from`` on, ``pq_population``, ``pq_iterations``);
     ``starts`` (default ``o["pq_starts"]``) random starts.
     """
+    hops = o.get("pq_hops", 0) if order >= o.get("pq_hops_from", 1) else 0
     try:
         res = design_fixed_order(plant, order, p_max=o["p_max"], starts=o["pq_starts"] if starts is None else starts,
                                  seed=o["seed"], lower=lower, initial=list(initial), r_cap=o["r_cap"],
                                  maxfev=o["pq_maxfev"], max_restarts=o["pq_restarts"], keep=o["pq_keep"],
-                                 executor=executor, hops=o.get("pq_hops", 0), population=o.get("pq_population", 64),
+                                 executor=executor, hops=hops, population=o.get("pq_population", 64),
                                  iterations=o.get("pq_iterations", 200))
     except InvalidValueError as exc:      # no start is representable (e.g. a start's p not Hurwitz)
         return None, {"method": "pq", "message": str(exc)}, 0.0, None
@@ -72,6 +74,9 @@ def pq_order(plant, order: int, o: dict, lower, initial=(), executor=None, start
     art["kept"] = how
     method = ("p + r q coefficient space: Nelder-Mead restarted until converged, from the padded lower order "
               "and seeded random closed-loop poles; realized (canonical / modal, balanced) within p_max")
+    if hops:
+        method += (f"; then {hops} round(s) of basin hopping (lockstep Nelder-Mead on {o.get('pq_population', 64)} "
+                   "perturbations of the best point per round, vectorized)")
     if how != "search":
         method = "the lower-order design padded by a decoupled mode (no start of this order beat it)"
     rec = design_record(plant, ctrl, family="dynamic", source="synth", role="dynamic", sim_delta=o["sim_delta"],
