@@ -183,7 +183,7 @@ def _step(maps: PQMaps, x) -> np.ndarray:
 
 
 def basin_hop(maps: PQMaps, starts, *, p_max: float, r_cap: float = 100.0, seed=0, hops: int = 10, verbose=False,
-              population: int = 16, iterations: int = 150, spread=(0.01, 0.03, 0.1, 0.3, 1.0), polish: int = 30, polish_population: int = 16,
+              population: int = 16, iterations: int = 150, spread=(0.1, 0.3, 1.0), polish: int = 30, polish_population: int = 16,
               rtol: float = 1e-10) -> HopResult:
     """Maximize the symmetric bound from ``starts`` by lockstep descents and basin hopping.
 
