@@ -56,6 +56,40 @@ def test_batch_bound_of_closed_forms():
     np.testing.assert_allclose(batch_bound([[1, 0.1, 4]], [[0, 1, 0]]), [0.1], rtol=1e-12)
 
 
+def test_batch_bound_is_an_exact_bound_by_eigenvalues():
+    """Random Hurwitz p and random q: p + r q is Hurwitz on a grid of (-R, R), and at r = R or -R a root lies on
+    the imaginary axis (numpy.roots; nothing of the crossing code)."""
+    rng = np.random.default_rng(7)
+    checked = 0
+    for deg in (2, 3, 4, 5):
+        P = np.array([np.real(np.poly(_stable_roots(rng, deg))) for _ in range(10)])
+        Q = np.c_[np.zeros(10), rng.standard_normal((10, deg))]
+        for p, q, R in zip(P, Q, batch_bound(P, Q)):
+            if R >= 1e5:
+                continue
+            for r in np.linspace(-R, R, 201)[1:-1]:
+                assert np.max(np.roots(p + r * q).real) < 0
+            axis = min(np.min(np.abs(np.roots(p + R * q).real)), np.min(np.abs(np.roots(p - R * q).real)))
+            assert axis <= 1e-6 * (1 + R), (p, q, R)
+            checked += 1
+    assert checked >= 30
+
+
+def _stable_roots(rng, deg):
+    pairs = rng.integers(0, deg // 2 + 1)
+    z = [-10 ** rng.uniform(-1.5, 1) + 1j * 10 ** rng.uniform(-1, 1) for _ in range(pairs)]
+    roots = z + [np.conj(w) for w in z] + list(-10 ** rng.uniform(-1, 1, deg - 2 * pairs))
+    return np.array(roots)
+
+
+def test_batch_entry_of_a_lightly_damped_controller_uses_the_modal_form():
+    # a = s^2 + 2 s + 1e4 (poles -1 +- 100j): the canonical form has the entry 1e4, the balanced modal form ~100
+    th = np.array([[2.0, 1e4, 0.5, 0.2, 3e4, -2e4, 1e6, 2e6]])     # modal entries ~173 (the B C product)
+    E = batch_entry(2, 2, th)[0]
+    np.testing.assert_allclose(E, np.max(np.abs(realize(EX21, 2, th[0]).parameters)), rtol=1e-9)
+    assert E < 1e3
+
+
 def test_batch_theta_and_entry_match_the_scalar_realization():
     for plant, order in ((EX21, 1), (EX21, 2), (EX23, 2), (EX23, 3)):
         m = pq_maps(plant, order)
