@@ -71,7 +71,18 @@ def batch_theta(maps: PQMaps, X) -> np.ndarray:
 
 
 def batch_pq(maps: PQMaps, Theta) -> tuple[np.ndarray, np.ndarray]:
-    """``(P, Q)`` rows (highest power first) of every row of ``Theta`` (as :meth:`~.pq_space.PQMaps.pq`)."""
+    """``(P, Q)`` rows (highest power first) of every row of ``Theta`` (as :meth:`~.pq_space.PQMaps.pq`).
+
+    Examples
+    --------
+    >>> from synth import UncertainPlant
+    >>> from synth.design.uncertain.pq_space import pq_maps
+    >>> m = pq_maps(UncertainPlant(A=[[1, -1], [1, 2]], B=[[-1], [-2]], dB=[[1], [0]]), 1)
+    >>> th = np.arange(5.0)
+    >>> P, Q = batch_pq(m, th[None])
+    >>> bool(np.allclose(P[0], m.pq(th)[0]) and np.allclose(Q[0], m.pq(th)[1]))
+    True
+    """
     Theta = np.atleast_2d(Theta)
     K = Theta.shape[0]
     P = np.column_stack([np.ones(K), maps.c0 + Theta @ maps.G0.T])
@@ -96,10 +107,11 @@ def batch_bound(P, Q) -> np.ndarray:
 
     Examples
     --------
-    ``(s + 1)^2 + r s`` is Hurwitz iff ``r > -2``; ``(s + 1)^3 + r`` iff ``-1 < r < 8``:
+    ``(s + 1)^3 + r`` is Hurwitz iff ``-1 < r < 8``; ``(s + 1)^3 + r s`` iff ``3 (3 + r) > 1``, ``r > -8/3``
+    (rows of equal length, highest power first):
 
-    >>> batch_bound([[1.0, 2.0, 1.0, 0.0], [1.0, 3.0, 3.0, 1.0]], [[0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]]).tolist()
-    [2.0, 1.0]
+    >>> batch_bound([[1.0, 3.0, 3.0, 1.0], [1.0, 3.0, 3.0, 1.0]], [[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0]]).round(12).tolist()
+    [1.0, 2.666666666667]
     """
     P = np.atleast_2d(np.asarray(P, dtype=float))[:, ::-1]     # lowest power first
     Q = np.atleast_2d(np.asarray(Q, dtype=float))[:, ::-1]
