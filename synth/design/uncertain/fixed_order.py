@@ -287,11 +287,16 @@ def design_fixed_order(plant, order: int, *, p_max: float = 1000.0, starts: int 
         up to ``max_restarts`` (or until converged).
     executor : object with ``.map``, optional
     hops, population, iterations : int
-        ``hops > 0``: instead of one Nelder-Mead run per start, every start
-        descends in lockstep and ``hops`` rounds of basin hopping follow
+        ``hops > 0``: the padded lower order (exactly, unperturbed) and
+        ``starts`` random pole sets (:func:`~.pq_hop.random_starts`) descend in
+        lockstep with the best ``initial`` start (those still run their own
+        Nelder-Mead), and ``hops`` rounds of basin hopping follow
         (:func:`~.pq_hop.basin_hop`: ``population`` perturbations of the best
         point per round, ``iterations`` Nelder-Mead steps per descent, then
-        restarts from the best until converged to ``rtol``, at most ``max_restarts``).
+        restarts from the best until converged to ``rtol``, at most
+        ``min(max_restarts, 6)``).  From an exact padding the restarts'
+        fresh simplices couple the cancelled mode, which the perturbed
+        scalar starts rarely do.
 
     Returns
     -------
@@ -334,7 +339,7 @@ def design_fixed_order(plant, order: int, *, p_max: float = 1000.0, starts: int 
                                 "[dA dB]) and a controllable (A, B)")
     t0 = time.perf_counter()
     scale = max(1.0, float(np.max(np.abs(np.linalg.eigvals(plant.A)))))
-    items, k = [], 0
+    items, k, pads = [], 0, []
     if lower is not None:
         low_order = 0 if isinstance(lower, StaticGain) else lower.order
         th = controller_theta(plant, lower)
@@ -344,6 +349,9 @@ def design_fixed_order(plant, order: int, *, p_max: float = 1000.0, starts: int 
                 t = pad(plant, t, j, c * scale)
             x = maps.coordinates(t)
             if x is None:
+                continue
+            if hops > 0:
+                pads.append(x)           # basin hopping starts from the exact padding (its restarts open the mode)
                 continue
             rng = np.random.default_rng([seed, order, 1000 + k])
             x = x + 1e-3 * rng.standard_normal(x.size) * (1 + np.abs(x))
@@ -357,9 +365,9 @@ def design_fixed_order(plant, order: int, *, p_max: float = 1000.0, starts: int 
                 items.append((plant, order, maps, x, "initial", p_max, r_cap, maxfev, max_restarts, rtol,
                               [seed, order, 2000 + k]))
                 k += 1
-    hop_x = []
+    hop_x = list(pads)
     if hops > 0 and starts > 0:       # basin hopping: its random starts come from random_starts, descended in lockstep
-        hop_x = list(random_starts(maps, np.random.default_rng([seed, order, 3000]), starts, scale=scale, p_max=p_max))
+        hop_x += list(random_starts(maps, np.random.default_rng([seed, order, 3000]), starts, scale=scale, p_max=p_max))
     for i in range(starts if hops == 0 else 0):
         rng = np.random.default_rng([seed, order, i])
         items.append((plant, order, maps, _random_x(maps, rng, scale, p_max), "random", p_max, r_cap, maxfev,
