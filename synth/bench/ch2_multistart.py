@@ -48,7 +48,7 @@ def _certified(plant, ctrl):
 
 
 def run(repeats: int = 1, *, quick: bool = False, examples=EXAMPLES, orders=(1, 2, 3), seeds: int = 2,
-        starts: int = 64, hops: int = 4, population: int = 64, iterations: int = 200,
+        starts: int = 32, hops: int = 3, population: int = 64, iterations: int = 200,
         restarts: int = 12) -> list[dict]:
     """One row per example and order (``repeats`` is unused: one run).  ``quick``: Ex 2.1 orders 1-2, one seed.
 

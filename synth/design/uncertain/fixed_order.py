@@ -287,7 +287,8 @@ def design_fixed_order(plant, order: int, *, p_max: float = 1000.0, starts: int 
         up to ``max_restarts`` (or until converged).
     executor : object with ``.map``, optional
     hops, population, iterations : int
-        ``hops > 0``: the padded lower order (exactly, unperturbed) and
+        ``hops > 0``: the padded lower order (exactly, unperturbed, in place
+        of its perturbed Nelder-Mead starts; a static ``lower`` keeps those) and
         ``starts`` random pole sets (:func:`~.pq_hop.random_starts`) descend in
         lockstep with the best ``initial`` start (those still run their own
         Nelder-Mead), and ``hops`` rounds of basin hopping follow
@@ -350,7 +351,7 @@ def design_fixed_order(plant, order: int, *, p_max: float = 1000.0, starts: int 
             x = maps.coordinates(t)
             if x is None:
                 continue
-            if hops > 0:
+            if hops > 0 and low_order > 0:
                 pads.append(x)           # basin hopping starts from the exact padding (its restarts open the mode)
                 continue
             rng = np.random.default_rng([seed, order, 1000 + k])
