@@ -182,8 +182,9 @@ def _step(maps: PQMaps, x) -> np.ndarray:
     return np.r_[np.full(maps.degree, 0.3), 0.1 * (1.0 + np.abs(x[maps.degree:]))]
 
 
-def basin_hop(maps: PQMaps, starts, *, p_max: float, r_cap: float = 100.0, seed=0, hops: int = 10, verbose=False,
-              population: int = 16, iterations: int = 150, spread=(0.1, 0.3, 1.0), polish: int = 30, polish_population: int = 16,
+def basin_hop(maps: PQMaps, starts, *, p_max: float, r_cap: float = 100.0, seed=0, hops: int = 10,
+              population: int = 16, iterations: int = 150, spread=(0.1, 0.3, 1.0), polish: int = 30,
+              polish_population: int = 16,
               rtol: float = 1e-10) -> HopResult:
     """Maximize the symmetric bound from ``starts`` by lockstep descents and basin hopping.
 
@@ -191,7 +192,7 @@ def basin_hop(maps: PQMaps, starts, *, p_max: float, r_cap: float = 100.0, seed=
     2. ``hops`` times: ``population`` points ``x* + s N(0, 1) (1 + |x*|)`` around
        the best point ``x*`` (``s`` cycling through ``spread``) descend in lockstep;
        the best of them replaces ``x*`` if better;
-    3. the best point is restarted with fresh simplices (up to ``polish``
+    3. the best point is restarted with ``polish_population`` fresh simplices (steps x3, x0.3, x0.03, x0.003; up to ``polish``
        times) until two restarts in a row improve ``R`` by less than ``rtol R``.
 
     Parameters
@@ -203,7 +204,7 @@ def basin_hop(maps: PQMaps, starts, *, p_max: float, r_cap: float = 100.0, seed=
         Entry bound of the realization; largest bound counted.
     seed : int or sequence of int
         ``numpy.random.default_rng(seed)``.
-    hops, population, iterations, spread, polish, rtol
+    hops, population, iterations, spread, polish, polish_population, rtol
         As above.
 
     Returns
@@ -225,15 +226,13 @@ def basin_hop(maps: PQMaps, starts, *, p_max: float, r_cap: float = 100.0, seed=
     steps = np.array([_step(maps, x) for x in X0])
     lockstep_nelder_mead(merit, _simplices(X0, steps, rng), iterations)
     history, accepted = [merit.best_R], 0
-    for h in range(hops):
+    for _ in range(hops):
         if merit.best_x is None:
             break
         xb, before = merit.best_x, merit.best_R
         s = np.asarray(spread, dtype=float)[np.arange(population) % len(spread)]
         X = xb + s[:, None] * rng.standard_normal((population, xb.size)) * (1.0 + np.abs(xb))
-        S, F = lockstep_nelder_mead(merit, _simplices(X, np.array([_step(maps, x) for x in X]), rng), iterations)
-        if verbose:
-            print(h, before, np.round(np.sort(-F[:, 0])[::-1][:8], 6), merit.evaluations)
+        lockstep_nelder_mead(merit, _simplices(X, np.array([_step(maps, x) for x in X]), rng), iterations)
         accepted += merit.best_R > before
         history.append(merit.best_R)
     converged, calm = False, 0
@@ -245,8 +244,6 @@ def basin_hop(maps: PQMaps, starts, *, p_max: float, r_cap: float = 100.0, seed=
         k = np.arange(polish_population)
         steps = np.tile(_step(maps, xb), (polish_population, 1)) * (0.1 ** (k % 4) * 3.0)[:, None]
         lockstep_nelder_mead(merit, _simplices(np.tile(xb, (polish_population, 1)), steps, rng), iterations)
-        if verbose:
-            print('polish', merit.best_R, merit.evaluations)
         if merit.best_R - before <= rtol * before:
             calm += 1
             if calm >= 2:
