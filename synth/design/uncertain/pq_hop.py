@@ -192,8 +192,9 @@ def basin_hop(maps: PQMaps, starts, *, p_max: float, r_cap: float = 100.0, seed=
     2. ``hops`` times: ``population`` points ``x* + s N(0, 1) (1 + |x*|)`` around
        the best point ``x*`` (``s`` cycling through ``spread``) descend in lockstep;
        the best of them replaces ``x*`` if better;
-    3. the best point is restarted with ``polish_population`` fresh simplices (steps x3, x0.3, x0.03, x0.003; up to ``polish``
-       times) until two restarts in a row improve ``R`` by less than ``rtol R``.
+    3. the best point is restarted with ``polish_population`` fresh simplices
+       (steps x3, x0.3, x0.03, x0.003; up to ``polish`` times) until two
+       restarts in a row improve ``R`` by less than ``rtol R``.
 
     Parameters
     ----------
