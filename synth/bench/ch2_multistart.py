@@ -20,7 +20,8 @@ Columns: ``best_R`` (the reference), ``pipeline_R``, ``pipeline_pct``
 (``100 pipeline_R / best_R``), ``best_source`` (which search found it),
 ``best_decay_R`` (the reference controller's *own* interval with every
 eigenvalue ``<= -1e-3``: 0 when a nominal pole lies right of ``-1e-3``, as
-near-marginal designs' often do; no decay-aware design is run here), ``max_abs_entry``, ``cpu_s`` (CPU seconds of the multistart
+near-marginal designs' often do; no decay-aware design is run here),
+``max_abs_entry``, ``cpu_s`` (CPU seconds of the multistart
 search of that order, ``time.process_time``, all seeds), ``pipeline_cpu_s``
 (the runner's CPU for the whole example).  Not run by ``synth reproduce``:
 ``python -m synth bench --only ch2_multistart``.

@@ -110,7 +110,8 @@ def batch_bound(P, Q) -> np.ndarray:
     ``(s + 1)^3 + r`` is Hurwitz iff ``-1 < r < 8``; ``(s + 1)^3 + r s`` iff ``3 (3 + r) > 1``, ``r > -8/3``
     (rows of equal length, highest power first):
 
-    >>> batch_bound([[1.0, 3.0, 3.0, 1.0], [1.0, 3.0, 3.0, 1.0]], [[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0]]).round(12).tolist()
+    >>> P, Q = [[1.0, 3.0, 3.0, 1.0], [1.0, 3.0, 3.0, 1.0]], [[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0]]
+    >>> batch_bound(P, Q).round(12).tolist()
     [1.0, 2.666666666667]
     """
     P = np.atleast_2d(np.asarray(P, dtype=float))[:, ::-1]     # lowest power first
