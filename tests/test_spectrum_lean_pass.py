@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from synth.bench.spectrum import peer_loops, random_system
-from synth.spectrum import fast, rightmost_roots, spectral_abscissa
+from synth.spectrum import fast, rightmost_roots, spectral_abscissa, two
 from synth.spectrum.certificate import _inner_poles, count_zeros
 from synth.spectrum.degree import root_bounds
 from synth.spectrum.newton import char_matrices, spectral_norm_bounds
@@ -76,7 +76,8 @@ def test_a_disagreeing_count_is_not_certified_and_falls_back(monkeypatch):
         return real(*a, **k)
 
     monkeypatch.setattr(fast, "_count", lambda *a, **k: 5)  # one root more than the four found
-    assert _lean(s) is None
+    monkeypatch.setattr(two, "count_two", lambda *a, **k: 5)  # (the proven count of the 2 x 2 pass)
+    assert _lean(s) is None and two.two_abscissa(s, 160, 1e5) is None
     monkeypatch.setattr("synth.spectrum.roots.rightmost_roots", spy)
     fallback = spectral_abscissa(s)
     assert calls

@@ -48,6 +48,7 @@ from .fast import lean_abscissa
 from .newton import relative_residuals, spectral_norm_bounds
 from .scalar import scalar_abscissa
 from .search import Attempt, attempt
+from .two import two_abscissa
 
 __all__ = ["RootsResult", "rightmost_roots", "spectral_abscissa", "MAX_DEGREE", "MAX_SCALE"]
 
@@ -360,6 +361,10 @@ def spectral_abscissa(system: DelaySystem, *, certify: bool = True, **options) -
                 value = scalar_abscissa(a, b, h)
                 if value is not None:
                     return value
+        if len(system.delays) == 1 and system.A0.shape[0] == 2:  # 2 x 2, one delay: the lean pass, proven count
+            value = two_abscissa(system, MAX_DEGREE, MAX_SCALE)
+            if value is not None:
+                return value
         norms = spectral_norm_bounds(system)  # the lean pass of .fast; not certified: the general path
         _check_scale(system, norms)
         value = lean_abscissa(system, root_bounds(system, norms, quad=False), norms, MAX_DEGREE)

@@ -1,0 +1,234 @@
+"""Proven argument-principle count for a ``2 x 2`` one-delay system (plain Python, few samples).
+
+``f(z) = det(z I - A0 - e A1)``, ``e = exp(-tau z)``, is the quasi-polynomial
+
+    f = z^2 - t0 z + d0 + e (b - t1 z) + q e^2
+
+(``t0 = tr A0``, ``t1 = tr A1``, ``d0 = det A0``, ``q = det A1``, ``b = B(A0, A1)`` the mixed
+term of :func:`.fast.det_coefficients`), with
+
+    f'  = 2 z - t0 - e (t1 + tau (b - t1 z)) - 2 tau q e^2,
+    f'' = 2 + e (2 tau t1 + tau^2 (b - t1 z)) + 4 tau^2 q e^2.
+
+:func:`count_two` counts the zeros in an open rectangle by the rule of
+:func:`.scalar.count_scalar`: on a boundary segment ``[z_a, z_b]`` (``|z_b - z_a| = dz``)
+
+    |f(z) - f(z_x)| <= dz min(L, |f'(z_x)| + dz K / 2)     (z_x = z_a or z_b),
+
+with ``L >= max |f'|`` and ``K >= max |f''|`` on the segment (``|e| <= M = max(|e(z_a)|, |e(z_b)|)``:
+``|e| = exp(-tau Re z)`` is monotone along a segment, and ``|z| <= max(|z_a|, |z_b|)``), so
+``|f(z_x)| > dz min(...)`` keeps ``f(z) / f(z_x)`` in the disk ``|w - 1| < 1``: no zero on the
+segment, and its argument change is the principal ``Arg(f(z_b) / f(z_a))``.  Segments that fail
+are halved.  Every computed ``|f|`` is lowered and every ``|f'|`` raised by a rounding allowance
+(``1e-13 (2 + |tau z|)`` times the sum of the magnitudes of the terms, with the coefficients'
+own magnitudes ``|a0 a3| + |a1 a2|`` etc.: about 450 ulps, far above the few the formulas lose).
+This is a proof on the segments it accepts, stronger than the sampled rule of
+:func:`.certificate.count_zeros` (which bounds ``|f'/f|`` at the samples only); it needs no known
+roots divided out, and on the one-delay ``2 x 2`` systems of :mod:`synth.bench.spectrum_one_delay`
+it used 6 to 22 points (against 33 to 99 samples of the sampled rule).
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+from types import SimpleNamespace
+
+from ..systems import DelaySystem
+from .fast import _eigen
+from .small import SCALAR_MAX, refine_lists
+
+__all__ = ["count_two", "two_abscissa", "MAX_POINTS"]
+
+#: Point budget of :func:`count_two` (beyond it: None, and the caller counts another way).
+MAX_POINTS = 2000
+
+
+def count_two(a: list, m: list, tau: float, sigma: float, hi: float, rho: float,
+              max_points: int = MAX_POINTS) -> int | None:
+    """Zeros of ``det(z I - A0 - exp(-tau z) A1)`` in ``(sigma, hi) x (-rho, rho)``, or None if not resolved.
+
+    ``a``, ``m``: the entries of ``A0``, ``A1`` row-major (four floats each); ``tau > 0``.  The upper
+    half of the boundary (``hi -> hi + i rho -> sigma + i rho -> sigma``; ``f`` is real on the real
+    axis, so the count is its argument change there divided by ``pi``), split until every segment
+    meets the rule of the module docstring.  None when a segment shorter than ``1e-12`` of the box
+    fails (a root on or near the contour), beyond ``max_points`` points, on overflow, or when the
+    total is not within ``pi/4`` of a multiple of ``pi``.
+
+    Examples
+    --------
+    ``A0 = diag(-1, 0)``, ``A1 = diag(0, -1)``, ``tau = 1``: the roots are ``-1`` and those of
+    ``z + e^{-z}`` (``-0.318 +- 1.337j``, then ``-2.06 +- 7.59j``):
+
+    >>> a, m = [-1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, -1.0]
+    >>> count_two(a, m, 1.0, -0.9, 2.0, 4.0), count_two(a, m, 1.0, -1.5, 2.0, 4.0)
+    (2, 3)
+    """
+    if not (sigma < hi and rho > 0 and tau > 0):
+        return None
+    a0, a1, a2, a3 = a
+    m0, m1, m2, m3 = m
+    t0, t1 = a0 + a3, m0 + m3
+    d0, q = a0 * a3 - a1 * a2, m0 * m3 - m1 * m2
+    b = a0 * m3 + a3 * m0 - a1 * m2 - a2 * m1
+    # magnitudes of the terms' ingredients (the rounding allowance) and of the coefficients (the bounds)
+    t0a, t1a = abs(a0) + abs(a3), abs(m0) + abs(m3)
+    d0a, qa = abs(a0 * a3) + abs(a1 * a2), abs(m0 * m3) + abs(m1 * m2)
+    ba = abs(a0 * m3) + abs(a3 * m0) + abs(a1 * m2) + abs(a2 * m1)
+    at0, at1, ab, aq = abs(t0), abs(t1), abs(b), abs(q)
+    tau2, mtau = tau * tau, -tau
+    grow = 1.0 + 1e-12  # on the segment bounds M, Z (rounding in |e|, |z|)
+    slack = 1.0 + 1e-6  # |f / l_x - 1| <= 1 / slack: the three principal arguments of a segment add
+
+    def point(z):
+        # (z, f, f', allowance of f, allowance of f', |e|, |z|)
+        e = cmath.exp(mtau * z)
+        me, az = abs(e), abs(z)
+        qe = q * e
+        w = b - t1 * z + qe
+        zt = z - t0
+        g = 1e-13 * (2.0 + tau * az)
+        u, v = ba + t1a * az, qa * me
+        return (z, z * zt + d0 + e * w, zt + z - e * (t1 + tau * (w + qe)), g * (az * (az + t0a) + d0a + me * (u + v)),
+                g * (az + az + t0a + me * (t1a + tau * (u + v + v))), me, az)
+
+    min_ds = 1e-12 * (hi - sigma + rho + abs(sigma) + abs(hi))
+    k1, k2, k3 = 2.0 * tau * at1 + tau2 * ab, tau2 * at1, 4.0 * tau2 * aq  # |f''| <= 2 + M (k1 + k2 Z) + k3 M^2
+    try:
+        c = [point(z) for z in (complex(hi, 0.0), complex(hi, rho), complex(sigma, rho), complex(sigma, 0.0))]
+        stack = [(c[2], c[3]), (c[1], c[2]), (c[0], c[1])]  # open segments, the next one last
+        turn, used = 0.0, 4
+        while stack:
+            pa, pb = stack.pop()
+            za, fa, fb = pa[0], pa[1], pb[1]
+            d = pb[0] - za
+            dz = abs(d)
+            M = (pa[5] if pa[5] > pb[5] else pb[5]) * grow
+            Z = (pa[6] if pa[6] > pb[6] else pb[6]) * grow
+            # |f - l_x| <= (dz / 2)^2 K / 2 on the half next to z_x, l_x the linear model at the end z_x
+            rem = (0.125 * dz * dz * (2.0 + M * (k1 + k2 * Z) + k3 * M * M) + 1e-300) * slack
+            # l_a(t) = fa + t A, l_b(t) = fb - (1 - t) B (A, B = f' d at the ends), t in [0, 1/2] resp. [1/2, 1]:
+            # min |l_a| = |A| |w + t*| for w = fa / A, t* = clip(-Re w, 0, 1/2); likewise l_b
+            A = pa[2] * d
+            if A:
+                w = fa / A
+                t = -w.real
+                low = abs(A) * abs(w + (0.0 if t < 0.0 else 0.5 if t > 0.5 else t))
+            else:
+                low = abs(fa)
+            if low - pa[3] - 0.5 * dz * pa[4] > rem:
+                B = pb[2] * d
+                if B:
+                    w = fb / B
+                    t = w.real
+                    low = abs(B) * abs(w - (0.0 if t < 0.0 else 0.5 if t > 0.5 else t))
+                else:
+                    low = abs(fb)
+                if low - pb[3] - 0.5 * dz * pb[4] > rem:
+                    la, lb = fa + 0.5 * A, fb - 0.5 * B  # the models at the midpoint
+                    turn += cmath.phase(la / fa) + cmath.phase(lb / la) + cmath.phase(fb / lb)
+                    continue
+            if dz < min_ds or used >= max_points:
+                return None
+            pm = point(0.5 * (za + pb[0]))
+            used += 1
+            stack.append((pm, pb))
+            stack.append((pa, pm))
+    except (OverflowError, ZeroDivisionError):
+        return None
+    half = turn / math.pi
+    wind = round(half)
+    return int(wind) if math.isfinite(half) and abs(half - wind) <= 0.25 else None
+
+
+def _cheap_norm(x: list) -> float:
+    """``min(||X||_F, sqrt(||X||_1 ||X||_inf))`` of a row-major ``2 x 2`` (:func:`.degree.cheap_norm_small`)."""
+    a, b, c, d = abs(x[0]), abs(x[1]), abs(x[2]), abs(x[3])
+    return min(math.sqrt(a * a + b * b + c * c + d * d), math.sqrt(max(a + c, b + d) * max(a + b, c + d)))
+
+
+def two_abscissa(system: DelaySystem, max_degree: int, max_scale: float) -> float | None:
+    """Certified spectral abscissa of a ``2 x 2`` system with one delay in one lean pass, or None.
+
+    The steps of :func:`.fast.lean_abscissa` for ``n = 2`` and one delay (the same degree loop and
+    dense ``eig`` of :func:`.fast._eigen`, the same starts, Newton of :func:`.small.refine_lists`,
+    folding and rectangle; the norm bounds of :func:`.newton.spectral_norm_bounds` and the
+    :class:`.degree.RootBounds` without the quasi-polynomial box, all in Python floats), with the
+    count of :func:`count_two` (proven on its segments) instead of the sampled one.  None when the
+    pass is not certified -- the returned root converged with relative residual ``<= 1e-9``, lies
+    right of the counted region ``Re > sig``, and the count there equals the distinct good roots
+    found (conjugates counted) -- or when ``tau (||A0|| + ||A1||) > max_scale``: the caller then runs
+    :func:`.fast.lean_abscissa` and the general path.
+
+    Examples
+    --------
+    ``A0 = diag(-1, 0)``, ``A1 = diag(0, -1)``, ``tau = 1``: ``max(-1, Re W0(-1)) = -0.318132``:
+
+    >>> s = DelaySystem([[-1.0, 0.0], [0.0, 0.0]], [([[0.0, 0.0], [0.0, -1.0]], 1.0)])
+    >>> round(two_abscissa(s, 160, 1e5), 6)
+    -0.318132
+    """
+    a = system.A0.reshape(-1).tolist()
+    m = system.matrices[0].reshape(-1).tolist()
+    tau = system.delays[0]
+    a0n, akn = _cheap_norm(a), _cheap_norm(m)
+    if not tau * (a0n + akn) <= max_scale or not tau > 0:
+        return None
+    x0, x1, x2, x3 = a
+    mu = 0.5 * (x0 + x3) + math.hypot(0.5 * (x0 - x3), 0.5 * (x1 + x2))  # (.degree.root_bounds)
+    mu += 1e-12 * (1.0 + abs(mu))
+    nu = 0.5 * abs(x1 - x2)
+
+    def strength(s: float) -> float:
+        x = -s * tau
+        return math.inf if x > 700.0 else akn * math.exp(x)
+
+    def modulus(s: float) -> float:  # RootBounds.modulus without the quasi-polynomial box
+        S = strength(s)
+        if not math.isfinite(S):
+            return math.inf
+        return min(a0n + S, math.hypot(max(abs(s), abs(mu + S)), nu + S))
+
+    stage = _eigen(system, SimpleNamespace(modulus=modulus), max_degree)  # (what .fast._eigen reads)
+    if stage is None:
+        return None
+    wr, wi, sig, rho = stage
+    lo, r2 = sig - 0.05 * (1.0 + abs(sig)), (1.1 * rho + 1.0) ** 2
+    cand = [complex(x, y) for x, y in zip(wr, wi) if y >= 0 and x >= lo and x * x + y * y <= r2]
+    if len(cand) > SCALAR_MAX:
+        return None
+    lam, res, ok = refine_lists(system, cand, [z.imag == 0 for z in cand], 1e-13, 30, (a0n, [akn]))
+    good, best = [], None  # (the folding of .fast.lean_abscissa)
+    for z, r, g in zip(lam, res, ok):
+        if z.imag < 0:
+            z = z.conjugate()
+        scale = max(1.0, abs(z))
+        g = g and r <= 1e-9
+        if abs(z.imag) <= 1e-14 * scale:
+            z = complex(z.real, 0.0)
+        elif g and abs(z.imag) <= 0.5e-8 * scale:
+            return None  # a pair the general path merges into one real root (and reports)
+        if best is None or z.real > best[0].real or (z.real == best[0].real and z.imag > best[0].imag):
+            best = (z, g)
+        if g:
+            for k in good:
+                if abs(z - k) <= 1e-8 * scale:
+                    break
+            else:
+                good.append(z)
+    if best is None or not best[1] or not best[0].real > sig + 1e-3 * (1.0 + abs(sig)):
+        return None
+    alpha = best[0].real
+    if alpha - 0.1 * (1.0 + abs(alpha)) > sig:  # the region of the refined root (an estimate outside the
+        sig = alpha - 0.1 * (1.0 + abs(alpha))  # resolved disk set a wider one): every root right of it is
+        rho = modulus(sig)  # still among the starts refined (x >= lo), and the count proves it
+    S = strength(sig)
+    x = mu + S  # every root with Re >= sig has Re <= mu + S(sig), |Im| <= nu + S(sig), |lam| <= rho
+    hi = max(x + 0.02 * abs(x) + 0.1, sig + 0.1 * (1.0 + abs(sig)))
+    x = min(nu + S, rho)
+    height = x + 0.02 * abs(x) + 0.1
+    if not (math.isfinite(hi) and math.isfinite(height)):
+        return None
+    found = sum(2 if p.imag > 0 else 1 for p in good if p.real > sig)
+    count = count_two(a, m, tau, sig, hi, height)
+    return float(best[0].real) if count is not None and count == found else None
