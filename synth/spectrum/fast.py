@@ -178,8 +178,11 @@ _COS_STEP = math.cos(math.pi / 4) * (1.0 + 1e-12)
 #: Largest step of the first pass, relative to the gap of :func:`_count`.
 COARSE_GAP = 0.5
 #: Root estimates at most this far (times ``1 + |sigma|``) left of the region are divided out of the
-#: samples of :func:`_count` (``outer``).
-OUTER_MARGIN = 0.1
+#: samples of :func:`_count` (``outer``).  0.25 rather than 0.1: on the 248 one-delay ``n = 3, 4`` systems
+#: of :mod:`synth.bench.spectrum_one_delay` (seeds 0..29) and the battery (seeds 0..1199) 4 sampled passes
+#: failed instead of 7 (an estimate 0.24 left of the edge, ``n = 4``, ``tau = 0.075``: the count fell
+#: back to :func:`.certificate.count_zeros`, half the call).
+OUTER_MARGIN = 0.25
 
 
 def _count(system: DelaySystem, coef, sigma: float, sigma_hi: float, rho: float, poles: np.ndarray,
@@ -305,7 +308,10 @@ FAST_OFFSET, FAST_MIN = LEAN_OFFSET - 1.0, LEAN_MIN - 1
 #: First degree of :func:`_eigen` for ``n >= 3`` (when the a-priori degree of ``Re >= -0.1`` is larger): the
 #: a-priori degree assumes the region starts at ``-0.1``; an unstable system's region starts far right of
 #: it and needs a much smaller degree (``n = 7``, ``tau = 2.95``: ``N = 26`` a priori, ``10`` asked for).
-#: The loop raises the degree until it resolves the region it found (the same acceptance rule).
+#: The loop raises the degree until it resolves the region it found (the same acceptance rule).  A first
+#: look below the degree that every region asks (:class:`.degree.RootBounds`: ``rho(sig) >= min(a0, hypot(
+#: max(mu, 0), nu))``, any ``sig``) is never accepted, so the first look starts there when that is larger
+#: (``n = 7``, ``tau = 2.95``: ``N = 10`` at once instead of ``8`` then ``10``).
 FAST_START = 8
 
 
@@ -321,8 +327,9 @@ def _eigen(system: DelaySystem, bounds: RootBounds, max_degree: int):
     N = min(max_degree, _degree(bounds.modulus(-0.1), T))
     if n * (START_DEGREE + 1) < START_SIZE:
         N = min(N, max(START_DEGREE, START_SIZE // n - 1))
-    if n >= 3 and N > FAST_START:
-        N = FAST_START  # a first look at a small degree; raised below to what its region asks for
+    if n >= 3 and N > FAST_START:  # a first look at a small degree; raised below to what its region asks for,
+        # but never below what any region asks: rho(sig) >= min(||A0||, hypot(max(mu, 0), nu)) for every sig
+        N = min(N, max(FAST_START, _degree(min(bounds.a0, math.hypot(max(bounds.mu, 0.0), bounds.nu)), T)))
     for _ in range(12):
         if n * (N + 1) >= SPARSE_MIN_SIZE:
             return None  # Arnoldi: the general path
