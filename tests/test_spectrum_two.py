@@ -124,3 +124,26 @@ def test_count_two_rejects_an_empty_box(bad):
 def test_too_large_a_scale_is_left_to_the_general_path():
     s = DelaySystem([[0.0, 1.0], [-1.0, 0.0]], [([[0.0, 0.0], [0.0, -1e3]], 1e3)])
     assert two.two_abscissa(s, 160, 1e5) is None
+
+
+def test_count_scalar_equals_the_lambert_w_count_in_random_boxes():
+    # the same rule in synth.spectrum.scalar (n = 1): the exact Lambert-W roots counted in random boxes
+    from synth.spectrum.scalar import count_scalar
+
+    rng = np.random.default_rng(12)
+    hits = 0
+    for _ in range(80):
+        a, b = float(rng.uniform(-3, 3)), float(rng.uniform(-3, 3))
+        tau = float(np.exp(rng.uniform(np.log(0.1), np.log(3.0))))
+        roots = _lambert_roots(a, b, tau)
+        sig = float(rng.uniform(-3, 2))
+        hi, rho = sig + float(rng.uniform(0.3, 6)), float(rng.uniform(0.3, 12))
+        inside = int(np.sum((roots.real > sig) & (roots.real < hi) & (np.abs(roots.imag) < rho)))
+        near = np.min(np.abs(np.concatenate([roots.real - sig, roots.real - hi, np.abs(roots.imag) - rho])))
+        got = count_scalar(a, b, tau, sig, hi, rho)
+        if near > 1e-6:
+            assert got == inside
+            hits += inside > 0
+        else:
+            assert got in (None, inside)
+    assert hits >= 25

@@ -13,14 +13,15 @@ count.
    :mod:`.search`); every root there lies in the rectangle ``[sigma, a + R] x [-R, R]``,
    ``R = |b| e^{-h sigma}`` (``|s - a| = |b| e^{-h Re s} <= R``), widened by ``0.02 |.| + 0.1``;
 3. the zeros of ``f`` in that rectangle counted by the argument principle with a **proven**
-   resolution rule (:func:`count_scalar`): on a boundary segment ``[z_a, z_b]`` the bound
-   ``|f(z) - f(z_a)| <= |z - z_a| L`` with ``L >= max |f'|`` on it (``|f'| = |1 + h b e^{-h z}|
-   <= 1 + h |b| e^{-h min Re z}``, or the Taylor form ``|f'(z_a)| + |dz| h^2 |b| e^{-h min Re z} / 2``)
-   keeps ``f(z) / f(z_a)`` in the disk ``|w - 1| < 1`` when ``|dz| L < |f(z_a)|`` (less a
-   rounding allowance): ``f`` has no zero on the segment and its continuous argument change is
-   the principal ``Arg(f(z_b) / f(z_a))``; segments that fail are halved.  This rule is stronger
-   than the sampled one of :func:`.certificate.count_zeros` (which bounds ``|f'/f|`` at the
-   samples only);
+   resolution rule (:func:`count_scalar`, the rule of :func:`.two.count_two`): on a boundary
+   segment ``[z_a, z_b]`` (length ``dz``) the linear model ``l_x`` of ``f`` at each end ``z_x`` stays
+   within ``(dz / 2)^2 K / 2`` of ``f`` on the half next to it, ``K = h^2 |b| e^{-h min Re z} >=
+   max |f''|``; when ``min |l_x|`` over that half exceeds this (less a rounding allowance), ``f / l_x``
+   stays in the disk ``|w - 1| < 1``: ``f`` has no zero on the segment, and its continuous
+   argument change is ``Arg(l_a(z_m) / f(z_a)) + Arg(l_b(z_m) / l_a(z_m)) + Arg(f(z_b) / l_b(z_m))``
+   (``z_m`` the midpoint; each a principal value); segments that fail are halved.  This rule is
+   stronger than the sampled one of :func:`.certificate.count_zeros` (which bounds ``|f'/f|`` at
+   the samples only);
 4. the count must equal the distinct roots found in the region (conjugates counted); when it is
    larger, the branches ``k = -1, 1, -2, 2, ...`` are added (up to :data:`MAX_BRANCH`) until it
    does.  Otherwise None, and the caller runs the general path.
@@ -93,17 +94,16 @@ def count_scalar(a: float, b: float, h: float, sigma: float, hi: float, rho: flo
     """
     if not (sigma < hi and rho > 0 and h > 0):
         return None
-    h2, tol = h * h, 1.0 + 1e-9
+    h2, grow, slack = h * h, 1.0 + 1e-12, 1.0 + 1e-6
     min_ds = 1e-12 * (hi - sigma + rho + abs(sigma) + abs(hi))
 
     def point(z):
-        # (z, f, |f| less its rounding allowance, |f'| plus its allowance, |b e^{-h z}|)
+        # (z, f, f', rounding allowance of f, of f', |b e^{-h z}|)
         e = b * cmath.exp(-h * z)
         m = abs(e)
-        f = z - a - e
         hz = abs(h * z)
-        return z, f, abs(f) - 4e-14 * (abs(z) + abs(a) + m * (2.0 + hz)), \
-            abs(1.0 + h * e) + 1e-13 * (1.0 + h * m) * (2.0 + hz), m
+        return (z, z - a - e, 1.0 + h * e, 4e-14 * (abs(z) + abs(a) + m * (2.0 + hz)),
+                1e-13 * (1.0 + h * m) * (2.0 + hz), m)
 
     try:
         c = [point(z) for z in (complex(hi, 0.0), complex(hi, rho), complex(sigma, rho), complex(sigma, 0.0))]
@@ -111,18 +111,34 @@ def count_scalar(a: float, b: float, h: float, sigma: float, hi: float, rho: flo
         turn, used = 0.0, 4
         while stack:
             pa, pb = stack.pop()
-            za, zb = pa[0], pb[0]
-            dz = abs(zb - za)
-            m = pa[4] if pa[4] > pb[4] else pb[4]  # |b e^{-h z}| is largest at the smaller Re z: an end
-            lip, curv = 1.0 + h * m, 0.5 * dz * h2 * m  # |f'| <= 1 + h m, |f''| / 2 <= h^2 m / 2 there
-            # either end z_x anchors: |f(z) - f(z_x)| <= |dz| min(1 + h m, |f'(z_x)| + |dz| h^2 m / 2)
-            la, lb = pa[3] + curv, pb[3] + curv
-            if pa[2] > dz * tol * (la if la < lip else lip) or pb[2] > dz * tol * (lb if lb < lip else lip):
-                turn += cmath.phase(pb[1] / pa[1])
-                continue
+            za, fa, fb = pa[0], pa[1], pb[1]
+            d = pb[0] - za
+            dz = abs(d)
+            # |f''| = h^2 |b e^{-h z}| <= h^2 m, m the larger end value (|e^{-h z}| is monotone along a segment);
+            # |f - l_x| <= (dz / 2)^2 h^2 m / 2 on the half next to the end z_x, l_x the linear model there
+            rem = (0.125 * dz * dz * h2 * (pa[5] if pa[5] > pb[5] else pb[5]) * grow + 1e-300) * slack
+            A = pa[2] * d  # l_a(t) = fa + t A (t in [0, 1/2]); min |l_a| = |A| |w + clip(-Re w)|, w = fa / A
+            if A:
+                w = fa / A
+                t = -w.real
+                low = abs(A) * abs(w + (0.0 if t < 0.0 else 0.5 if t > 0.5 else t))
+            else:
+                low = abs(fa)
+            if low - pa[3] - 0.5 * dz * pa[4] > rem:
+                B = pb[2] * d  # l_b(t) = fb - (1 - t) B (t in [1/2, 1])
+                if B:
+                    w = fb / B
+                    t = w.real
+                    low = abs(B) * abs(w - (0.0 if t < 0.0 else 0.5 if t > 0.5 else t))
+                else:
+                    low = abs(fb)
+                if low - pb[3] - 0.5 * dz * pb[4] > rem:  # f / l_x in |w - 1| < 1: principal arguments add
+                    la, lb = fa + 0.5 * A, fb - 0.5 * B
+                    turn += cmath.phase(la / fa) + cmath.phase(lb / la) + cmath.phase(fb / lb)
+                    continue
             if dz < min_ds or used >= MAX_SEGMENTS:
                 return None
-            pm = point(0.5 * (za + zb))
+            pm = point(0.5 * (za + pb[0]))
             used += 1
             stack.append((pm, pb))
             stack.append((pa, pm))
