@@ -13,6 +13,7 @@ from __future__ import annotations
 import cmath
 import math
 from itertools import combinations
+from operator import mul
 
 import numpy as np
 
@@ -53,13 +54,40 @@ def _tables():
 
 
 _P, _Q, _R, _S, _E, _K, _G = _tables()
-_PL, _QL, _RL, _SL = _P.tolist(), _Q.tolist(), _R.tolist(), _S.tolist()
-_TERMS = [list(zip(_E[:, c].tolist(), _K[:, c].tolist(), _G[:, c].tolist())) for c in range(16)]
 
 
 def _cof(d):
-    mn = [d[p] * d[q] - d[r] * d[s] for p, q, r, s in zip(_PL, _QL, _RL, _SL)]
-    return [sum(g * d[e] * mn[k] for e, k, g in terms) for terms in _TERMS]
+    """The 16 cofactors ``C_ij`` (row-major) of the row-major ``4 x 4`` ``d``: the minors of rows (0, 1)
+    and (2, 3) (``m0 .. m11``), then each cofactor along the paired row (unrolled from the tables)."""
+    d0, d1, d2, d3, d4, d5, d6, d7, d8, d9, d10, d11, d12, d13, d14, d15 = d
+    m0 = d0 * d5 - d1 * d4
+    m1 = d0 * d6 - d2 * d4
+    m2 = d0 * d7 - d3 * d4
+    m3 = d1 * d6 - d2 * d5
+    m4 = d1 * d7 - d3 * d5
+    m5 = d2 * d7 - d3 * d6
+    m6 = d8 * d13 - d9 * d12
+    m7 = d8 * d14 - d10 * d12
+    m8 = d8 * d15 - d11 * d12
+    m9 = d9 * d14 - d10 * d13
+    m10 = d9 * d15 - d11 * d13
+    m11 = d10 * d15 - d11 * d14
+    return (d5 * m11 - d6 * m10 + d7 * m9,
+            -d4 * m11 + d6 * m8 - d7 * m7,
+            d4 * m10 - d5 * m8 + d7 * m6,
+            -d4 * m9 + d5 * m7 - d6 * m6,
+            -d1 * m11 + d2 * m10 - d3 * m9,
+            d0 * m11 - d2 * m8 + d3 * m7,
+            -d0 * m10 + d1 * m8 - d3 * m6,
+            d0 * m9 - d1 * m7 + d2 * m6,
+            d13 * m5 - d14 * m4 + d15 * m3,
+            -d12 * m5 + d14 * m2 - d15 * m1,
+            d12 * m4 - d13 * m2 + d15 * m0,
+            -d12 * m3 + d13 * m1 - d14 * m0,
+            -d9 * m5 + d10 * m4 - d11 * m3,
+            d8 * m5 - d10 * m2 + d11 * m1,
+            -d8 * m4 + d9 * m2 - d11 * m0,
+            d8 * m3 - d9 * m1 + d10 * m0)
 
 
 def refine4(system: DelaySystem, lam0: list, real: list, tol: float, maxiter: int, norms):
@@ -100,7 +128,7 @@ def refine4(system: DelaySystem, lam0: list, real: list, tol: float, maxiter: in
         e, d = entries(z)
         c = _cof(d)
         return -(d[0] * c[0] + d[1] * c[1] + d[2] * c[2] + d[3] * c[3]) / (
-            c[0] + c[5] + c[10] + c[15] + tau * e * sum(x * y for x, y in zip(c, m)))
+            c[0] + c[5] + c[10] + c[15] + tau * e * sum(map(mul, c, m)))
 
     return newton_starts(lam0, real, step, residual, tol, maxiter)
 

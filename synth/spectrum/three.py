@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import cmath
 import math
+from operator import mul
 
 import numpy as np
 
@@ -80,7 +81,7 @@ def refine3(system: DelaySystem, lam0: list, real: list, tol: float, maxiter: in
         e, d = entries(z)
         c = _cof(d)
         return -(d[0] * c[0] + d[1] * c[1] + d[2] * c[2]) / (
-            c[0] + c[4] + c[8] + tau * e * sum(x * y for x, y in zip(c, m)))
+            c[0] + c[4] + c[8] + tau * e * sum(map(mul, c, m)))
 
     return newton_starts(lam0, real, step, residual, tol, maxiter)
 
