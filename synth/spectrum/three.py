@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import cmath
 import math
-from operator import mul
 
 import numpy as np
 
@@ -77,11 +76,20 @@ def refine3(system: DelaySystem, lam0: list, real: list, tol: float, maxiter: in
         r = (_SQRT3 * af / fro if fro > 0 else (0.0 if af == 0 else math.inf)) / max(scale, 1e-300)
         return r if math.isfinite(r) else math.inf
 
-    def step(z):
-        e, d = entries(z)
-        c = _cof(d)
-        return -(d[0] * c[0] + d[1] * c[1] + d[2] * c[2]) / (
-            c[0] + c[4] + c[8] + tau * e * sum(map(mul, c, m)))
+    a0_, a1_, a2_, a3_, a4_, a5_, a6_, a7_, a8_ = a
+    m0, m1, m2, m3, m4, m5, m6, m7, m8 = m
+    mtau = -tau
+
+    def step(z):  # entries and _cof written out (no lists: the hot loop)
+        e = cmath.exp(mtau * z)
+        d0, d1, d2 = z - a0_ - e * m0, -a1_ - e * m1, -a2_ - e * m2
+        d3, d4, d5 = -a3_ - e * m3, z - a4_ - e * m4, -a5_ - e * m5
+        d6, d7, d8 = -a6_ - e * m6, -a7_ - e * m7, z - a8_ - e * m8
+        c0, c1, c2 = d4 * d8 - d5 * d7, d5 * d6 - d3 * d8, d3 * d7 - d4 * d6
+        c3, c4, c5 = d2 * d7 - d1 * d8, d0 * d8 - d2 * d6, d1 * d6 - d0 * d7
+        c6, c7, c8 = d1 * d5 - d2 * d4, d2 * d3 - d0 * d5, d0 * d4 - d1 * d3
+        return -(d0 * c0 + d1 * c1 + d2 * c2) / (c0 + c4 + c8 + tau * e * (
+            c0 * m0 + c1 * m1 + c2 * m2 + c3 * m3 + c4 * m4 + c5 * m5 + c6 * m6 + c7 * m7 + c8 * m8))
 
     return newton_starts(lam0, real, step, residual, tol, maxiter)
 
