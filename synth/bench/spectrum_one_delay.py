@@ -14,6 +14,15 @@ Systems ``x' = A0 x + A1 x(t - h)``, ``n = 1..10``, three seeded families
   keeps a root with residual ``< 1e-5``).  It is given ``r = sigma`` -- the same
   region synth's count covers, so both claim "all roots right of sigma" (tdscontrol
   without a proof) -- and it is told where that region is (favourable to it).
+  ``tdscontrol.roots`` takes no tolerance or degree argument: that is all it can be asked.
+  Both answers agree to Newton accuracy (``alpha_diff`` <= 3e-11 on these systems).  For
+  ``n = 2`` synth's region is exactly that ``sigma`` (from the refined root,
+  :func:`synth.spectrum.two.two_abscissa`); for ``n >= 3`` it is set from the collocation
+  estimate of the same root (the same to about ``1e-4``).
+
+CPU time counts every thread of the process: numpy's OpenBLAS may run a dense ``eig`` of size
+``>= ~90`` on several threads, whose waiting on a loaded machine is counted too (run with
+``OPENBLAS_NUM_THREADS=1`` for the single-thread cost; tdscontrol's discretization sizes are its own).
 
 Both are warmed up (one call each), then timed in **CPU time**
 (``time.process_time``: the machine may be shared) in ``2 * repeats + 1``
