@@ -183,6 +183,10 @@ COARSE_GAP = 0.5
 #: failed instead of 7 (an estimate 0.24 left of the edge, ``n = 4``, ``tau = 0.075``: the count fell
 #: back to :func:`.certificate.count_zeros`, half the call).
 OUTER_MARGIN = 0.25
+#: Unrefined estimates farther left than ``OUTER_NEAR (1 + |sigma|)`` are divided out only inside half the
+#: resolved disk of :func:`_eigen` (a spurious estimate there -- ``n = 3``, ``N = 5``, three at ``|lam| ~ 5``
+#: 0.3 to 0.6 left of the edge -- made the sampled rule fail and the count cost ten times more).
+OUTER_NEAR = 0.1
 
 
 def _count(system: DelaySystem, coef, sigma: float, sigma_hi: float, rho: float, poles: np.ndarray,
@@ -320,6 +324,17 @@ def _degree(rho: float, T: float) -> int:
     return 10**9 if not math.isfinite(x) or x > 1e9 else max(FAST_MIN, math.ceil(x))
 
 
+def _refined(system: DelaySystem, z0: complex, bounds: RootBounds) -> complex | None:
+    """The root Newton reaches from ``z0`` (good: converged, relative residual ``<= 1e-9``), or None (``n >= 3``)."""
+    norms = (bounds.a0, bounds.ak)
+    if system.n in (3, 4) and len(system.delays) == 1:
+        lam, res, ok = (refine3 if system.n == 3 else refine4)(system, [z0], [z0.imag == 0], 1e-13, 30, norms)
+    else:
+        c = np.array([z0])
+        lam, res, ok = (x.tolist() for x in refine_roots_det(system, c, real_mask=c.imag == 0, norms=norms))
+    return complex(lam[0]) if ok[0] and res[0] <= 1e-9 else None
+
+
 def _eigen(system: DelaySystem, bounds: RootBounds, max_degree: int):
     """:func:`.search._eigen_stage` for ``count = 1``, lean, default region: ``(wr, wi, sig, rho)`` or None."""
     n, T = system.n, system.tau_max
@@ -343,6 +358,12 @@ def _eigen(system: DelaySystem, bounds: RootBounds, max_degree: int):
         r2 = max((N - off) / (DEGREE_SLOPE * T), 0.0) ** 2
         pool = [x for x, y in zip(wr, wi) if x * x + y * y <= r2]
         ref = max(pool or wr)
+        top = max(wr)
+        if n >= 3 and pool and top > ref:  # an unresolved estimate right of the resolved ones: if Newton takes it
+            i = wr.index(top)  # to a root right of them, that root sets the region (a smaller radius, degree)
+            root = _refined(system, complex(top, abs(wi[i])), bounds)
+            if root is not None and root.real > ref:
+                ref = root.real
         sig = ref - 0.1 * (1.0 + abs(ref))
         rho = bounds.modulus(sig)
         n_req = _degree(rho, T)
@@ -392,7 +413,8 @@ def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: in
         return None
     good = []  # folded onto Im >= 0 as distinct_roots folds them; de-duplicated at 1e-8
     best = None
-    for z, r, g in zip(lam, res, ok):
+    refined = {}  # start -> its good refined root (folded): an accurate pole where the start is an outer one
+    for z0, z, r, g in zip(cand, lam, res, ok):
         if z.imag < 0:
             z = z.conjugate()
         scale = max(1.0, abs(z))
@@ -401,6 +423,8 @@ def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: in
             z = complex(z.real, 0.0)
         elif g and abs(z.imag) <= 0.5e-8 * scale:
             return None  # a pair the general path merges into one real root (and reports)
+        if g:
+            refined[z0] = z
         if best is None or z.real > best[0].real or (z.real == best[0].real and z.imag > best[0].imag):
             best = (z, g)
         if g:
@@ -430,6 +454,19 @@ def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: in
             if sig + gap < p.real < hi - gap and p.imag < height - gap:
                 poles += [p, p.conjugate()] if p.imag > 0 else [p]
     poles = np.array(poles, dtype=complex)
+
+    # outer poles: an estimate x + iy left of the region, or the root refined from it (a pole on a root cancels
+    # its phase next to the edge; one on a poor estimate adds phase there instead); an estimate that was not
+    # refined only within OUTER_NEAR (1 + |sig|) of the edge or inside half the resolved disk
+    r_ok = 0.5 * max((len(wr) // system.n - 1 - FAST_OFFSET) / (DEGREE_SLOPE * system.tau_max), 0.0)
+
+    def outer_pole(x: float, y: float) -> complex | None:
+        p = complex(x, y)
+        q = refined.get(p)
+        if q is not None:
+            return q if q.real < sig - 1e-6 * (1.0 + abs(q)) else None  # (None: a root in the region)
+        return p if sig - x <= OUTER_NEAR * (1.0 + abs(sig)) or abs(p) <= r_ok else None
+
     if system.n <= 2 or one3:
         coef = None if len(system.delays) == 1 else det_coefficients(system)
         # estimates within a margin left of the region: divided out (outside the contour by more than
@@ -439,12 +476,15 @@ def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: in
             if x < sig and y >= 0 and abs(y) <= height:
                 p = complex(x, y)
                 if sig - x > 1e-6 * (1.0 + abs(p)) and sig - x <= OUTER_MARGIN * (1.0 + abs(sig)):
-                    near += [p, p.conjugate()] if y > 0 else [p]
+                    p = outer_pole(x, y)
+                    if p is not None:
+                        near += [p, p.conjugate()] if p.imag > 0 else [p]
                 else:
                     gap = min(gap, sig - x)
         count = _count(system, coef, sig, hi, height, poles, gap, np.array(near, dtype=complex))
     else:
-        near = [complex(x, y) for x, y in zip(wr, wi) if y >= 0 and abs(y) <= height
+        near = [outer_pole(x, y) for x, y in zip(wr, wi) if y >= 0 and abs(y) <= height
                 and 0.0 < sig - x <= OUTER_MARGIN * (1.0 + abs(sig))]  # (count_zeros keeps those outside)
+        near = [p for p in near if p is not None]
         count = count_zeros(system, sig, hi, height, poles=poles, outer=near or None).count
     return float(best[0].real) if count is not None and count == found else None
