@@ -160,7 +160,7 @@ def terms4(system: DelaySystem, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     c += _G[1][:, None] * D[_E[1]] * mn[_K[1]]
     c += _G[2][:, None] * D[_E[2]] * mn[_K[2]]
     f = (D[:4] * c[:4]).sum(axis=0)
-    df = m @ c
+    df = (m[:, None] * c).sum(axis=0)  # (not m @ c: a BLAS call may wake OpenBLAS threads, CPU time)
     df *= e
     df *= tau
     df += c[::5].sum(axis=0)

@@ -159,7 +159,7 @@ def terms3(system: DelaySystem, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     c = D[_P] * D[_Q]  # the nine cofactors, row-major: c[:9] - c[9:]
     c = c[:9] - c[9:]
     f = (D[:3] * c[:3]).sum(axis=0)
-    df = m @ c
+    df = (m[:, None] * c).sum(axis=0)  # (not m @ c: a BLAS call may wake OpenBLAS threads, CPU time)
     df *= e
     df *= tau
     df += c[::4].sum(axis=0)
