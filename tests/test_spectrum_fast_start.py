@@ -72,7 +72,8 @@ def _scan_system(n: int, case: int):
             A0, A1 = rng.uniform(-3, 3, (n, n)), rng.uniform(-3, 3, (n, n))
             tau = float(np.exp(rng.uniform(np.log(0.05), np.log(3))))
         elif fam == 2:
-            A0, A1, tau = rng.standard_normal((n, n)) - 2 * np.eye(n), 1.5 * rng.standard_normal((n, n)), rng.uniform(0.2, 1)
+            A0, A1 = rng.standard_normal((n, n)) - 2 * np.eye(n), 1.5 * rng.standard_normal((n, n))
+            tau = rng.uniform(0.2, 1)
         elif fam == 3:
             A0 = rng.standard_normal((n, n)) / np.sqrt(n) - 1.5 * np.eye(n)
             A1, tau = 0.5 * rng.standard_normal((n, n)) / np.sqrt(n), 1.0

@@ -47,60 +47,12 @@ from .eigs import SPARSE_MIN_SIZE, _dgeev
 from .newton import refine_roots_det
 from .search import LEAN_FRACTION, LEAN_MIN, LEAN_OFFSET, START_DEGREE, START_SIZE
 from .small import SCALAR_MAX, refine_lists
-from .four import refine4, terms4
-from .three import refine3, terms3
+from .four import refine4
+from .three import refine3
+from .closed import det_coefficients, det_terms
+from .closed import terms_one_delay as _terms1
 
 __all__ = ["det_coefficients", "det_terms", "lean_abscissa"]
-
-
-def det_coefficients(system: DelaySystem) -> tuple[np.ndarray, np.ndarray]:
-    """``det Delta(lam) = sum_j p_j(lam) exp(-s_j lam)`` for ``n <= 2``: the exponents ``s`` and a matrix ``C``.
-
-    ``det(lam I - M) = lam^2 - lam tr M + det M`` with ``M = A0 + sum_k e_k A_k``,
-    ``e_k = exp(-lam tau_k)``: ``tr M = t0 + sum t_k e_k`` and ``det M = d0 + sum_k
-    B(A0, A_k) e_k + sum_{k <= l} q_kl e_k e_l`` (``B(X, Y) = X00 Y11 + X11 Y00 - X01 Y10 -
-    X10 Y01``, ``q_kk = det A_k``, ``q_kl = B(A_k, A_l)``), so the exponents are ``0``, the
-    ``tau_k`` and the ``tau_k + tau_l``.  Column ``a`` of ``C`` (``a = 0 .. n``) holds the
-    coefficients of ``lam^a`` in the ``p_j`` and column ``n + 1 + a`` those of ``lam^a`` in the
-    ``p_j`` of ``d det Delta / d lam`` (``d/dlam lam^a e^{-s lam} = (a lam^{a-1} - s lam^a) e^{-s lam}``).
-    """
-    n, taus = system.n, list(system.delays)
-    a = system.A0.reshape(-1).tolist()
-    mats = [A.reshape(-1).tolist() for A in system.matrices]
-    if n == 1:
-        expo = [0.0] + taus
-        P = [[-a[0], 1.0]] + [[-m[0], 0.0] for m in mats]
-    else:
-        def bil(x, y):
-            return x[0] * y[3] + x[3] * y[0] - x[1] * y[2] - x[2] * y[1]
-
-        expo = [0.0] + taus
-        P = [[a[0] * a[3] - a[1] * a[2], -(a[0] + a[3]), 1.0]]
-        P += [[bil(a, m), -(m[0] + m[3]), 0.0] for m in mats]
-        for i in range(len(mats)):
-            for j in range(i, len(mats)):
-                expo.append(taus[i] + taus[j])
-                P.append([bil(mats[i], mats[j]) * (0.5 if i == j else 1.0), 0.0, 0.0])
-    rows = [p + [a * p[a] - e * p[a - 1] for a in range(1, n + 1)] + [-e * p[n]] for p, e in zip(P, expo)]
-    return np.array([-e for e in expo]), np.array(rows, dtype=complex)
-
-
-def det_terms(coef: tuple, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``det Delta(z)`` and its derivative from :func:`det_coefficients` (vectorized; may overflow to inf/nan).
-
-    Examples
-    --------
-    >>> s = DelaySystem([[0.0, 1.0], [-2.0, -1.0]], [([[0.0, 0.0], [0.5, 0.3]], 1.0)])
-    >>> z = np.array([0.3 + 2.0j])
-    >>> f, df = det_terms(det_coefficients(s), z)
-    >>> bool(np.isclose(f[0], np.linalg.det(s.char_matrix(z[0]))))
-    True
-    """
-    ns, C = coef
-    R = np.exp(z[:, None] * ns) @ C
-    if C.shape[1] == 4:  # n = 1: p(lam) = c0 + c1 lam
-        return R[:, 0] + z * R[:, 1], R[:, 2] + z * R[:, 3]
-    return R[:, 0] + z * (R[:, 1] + z * R[:, 2]), R[:, 3] + z * (R[:, 4] + z * R[:, 5])
 
 
 @lru_cache(maxsize=64)
@@ -117,57 +69,6 @@ def _path(c1: int, c2: int) -> tuple[np.ndarray, np.ndarray]:
     R.setflags(write=False)
     J.setflags(write=False)
     return R, J
-
-
-def _terms1(system: DelaySystem, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``det Delta(z)`` and its derivative for one delay (closed forms; may overflow to inf/nan).
-
-    Examples
-    --------
-    >>> s = DelaySystem([[0.0, 1.0], [-2.0, -1.0]], [([[0.0, 0.0], [0.5, 0.3]], 1.0)])
-    >>> z = np.array([0.3 + 2.0j, -1.0 + 0.5j])
-    >>> f, df = _terms1(s, z)
-    >>> bool(np.allclose(f, [np.linalg.det(s.char_matrix(x)) for x in z]))
-    True
-    """
-    tau = system.delays[0]
-    if system.n == 3:  # cofactors
-        return terms3(system, z)
-    if system.n == 4:
-        return terms4(system, z)
-    if system.n == 1:  # z - a - m e, 1 + tau m e
-        c = np.array([-tau, float(system.matrices[0][0, 0]), float(system.A0[0, 0]), 1.0], dtype=complex)
-        me = np.exp(z * c[0, ...])
-        me *= c[1, ...]
-        f = z - c[2, ...]
-        f -= me
-        me *= -c[0, ...]
-        me += c[3, ...]
-        return f, me
-    (a0, a1), (a2, a3) = system.A0.tolist()
-    (m0, m1), (m2, m3) = system.matrices[0].tolist()
-    # det = z (z - t0) + d0 + e w, w = b - t1 z + q e; d/dz = 2 z - t0 - e (t1 + tau (w + q e)); the
-    # constants as complex 0-d arrays (an operation with a Python scalar costs about twice as much)
-    c = np.array([-tau, a0 + a3, m0 + m3, a0 * a3 - a1 * a2, a0 * m3 + a3 * m0 - a1 * m2 - a2 * m1,
-                  m0 * m3 - m1 * m2, tau], dtype=complex)
-    mtau, t0, t1, d0, b, q, tau_ = c[0, ...], c[1, ...], c[2, ...], c[3, ...], c[4, ...], c[5, ...], c[6, ...]
-    e = np.exp(z * mtau)
-    w = z * t1
-    np.subtract(b, w, out=w)
-    qe = e * q
-    w += qe
-    zt = z - t0
-    f = zt * z
-    f += d0
-    df = e * w  # (e w, then the derivative's bracket in place)
-    f += df
-    np.add(w, qe, out=df)
-    df *= tau_
-    df += t1
-    df *= e
-    np.subtract(zt, df, out=df)
-    df += z
-    return f, df
 
 
 #: Sampling passes of :func:`_count`, as divisors of the base step of :func:`.certificate.count_zeros`:
@@ -376,6 +277,17 @@ def _eigen(system: DelaySystem, bounds: RootBounds, max_degree: int):
     return None
 
 
+def _outer_pole(p: complex, refined: dict, sig: float, r_ok: float) -> complex | None:
+    """An outer pole for the estimate ``p`` left of the region: the root refined from it (a pole on a root
+    cancels its phase next to the edge; one on a poor estimate adds phase there instead; None if that root
+    lies in the region), else ``p`` itself within ``OUTER_NEAR (1 + |sig|)`` of the edge or inside half the
+    resolved disk (``|p| <= r_ok``), else None."""
+    q = refined.get(p)
+    if q is not None:
+        return q if q.real < sig - 1e-6 * (1.0 + abs(q)) else None
+    return p if sig - p.real <= OUTER_NEAR * (1.0 + abs(sig)) or abs(p) <= r_ok else None
+
+
 def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: int) -> float | None:
     """Certified spectral abscissa of a system with delays in one lean pass (dense ``eig``), or None.
 
@@ -455,18 +367,7 @@ def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: in
                 poles += [p, p.conjugate()] if p.imag > 0 else [p]
     poles = np.array(poles, dtype=complex)
 
-    # outer poles: an estimate x + iy left of the region, or the root refined from it (a pole on a root cancels
-    # its phase next to the edge; one on a poor estimate adds phase there instead); an estimate that was not
-    # refined only within OUTER_NEAR (1 + |sig|) of the edge or inside half the resolved disk
     r_ok = 0.5 * max((len(wr) // system.n - 1 - FAST_OFFSET) / (DEGREE_SLOPE * system.tau_max), 0.0)
-
-    def outer_pole(x: float, y: float) -> complex | None:
-        p = complex(x, y)
-        q = refined.get(p)
-        if q is not None:
-            return q if q.real < sig - 1e-6 * (1.0 + abs(q)) else None  # (None: a root in the region)
-        return p if sig - x <= OUTER_NEAR * (1.0 + abs(sig)) or abs(p) <= r_ok else None
-
     if system.n <= 2 or one3:
         coef = None if len(system.delays) == 1 else det_coefficients(system)
         # estimates within a margin left of the region: divided out (outside the contour by more than
@@ -476,14 +377,14 @@ def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: in
             if x < sig and y >= 0 and abs(y) <= height:
                 p = complex(x, y)
                 if sig - x > 1e-6 * (1.0 + abs(p)) and sig - x <= OUTER_MARGIN * (1.0 + abs(sig)):
-                    p = outer_pole(x, y)
+                    p = _outer_pole(p, refined, sig, r_ok)
                     if p is not None:
                         near += [p, p.conjugate()] if p.imag > 0 else [p]
                 else:
                     gap = min(gap, sig - x)
         count = _count(system, coef, sig, hi, height, poles, gap, np.array(near, dtype=complex))
     else:
-        near = [outer_pole(x, y) for x, y in zip(wr, wi) if y >= 0 and abs(y) <= height
+        near = [_outer_pole(complex(x, y), refined, sig, r_ok) for x, y in zip(wr, wi) if y >= 0 and abs(y) <= height
                 and 0.0 < sig - x <= OUTER_MARGIN * (1.0 + abs(sig))]  # (count_zeros keeps those outside)
         near = [p for p in near if p is not None]
         count = count_zeros(system, sig, hi, height, poles=poles, outer=near or None).count

@@ -338,8 +338,10 @@ def spectral_abscissa(system: DelaySystem, *, certify: bool = True, **options) -
     Without options, the certified call first runs the lean pass of
     :func:`.fast.lean_abscissa` (the same degree, region, Newton and count,
     fewer numpy calls) -- for a scalar system with one delay
-    :func:`.scalar.scalar_abscissa` (Lambert W, a proven count) before it; a
-    value they cannot certify is recomputed by :func:`rightmost_roots`.
+    :func:`.scalar.scalar_abscissa` (Lambert W, a proven count) before it, for
+    a ``2 x 2`` with one delay :func:`.two.two_abscissa` (the same pass in one
+    function, a proven count); a value they cannot certify is recomputed by
+    :func:`rightmost_roots`.
 
     Raises
     ------

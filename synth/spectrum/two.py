@@ -10,22 +10,27 @@ term of :func:`.fast.det_coefficients`), with
     f'  = 2 z - t0 - e (t1 + tau (b - t1 z)) - 2 tau q e^2,
     f'' = 2 + e (2 tau t1 + tau^2 (b - t1 z)) + 4 tau^2 q e^2.
 
-:func:`count_two` counts the zeros in an open rectangle by the rule of
-:func:`.scalar.count_scalar`: on a boundary segment ``[z_a, z_b]`` (``|z_b - z_a| = dz``)
+:func:`count_two` counts the zeros in an open rectangle along the upper half of its boundary.  On a
+segment ``[z_a, z_b]`` (length ``dz``, midpoint ``z_m``) let ``l_x`` be the linear model of ``f`` at the
+end ``z_x`` (``l_a(z) = f(z_a) + f'(z_a) (z - z_a)``); on the half next to ``z_x``
 
-    |f(z) - f(z_x)| <= dz min(L, |f'(z_x)| + dz K / 2)     (z_x = z_a or z_b),
+    |f(z) - l_x(z)| <= |z - z_x|^2 K / 2 <= (dz / 2)^2 K / 2,
 
-with ``L >= max |f'|`` and ``K >= max |f''|`` on the segment (``|e| <= M = max(|e(z_a)|, |e(z_b)|)``:
-``|e| = exp(-tau Re z)`` is monotone along a segment, and ``|z| <= max(|z_a|, |z_b|)``), so
-``|f(z_x)| > dz min(...)`` keeps ``f(z) / f(z_x)`` in the disk ``|w - 1| < 1``: no zero on the
-segment, and its argument change is the principal ``Arg(f(z_b) / f(z_a))``.  Segments that fail
-are halved.  Every computed ``|f|`` is lowered and every ``|f'|`` raised by a rounding allowance
-(``1e-13 (2 + |tau z|)`` times the sum of the magnitudes of the terms, with the coefficients'
-own magnitudes ``|a0 a3| + |a1 a2|`` etc.: about 450 ulps, far above the few the formulas lose).
-This is a proof on the segments it accepts, stronger than the sampled rule of
+with ``K >= max |f''|`` on the segment (``|e| <= M = max(|e(z_a)|, |e(z_b)|)``: ``|e| = exp(-tau Re z)`` is
+monotone along a segment, and ``|z| <= max(|z_a|, |z_b|)``).  When ``min |l_x|`` over that half (in
+closed form: the distance from 0 to a line segment) exceeds this bound, ``f / l_x`` stays in the disk
+``|w - 1| < 1``: ``f`` has no zero on the segment, and its continuous argument change is
+``Arg(l_a(z_m) / f(z_a)) + Arg(l_b(z_m) / l_a(z_m)) + Arg(f(z_b) / l_b(z_m))`` (each a principal value:
+a line segment that avoids 0 turns by less than ``pi``, and the two corrections at ``z_m`` lie in
+``(-pi/2, pi/2)``; the bound is asked with a factor ``1 + 1e-6`` to keep them away from the ends).
+Segments that fail are halved.  Every computed ``f``, ``f'`` carries a rounding allowance
+(``1e-13 (2 + |tau z|)`` times the sum of the magnitudes of the terms, with the coefficients' own
+magnitudes ``|a0 a3| + |a1 a2|`` etc.: about 450 ulps, far above the few the formulas lose), taken
+off ``min |l_x|``.  This is a proof on the segments it accepts, stronger than the sampled rule of
 :func:`.certificate.count_zeros` (which bounds ``|f'/f|`` at the samples only); it needs no known
-roots divided out, and on the one-delay ``2 x 2`` systems of :mod:`synth.bench.spectrum_one_delay`
-it used 6 to 22 points (against 33 to 99 samples of the sampled rule).
+roots divided out.  On the twelve ``2 x 2`` systems of :mod:`synth.bench.spectrum_one_delay` it
+evaluated ``f`` at 4 to 11 points (the corners and 0 to 7 bisections), against 33 to 99 samples of
+the sampled rule.
 """
 
 from __future__ import annotations
@@ -75,7 +80,7 @@ def count_two(a: list, m: list, tau: float, sigma: float, hi: float, rho: float,
     t0a, t1a = abs(a0) + abs(a3), abs(m0) + abs(m3)
     d0a, qa = abs(a0 * a3) + abs(a1 * a2), abs(m0 * m3) + abs(m1 * m2)
     ba = abs(a0 * m3) + abs(a3 * m0) + abs(a1 * m2) + abs(a2 * m1)
-    at0, at1, ab, aq = abs(t0), abs(t1), abs(b), abs(q)
+    at1, ab, aq = abs(t1), abs(b), abs(q)
     tau2, mtau = tau * tau, -tau
     grow = 1.0 + 1e-12  # on the segment bounds M, Z (rounding in |e|, |z|)
     slack = 1.0 + 1e-6  # |f / l_x - 1| <= 1 / slack: the three principal arguments of a segment add
