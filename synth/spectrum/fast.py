@@ -372,11 +372,12 @@ def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: in
         coef = None if len(system.delays) == 1 else det_coefficients(system)
         # estimates within a margin left of the region: divided out (outside the contour by more than
         # 1e-6 (1 + |p|), so on its left whatever the root they approximate); the gap to the others
-        near, gap = [], math.inf
+        near, gap = [], math.inf  # (n <= 2: cheap samples, each pole a numpy product more: the near margin)
+        margin = (OUTER_NEAR if system.n <= 2 else OUTER_MARGIN) * (1.0 + abs(sig))
         for x, y in zip(wr, wi):
             if x < sig and y >= 0 and abs(y) <= height:
                 p = complex(x, y)
-                if sig - x > 1e-6 * (1.0 + abs(p)) and sig - x <= OUTER_MARGIN * (1.0 + abs(sig)):
+                if sig - x > 1e-6 * (1.0 + abs(p)) and sig - x <= margin:
                     p = _outer_pole(p, refined, sig, r_ok)
                     if p is not None:
                         near += [p, p.conjugate()] if p.imag > 0 else [p]

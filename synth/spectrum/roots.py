@@ -48,7 +48,7 @@ from .fast import lean_abscissa
 from .newton import relative_residuals, spectral_norm_bounds
 from .scalar import scalar_abscissa
 from .search import Attempt, attempt
-from .two import two_abscissa
+from .two import two_pass
 
 __all__ = ["RootsResult", "rightmost_roots", "spectral_abscissa", "MAX_DEGREE", "MAX_SCALE"]
 
@@ -363,15 +363,17 @@ def spectral_abscissa(system: DelaySystem, *, certify: bool = True, **options) -
                 value = scalar_abscissa(a, b, h)
                 if value is not None:
                     return value
+        lean = True
         if len(system.delays) == 1 and system.A0.shape[0] == 2:  # 2 x 2, one delay: the lean pass, proven count
-            value = two_abscissa(system, MAX_DEGREE, MAX_SCALE)
+            value, lean = two_pass(system, MAX_DEGREE, MAX_SCALE)
             if value is not None:
                 return value
         norms = spectral_norm_bounds(system)  # the lean pass of .fast; not certified: the general path
         _check_scale(system, norms)
-        value = lean_abscissa(system, root_bounds(system, norms, quad=False), norms, MAX_DEGREE)
-        if value is not None:
-            return value
+        if lean:
+            value = lean_abscissa(system, root_bounds(system, norms, quad=False), norms, MAX_DEGREE)
+            if value is not None:
+                return value
     allowed = {"degree", "sigma", "margin", "max_degree", "method", "tol", "residual_tol", "max_points"}
     if "count" in options:
         raise InvalidValueError("count is not an option of spectral_abscissa (it uses the rightmost root); "

@@ -43,7 +43,7 @@ from ..systems import DelaySystem
 from .fast import _eigen
 from .small import SCALAR_MAX, refine_lists
 
-__all__ = ["count_two", "two_abscissa", "MAX_POINTS"]
+__all__ = ["count_two", "two_abscissa", "two_pass", "MAX_POINTS"]
 
 #: Point budget of :func:`count_two` (beyond it: None, and the caller counts another way).
 MAX_POINTS = 2000
@@ -152,33 +152,36 @@ def _cheap_norm(x: list) -> float:
     return min(math.sqrt(a * a + b * b + c * c + d * d), math.sqrt(max(a + c, b + d) * max(a + b, c + d)))
 
 
-def two_abscissa(system: DelaySystem, max_degree: int, max_scale: float) -> float | None:
-    """Certified spectral abscissa of a ``2 x 2`` system with one delay in one lean pass, or None.
+def two_pass(system: DelaySystem, max_degree: int, max_scale: float) -> tuple[float | None, bool]:
+    """``(value, lean_may_help)``: the certified spectral abscissa of a ``2 x 2`` one-delay system, or None.
 
-    The steps of :func:`.fast.lean_abscissa` for ``n = 2`` and one delay (the same degree loop and
+    One lean pass: the steps of :func:`.fast.lean_abscissa` for ``n = 2`` and one delay (the same degree loop and
     dense ``eig`` of :func:`.fast._eigen`, the same starts, Newton of :func:`.small.refine_lists`,
     folding and rectangle; the norm bounds of :func:`.newton.spectral_norm_bounds` and the
     :class:`.degree.RootBounds` without the quasi-polynomial box, all in Python floats), with the
     count of :func:`count_two` (proven on its segments) instead of the sampled one.  None when the
     pass is not certified -- the returned root converged with relative residual ``<= 1e-9``, lies
     right of the counted region ``Re > sig``, and the count there equals the distinct good roots
-    found (conjugates counted) -- or when ``tau (||A0|| + ||A1||) > max_scale``: the caller then runs
-    :func:`.fast.lean_abscissa` and the general path.
+    found (conjugates counted) -- or when ``tau (||A0|| + ||A1||) > max_scale``; with it whether
+    :func:`.fast.lean_abscissa` may still certify (only when the count was unresolved or the scale
+    is out of range: every other refusal is one that pass shares, after the same dense ``eig``, which
+    the caller then skips for the general path).
 
     Examples
     --------
     ``A0 = diag(-1, 0)``, ``A1 = diag(0, -1)``, ``tau = 1``: ``max(-1, Re W0(-1)) = -0.318132``:
 
     >>> s = DelaySystem([[-1.0, 0.0], [0.0, 0.0]], [([[0.0, 0.0], [0.0, -1.0]], 1.0)])
-    >>> round(two_abscissa(s, 160, 1e5), 6)
-    -0.318132
+    >>> value, retry = two_pass(s, 160, 1e5)
+    >>> round(value, 6), retry
+    (-0.318132, False)
     """
     a = system.A0.reshape(-1).tolist()
     m = system.matrices[0].reshape(-1).tolist()
     tau = system.delays[0]
     a0n, akn = _cheap_norm(a), _cheap_norm(m)
     if not tau * (a0n + akn) <= max_scale or not tau > 0:
-        return None
+        return None, True  # (the general path raises or runs)
     x0, x1, x2, x3 = a
     mu = 0.5 * (x0 + x3) + math.hypot(0.5 * (x0 - x3), 0.5 * (x1 + x2))  # (.degree.root_bounds)
     mu += 1e-12 * (1.0 + abs(mu))
@@ -196,12 +199,12 @@ def two_abscissa(system: DelaySystem, max_degree: int, max_scale: float) -> floa
 
     stage = _eigen(system, SimpleNamespace(modulus=modulus), max_degree)  # (what .fast._eigen reads)
     if stage is None:
-        return None
+        return None, False
     wr, wi, sig, rho = stage
     lo, r2 = sig - 0.05 * (1.0 + abs(sig)), (1.1 * rho + 1.0) ** 2
     cand = [complex(x, y) for x, y in zip(wr, wi) if y >= 0 and x >= lo and x * x + y * y <= r2]
     if len(cand) > SCALAR_MAX:
-        return None
+        return None, True  # (.fast.lean_abscissa refines any number for n <= 2)
     lam, res, ok = refine_lists(system, cand, [z.imag == 0 for z in cand], 1e-13, 30, (a0n, [akn]))
     good, best = [], None  # (the folding of .fast.lean_abscissa)
     for z, r, g in zip(lam, res, ok):
@@ -212,7 +215,7 @@ def two_abscissa(system: DelaySystem, max_degree: int, max_scale: float) -> floa
         if abs(z.imag) <= 1e-14 * scale:
             z = complex(z.real, 0.0)
         elif g and abs(z.imag) <= 0.5e-8 * scale:
-            return None  # a pair the general path merges into one real root (and reports)
+            return None, False  # a pair the general path merges into one real root (and reports)
         if best is None or z.real > best[0].real or (z.real == best[0].real and z.imag > best[0].imag):
             best = (z, g)
         if g:
@@ -222,7 +225,7 @@ def two_abscissa(system: DelaySystem, max_degree: int, max_scale: float) -> floa
             else:
                 good.append(z)
     if best is None or not best[1] or not best[0].real > sig + 1e-3 * (1.0 + abs(sig)):
-        return None
+        return None, False
     alpha = best[0].real
     if alpha - 0.1 * (1.0 + abs(alpha)) > sig:  # the region of the refined root (an estimate outside the
         sig = alpha - 0.1 * (1.0 + abs(alpha))  # resolved disk set a wider one): every root right of it is
@@ -233,7 +236,21 @@ def two_abscissa(system: DelaySystem, max_degree: int, max_scale: float) -> floa
     x = min(nu + S, rho)
     height = x + 0.02 * abs(x) + 0.1
     if not (math.isfinite(hi) and math.isfinite(height)):
-        return None
+        return None, False
     found = sum(2 if p.imag > 0 else 1 for p in good if p.real > sig)
     count = count_two(a, m, tau, sig, hi, height)
-    return float(best[0].real) if count is not None and count == found else None
+    if count is None:
+        return None, True  # unresolved here: the sampled count of .fast may resolve it
+    return (float(best[0].real), False) if count == found else (None, False)
+
+
+def two_abscissa(system: DelaySystem, max_degree: int, max_scale: float) -> float | None:
+    """The value of :func:`two_pass` (None: not certified by this pass).
+
+    Examples
+    --------
+    >>> s = DelaySystem([[-1.0, 0.0], [0.0, 0.0]], [([[0.0, 0.0], [0.0, -1.0]], 1.0)])
+    >>> round(two_abscissa(s, 160, 1e5), 6)
+    -0.318132
+    """
+    return two_pass(system, max_degree, max_scale)[0]
