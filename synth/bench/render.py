@@ -51,13 +51,13 @@ ITERATION_UNITS = {
 }
 
 
-def _fmt(x: Any) -> str:
+def _fmt(x: Any, digits: int = 4) -> str:
     if x is None:
         return "—"
     if isinstance(x, bool):
         return str(x)
     if isinstance(x, float):
-        return f"{x:.4g}"
+        return f"{x:.{digits}g}"
     if isinstance(x, list):
         return f"[{len(x)} values]" if len(x) > 4 else "[" + ", ".join(_fmt(v) for v in x) + "]"
     if isinstance(x, dict):
@@ -81,9 +81,20 @@ def spread(row: Mapping) -> str:
     return "—"
 
 
+def _digits(col: str) -> int:
+    """Significant digits of a column: a certified bound (``*_R``) or a percentage of one (``*_pct``) needs
+    7, since orders and starts differ in the 5th-6th digit (``ch2_multistart``); everything else 4.
+
+    >>> _digits("pipeline_R"), _digits("pipeline_pct"), _digits("cpu_s")
+    (7, 7, 4)
+    """
+    return 7 if col.endswith(("_R", "_pct")) else 4
+
+
 def _table(cols: list[str], rows: Iterable[list]) -> list[str]:
     out = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    out += ["| " + " | ".join(_fmt(v) if not isinstance(v, str) else v.replace("|", "\\|") for v in r) + " |"
+    out += ["| " + " | ".join(_fmt(v, _digits(c)) if not isinstance(v, str) else v.replace("|", "\\|")
+                              for c, v in zip(cols, r)) + " |"
             for r in rows]
     return out
 
