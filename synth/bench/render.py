@@ -184,6 +184,24 @@ def peer_spectrum_table(rows: list[dict]) -> list[str]:
             "new bench run with a runner that records them).", ""]
 
 
+def ratio_by_n(rows: list[dict]) -> list[str]:
+    """Per ``n``: how many systems, and the min / median / max of synth's CPU time over the peer's (``ratio``).
+
+    The issue-21 bar is median and max at most 1.0 for every n.
+
+    Examples
+    --------
+    >>> ratio_by_n([{"n": 2, "ratio": 0.5}, {"n": 2, "ratio": 1.5}, {"n": 1, "ratio": 0.25}])[2:]
+    ['| 1 | 1 | 0.25 | 0.25 | 0.25 |', '| 2 | 2 | 0.5 | 1 | 1.5 |', '']
+    """
+    by: dict[int, list[float]] = {}
+    for r in rows:
+        if r.get("ratio") is not None and r.get("n") is not None:
+            by.setdefault(int(r["n"]), []).append(float(r["ratio"]))
+    body = [[n, len(v), min(v), statistics.median(v), max(v)] for n, v in sorted(by.items())]
+    return _table(["n", "systems", "min", "median", "max"], body) + [""]
+
+
 def profile_problems(rows: list[dict]) -> tuple[list[str], list[str], dict, dict]:
     """``(problems, solvers, time, gap)`` of the design benchmark for :func:`performance_profile`.
 
@@ -335,6 +353,9 @@ def render_markdown(doc: Mapping, *, command: str = "synth bench", outdir: str |
             lines += group_tables(rows, skip=[k for r in rows for k in r if k.startswith(("tds ", "ratio "))]
                                   + ["peer", "load", "floor_median_s"])
             continue
+        if name == "spectrum_one_delay":
+            lines += ["**CPU time of synth over tdscontrol per call, per n** (`ratio`: below 1 synth is faster):",
+                      ""] + ratio_by_n(rows) + ["**Every system:**", ""]
         lines += group_tables(rows)
     if doc.get("errors"):
         lines += ["## Failed pieces", ""] + [f"- `{n}`: {e}" for n, e in doc["errors"].items()] + [""]
