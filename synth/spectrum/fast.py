@@ -323,28 +323,10 @@ def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: in
         lam, res, ok = (x.tolist() for x in refine_roots_det(system, c, real_mask=c.imag == 0, norms=norms))
     else:
         return None
-    good = []  # folded onto Im >= 0 as distinct_roots folds them; de-duplicated at 1e-8
-    best = None
-    refined = {}  # start -> its good refined root (folded): an accurate pole where the start is an outer one
-    for z0, z, r, g in zip(cand, lam, res, ok):
-        if z.imag < 0:
-            z = z.conjugate()
-        scale = max(1.0, abs(z))
-        g = g and r <= 1e-9
-        if abs(z.imag) <= 1e-14 * scale:
-            z = complex(z.real, 0.0)
-        elif g and abs(z.imag) <= 0.5e-8 * scale:
-            return None  # a pair the general path merges into one real root (and reports)
-        if g:
-            refined[z0] = z
-        if best is None or z.real > best[0].real or (z.real == best[0].real and z.imag > best[0].imag):
-            best = (z, g)
-        if g:
-            for k in good:
-                if abs(z - k) <= 1e-8 * scale:
-                    break
-            else:
-                good.append(z)
+    folded = fold_roots(cand, lam, res, ok)
+    if folded is None:
+        return None  # a pair the general path merges into one real root (and reports)
+    best, good, refined = folded
     if best is None or not best[1] or not best[0].real > sig + 1e-3 * (1.0 + abs(sig)):
         return None
     # the rectangle of search._count; for n <= 2 its right edge from the plain bound mu + S(sig) >= real_max(sig)
@@ -390,3 +372,41 @@ def lean_abscissa(system: DelaySystem, bounds: RootBounds, norms, max_degree: in
         near = [p for p in near if p is not None]
         count = count_zeros(system, sig, hi, height, poles=poles, outer=near or None).count
     return float(best[0].real) if count is not None and count == found else None
+
+
+def fold_roots(cand: list, lam: list, res: list, ok: list) -> tuple | None:
+    """Refined roots folded onto ``Im >= 0`` as ``distinct_roots`` folds them: ``(best, good, refined)``.
+
+    ``best = (z, converged)`` is the rightmost folded root (ties: the larger imaginary part); ``good``
+    the converged ones (residual <= 1e-9), de-duplicated at ``1e-8`` relative; ``refined`` maps each
+    start of ``cand`` to its converged folded root.  None when a converged root is a pair within
+    ``0.5e-8`` of the real axis, which the general path merges into one real root (and reports).
+
+    Examples
+    --------
+    >>> fold_roots([1j, 2.0], [-1 - 1j, 0.5 + 0j], [1e-12, 1e-12], [True, True])
+    (((0.5+0j), True), [(-1+1j), (0.5+0j)], {1j: (-1+1j), 2.0: (0.5+0j)})
+    """
+    good: list = []
+    best = None
+    refined = {}
+    for z0, z, r, g in zip(cand, lam, res, ok):
+        if z.imag < 0:
+            z = z.conjugate()
+        scale = max(1.0, abs(z))
+        g = g and r <= 1e-9
+        if abs(z.imag) <= 1e-14 * scale:
+            z = complex(z.real, 0.0)
+        elif g and abs(z.imag) <= 0.5e-8 * scale:
+            return None
+        if g:
+            refined[z0] = z
+        if best is None or z.real > best[0].real or (z.real == best[0].real and z.imag > best[0].imag):
+            best = (z, g)
+        if g:
+            for k in good:
+                if abs(z - k) <= 1e-8 * scale:
+                    break
+            else:
+                good.append(z)
+    return best, good, refined

@@ -40,7 +40,7 @@ import math
 from types import SimpleNamespace
 
 from ..systems import DelaySystem
-from .fast import _eigen
+from .fast import _eigen, fold_roots
 from .small import SCALAR_MAX, refine_lists
 
 __all__ = ["count_two", "two_abscissa", "two_pass", "MAX_POINTS"]
@@ -206,24 +206,10 @@ def two_pass(system: DelaySystem, max_degree: int, max_scale: float) -> tuple[fl
     if len(cand) > SCALAR_MAX:
         return None, True  # (.fast.lean_abscissa refines any number for n <= 2)
     lam, res, ok = refine_lists(system, cand, [z.imag == 0 for z in cand], 1e-13, 30, (a0n, [akn]))
-    good, best = [], None  # (the folding of .fast.lean_abscissa)
-    for z, r, g in zip(lam, res, ok):
-        if z.imag < 0:
-            z = z.conjugate()
-        scale = max(1.0, abs(z))
-        g = g and r <= 1e-9
-        if abs(z.imag) <= 1e-14 * scale:
-            z = complex(z.real, 0.0)
-        elif g and abs(z.imag) <= 0.5e-8 * scale:
-            return None, False  # a pair the general path merges into one real root (and reports)
-        if best is None or z.real > best[0].real or (z.real == best[0].real and z.imag > best[0].imag):
-            best = (z, g)
-        if g:
-            for k in good:
-                if abs(z - k) <= 1e-8 * scale:
-                    break
-            else:
-                good.append(z)
+    folded = fold_roots(cand, lam, res, ok)  # (the folding of .fast.lean_abscissa)
+    if folded is None:
+        return None, False  # a pair the general path merges into one real root (and reports)
+    best, good, _ = folded
     if best is None or not best[1] or not best[0].real > sig + 1e-3 * (1.0 + abs(sig)):
         return None, False
     alpha = best[0].real
