@@ -54,6 +54,9 @@ __all__ = ["BracketSearch", "give_up_options"]
 
 #: Nelder-Mead's ``give_up`` level in phase 1 and the scans: this far above its polish level
 GIVE_UP_MARGIN = 0.02
+#: Nelder-Mead's ``patience`` in every solve of the search: the restarts stop after this many in a row
+#: that end no better than the best so far
+RESTART_PATIENCE = None
 
 
 class _Stop(Exception):
@@ -96,7 +99,7 @@ def give_up_options(method: str, options, lazy: bool = True):
     _, opts = resolve_options(method, options)
     if isinstance(opts, NelderMeadOptions):
         level = max(opts.polish_below, 0.0) + GIVE_UP_MARGIN if lazy else None
-        return dataclasses.replace(opts, give_up=level, seeds_give_up=True)
+        return dataclasses.replace(opts, give_up=level, seeds_give_up=True, patience=RESTART_PATIENCE)
     if isinstance(opts, HybridOptions):
         inner = give_up_options("nelder-mead", opts.nelder_mead, lazy)
         return dataclasses.replace(opts, nelder_mead=inner)

@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import pickle
 import time
 from typing import Any
 
@@ -122,16 +123,38 @@ def _roots(system, count: int = 12) -> list[list[float]]:
     return [[float(z.real), float(z.imag)] for z in rr.roots]
 
 
+#: :func:`_minimize_once`'s last call: ``[problem, key, result, seconds]``
+_LAST: list = [None, None, None, 0.0]
+
+
+def _minimize_once(problem, c0, delays, **kw):
+    """``(minimize_abscissa(problem.plant, c0, delays, **kw), seconds)``; the same call repeated for the
+    same problem object (``compare_methods``' run of the file's own method repeats the ``min-abscissa``
+    design: same start, delays, method and seed) returns the first result and its seconds.
+
+    Exact: :func:`minimize_abscissa` depends on nothing else (the seed is an argument).
+    """
+    try:
+        key = pickle.dumps((c0, tuple(float(d) for d in delays), sorted(kw.items())))
+    except (pickle.PicklingError, TypeError, AttributeError):
+        key = None
+    if key is not None and _LAST[0] is problem and _LAST[1] == key:
+        return _LAST[2], _LAST[3]
+    t0 = time.perf_counter()
+    r = minimize_abscissa(problem.plant, c0, delays, **kw)
+    _LAST[:] = [problem, key, r, time.perf_counter() - t0]
+    return r, _LAST[3]
+
+
 def design_at_delays(problem, opts, c0, *, method: str | None = None, comparison: bool = False,
                      extra_info: dict | None = None):
     """Minimize the abscissa at the file's delays: ``(record, history artifact)``."""
     plant = problem.plant
     delays = (plant.tau_a, plant.tau_s, problem.tau_c)
     method = method or opts["method"]
-    t0 = time.perf_counter()
-    r = minimize_abscissa(plant, c0, delays, method=method, seed=opts["seed"], max_gain=capped(problem, GAIN_BOUND),
-                          free=free_of(problem, opts))
-    info = {"role": "min-abscissa", "method": method, "iterations": r.iterations, "seconds": time.perf_counter() - t0,
+    r, seconds = _minimize_once(problem, c0, delays, method=method, seed=opts["seed"],
+                                max_gain=capped(problem, GAIN_BOUND), free=free_of(problem, opts))
+    info = {"role": "min-abscissa", "method": method, "iterations": r.iterations, "seconds": seconds,
             "stop": r.stop.name, "result_status": r.status.name}
     if comparison:
         info["comparison"] = True

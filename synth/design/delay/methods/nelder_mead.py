@@ -63,6 +63,10 @@ class NelderMeadOptions:
         value found so far (or above ``give_up``, if higher): such a run is kept only if it ends below
         that best, so (as far as the heuristic holds) the result is that of the full runs.
         Default False.
+    patience : int or None
+        Stop the seeds and random restarts after this many consecutive ones that end no better than
+        the best value so far (None, default: try them all).  On the chapter-3 grids no restart after
+        the first ever reached a negative abscissa (:mod:`~synth.design.delay.bracket`).
     """
 
     restarts: int = 1
@@ -74,6 +78,7 @@ class NelderMeadOptions:
     polish_below: float = 0.05
     give_up: float | None = None
     seeds_give_up: bool = False
+    patience: int | None = None
 
     def __post_init__(self) -> None:
         for name in ("maxiter", "degree"):
@@ -83,6 +88,8 @@ class NelderMeadOptions:
             raise InvalidValueError(f"NelderMeadOptions.restarts must be >= 0, got {self.restarts}")
         if not (self.xatol > 0 and self.fatol > 0):
             raise InvalidValueError("NelderMeadOptions.xatol and fatol must be positive")
+        if self.patience is not None and not (isinstance(self.patience, int) and self.patience >= 1):
+            raise InvalidValueError(f"NelderMeadOptions.patience must be None or an integer >= 1, got {self.patience!r}")
         if self.give_up is not None and not (math.isfinite(self.give_up) and self.give_up >= self.polish_below):
             raise InvalidValueError(f"NelderMeadOptions.give_up must be None or a number >= polish_below "
                                     f"({self.polish_below}), got {self.give_up!r}")
@@ -318,7 +325,10 @@ def run_nelder_mead(plant, par: Parameterization, *, target, options: NelderMead
     record(q0, obj(q0))  # row 0 = the start, as for the other back-ends
     best_q, best_f, status, abandoned = _run(obj, q0, options, options.maxiter, stop, record, options.give_up)
     if best_f >= 0 and status is not Status.target_reached:
+        idle = 0   # consecutive restarts that ended no better than best_f
         for s in _starts(plant, par, q0, options, rng):
+            if options.patience is not None and idle >= options.patience:
+                break
             # a restart counts only if it ends below best_f: one that cannot get there may be abandoned
             level = (max(best_f, options.give_up if options.give_up is not None else -np.inf)
                      if options.seeds_give_up else options.give_up)
@@ -326,6 +336,9 @@ def run_nelder_mead(plant, par: Parameterization, *, target, options: NelderMead
             abandoned = abandoned or (gave and options.give_up is not None)
             if f < best_f:
                 best_q, best_f, status = q, f, st
+                idle = 0
+            else:
+                idle += 1
             if best_f < 0:
                 break
     if stop < best_f < options.polish_below and status is not Status.target_reached:
