@@ -11,16 +11,17 @@ from synth.errors import InvalidValueError
 from synth.problems import problem_from_dict
 
 
-def _runs_with(monkeypatch, values, patience):
+def _runs_with(monkeypatch, values, patience, abandoned=()):
     """Run :func:`run_nelder_mead` with ``_run`` faked: the main run ends at 1.0, restart ``k`` at
-    ``values[k]``; return how many restarts ran."""
+    ``values[k]`` (abandoned by the give-up test if ``k in abandoned``); return how many restarts ran."""
     calls = []
 
     def fake(obj, start, opts, maxiter, stop, on_iteration=None, level=None):
         k = len(calls)
         calls.append(k)
         f = 1.0 if k == 0 else values[k - 1]
-        return np.asarray(start, dtype=float), f, Status.converged, False
+        gave = k - 1 in abandoned
+        return np.asarray(start, dtype=float), f, Status.stagnated if gave else Status.converged, gave
 
     monkeypatch.setattr(nm, "_run", fake)
     plant = DelayedFeedbackPlant.scalar(2.0, 1.0).with_delays(0.3, 0.3)
@@ -42,6 +43,13 @@ def test_patience_keeps_the_best_restart(monkeypatch):
     assert n == 4   # each of the first three improved; the fourth is idle, so the fifth does not run
     n, out = _runs_with(monkeypatch, [0.9, 0.8, 2.0, 0.1, 0.1], 1)
     assert n == 3 and out.history.abscissa.size >= 1
+
+
+def test_an_abandoned_restart_breaks_the_idle_sequence(monkeypatch):
+    # restart 0 is abandoned (seeds_give_up) above the best: it does not count, restart 1 still runs
+    assert _runs_with(monkeypatch, [2.0, 3.0, 3.0, 3.0, 3.0], 1, abandoned=(0,))[0] == 2
+    assert _runs_with(monkeypatch, [2.0, 3.0, 3.0, 3.0, 3.0], 2, abandoned=(1,))[0] == 4
+    assert _runs_with(monkeypatch, [2.0, 3.0, 3.0, 3.0, 3.0], 1)[0] == 1
 
 
 def test_patience_is_validated():
@@ -74,10 +82,12 @@ def test_repeated_min_abscissa_call_is_not_recomputed(monkeypatch):
     r1, _ = stages._minimize_once(problem, c0, delays, **kw)
     r2, _ = stages._minimize_once(problem, ArtificialDelayController.scalar(-1.0, -1.0), delays, **kw)
     assert calls == ["nelder-mead"] and r2 is r1
-    stages._minimize_once(problem, c0, delays, **{**kw, "method": "bfgs"})            # another method: run
-    stages._minimize_once(problem_from_dict(data), c0, delays, **{**kw, "method": "bfgs"})  # another problem
-    stages._minimize_once(problem_from_dict(data), c0, delays, **{**kw, "method": "bfgs", "seed": 1})  # seed
-    stages._minimize_once(problem, ArtificialDelayController.scalar(-1.0, -2.0), delays, **kw)  # another start
-    stages._minimize_once(problem, c0, (0.2, 0.1, 0.1), **kw)                                    # other delays
-    stages._minimize_once(problem, c0, (0.2, 0.1, 0.1), **{**kw, "free": (True, False)})         # other mask
+    # each call below differs from the one before it in one thing only: each runs
+    c1, d1, other = ArtificialDelayController.scalar(-1.0, -2.0), (0.2, 0.1, 0.1), problem_from_dict(data)
+    stages._minimize_once(problem, c0, d1, **kw)                                     # other delays
+    stages._minimize_once(problem, c1, d1, **kw)                                     # another start
+    stages._minimize_once(problem, c1, d1, **{**kw, "free": (True, False)})          # another mask
+    stages._minimize_once(problem, c1, d1, **{**kw, "free": (True, False), "seed": 1})          # another seed
+    stages._minimize_once(problem, c1, d1, **{**kw, "free": (True, False), "seed": 1, "method": "bfgs"})
+    stages._minimize_once(other, c1, d1, **{**kw, "free": (True, False), "seed": 1, "method": "bfgs"})
     assert len(calls) == 7

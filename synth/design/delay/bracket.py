@@ -34,6 +34,20 @@ probes 49 -> 15 s; most remaining phase-1 failures end below the polish level,
 where no run is given up) and every record is identical but for the iteration
 counts (as for Figs. 3.10 and 3.11, where no phase-1 solve fails and the
 restarts given up save 1-3 % of the iterations).
+
+Every solve also stops its restarts early (Nelder-Mead's ``patience``,
+:data:`RESTART_PATIENCE`): after a seed or random restart that ran its course
+and ended no better than the best value so far, the later ones are not tried.
+Measured on the chapter-3 sweeps before the rule (every restart of every
+solve recorded): no restart after such an idle one ever reached a negative
+abscissa (one after an *abandoned* one did, on Fig. 3.10 at a = 2.5, hence an
+abandoned run breaks the sequence), and the restarts skipped were 35 %, 21 %
+and 27 % of the objective evaluations of ex3_6, ex3_5 and ex3_4.  It is a
+heuristic, not a proof: the failures' values move by what the skipped restarts
+would have improved, so the secant steps and the printed points may move in
+their last digits (``synth reproduce --only ex3_4 ex3_5 ex3_5_swap ex3_6
+mimo_input_delay --workers 1``: two Fig. 3.14 points, 0.447199 -> 0.44719 and
+0.649954 -> 0.649953, every other record identical; 19 s less CPU of 103).
 """
 
 from __future__ import annotations
@@ -55,8 +69,8 @@ __all__ = ["BracketSearch", "give_up_options"]
 #: Nelder-Mead's ``give_up`` level in phase 1 and the scans: this far above its polish level
 GIVE_UP_MARGIN = 0.02
 #: Nelder-Mead's ``patience`` in every solve of the search: the restarts stop after this many in a row
-#: that end no better than the best so far
-RESTART_PATIENCE = None
+#: that ran their course and ended no better than the best so far (module docstring)
+RESTART_PATIENCE = 1
 
 
 class _Stop(Exception):

@@ -64,9 +64,9 @@ class NelderMeadOptions:
         that best, so (as far as the heuristic holds) the result is that of the full runs.
         Default False.
     patience : int or None
-        Stop the seeds and random restarts after this many consecutive ones that end no better than
-        the best value so far (None, default: try them all).  On the chapter-3 grids no restart after
-        the first ever reached a negative abscissa (:mod:`~synth.design.delay.bracket`).
+        Stop the seeds and random restarts after this many consecutive ones that ran their course
+        (not abandoned by ``seeds_give_up``) and ended no better than the best value so far (None,
+        default: try them all); see :data:`~synth.design.delay.bracket.RESTART_PATIENCE`.
     """
 
     restarts: int = 1
@@ -337,8 +337,8 @@ def run_nelder_mead(plant, par: Parameterization, *, target, options: NelderMead
             if f < best_f:
                 best_q, best_f, status = q, f, st
                 idle = 0
-            else:
-                idle += 1
+            else:   # an abandoned run (``seeds_give_up``) does not count and breaks the sequence
+                idle = 0 if gave else idle + 1
             if best_f < 0:
                 break
     if stop < best_f < options.polish_below and status is not Status.target_reached:
