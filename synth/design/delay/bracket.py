@@ -40,8 +40,8 @@ Every solve also stops its restarts early (Nelder-Mead's ``patience``,
 and ended no better than the best value so far, the later ones are not tried.
 Measured on the chapter-3 sweeps before the rule (every restart of every
 solve recorded): no restart after such an idle one ever reached a negative
-abscissa (one after an *abandoned* one did, on Fig. 3.10 at a = 2.5, hence an
-abandoned run breaks the sequence), and the restarts skipped were 35 %, 21 %
+abscissa (one after an *abandoned* one did, in ex3_4's Fig. 3.10 sweep, hence an
+abandoned run breaks the sequence), and the restarts skipped were 31 %, 21 %
 and 27 % of the objective evaluations of ex3_6, ex3_5 and ex3_4.  It is a
 heuristic, not a proof: the failures' values move by what the skipped restarts
 would have improved, so the secant steps and the printed points may move in
