@@ -47,7 +47,7 @@ heuristic, not a proof: the failures' values move by what the skipped restarts
 would have improved, so the secant steps and the printed points may move in
 their last digits (``synth reproduce --only ex3_4 ex3_5 ex3_5_swap ex3_6
 mimo_input_delay --workers 1``: two Fig. 3.14 points, 0.447199 -> 0.44719 and
-0.649954 -> 0.649953, every other record identical; 19 s less CPU of 103).
+0.649954 -> 0.649953, every other printed value identical; 19 s less CPU of 103).
 """
 
 from __future__ import annotations
