@@ -192,3 +192,21 @@ def test_rounded_records_validate_against_the_schema():
 
     res = round_result(ExampleResult("ex", [_record()]))
     validate_example("ex", example_entry(res, problem=None))
+
+
+def test_outcome_lines_print_bounds_rounded_like_the_rows():
+    """The max-uncertainty outcome line prints |r| < R rounded down, as the report's rows print r_max, and the
+    interval's left end rounded up: Ex. 2.3's 1.782659 is '1.78265' in both (it read 1.78266 in the outcome)."""
+    from types import SimpleNamespace
+
+    from synth._rounding import bound_text
+    from synth.objectives import get
+
+    rec = SimpleNamespace(source="synth", info={"role": "dynamic"}, verified=True,
+                          values={"r_min": -1.7826591, "r_max": 1.7826589}, controller={"order": 2})
+    text = get("max-uncertainty").judge([rec], {}, {}).reason
+    assert "(-1.78265, 1.78265)" in text and "|r| < 1.78265 " in text, text
+    rows = certified_value("r_max", 1.7826589, None)[0]
+    assert bound_text(1.7826589, "down") == f"{rows:.6g}" == "1.78265"
+    for x in (0.1234567891, 9.87654321, 1e-7 * 3.3333333):
+        assert float(bound_text(x, "down")) <= x <= float(bound_text(x, "up"))

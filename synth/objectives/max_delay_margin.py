@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from .base import MARGINAL, MARGINAL_TOL, MET, NOT_MET, Objective, Outcome, uncertified_reason
 from ..verify.delay_bound import bound_source
+from .._rounding import bound_text
 
 __all__ = ["MaxDelayMargin", "bound_phrase"]
 
@@ -40,13 +41,13 @@ class MaxDelayMargin(Objective):
             return Outcome(self.name, NOT_MET, f"certified delay margin {dm:g}: unstable at zero delay")
         need, got = float(opts.get("decay", 0.0)), rec.info.get("decay_achieved")
         if got is None or got < need:
-            return Outcome(self.name, NOT_MET, f"certified margin {dm:.6g}, but the achieved decay {got} is below "
+            return Outcome(self.name, NOT_MET, f"certified margin {bound_text(dm, 'down')}, but the achieved decay {got} is below "
                                                f"the required {need:g}")
         if got < MARGINAL_TOL:
-            return Outcome(self.name, MARGINAL, f"certified margin {dm:.6g}, but the achieved decay {got:.3g} < "
+            return Outcome(self.name, MARGINAL, f"certified margin {bound_text(dm, 'down')}, but the achieved decay {got:.3g} < "
                                                 f"{MARGINAL_TOL:g}: a root is parked near the imaginary axis; "
                                                 "ask for synthesis.decay > 0")
-        return Outcome(self.name, MET, f"certified delay margin {dm:.6g} (total loop delay){bound_phrase(rec.info)}, "
+        return Outcome(self.name, MET, f"certified delay margin {bound_text(dm, 'down')} (total loop delay){bound_phrase(rec.info)}, "
                                        f"decay {got:.3g} >= {need:g}")
 
 

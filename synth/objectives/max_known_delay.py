@@ -20,6 +20,7 @@ import numpy as np
 from ..problems.gain_cap import within
 from .base import MARGINAL, MET, NOT_MET, Objective, Outcome, uncertified_reason
 from ._start import start_for
+from .._rounding import bound_text
 
 __all__ = ["MaxKnownDelay"]
 
@@ -73,13 +74,14 @@ class MaxKnownDelay(Objective):
         if t <= 0:
             return Outcome(self.name, NOT_MET, f"tau_max = {t:g}: no positive delay is stabilized")
         if status == "not_bracketed":
-            return Outcome(self.name, MARGINAL, f"still stabilizable at t_upper = {t:.6g} (certified); the maximal "
+            return Outcome(self.name, MARGINAL, f"still stabilizable at t_upper = {bound_text(t, 'down')} (certified); the maximal "
                                                 "delay lies beyond: raise synthesis.t_upper")
         if status != "converged":
-            return Outcome(self.name, NOT_MET, f"certified design at t = {t:.6g}, but the search ended with "
+            return Outcome(self.name, NOT_MET, f"certified design at t = {bound_text(t, 'down')}, but the search ended with "
                                                f"{status!r} before the bracket closed")
-        return Outcome(self.name, MET, f"certified stabilizing design at ray parameter t = {t:.6g} "
-                                       f"(delays {rec.controller.get('tau_a'):.6g}, {rec.controller.get('tau_s'):.6g}); "
+        return Outcome(self.name, MET, f"certified stabilizing design at ray parameter t = {bound_text(t, 'down')} "
+                                       f"(delays {bound_text(rec.controller.get('tau_a'), 'down')}, "
+                                       f"{bound_text(rec.controller.get('tau_s'), 'down')}); "
                                        f"search fails at {rec.info.get('t_fail', float('nan')):.6g}")
 
 

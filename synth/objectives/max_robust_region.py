@@ -17,6 +17,7 @@ interior points plus no root on the line ``Re s = -decay`` anywhere in it).
 from __future__ import annotations
 
 from .base import MARGINAL, MARGINAL_TOL, MET, NOT_MET, Objective, Outcome, uncertified_reason
+from .._rounding import bound_text
 
 __all__ = ["MaxRobustRegion"]
 
@@ -67,8 +68,8 @@ class MaxRobustRegion(Objective):
             why = uncertified_reason(c)
             return Outcome(self.name, NOT_MET, f"no certified box |r| <= R, t in [0, {tb:g}] with R > 0 ({why})")
         if decay < MARGINAL_TOL:
-            return Outcome(self.name, MARGINAL, f"certified |r| <= {R:.6g} for every loop delay in [0, {tb:g}], "
+            return Outcome(self.name, MARGINAL, f"certified |r| <= {bound_text(R, 'down')} for every loop delay in [0, {tb:g}], "
                                                 f"but with decay {decay:g} < {MARGINAL_TOL:g}: ask for "
                                                 "synthesis.decay > 0")
-        return Outcome(self.name, MET, f"certified |r| <= {R:.6g} for every loop delay in [0, {tb:g}], "
+        return Outcome(self.name, MET, f"certified |r| <= {bound_text(R, 'down')} for every loop delay in [0, {tb:g}], "
                                        f"abscissa <= -{decay:g} on the whole box")

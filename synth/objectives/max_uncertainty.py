@@ -22,6 +22,7 @@ import numpy as np
 from ..errors import InvalidValueError
 from ..problems.gain_cap import given_cap
 from .base import MARGINAL, MARGINAL_TOL, MET, NOT_MET, Objective, Outcome, uncertified_reason
+from .._rounding import bound_text
 
 __all__ = ["MaxUncertainty", "ROLES", "R_CAP"]
 
@@ -96,14 +97,15 @@ class MaxUncertainty(Objective):
         hi = _end(rec.values.get("r_max"))
         R = min(-lo, hi)
         if not (lo < 0 < hi):
-            return Outcome(self.name, NOT_MET, f"certified interval ({lo:.6g}, {hi:.6g}) does not contain r = 0")
+            return Outcome(self.name, NOT_MET, f"certified interval ({bound_text(lo, 'up')}, {bound_text(hi, 'down')}) does not contain r = 0")
         cap = float(opts.get("r_cap", R_CAP))  # a delay-kind file has no r_cap: its searches stop at R_CAP
         if R >= cap:
-            return Outcome(self.name, MARGINAL, f"certified |r| < {R:.6g} reached the search cap r_cap = {cap:g}; "
+            return Outcome(self.name, MARGINAL, f"certified |r| < {bound_text(R, 'down')} reached the search cap r_cap = {cap:g}; "
                                                 "the supremum may be larger")
         if R < MARGINAL_TOL:
             return Outcome(self.name, MARGINAL, f"certified |r| < {R:.3g}: practically no uncertainty is tolerated")
-        return Outcome(self.name, MET, f"certified tolerable interval ({lo:.6g}, {hi:.6g}), |r| < {R:.6g} "
+        return Outcome(self.name, MET, f"certified tolerable interval ({bound_text(lo, 'up')}, {bound_text(hi, 'down')}), "
+                                       f"|r| < {bound_text(R, 'down')} "
                                        f"({rec.info.get('role')}, order {rec.controller.get('order', 0)})")
 
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 
 from .base import MARGINAL, MET, NOT_MET, Objective, Outcome, best_record, uncertified_reason
+from .._rounding import bound_text
 
 __all__ = ["MinHinf"]
 
@@ -44,7 +45,7 @@ class MinHinf(Objective):
             return Outcome(self.name, NOT_MET, f"no design with a certified norm ({why})")
         norm, start = float(best.values["hinf_norm"]), best.values.get("hinf_norm_start")
         if start is not None and math.isfinite(start) and not norm < start:
-            return Outcome(self.name, MARGINAL, f"certified norm {norm:.6g} is not below the start's {start:.6g}")
-        gain = f" (start {start:.6g})" if start is not None else " (the start lacked the decay)"
-        return Outcome(self.name, MET, f"certified H-infinity norm {norm:.6g}{gain}, stable with decay "
+            return Outcome(self.name, MARGINAL, f"certified norm {bound_text(norm, 'up')} is not below the start's {bound_text(start, 'up')}")
+        gain = f" (start {bound_text(start, 'up')})" if start is not None else " (the start lacked the decay)"
+        return Outcome(self.name, MET, f"certified H-infinity norm {bound_text(norm, 'up')}{gain}, stable with decay "
                                        f"{float(opts.get('decay', 0.0)):g}")

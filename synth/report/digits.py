@@ -48,18 +48,14 @@ Examples
 from __future__ import annotations
 
 import math
-from decimal import ROUND_CEILING, ROUND_FLOOR, ROUND_HALF_EVEN, Decimal
+from decimal import Decimal
 from typing import Any, Mapping
 
-from ..errors import InvalidValueError
+from .._rounding import DIGITS, SNAP_RTOL, _dec, directed, exponent_for  # noqa: F401  (the rule; re-exported)
 
 __all__ = ["DIGITS", "SNAP_RTOL", "LMI_DIGITS", "RULES", "directed", "exponent_for", "certified_value",
            "round_mapping", "round_record", "round_result"]
 
-#: significant digits printed for a number (synth.report.fmt.num's default)
-DIGITS = 6
-#: a bound within this relative distance of a multiple of its quantum is that multiple (floating-point noise)
-SNAP_RTOL = 1e-12
 #: significant digits of the Krasovskii LMI baseline's delay h (its feasibility boundary moves with the kernel:
 #: 0.49969482421875 on Haswell, 0.49957275390625 on Sandybridge, Nehalem and Prescott for Ex. 3.1: two steps)
 LMI_DIGITS = 3
@@ -73,54 +69,6 @@ RULES = {
     "spectral_abscissa": "up", "delay_margin": "down", "delay_margin_scaled": "down", "tau_max": "down",
     "tau_bar": "down", "tau_total": "down", "hinf_norm": "up", "hinf_norm_start": "up",
 }
-_ROUNDING = {"down": ROUND_FLOOR, "up": ROUND_CEILING}
-
-
-def _dec(x: float) -> Decimal:
-    return Decimal(repr(float(x)))
-
-
-def directed(x: float, quantum: float, direction: str, snap: float = SNAP_RTOL) -> float:
-    """``x`` rounded ``"down"`` (floor) or ``"up"`` (ceiling) to a multiple of ``quantum`` (a power of ten).
-
-    Exact decimal arithmetic (no ``0.49960000000000004``); a value within
-    ``snap * |x|`` of a multiple of ``quantum`` goes to that multiple.
-    Infinite values are returned unchanged.
-
-    Raises
-    ------
-    InvalidValueError
-        ``direction`` is not ``"down"``/``"up"``, or ``quantum`` is not a positive power of ten.
-    """
-    if direction not in _ROUNDING:
-        raise InvalidValueError(f"direction must be 'down' or 'up', got {direction!r}")
-    if not (isinstance(quantum, (int, float)) and quantum > 0 and math.isfinite(quantum)):
-        raise InvalidValueError(f"quantum must be a positive power of ten, got {quantum!r}")
-    k = round(math.log10(quantum))
-    if not math.isclose(quantum, 10.0 ** k, rel_tol=1e-12):
-        raise InvalidValueError(f"quantum must be a power of ten, got {quantum!r}")
-    x = float(x)
-    if not math.isfinite(x):
-        return x
-    d, q = _dec(x), Decimal(1).scaleb(k)
-    near = (d / q).to_integral_value(ROUND_HALF_EVEN) * q
-    if abs(d - near) <= Decimal(repr(snap)) * abs(d):
-        return float(near)
-    return float((d / q).to_integral_value(_ROUNDING[direction]) * q)
-
-
-def exponent_for(x: float, width: float | None, digits: int = DIGITS) -> int:
-    """The exponent ``k`` of the quantum ``10**k``: the coarser of ``digits`` significant digits of ``x``
-    and the smallest power of ten ``>= width`` (no bracket: ``width`` None or 0)."""
-    k = (_dec(x).adjusted() if x != 0 else 0) - (digits - 1)
-    if width is not None and width > 0 and math.isfinite(width):
-        kw = math.ceil(math.log10(width))
-        if 10.0 ** (kw - 1) >= width:  # log10 rounding
-            kw -= 1
-        elif 10.0 ** kw < width:
-            kw += 1
-        k = max(k, kw)
-    return k
 
 
 def _entry(k: int, direction: str, basis: str) -> dict:
