@@ -357,7 +357,7 @@ def _split_only(args) -> tuple[list[str] | None, bool]:
 def cmd_reproduce(args, command: str) -> int:
     from .api import result_failed, uncertified_designs, uncertified_points
     from .problems import load_problems
-    from .report.markdown import write_report, write_section
+    from .report.markdown import prune_stale, write_report, write_section
     from .report.results import build_results, build_timings, inputs_commit, merge_results, read_results, \
         timings_entry, write_results, write_timings
 
@@ -412,6 +412,9 @@ def cmd_reproduce(args, command: str) -> int:
     tdoc["run"] = _run_times(time.perf_counter() - t_all, sorted(times))
     timings = write_timings(tdoc, out)
     report = write_report(doc, [r for r in results if r.name not in rendered], out)
+    if not args.only and not crashed:  # a full run: no page of a problem that is no longer run stays behind
+        for f in prune_stale(out, doc.get("examples", {})):
+            print(f"removed stale {f.relative_to(out)}", file=sys.stderr)
     print(f"wrote {written.results}, {written.schema}, {timings}, {report} and figures under {out / 'figures'}")
     if crashed:
         names = ", ".join(f"{k} ({v})" for k, v in crashed.items())

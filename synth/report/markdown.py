@@ -285,6 +285,38 @@ def write_section(result: Any, report_dir: str | Path) -> Path:
     return old
 
 
+def prune_stale(report_dir: str | Path, keep: Iterable[str]) -> list[Path]:
+    """After a full run: delete ``sections/<name>.md`` for a name not in ``keep`` (nor ``robust``), then every
+    ``figures/*.png`` that no remaining section, ``README.md`` or ``bench.md`` links; return what was deleted.
+
+    A problem file that was removed or moved out of the run (``problems/unmet/``) leaves no page behind
+    that no longer matches what ``synth solve`` prints.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> d = Path(tempfile.mkdtemp())
+    >>> (d / "sections").mkdir(); (d / "figures").mkdir()
+    >>> _ = (d / "sections" / "a.md").write_text("![x](figures/a.png)")
+    >>> _ = (d / "sections" / "gone.md").write_text("![y](figures/gone.png)")
+    >>> _ = (d / "figures" / "a.png").write_bytes(b""); _ = (d / "figures" / "gone.png").write_bytes(b"")
+    >>> sorted(p.name for p in prune_stale(d, ["a"]))
+    ['gone.md', 'gone.png']
+    """
+    report_dir = Path(report_dir)
+    keep = set(keep) | {"robust"}
+    gone = [f for f in sorted((report_dir / "sections").glob("*.md")) if f.stem not in keep]
+    for f in gone:
+        f.unlink()
+    pages = sorted((report_dir / "sections").glob("*.md")) + [report_dir / "README.md", report_dir / "bench.md"]
+    linked = {(report_dir / link).resolve() for page in pages if page.exists()
+              for link in _image_links(page.read_text())}
+    stale = [f for f in sorted((report_dir / "figures").glob("*.png")) if f.resolve() not in linked]
+    for f in stale:
+        f.unlink()
+    return gone + stale
+
+
 def write_report(doc: Mapping, results: Iterable[Any], report_dir: str | Path) -> Path:
     """Render the sections of ``results`` (:func:`write_section`), reuse cached ones, write ``README.md``."""
     report_dir = Path(report_dir)
