@@ -11,14 +11,13 @@ at most 4), so a root accepted on it is accepted on the exact residual.
 from __future__ import annotations
 
 import cmath
-import math
 from itertools import combinations
 from operator import mul
 
 import numpy as np
 
 from ..systems import DelaySystem
-from .three import newton_starts
+from .three import jacobi_terms, newton_starts, residual_bound, sampled_delta
 
 __all__ = ["refine4", "terms4"]
 
@@ -112,17 +111,7 @@ def refine4(system: DelaySystem, lam0: list, real: list, tol: float, maxiter: in
             d[k] += z
         return e, d
 
-    def residual(z):
-        try:
-            _, d = entries(z)
-            c = _cof(d)
-            af = abs(d[0] * c[0] + d[1] * c[1] + d[2] * c[2] + d[3] * c[3])
-            fro = math.sqrt(sum(abs(x) ** 2 for x in c))
-            scale = abs(z) + a0 + ak0 * math.exp(-z.real * tau)
-        except OverflowError:
-            return math.inf
-        r = (2.0 * af / fro if fro > 0 else (0.0 if af == 0 else math.inf)) / max(scale, 1e-300)
-        return r if math.isfinite(r) else math.inf
+    residual = residual_bound(entries, _cof, 4, 2.0, a0, ak0, tau)
 
     def step(z):
         e, d = entries(z)
@@ -148,20 +137,10 @@ def terms4(system: DelaySystem, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     >>> bool(np.allclose(df, (terms4(s, z + dz)[0] - terms4(s, z - dz)[0]) / (2 * dz), rtol=1e-6))
     True
     """
-    tau = system.delays[0]
-    m = system.matrices[0].reshape(-1)
-    e = np.exp(z * -tau)
-    D = np.multiply.outer(-m, e)
-    D -= system.A0.reshape(-1)[:, None]
-    D[::5] += z
+    tau, m, e, D = sampled_delta(system, z)
     mn = D[_P] * D[_Q]
     mn -= D[_R] * D[_S]
     c = _G[0][:, None] * D[_E[0]] * mn[_K[0]]
     c += _G[1][:, None] * D[_E[1]] * mn[_K[1]]
     c += _G[2][:, None] * D[_E[2]] * mn[_K[2]]
-    f = (D[:4] * c[:4]).sum(axis=0)
-    df = (m[:, None] * c).sum(axis=0)  # (not m @ c: a BLAS call may wake OpenBLAS threads, CPU time)
-    df *= e
-    df *= tau
-    df += c[::5].sum(axis=0)
-    return f, df
+    return jacobi_terms(D, c, m, e, tau)

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..systems import DelaySystem
 
-__all__ = ["newton_starts", "refine3", "terms3"]
+__all__ = ["newton_starts", "refine3", "terms3", "residual_bound", "sampled_delta", "jacobi_terms"]
 
 _SQRT3 = math.sqrt(3.0)
 # entry indices of the cofactor products of _cof: C_k = D[_P[k]] D[_Q[k]] - D[_P[k + 9]] D[_Q[k + 9]]
@@ -64,17 +64,7 @@ def refine3(system: DelaySystem, lam0: list, real: list, tol: float, maxiter: in
         d[8] += z
         return e, d
 
-    def residual(z):
-        try:
-            _, d = entries(z)
-            c = _cof(d)
-            af = abs(d[0] * c[0] + d[1] * c[1] + d[2] * c[2])
-            fro = math.sqrt(sum(abs(x) ** 2 for x in c))
-            scale = abs(z) + a0 + ak0 * math.exp(-z.real * tau)
-        except OverflowError:
-            return math.inf
-        r = (_SQRT3 * af / fro if fro > 0 else (0.0 if af == 0 else math.inf)) / max(scale, 1e-300)
-        return r if math.isfinite(r) else math.inf
+    residual = residual_bound(entries, _cof, 3, _SQRT3, a0, ak0, tau)
 
     a0_, a1_, a2_, a3_, a4_, a5_, a6_, a7_, a8_ = a
     m0, m1, m2, m3, m4, m5, m6, m7, m8 = m
@@ -150,17 +140,60 @@ def terms3(system: DelaySystem, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     >>> bool(np.allclose(df, (terms3(s, z + dz)[0] - terms3(s, z - dz)[0]) / (2 * dz), rtol=1e-6))
     True
     """
+    tau, m, e, D = sampled_delta(system, z)
+    c = D[_P] * D[_Q]  # the nine cofactors, row-major: c[:9] - c[9:]
+    c = c[:9] - c[9:]
+    return jacobi_terms(D, c, m, e, tau)
+
+
+def residual_bound(entries, cof, n: int, factor: float, a0: float, ak0: float, tau: float):
+    """The residual function of :func:`newton_starts` for ``n = 3`` and ``n = 4``: ``factor |det| /
+    ||adj Delta||_F`` (module docstring; ``factor = sqrt(n - 1)`` bounds ``sqrt(rank adj)``) over the scale
+    ``|z| + ||A0|| + ||A1|| e^{-tau Re z}``; ``inf`` on overflow or a non-finite bound.
+
+    ``entries(z) -> (e, d)`` gives the row-major entries of ``Delta(z)``, ``cof(d)`` its cofactors.
+
+    Examples
+    --------
+    >>> r = residual_bound(lambda z: (0.0, [z, 0, 0, 0, z - 1, 0, 0, 0, z - 2]), _cof, 3, _SQRT3, 0.0, 0.0, 1.0)
+    >>> r(1.0 + 0j), r(3.0 + 0j) > 0
+    (0.0, True)
+    """
+    def residual(z):
+        try:
+            _, d = entries(z)
+            c = cof(d)
+            af = abs(sum(d[j] * c[j] for j in range(n)))
+            fro = math.sqrt(sum(abs(x) ** 2 for x in c))
+            scale = abs(z) + a0 + ak0 * math.exp(-z.real * tau)
+        except OverflowError:
+            return math.inf
+        r = (factor * af / fro if fro > 0 else (0.0 if af == 0 else math.inf)) / max(scale, 1e-300)
+        return r if math.isfinite(r) else math.inf
+
+    return residual
+
+
+def sampled_delta(system: DelaySystem, z: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+    """``(tau, A1 row-major, e = exp(-tau z), D)``: ``D[k]`` the row-major entry ``k`` of ``Delta(z)`` at every
+    sample (shape ``(n * n, len(z))``), for :func:`terms3` and :func:`.four.terms4` (one delay)."""
+    n = system.n
     tau = system.delays[0]
     m = system.matrices[0].reshape(-1)
     e = np.exp(z * -tau)
     D = np.multiply.outer(-m, e)
     D -= system.A0.reshape(-1)[:, None]
-    D[::4] += z
-    c = D[_P] * D[_Q]  # the nine cofactors, row-major: c[:9] - c[9:]
-    c = c[:9] - c[9:]
-    f = (D[:3] * c[:3]).sum(axis=0)
+    D[::n + 1] += z
+    return tau, m, e, D
+
+
+def jacobi_terms(D: np.ndarray, c: np.ndarray, m: np.ndarray, e: np.ndarray, tau: float):
+    """``(f, f')`` from the sampled entries ``D`` and cofactors ``c`` (row-major, shape ``(n * n, len(z))``):
+    ``f = sum_j D_0j C_0j`` and Jacobi's ``f' = sum_i C_ii + tau e sum_ij C_ij (A1)_ij`` (module docstring)."""
+    n = int(round(len(c) ** 0.5))
+    f = (D[:n] * c[:n]).sum(axis=0)
     df = (m[:, None] * c).sum(axis=0)  # (not m @ c: a BLAS call may wake OpenBLAS threads, CPU time)
     df *= e
     df *= tau
-    df += c[::4].sum(axis=0)
+    df += c[::n + 1].sum(axis=0)
     return f, df
