@@ -105,6 +105,35 @@ def count_scalar(a: float, b: float, h: float, sigma: float, hi: float, rho: flo
         return (z, z - a - e, 1.0 + h * e, 4e-14 * (abs(z) + abs(a) + m * (2.0 + hz)),
                 1e-13 * (1.0 + h * m) * (2.0 + hz), m)
 
+    def remainder(pa, pb, dz):
+        # |f''| = h^2 |b e^{-h z}| <= h^2 m, m the larger end value (|e^{-h z}| is monotone along a segment);
+        # |f - l_x| <= (dz / 2)^2 h^2 m / 2 on the half next to the end z_x, l_x the linear model there
+        return (0.125 * dz * dz * h2 * (pa[5] if pa[5] > pb[5] else pb[5]) * grow + 1e-300) * slack
+
+    return boundary_winding(point, remainder, sigma, hi, rho, min_ds, MAX_SEGMENTS)
+
+
+def boundary_winding(point, remainder, sigma: float, hi: float, rho: float, min_ds: float,
+                     max_points: int) -> int | None:
+    """The zeros of ``f`` in ``[sigma, hi] x [-rho, rho]`` (``f`` real on the real axis) by the two-ended
+    linear-model rule of the module docstring, for :func:`count_scalar` and :func:`.two.count_two`.
+
+    ``point(z)`` returns ``(z, f, f', allowance of f, allowance of f', ...)``; ``remainder(pa, pb, dz)``
+    bounds ``|f - l_x|`` on the half of the segment ``pa -> pb`` (length ``dz``) next to each end ``x``
+    (with its slack).  The upper half of the boundary (``hi -> hi + i rho -> sigma + i rho -> sigma``) is
+    split until each segment meets the rule, and the count is its argument change over ``pi``.  None
+    when a segment shorter than ``min_ds`` fails (a root on or near the contour), after ``max_points``
+    points, on overflow, or when the total is not finite and within ``pi/4`` of a multiple of ``pi``.
+
+    Examples
+    --------
+    ``f(z) = z - 1`` (``f' = 1``, ``f'' = 0``): one zero in ``[0, 2] x [-1, 1]``, none in ``[2, 3] x [-1, 1]``.
+
+    >>> pt = lambda z: (z, z - 1.0, 1.0, 0.0, 0.0)
+    >>> rem = lambda pa, pb, dz: 1e-300
+    >>> boundary_winding(pt, rem, 0.0, 2.0, 1.0, 1e-12, 100), boundary_winding(pt, rem, 2.0, 3.0, 1.0, 1e-12, 100)
+    (1, 0)
+    """
     try:
         c = [point(z) for z in (complex(hi, 0.0), complex(hi, rho), complex(sigma, rho), complex(sigma, 0.0))]
         stack = [(c[2], c[3]), (c[1], c[2]), (c[0], c[1])]  # open segments, the next one last
@@ -114,9 +143,7 @@ def count_scalar(a: float, b: float, h: float, sigma: float, hi: float, rho: flo
             za, fa, fb = pa[0], pa[1], pb[1]
             d = pb[0] - za
             dz = abs(d)
-            # |f''| = h^2 |b e^{-h z}| <= h^2 m, m the larger end value (|e^{-h z}| is monotone along a segment);
-            # |f - l_x| <= (dz / 2)^2 h^2 m / 2 on the half next to the end z_x, l_x the linear model there
-            rem = (0.125 * dz * dz * h2 * (pa[5] if pa[5] > pb[5] else pb[5]) * grow + 1e-300) * slack
+            rem = remainder(pa, pb, dz)
             A = pa[2] * d  # l_a(t) = fa + t A (t in [0, 1/2]); min |l_a| = |A| |w + clip(-Re w)|, w = fa / A
             if A:
                 w = fa / A
@@ -136,7 +163,7 @@ def count_scalar(a: float, b: float, h: float, sigma: float, hi: float, rho: flo
                     la, lb = fa + 0.5 * A, fb - 0.5 * B
                     turn += cmath.phase(la / fa) + cmath.phase(lb / la) + cmath.phase(fb / lb)
                     continue
-            if dz < min_ds or used >= MAX_SEGMENTS:
+            if dz < min_ds or used >= max_points:
                 return None
             pm = point(0.5 * (za + pb[0]))
             used += 1
@@ -145,6 +172,8 @@ def count_scalar(a: float, b: float, h: float, sigma: float, hi: float, rho: flo
     except (OverflowError, ZeroDivisionError):
         return None
     half = turn / math.pi
+    if not math.isfinite(half):
+        return None
     wind = round(half)
     return int(wind) if abs(half - wind) <= 0.25 else None
 

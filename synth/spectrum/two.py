@@ -41,6 +41,7 @@ from types import SimpleNamespace
 
 from ..systems import DelaySystem
 from .fast import _eigen, fold_roots
+from .scalar import boundary_winding
 from .small import SCALAR_MAX, refine_lists
 
 __all__ = ["count_two", "two_abscissa", "two_pass", "MAX_POINTS"]
@@ -99,51 +100,14 @@ def count_two(a: list, m: list, tau: float, sigma: float, hi: float, rho: float,
 
     min_ds = 1e-12 * (hi - sigma + rho + abs(sigma) + abs(hi))
     k1, k2, k3 = 2.0 * tau * at1 + tau2 * ab, tau2 * at1, 4.0 * tau2 * aq  # |f''| <= 2 + M (k1 + k2 Z) + k3 M^2
-    try:
-        c = [point(z) for z in (complex(hi, 0.0), complex(hi, rho), complex(sigma, rho), complex(sigma, 0.0))]
-        stack = [(c[2], c[3]), (c[1], c[2]), (c[0], c[1])]  # open segments, the next one last
-        turn, used = 0.0, 4
-        while stack:
-            pa, pb = stack.pop()
-            za, fa, fb = pa[0], pa[1], pb[1]
-            d = pb[0] - za
-            dz = abs(d)
-            M = (pa[5] if pa[5] > pb[5] else pb[5]) * grow
-            Z = (pa[6] if pa[6] > pb[6] else pb[6]) * grow
-            # |f - l_x| <= (dz / 2)^2 K / 2 on the half next to z_x, l_x the linear model at the end z_x
-            rem = (0.125 * dz * dz * (2.0 + M * (k1 + k2 * Z) + k3 * M * M) + 1e-300) * slack
-            # l_a(t) = fa + t A, l_b(t) = fb - (1 - t) B (A, B = f' d at the ends), t in [0, 1/2] resp. [1/2, 1]:
-            # min |l_a| = |A| |w + t*| for w = fa / A, t* = clip(-Re w, 0, 1/2); likewise l_b
-            A = pa[2] * d
-            if A:
-                w = fa / A
-                t = -w.real
-                low = abs(A) * abs(w + (0.0 if t < 0.0 else 0.5 if t > 0.5 else t))
-            else:
-                low = abs(fa)
-            if low - pa[3] - 0.5 * dz * pa[4] > rem:
-                B = pb[2] * d
-                if B:
-                    w = fb / B
-                    t = w.real
-                    low = abs(B) * abs(w - (0.0 if t < 0.0 else 0.5 if t > 0.5 else t))
-                else:
-                    low = abs(fb)
-                if low - pb[3] - 0.5 * dz * pb[4] > rem:
-                    la, lb = fa + 0.5 * A, fb - 0.5 * B  # the models at the midpoint
-                    turn += cmath.phase(la / fa) + cmath.phase(lb / la) + cmath.phase(fb / lb)
-                    continue
-            if dz < min_ds or used >= max_points:
-                return None
-            pm = point(0.5 * (za + pb[0]))
-            used += 1
-            stack.append((pm, pb))
-            stack.append((pa, pm))
-    except (OverflowError, ZeroDivisionError):
-        return None
-    half = turn / math.pi
-    wind = round(half)
-    return int(wind) if math.isfinite(half) and abs(half - wind) <= 0.25 else None
+
+    def remainder(pa, pb, dz):
+        M = (pa[5] if pa[5] > pb[5] else pb[5]) * grow
+        Z = (pa[6] if pa[6] > pb[6] else pb[6]) * grow
+        # |f - l_x| <= (dz / 2)^2 K / 2 on the half next to z_x, l_x the linear model at the end z_x
+        return (0.125 * dz * dz * (2.0 + M * (k1 + k2 * Z) + k3 * M * M) + 1e-300) * slack
+
+    return boundary_winding(point, remainder, sigma, hi, rho, min_ds, max_points)
 
 
 def _cheap_norm(x: list) -> float:
